@@ -1,0 +1,111 @@
+"""Typed planning outcomes: a verified trajectory, a certificate of infeasibility, or unknown.
+
+Modelled on nav2's planner server: a failure carries a named reason, never a bare boolean.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+
+class Status(str, Enum):
+    FEASIBLE = "feasible"
+    INFEASIBLE = "infeasible"
+    UNKNOWN = "unknown"
+
+
+class Reason(str, Enum):
+    """Why an answer is not feasible. The first group are proofs; the second are 'unknown'."""
+
+    # proofs (certificates for the continuous problem)
+    GOAL_BEYOND_REACH = "goal_beyond_reach"            # |goal| - tol > sum(l)
+    GOAL_INSIDE_INNER_REACH = "goal_inside_inner_reach"  # |goal| + tol < 2 max(l) - sum(l)
+    GOAL_IN_OBSTACLE = "goal_in_obstacle"              # tolerance disk inside a grown obstacle
+    GOAL_REGION_DISCONNECTED = "goal_region_disconnected"  # free workspace splits base and goal
+    START_IN_COLLISION = "start_in_collision"
+    GOAL_OUT_OF_STAGE_REACH = "goal_out_of_stage_reach"  # stage m: goal farther than sum_{k>m} l_k
+    # not decided
+    SEARCH_EXHAUSTED = "search_exhausted"
+    TIMEOUT = "timeout"
+
+    @property
+    def is_proof(self) -> bool:
+        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT)
+
+
+@dataclass
+class Certificate:
+    """Proof of infeasibility: which stage (0 = before any stage) and rule, with evidence."""
+
+    stage: int
+    reason: Reason
+    evidence: dict[str, Any] = field(default_factory=dict)
+    explanation: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"stage": self.stage, "reason": self.reason.value,
+                "explanation": self.explanation, **self.evidence}
+
+
+@dataclass
+class Trajectory:
+    """Joint positions (T x n), unwrapped, with times and velocities for a max joint speed."""
+
+    joint_names: tuple[str, ...]
+    positions: np.ndarray
+    time_from_start: np.ndarray
+    velocities: np.ndarray
+
+    @classmethod
+    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity: float) -> "Trajectory":
+        """Time a piecewise-linear path so that no joint exceeds ``max_joint_velocity``.
+
+        Consecutive duplicate points are dropped so times strictly increase; interior velocities
+        average the neighbouring segments, the first and last are zero (start and stop at rest).
+        """
+        positions = np.asarray(positions, dtype=float)
+        steps = np.abs(np.diff(positions, axis=0)).max(axis=1) if len(positions) > 1 else np.zeros(0)
+        keep = np.concatenate([[True], steps > 1e-12])
+        positions = positions[keep]
+        durations = np.abs(np.diff(positions, axis=0)).max(axis=1) / max_joint_velocity
+        times = np.concatenate([[0.0], np.cumsum(durations)])
+        velocities = np.zeros_like(positions)
+        if len(positions) > 2:
+            segment_velocity = np.diff(positions, axis=0) / durations[:, None]
+            velocities[1:-1] = 0.5 * (segment_velocity[:-1] + segment_velocity[1:])
+        return cls(tuple(joint_names), positions, times, velocities)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"positions": self.positions.tolist(), "time_from_start": self.time_from_start.tolist(),
+                "velocities": self.velocities.tolist()}
+
+
+@dataclass
+class PlanResult:
+    status: Status
+    joint_names: tuple[str, ...]
+    trajectory: Trajectory | None = None
+    certificate: Certificate | None = None
+    unknown_reason: Reason | None = None
+    message: str = ""          # one line for humans, e.g. the ROS service message
+    tried: list[dict[str, Any]] = field(default_factory=list)  # resolutions attempted
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def reason(self) -> Reason | None:
+        return self.certificate.reason if self.certificate else self.unknown_reason
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status.value,
+            "joint_names": list(self.joint_names),
+            "trajectory": self.trajectory.to_dict() if self.trajectory else None,
+            "certificate": self.certificate.to_dict() if self.certificate else None,
+            "unknown": ({"reason": self.unknown_reason.value, "tried": self.tried}
+                        if self.status is Status.UNKNOWN and self.unknown_reason else None),
+            "message": self.message,
+            "stats": self.stats,
+        }

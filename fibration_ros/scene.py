@@ -1,0 +1,255 @@
+"""Scene model: the arm, its obstacles and a planning query, with validation.
+
+Everything the planner consumes passes through here, so bad input is rejected once, with a
+message that names the offending field or obstacle (``SceneError``), before any stage runs.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence, Union
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+from shapely.validation import explain_validity
+
+# Coordinates beyond this are rejected: they are almost surely unit errors, and they would
+# ruin the floating-point margins the certificates rely on.
+MAX_COORDINATE = 1.0e4
+
+
+class SceneError(ValueError):
+    """Invalid scene, obstacle or query; the message says what and where."""
+
+
+def _finite(value: Any, what: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise SceneError(f"{what} must be finite, got {number}")
+    return number
+
+
+def _point(value: Any, what: str) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
+        raise SceneError(f"{what} must be a pair [x, y], got {value!r}")
+    x, y = (_finite(v, what) for v in value)
+    if abs(x) > MAX_COORDINATE or abs(y) > MAX_COORDINATE:
+        raise SceneError(f"{what} has a coordinate beyond {MAX_COORDINATE:g}: ({x}, {y})")
+    return (x, y)
+
+
+@dataclass(frozen=True)
+class Arm:
+    """Planar serial arm: base joint at the origin, relative joint angles, continuous joints."""
+
+    link_lengths: tuple[float, ...]
+    joint_names: tuple[str, ...] = ()
+    link_radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        lengths = tuple(_finite(v, f"link_lengths[{i}]") for i, v in enumerate(self.link_lengths))
+        if len(lengths) < 2:
+            raise SceneError(f"the arm needs at least 2 links, got {len(lengths)}")
+        for i, length in enumerate(lengths):
+            if length <= 0.0:
+                raise SceneError(f"link_lengths[{i}] must be positive, got {length}")
+        names = tuple(self.joint_names) or tuple(f"joint{i + 1}" for i in range(len(lengths)))
+        if len(names) != len(lengths):
+            raise SceneError(
+                f"joint_names has {len(names)} entries but there are {len(lengths)} links")
+        if len(set(names)) != len(names) or not all(isinstance(n, str) and n for n in names):
+            raise SceneError(f"joint_names must be distinct non-empty strings, got {list(names)}")
+        radius = _finite(self.link_radius, "link_radius")
+        if radius < 0.0:
+            raise SceneError(f"link_radius must be >= 0, got {radius}")
+        object.__setattr__(self, "link_lengths", lengths)
+        object.__setattr__(self, "joint_names", names)
+        object.__setattr__(self, "link_radius", radius)
+
+    @property
+    def n(self) -> int:
+        return len(self.link_lengths)
+
+    @property
+    def total_length(self) -> float:
+        return float(sum(self.link_lengths))
+
+
+@dataclass(frozen=True)
+class Circle:
+    center: tuple[float, float]
+    radius: float
+    name: str = "circle"
+
+    def geometry(self, grow: float = 0.0, quad_segs: int = 16) -> Polygon:
+        """Polygon approximation inscribed in the circle of radius + grow (never larger)."""
+        return Point(self.center).buffer(self.radius + grow, quad_segs=quad_segs)
+
+
+@dataclass(frozen=True)
+class PolygonObstacle:
+    shell: tuple[tuple[float, float], ...]
+    holes: tuple[tuple[tuple[float, float], ...], ...] = ()
+    name: str = "polygon"
+
+    def geometry(self) -> Polygon:
+        return Polygon(self.shell, self.holes)
+
+
+Obstacle = Union[Circle, PolygonObstacle]
+
+
+def circle_obstacle(center: Any, radius: Any, name: str = "circle") -> Circle:
+    c = _point(center, f"obstacle '{name}': center")
+    r = _finite(radius, f"obstacle '{name}': radius")
+    if r <= 0.0:
+        raise SceneError(f"obstacle '{name}': radius must be positive (zero area), got {r}")
+    if r > MAX_COORDINATE:
+        raise SceneError(f"obstacle '{name}': radius {r} is beyond {MAX_COORDINATE:g}")
+    return Circle(center=c, radius=r, name=name)
+
+
+def _ring(points: Any, what: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(points, (list, tuple, np.ndarray)):
+        raise SceneError(f"{what} must be a list of [x, y] points, got {points!r}")
+    ring = tuple(_point(p, f"{what} point {i}") for i, p in enumerate(points))
+    if len(ring) > 1 and ring[0] == ring[-1]:
+        ring = ring[:-1]  # accept explicitly closed rings
+    if len(set(ring)) < 3:
+        raise SceneError(f"{what} needs at least 3 distinct points, got {len(set(ring))}")
+    return ring
+
+
+def polygon_obstacle(shell: Any, holes: Any = (), name: str = "polygon") -> PolygonObstacle:
+    shell_ring = _ring(shell, f"obstacle '{name}'")
+    hole_rings = tuple(_ring(h, f"obstacle '{name}' hole {i}") for i, h in enumerate(holes or ()))
+    obstacle = PolygonObstacle(shell=shell_ring, holes=hole_rings, name=name)
+    polygon = obstacle.geometry()
+    if not polygon.is_valid:
+        raise SceneError(f"obstacle '{name}' is not a simple polygon: {explain_validity(polygon)}")
+    if polygon.area <= 0.0:
+        raise SceneError(f"obstacle '{name}' has zero area")
+    return obstacle
+
+
+@dataclass(frozen=True)
+class Scene:
+    arm: Arm
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @property
+    def circles(self) -> tuple[Circle, ...]:
+        return tuple(o for o in self.obstacles if isinstance(o, Circle))
+
+    @property
+    def polygons(self) -> tuple[PolygonObstacle, ...]:
+        return tuple(o for o in self.obstacles if isinstance(o, PolygonObstacle))
+
+
+@dataclass(frozen=True)
+class Query:
+    start: tuple[float, ...]
+    goal: tuple[float, float]
+    goal_tolerance: float = 0.02
+
+    def __post_init__(self) -> None:
+        start = tuple(_finite(v, f"start[{i}]") for i, v in enumerate(self.start))
+        goal = _point(self.goal, "goal")
+        tolerance = _finite(self.goal_tolerance, "goal_tolerance")
+        if tolerance <= 0.0:
+            raise SceneError(f"goal_tolerance must be positive, got {tolerance}")
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "goal", goal)
+        object.__setattr__(self, "goal_tolerance", tolerance)
+
+    def check_against(self, arm: Arm) -> None:
+        if len(self.start) != arm.n:
+            raise SceneError(f"start has {len(self.start)} joint values but the arm has {arm.n}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    scene: Scene
+    query: Query
+    description: str = ""
+    expect: str | None = None
+    source: str = field(default="", compare=False)
+
+
+def parse_obstacle(entry: Any, index: int) -> Obstacle:
+    if not isinstance(entry, dict):
+        raise SceneError(f"obstacles[{index}] must be a mapping, got {entry!r}")
+    name = str(entry.get("name", f"obstacles[{index}]"))
+    if "circle" in entry:
+        spec = entry["circle"]
+        if not isinstance(spec, dict) or "center" not in spec or "radius" not in spec:
+            raise SceneError(f"obstacle '{name}': circle needs center and radius")
+        return circle_obstacle(spec["center"], spec["radius"], name)
+    if "polygon" in entry:
+        return polygon_obstacle(entry["polygon"], entry.get("holes", ()), name)
+    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(entry)}")
+
+
+def parse_obstacles(entries: Any) -> tuple[Obstacle, ...]:
+    if entries is None:
+        return ()
+    if not isinstance(entries, list):
+        raise SceneError(f"obstacles must be a list, got {type(entries).__name__}")
+    return tuple(parse_obstacle(e, i) for i, e in enumerate(entries))
+
+
+def parse_arm(robot: Any) -> Arm:
+    if not isinstance(robot, dict) or "link_lengths" not in robot:
+        raise SceneError("robot must be a mapping with link_lengths")
+    lengths = robot["link_lengths"]
+    if not isinstance(lengths, (list, tuple)):
+        raise SceneError(f"link_lengths must be a list, got {lengths!r}")
+    return Arm(tuple(lengths), tuple(robot.get("joint_names") or ()),
+               robot.get("link_radius", 0.0) or 0.0)
+
+
+def parse_scenario(data: Any, source: str = "") -> Scenario:
+    if not isinstance(data, dict):
+        raise SceneError("a scenario must be a YAML mapping")
+    for key in ("robot", "start", "goal"):
+        if key not in data:
+            raise SceneError(f"scenario is missing '{key}'")
+    arm = parse_arm(data["robot"])
+    if not isinstance(data["start"], (list, tuple)):
+        raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
+    query = Query(tuple(data["start"]), data["goal"], data.get("goal_tolerance", 0.02))
+    query.check_against(arm)
+    expect = data.get("expect")
+    if expect is not None and expect not in ("feasible", "infeasible"):
+        raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
+    return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
+                    scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
+                    description=str(data.get("description", "")), expect=expect, source=source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    import yaml  # only the file front end needs YAML
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise SceneError(f"cannot read scenario {path}: {error.strerror or error}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise SceneError(f"scenario {path} is not valid YAML: {error}".splitlines()[0]) from None
+    return parse_scenario(data, str(path))
+
+
+def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
+    """Union of obstacles grown by ``grow`` (shapely chords lie inside the true offset)."""
+    shapes = [o.geometry(grow) if isinstance(o, Circle) else o.geometry().buffer(grow)
+              if grow > 0 else o.geometry() for o in obstacles]
+    return shapely.union_all(shapes) if shapes else Polygon()
