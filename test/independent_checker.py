@@ -1,0 +1,194 @@
+"""Independent trajectory checker: the referee every planner's answer must pass.
+
+Written from the scenario contract (../shared/scenarios/README.md) alone. It deliberately imports
+nothing from the planner except the scene data classes, so a bug shared by planner and checker
+needs two independent mistakes.
+
+What it certifies, for a list of joint vectors ``positions`` (T x n):
+- the first point is the query's start (to 1e-9 per joint);
+- consecutive points differ by less than pi in every joint (an unwrapped path: a 2*pi jump would
+  mean the straight joint-space motion is not the motion the planner meant);
+- the tip of the final configuration is within the goal tolerance of the goal;
+- the straight joint-space motion between consecutive points is collision-free.
+
+The motion test is dense interpolation with exact geometry plus conservative advancement, so a
+pass is a proof rather than a sample. Moving joint i by dq moves every point beyond it by at most
+|dq| * R_i, where R_i is the chain length from joint i to the tip; along a straight joint-space
+step every arm point therefore moves at most D = sum_i |dq_i| R_i. Samples are placed so that
+consecutive ones are at most ``max_point_step`` apart in that bound. Clearance (distance from the
+thickened links to the closed obstacles) is 1-Lipschitz in the arm's displacement, so the motion
+between two samples with clearances c_a, c_b that are d apart is free whenever c_a + c_b > d. Pairs
+that fail this are bisected until they pass, a sample collides, or the gap falls below
+``min_point_step`` (a graze that close counts as contact: obstacles are closed sets).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from fibration_ros.scene import Circle, PolygonObstacle, Query, Scene
+
+START_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    ok: bool
+    detail: str
+    min_clearance: float  # smallest sampled clearance (metres, thick links); -inf if not reached
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+def joint_positions(link_lengths, q) -> np.ndarray:
+    """(..., n) relative joint angles -> (..., n+1, 2) joint points, base at the origin."""
+    q = np.asarray(q, dtype=float)
+    lengths = np.asarray(link_lengths, dtype=float)
+    absolute = np.cumsum(q, axis=-1)
+    steps = np.stack([np.cos(absolute), np.sin(absolute)], axis=-1) * lengths[:, None]
+    points = np.cumsum(steps, axis=-2)
+    base = np.zeros(points.shape[:-2] + (1, 2))
+    return np.concatenate([base, points], axis=-2)
+
+
+def _point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each of C points (C, 2) to each of S segments (S, 2) -> (S, C)."""
+    ab = b - a
+    length2 = np.einsum("sd,sd->s", ab, ab)
+    ap = points[None, :, :] - a[:, None, :]
+    t = np.einsum("scd,sd->sc", ap, ab) / np.where(length2 > 0, length2, 1.0)[:, None]
+    t = np.clip(t, 0.0, 1.0)
+    closest = a[:, None, :] + t[..., None] * ab[:, None, :]
+    return np.linalg.norm(points[None, :, :] - closest, axis=-1)
+
+
+class _Clearance:
+    """Clearance of whole configurations: min over links and obstacles of distance - link_radius."""
+
+    def __init__(self, scene: Scene):
+        self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
+        self.radius = float(scene.arm.link_radius)
+        circles = [o for o in scene.obstacles if isinstance(o, Circle)]
+        self.centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+        self.circle_radii = np.array([c.radius for c in circles], dtype=float)
+        polygons = [o for o in scene.obstacles if isinstance(o, PolygonObstacle)]
+        self.polygons = np.array([shapely.Polygon(p.shell, p.holes) for p in polygons], dtype=object)
+        for polygon in self.polygons:
+            shapely.prepare(polygon)
+
+    def of(self, configurations: np.ndarray, chunk: int = 4096) -> np.ndarray:
+        """(K, n) configurations -> (K,) clearances."""
+        out = np.empty(len(configurations))
+        for begin in range(0, len(configurations), chunk):
+            out[begin:begin + chunk] = self._of(configurations[begin:begin + chunk])
+        return out
+
+    def _of(self, configurations: np.ndarray) -> np.ndarray:
+        k, n = configurations.shape
+        joints = joint_positions(self.lengths, configurations)
+        a = joints[:, :-1].reshape(-1, 2)
+        b = joints[:, 1:].reshape(-1, 2)
+        distance = np.full(k * n, np.inf)
+        if len(self.circle_radii):
+            to_circles = _point_segment_distance(self.centers, a, b) - self.circle_radii[None, :]
+            distance = np.minimum(distance, to_circles.min(axis=1))
+        if len(self.polygons):
+            segments = shapely.linestrings(np.stack([a, b], axis=1))
+            # shapely's distance is 0 for a segment inside or touching the closed polygon, and
+            # measures to the hole's boundary for a segment inside a hole: exactly the contract.
+            to_polygons = shapely.distance(segments[:, None], self.polygons[None, :])
+            distance = np.minimum(distance, to_polygons.min(axis=1))
+        return distance.reshape(k, n).min(axis=1) - self.radius
+
+
+def _fail(detail: str, clearance: float = -math.inf) -> CheckReport:
+    return CheckReport(False, detail, clearance)
+
+
+def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: float = 0.0,
+                     max_point_step: float = 0.002, min_point_step: float = 1e-7) -> CheckReport:
+    """Check a joint-space polyline against the scenario contract; see the module docstring.
+
+    ``samples_per_rad`` optionally adds a floor on the sampling density in plain joint space
+    (samples per radian of the largest joint move) on top of the ``max_point_step`` spacing.
+    """
+    arm = scene.arm
+    q = np.asarray(positions, dtype=float)
+    if q.ndim != 2 or q.shape[1] != arm.n or len(q) == 0:
+        return _fail(f"positions must be a non-empty T x {arm.n} array, got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        return _fail("positions contain non-finite values")
+    start_error = np.abs(q[0] - np.asarray(query.start)).max()
+    if start_error > START_TOLERANCE:
+        return _fail(f"first point differs from the start by {start_error:.3g} rad")
+    steps = np.diff(q, axis=0)
+    if len(steps) and np.abs(steps).max() >= math.pi:
+        row, joint = np.unravel_index(np.abs(steps).argmax(), steps.shape)
+        return _fail(f"joint {joint + 1} jumps by {steps[row, joint]:.3f} rad between points "
+                     f"{row} and {row + 1} (not unwrapped)")
+    tip = joint_positions(arm.link_lengths, q[-1])[-1]
+    miss = float(np.hypot(*(tip - np.asarray(query.goal))))
+    if miss > query.goal_tolerance:
+        return _fail(f"final tip is {miss:.4f} m from the goal (tolerance {query.goal_tolerance})")
+
+    clearance = _Clearance(scene)
+    if not len(steps):
+        value = float(clearance.of(q)[0])
+        if value <= 0.0:
+            return _fail(f"the only configuration collides: clearance {value:.4g} m", value)
+        return CheckReport(True, f"single point, clearance {value:.4f} m", value)
+    # R_i: chain length from joint i to the tip, the lever arm bounding how far joint i moves points.
+    reach = np.cumsum(np.asarray(arm.link_lengths)[::-1])[::-1]
+    sweep = np.abs(steps) @ reach
+    counts = np.ceil(sweep / max_point_step).astype(int)
+    if samples_per_rad > 0:
+        counts = np.maximum(counts, np.ceil(np.abs(steps).max(axis=1) * samples_per_rad).astype(int))
+    counts = np.maximum(counts, 1)
+
+    # Parameters t in [0, 1) along each step, plus the final point.
+    segment = np.concatenate([np.repeat(np.arange(len(steps)), counts), [len(steps) - 1]])
+    offsets = np.arange(len(segment) - 1) - np.repeat(np.cumsum(counts) - counts, counts)
+    local = np.concatenate([offsets / np.repeat(counts, counts), [1.0]])
+    samples = q[segment] + local[:, None] * steps[segment]
+    values = clearance.of(samples)
+    min_seen = float(values.min())
+    if min_seen <= 0.0:
+        at = int(values.argmin())
+        return _fail(f"collision at step {segment[at]} (t = {local[at]:.4f}): clearance "
+                     f"{min_seen:.4g} m, configuration {np.round(samples[at], 4).tolist()}", min_seen)
+
+    # Conservative advancement: intervals between neighbouring samples of the same step.
+    left_q, right_q = samples[:-1], samples[1:]
+    left_c, right_c = values[:-1], values[1:]
+    gap = sweep[segment[:-1]] / counts[segment[:-1]]
+    which = segment[:-1]
+    pending = left_c + right_c <= gap
+    refinements = 0
+    while np.any(pending):
+        left_q, right_q = left_q[pending], right_q[pending]
+        left_c, right_c, gap, which = left_c[pending], right_c[pending], gap[pending], which[pending]
+        if gap.min() < min_point_step:
+            at = int(gap.argmin())
+            return _fail(f"motion grazes an obstacle in step {which[at]}: clearances "
+                         f"{left_c[at]:.3g} and {right_c[at]:.3g} m do not cover a "
+                         f"{gap[at]:.3g} m move", min_seen)
+        middle_q = 0.5 * (left_q + right_q)
+        middle_c = clearance.of(middle_q)
+        refinements += len(middle_c)
+        min_seen = min(min_seen, float(middle_c.min()))
+        if middle_c.min() <= 0.0:
+            at = int(middle_c.argmin())
+            return _fail(f"collision in step {which[at]}: clearance {middle_c[at]:.4g} m at "
+                         f"configuration {np.round(middle_q[at], 4).tolist()}", min_seen)
+        left_q, right_q = np.concatenate([left_q, middle_q]), np.concatenate([middle_q, right_q])
+        left_c, right_c = np.concatenate([left_c, middle_c]), np.concatenate([middle_c, right_c])
+        gap = np.concatenate([gap, gap]) * 0.5
+        which = np.concatenate([which, which])
+        pending = left_c + right_c <= gap
+    return CheckReport(True, f"{len(q)} points, {len(samples) + refinements} configurations "
+                             f"checked, min clearance {min_seen:.4f} m, tip {miss:.4f} m from goal",
+                       min_seen)
