@@ -1,0 +1,64 @@
+"""Forward kinematics, Jacobians and displacement bounds of a planar serial arm.
+
+Joint i rotates link i relative to link i-1, so link k's absolute orientation is q_1 + ... + q_k.
+All functions broadcast over leading axes of ``q``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def absolute_angles(q: np.ndarray) -> np.ndarray:
+    return np.cumsum(np.asarray(q, dtype=float), axis=-1)
+
+
+def joint_positions(link_lengths, q) -> np.ndarray:
+    """Positions (..., n+1, 2): the base at index 0, the tip of link k at index k."""
+    lengths = np.asarray(link_lengths, dtype=float)
+    phi = absolute_angles(q)
+    steps = lengths * np.stack([np.cos(phi), np.sin(phi)], axis=-1).swapaxes(-1, -2)
+    points = np.cumsum(steps.swapaxes(-1, -2), axis=-2)
+    base = np.zeros(points.shape[:-2] + (1, 2))
+    return np.concatenate([base, points], axis=-2)
+
+
+def tip_position(link_lengths, q) -> np.ndarray:
+    return joint_positions(link_lengths, q)[..., -1, :]
+
+
+def det_j(l1: float, l2: float, q2) -> np.ndarray:
+    """Jacobian determinant of the 2R base: its sign is the elbow branch."""
+    return l1 * l2 * np.sin(q2)
+
+
+def point_jacobian(link_lengths, q: np.ndarray, links: int) -> np.ndarray:
+    """2 x links Jacobian of the tip of link ``links`` w.r.t. q_1..q_links (single config)."""
+    lengths = np.asarray(link_lengths, dtype=float)[:links]
+    phi = absolute_angles(q[:links])
+    # column i: sum over k >= i of l_k * (-sin phi_k, cos phi_k)
+    dx = np.cumsum((-lengths * np.sin(phi))[::-1])[::-1]
+    dy = np.cumsum((lengths * np.cos(phi))[::-1])[::-1]
+    return np.stack([dx, dy])
+
+
+def damped_pseudo_inverse(jacobian: np.ndarray, damping: float) -> np.ndarray:
+    """J^T (J J^T + damping^2 I)^-1: bounded steps near singular configurations."""
+    rows = jacobian.shape[0]
+    return jacobian.T @ np.linalg.inv(jacobian @ jacobian.T + damping ** 2 * np.eye(rows))
+
+
+def chain_reach(link_lengths) -> np.ndarray:
+    """R[i, k] = l_i + ... + l_k (0-based, i <= k): a bound on |joint i -> any point of link k|."""
+    lengths = np.asarray(link_lengths, dtype=float)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    reach = cumulative[None, 1:] - cumulative[:-1, None]
+    return np.where(reach > 0, reach, 0.0)
+
+
+def link_displacement_bounds(link_lengths, dq: np.ndarray) -> np.ndarray:
+    """(..., n) bound on how far any point of link k moves along the straight joint motion dq.
+
+    Moving joint i by |dq_i| moves a point at distance d from joint i by at most |dq_i| d, and the
+    distance from joint i to any point of link k is at most R[i, k].
+    """
+    return np.abs(dq) @ chain_reach(link_lengths)

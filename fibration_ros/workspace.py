@@ -1,0 +1,92 @@
+"""Reachable workspaces R_mR on a square lattice, kept per det J branch.
+
+A lattice cell is marked when some truly reachable position may lie in it: every stage marks the
+cells met by disks (sample point, uncertainty radius), so a marked set always contains the true
+reachable set. That over-approximation is what makes the certificates sound.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+
+@dataclass(frozen=True)
+class Lattice:
+    cell: float
+    half_extent: float   # covers [-half_extent, half_extent]^2
+
+    @property
+    def size(self) -> int:
+        return int(math.ceil(2 * self.half_extent / self.cell))
+
+    def index(self, points: np.ndarray) -> np.ndarray:
+        return np.floor((points + self.half_extent) / self.cell).astype(np.int64)
+
+    def centers(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return np.stack([(rows + 0.5) * self.cell - self.half_extent,
+                         (cols + 0.5) * self.cell - self.half_extent], axis=-1)
+
+    def mark(self, points: np.ndarray, uncertainty: float) -> np.ndarray:
+        """Mask of cells that meet some disk(point, uncertainty)."""
+        mask = np.zeros((self.size, self.size), dtype=bool)
+        if len(points):
+            index = np.clip(self.index(points), 0, self.size - 1)
+            mask[index[:, 0], index[:, 1]] = True
+        return self.mark_cells(mask, uncertainty)
+
+    def mark_cells(self, containing: np.ndarray, uncertainty: float) -> np.ndarray:
+        """Cells meeting disk(x, e) for some x in a ``containing`` cell.
+
+        Such a cell's centre is within e + cell/sqrt2 of x, and x within cell/sqrt2 of its own
+        cell's centre: dilate by e + sqrt2 cell (in centre distance).
+        """
+        radius = uncertainty / self.cell + math.sqrt(2.0)
+        reach = int(math.floor(radius))
+        offsets = np.arange(-reach, reach + 1)
+        footprint = offsets[:, None] ** 2 + offsets[None, :] ** 2 <= radius ** 2
+        return ndimage.binary_dilation(containing, structure=footprint)
+
+
+@dataclass
+class StageWorkspace:
+    """R_mR: possible positions of the tip of link m, split by the 2R base's det J sign."""
+
+    stage: int
+    lattice: Lattice
+    elbow_up: np.ndarray     # bool mask: reachable with det J >= 0 (q2 in [0, pi])
+    elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
+
+    @property
+    def cell_size(self) -> float:
+        return self.lattice.cell
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.elbow_up | self.elbow_down
+
+    @property
+    def cell_count(self) -> int:
+        return int(self.mask.sum())
+
+    @property
+    def centers(self) -> np.ndarray:
+        rows, cols = np.nonzero(self.mask)
+        return self.lattice.centers(rows, cols)
+
+    @property
+    def branch(self) -> np.ndarray:
+        """Per centre: +1 only elbow-up, -1 only elbow-down, 0 both."""
+        rows, cols = np.nonzero(self.mask)
+        up, down = self.elbow_up[rows, cols], self.elbow_down[rows, cols]
+        return np.where(up & down, 0, np.where(up, 1, -1)).astype(np.int8)
+
+    def distance_to(self, point) -> float:
+        """Lower bound on the distance from ``point`` to any position in the set (inf if empty)."""
+        centers = self.centers
+        if not len(centers):
+            return math.inf
+        nearest = np.linalg.norm(centers - np.asarray(point, dtype=float), axis=1).min()
+        return max(0.0, float(nearest) - self.lattice.cell / math.sqrt(2.0))
