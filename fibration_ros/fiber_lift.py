@@ -1,0 +1,65 @@
+"""Fiber lift: R_mR x S^1 -> R_(m+1)R, checking only link m+1.
+
+Link m+1's collision depends only on its pivot (a position in R_mR) and its absolute orientation,
+so earlier links are never re-checked. For soundness the lift over-approximates: a (pivot cell,
+orientation interval) pair is dropped only if the link is blocked for every pivot in the cell and
+every orientation in the interval, which holds when the link from the cell centre at the interval
+centre meets the obstacles eroded by (cell half-diagonal + link length x interval half-width).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base_stage import ARC_MARGIN
+from .geometry import TWO_PI, ObstacleGeometry
+from .scene import Scene
+from .workspace import StageWorkspace
+
+
+@dataclass
+class LiftStats:
+    pivots: int
+    orientations: int
+    free_pairs: int
+    link_checks: int
+
+
+def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWorkspace, LiftStats]:
+    """Lift R_mR (previous, m = previous.stage) by link m+1 and project to R_(m+1)R."""
+    m = previous.stage
+    length = scene.arm.link_lengths[m]
+    lattice = previous.lattice
+    rows, cols = np.nonzero(previous.mask)
+    pivots = lattice.centers(rows, cols)
+    pivot_radius = lattice.cell / math.sqrt(2.0)
+    half_width = math.pi / samples
+    uncertainty = pivot_radius + length * half_width
+    obstacles = ObstacleGeometry(scene.obstacles, scene.arm.link_radius - uncertainty)
+    free = ~obstacles.blocked_orientations(pivots, length, samples, arc_margin=ARC_MARGIN)
+    phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
+    # The tip from a cell centre lands in the cell shifted by round(offset / cell) (exactly: the
+    # centre sits half a cell from the cell's corner), so projecting is K shifted ORs of masks.
+    shift_rows = np.floor(0.5 + length * np.cos(phi) / lattice.cell).astype(int)
+    shift_cols = np.floor(0.5 + length * np.sin(phi) / lattice.cell).astype(int)
+    size = lattice.size
+    pad = int(math.ceil(length / lattice.cell)) + 1
+
+    def project(branch_mask: np.ndarray) -> np.ndarray:
+        in_branch = branch_mask[rows, cols]
+        landed = np.zeros((size + 2 * pad, size + 2 * pad), dtype=bool)
+        free_at = np.zeros((size, size), dtype=bool)
+        for k in range(samples):
+            free_at[:] = False
+            free_at[rows, cols] = free[:, k] & in_branch
+            r, c = pad + shift_rows[k], pad + shift_cols[k]
+            landed[r:r + size, c:c + size] |= free_at
+        inner = landed[pad:pad + size, pad:pad + size]
+        # tips cannot leave the lattice (it covers the total reach), so the pad is empty
+        return lattice.mark_cells(inner, uncertainty)
+
+    stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down))
+    stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
+    return stage, stats

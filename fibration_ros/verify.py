@@ -1,0 +1,107 @@
+"""Verification of configurations and straight joint-space motions under continuous motion.
+
+A link whose clearance is c stays collision-free while its points move less than c, and along
+the straight motion q(t) = qa + t (qb - qa) a point of link k moves at most D_k |t - s| from where
+it was at time s (``link_displacement_bounds``). So an interval [t0, t1] is certified when, for
+every link, c_k(t0) + c_k(t1) > D_k (t1 - t0); otherwise it is bisected. All motions are
+certified together, one vectorized batch of clearance evaluations per bisection round.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import ObstacleGeometry
+from .kinematics import joint_positions, link_displacement_bounds
+from .scene import Scene
+
+# Intervals shorter than this are not split further: such a motion counts as unverified.
+MIN_INTERVAL = 1.0 / 4096
+
+
+class ArmChecker:
+    """Exact clearance of whole arm configurations against one scene's obstacles."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
+        self.radius = scene.arm.link_radius
+        self.obstacles = ObstacleGeometry(scene.obstacles, 0.0)
+        self.link_checks = 0
+
+    def link_clearances(self, q: np.ndarray) -> np.ndarray:
+        """(M, n): distance from each link (thickened by the radius) to the obstacles."""
+        q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
+        points = joint_positions(self.lengths, q)
+        a = points[:, :-1].reshape(-1, 2)
+        b = points[:, 1:].reshape(-1, 2)
+        self.link_checks += len(a)
+        if self.obstacles.empty:
+            return np.full(q.shape, np.inf)
+        return self.obstacles.segment_clearance(a, b).reshape(q.shape) - self.radius
+
+    def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
+                        clear_b: np.ndarray | None = None) -> np.ndarray:
+        """(M,) bool: the straight motion qa[i] -> qb[i] is collision-free for all t in [0, 1]."""
+        qa = np.asarray(qa, dtype=float).reshape(-1, len(self.lengths))
+        qb = np.asarray(qb, dtype=float).reshape(-1, len(self.lengths))
+        count = len(qa)
+        clear_a = self.link_clearances(qa) if clear_a is None else clear_a
+        clear_b = self.link_clearances(qb) if clear_b is None else clear_b
+        ok = (clear_a > 0).all(axis=1) & (clear_b > 0).all(axis=1)
+        bounds = link_displacement_bounds(self.lengths, qb - qa)
+        motion = np.nonzero(ok)[0]
+        t0, t1 = np.zeros(len(motion)), np.ones(len(motion))
+        c0, c1 = clear_a[motion], clear_b[motion]
+        while len(motion):
+            covered = (c0 + c1 > bounds[motion] * (t1 - t0)[:, None]).all(axis=1)
+            pending = ~covered
+            motion, t0, t1, c0, c1 = motion[pending], t0[pending], t1[pending], c0[pending], c1[pending]
+            if not len(motion):
+                break
+            too_short = (t1 - t0) < MIN_INTERVAL
+            ok[motion[too_short]] = False
+            mid = 0.5 * (t0 + t1)
+            q_mid = qa[motion] + mid[:, None] * (qb[motion] - qa[motion])
+            c_mid = self.link_clearances(q_mid)
+            ok[motion[(c_mid <= 0).any(axis=1)]] = False
+            live = ok[motion]
+            motion, t0, t1, c0, c1, mid, c_mid = (motion[live], t0[live], t1[live], c0[live],
+                                                  c1[live], mid[live], c_mid[live])
+            # both halves go on; a motion already failed is dropped
+            motion = np.concatenate([motion, motion])
+            t0, t1 = np.concatenate([t0, mid]), np.concatenate([mid, t1])
+            c0, c1 = np.concatenate([c0, c_mid]), np.concatenate([c_mid, c1])
+        return ok[:count]
+
+
+@dataclass
+class Verification:
+    ok: bool
+    min_clearance: float
+    failed_segment: int | None
+    link_checks: int
+    detail: str = ""
+
+
+def verify_trajectory(scene: Scene, positions: np.ndarray) -> Verification:
+    """Check every point and every straight motion between consecutive points."""
+    positions = np.asarray(positions, dtype=float)
+    if positions.ndim != 2 or positions.shape[1] != scene.arm.n or not len(positions):
+        return Verification(False, 0.0, None, 0, f"positions must be T x {scene.arm.n}")
+    if not np.isfinite(positions).all():
+        return Verification(False, 0.0, None, 0, "positions contain non-finite values")
+    checker = ArmChecker(scene)
+    clearances = checker.link_clearances(positions)
+    min_clearance = float(clearances.min())
+    if len(positions) == 1:
+        ok = min_clearance > 0
+        return Verification(ok, min_clearance, None if ok else 0, checker.link_checks,
+                            "" if ok else "the only point collides")
+    ok = checker.certify_motions(positions[:-1], positions[1:], clearances[:-1], clearances[1:])
+    if ok.all():
+        return Verification(True, min_clearance, None, checker.link_checks)
+    failed = int(np.argmin(ok))
+    return Verification(False, min_clearance, failed, checker.link_checks,
+                        f"motion from point {failed} to {failed + 1} is not collision-free")
