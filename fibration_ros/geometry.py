@@ -33,26 +33,34 @@ def wrap_angle(angle):
     return (np.asarray(angle) + math.pi) % TWO_PI - math.pi
 
 
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ab = b - a
-    denom = np.einsum("...i,...i->...", ab, ab)
-    t = np.einsum("...i,...i->...", p - a, ab) / np.where(denom > 0, denom, 1.0)
+def _point_segment_distance_xy(px, py, ax, ay, bx, by):
+    # componentwise: this is the innermost loop of every clearance evaluation
+    abx, aby = bx - ax, by - ay
+    denom = abx * abx + aby * aby
+    t = ((px - ax) * abx + (py - ay) * aby) / np.where(denom > 0, denom, 1.0)
     t = np.clip(t, 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(p - closest, axis=-1)
+    dx, dy = px - ax - t * abx, py - ay - t * aby
+    return np.sqrt(dx * dx + dy * dy)
 
 
-def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return _point_segment_distance_xy(p[..., 0], p[..., 1], a[..., 0], a[..., 1], b[..., 0], b[..., 1])
 
 
 def segment_segment_distance(a, b, c, d) -> np.ndarray:
     """Distance between segments ab and cd (broadcast); 0 when they cross."""
-    d1, d2 = _cross(c, d, a), _cross(c, d, b)
-    d3, d4 = _cross(a, b, c), _cross(a, b, d)
+    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
+    cx, cy, dx, dy = c[..., 0], c[..., 1], d[..., 0], d[..., 1]
+    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
     crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
-    nearest = np.minimum(np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
-                         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)))
+    nearest = np.minimum(
+        np.minimum(_point_segment_distance_xy(ax, ay, cx, cy, dx, dy),
+                   _point_segment_distance_xy(bx, by, cx, cy, dx, dy)),
+        np.minimum(_point_segment_distance_xy(cx, cy, ax, ay, bx, by),
+                   _point_segment_distance_xy(dx, dy, ax, ay, bx, by)))
     return np.where(crossing, 0.0, nearest)
 
 

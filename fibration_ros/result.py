@@ -8,7 +8,26 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
+import math
+
 import numpy as np
+
+
+def plain(value: Any) -> Any:
+    """JSON-safe copy: numpy scalars and arrays to Python, non-finite floats to strings."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
 
 
 class Status(str, Enum):
@@ -99,7 +118,7 @@ class PlanResult:
         return self.certificate.reason if self.certificate else self.unknown_reason
 
     def to_json_dict(self) -> dict[str, Any]:
-        return {
+        return plain({
             "status": self.status.value,
             "joint_names": list(self.joint_names),
             "trajectory": self.trajectory.to_dict() if self.trajectory else None,
@@ -108,4 +127,4 @@ class PlanResult:
                         if self.status is Status.UNKNOWN and self.unknown_reason else None),
             "message": self.message,
             "stats": self.stats,
-        }
+        })

@@ -54,12 +54,12 @@ class ReducedSpaceSearch:
         self.n = len(self.lengths)
         self.bin_width = TWO_PI / settings.orientation_bins
 
-    def key(self, q: np.ndarray, points: np.ndarray) -> tuple[int, int, int, bool]:
-        pivot = points[self.n - 1]
-        phi = float(q.sum())
-        return (int(math.floor(pivot[0] / self.settings.step)),
-                int(math.floor(pivot[1] / self.settings.step)),
-                int(((phi + math.pi) % TWO_PI) // self.bin_width), bool(math.sin(q[1]) >= 0))
+    def keys(self, q: np.ndarray, points: np.ndarray) -> list[tuple]:
+        """Reduced-space nodes of configurations q (M, n) with joint positions (M, n+1, 2)."""
+        cells = np.floor(points[:, self.n - 1] / self.settings.step).astype(int)
+        bins = (((q.sum(axis=1) + math.pi) % TWO_PI) // self.bin_width).astype(int)
+        branch = np.sin(q[:, 1]) >= 0
+        return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
     def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, deadline: float) -> SearchOutcome:
         settings = self.settings
@@ -70,7 +70,7 @@ class ReducedSpaceSearch:
         parents = [-1]
         costs = [0.0]
         points = joint_positions(self.lengths, start)
-        visited = {self.key(start, points)}
+        visited = set(self.keys(start[None], points[None]))
         counter = itertools.count()
         heap = [(np.linalg.norm(points[-1] - goal), next(counter), 0)]
         expansions = attempts = 0
@@ -90,9 +90,7 @@ class ReducedSpaceSearch:
                 if tail is not None:
                     return SearchOutcome(self._path(configs, parents, node) + tail, expansions,
                                          len(configs), False, attempts)
-            for q_new, c_new, cost in self._successors(q, points, clearances[node]):
-                new_points = joint_positions(self.lengths, q_new)
-                key = self.key(q_new, new_points)
+            for q_new, c_new, tip, cost, key in self._successors(q, points, clearances[node]):
                 if key in visited:
                     continue
                 visited.add(key)
@@ -100,7 +98,7 @@ class ReducedSpaceSearch:
                 clearances.append(c_new)
                 parents.append(node)
                 costs.append(costs[node] + cost)
-                h = float(np.linalg.norm(new_points[-1] - goal))
+                h = float(np.linalg.norm(tip - goal))
                 heapq.heappush(heap, (costs[-1] + settings.heuristic_weight * h, next(counter), len(configs) - 1))
         return SearchOutcome(None, expansions, len(configs), False, attempts)
 
@@ -122,14 +120,15 @@ class ReducedSpaceSearch:
         branch_ok = np.abs(l1l2 * (np.sin(candidates[:, 1]) - math.sin(q[1]))) < settings.det_j_epsilon * l1l2
         candidates, moves = candidates[branch_ok], moves[branch_ok]
         if not len(candidates):
-            return []
+            return ()
         c_new = self.checker.link_clearances(candidates)
         free = self.checker.certify_motions(np.repeat(q[None], len(candidates), axis=0), candidates,
                                             np.repeat(clearance[None], len(candidates), axis=0), c_new)
-        new_points = joint_positions(self.lengths, candidates[free])
+        candidates, moves = candidates[free], moves[free]
+        new_points = joint_positions(self.lengths, candidates)
         cost = (np.linalg.norm(new_points[:, n - 1] - points[n - 1], axis=1)
-                + self.lengths[-1] * np.abs(moves[free].sum(axis=1)))
-        return list(zip(candidates[free], c_new[free], cost))
+                + self.lengths[-1] * np.abs(moves.sum(axis=1)))
+        return zip(candidates, c_new[free], new_points[:, -1], cost, self.keys(candidates, new_points))
 
     def _connect(self, q: np.ndarray, clearance: np.ndarray, goal: np.ndarray, tolerance: float):
         """Newton steps of the whole chain towards the goal; the certified waypoints, or None."""

@@ -21,12 +21,16 @@ MIN_INTERVAL = 1.0 / 4096
 
 
 class ArmChecker:
-    """Exact clearance of whole arm configurations against one scene's obstacles."""
+    """Exact clearance of whole arm configurations against one scene's obstacles.
 
-    def __init__(self, scene: Scene):
+    ``safety_margin`` is subtracted from every clearance, so certified motions keep at least that
+    distance (the planner's searches use it; pure validity checks use 0).
+    """
+
+    def __init__(self, scene: Scene, safety_margin: float = 0.0):
         self.scene = scene
         self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
-        self.radius = scene.arm.link_radius
+        self.radius = scene.arm.link_radius + safety_margin
         self.obstacles = ObstacleGeometry(scene.obstacles, 0.0)
         self.link_checks = 0
 

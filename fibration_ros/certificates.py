@@ -1,0 +1,95 @@
+"""Rules that prove a query infeasible for the continuous problem.
+
+Each rule rests only on sets that contain everything the arm can truly reach, and compares with a
+small margin in the safe direction. Stage 0 rules need no stage workspace; the stage rule applies
+to any R_mR: the tip is at most sum_{k>m} l_k from the tip of link m (the paper's literal
+"x_g not in R_mR" is only right for m = n).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import Point
+
+from .geometry import QUAD_SEGS
+from .result import Certificate, Reason
+from .scene import Query, Scene, obstacle_union
+from .workspace import StageWorkspace
+
+MARGIN = 1e-9
+_CHORD_FACTOR = math.cos(math.pi / (4 * QUAD_SEGS))
+
+
+def _circumscribed_disk(center, radius: float):
+    """A polygon containing the closed disk (shapely's chords would cut inside it)."""
+    return Point(center).buffer(radius / _CHORD_FACTOR + MARGIN, quad_segs=QUAD_SEGS)
+
+
+def check_reach(scene: Scene, query: Query) -> Certificate | None:
+    lengths = scene.arm.link_lengths
+    total = scene.arm.total_length
+    distance = math.hypot(*query.goal)
+    if distance - query.goal_tolerance > total + MARGIN:
+        return Certificate(0, Reason.GOAL_BEYOND_REACH,
+                           {"goal_distance": distance, "total_length": total,
+                            "goal_tolerance": query.goal_tolerance},
+                           f"the goal is {distance:.3f} m from the base, the arm reaches {total:.3f} m")
+    inner = max(0.0, 2 * max(lengths) - total)
+    if distance + query.goal_tolerance < inner - MARGIN:
+        return Certificate(0, Reason.GOAL_INSIDE_INNER_REACH,
+                           {"goal_distance": distance, "inner_radius": inner,
+                            "goal_tolerance": query.goal_tolerance},
+                           f"the goal is {distance:.3f} m from the base, the tip stays {inner:.3f} m away")
+    return None
+
+
+def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
+    """Goal inside an obstacle, or in a free region of the plane cut off from the base."""
+    if not scene.obstacles:
+        return None
+    # shapely's offset polygons lie inside the true grown obstacles: a sound under-approximation
+    grown = obstacle_union(scene.obstacles, max(0.0, scene.arm.link_radius - MARGIN))
+    goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
+    evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
+    if grown.contains(goal_disk):
+        return Certificate(0, Reason.GOAL_IN_OBSTACLE, evidence,
+                           "every tip position within the tolerance lies inside an obstacle"
+                           + (" grown by the link radius" if scene.arm.link_radius else ""))
+    if grown.intersects(Point(0.0, 0.0)):
+        return None  # the base is blocked: the start check reports that
+    reach = _circumscribed_disk((0.0, 0.0), scene.arm.total_length + query.goal_tolerance)
+    free = reach.difference(grown)
+    parts = getattr(free, "geoms", [free])
+    base_part = next((p for p in parts if p.intersects(Point(0.0, 0.0))), None)
+    if base_part is not None and not base_part.intersects(goal_disk):
+        evidence["goal_to_base_region"] = float(base_part.distance(Point(query.goal)))
+        return Certificate(0, Reason.GOAL_REGION_DISCONNECTED, evidence,
+                           "obstacles separate the goal from the base in the workspace, and the "
+                           "arm is a connected curve from base to tip")
+    return None
+
+
+def check_start(scene: Scene, clearances: np.ndarray) -> Certificate | None:
+    if (clearances > 0).all():
+        return None
+    link = int(np.argmin(clearances))
+    return Certificate(0, Reason.START_IN_COLLISION,
+                       {"link": link + 1, "clearance": float(clearances[link])},
+                       f"the start configuration collides (link {link + 1})")
+
+
+def check_stage(scene: Scene, query: Query, stage: StageWorkspace, resolution: dict) -> Certificate | None:
+    lengths = scene.arm.link_lengths
+    remaining = float(sum(lengths[stage.stage:]))
+    distance = stage.distance_to(query.goal)
+    if distance - query.goal_tolerance <= remaining + MARGIN * (1 + remaining):
+        return None
+    what = (f"R_{stage.stage}R" if stage.stage < scene.arm.n else "the possibly reachable tip positions")
+    return Certificate(stage.stage, Reason.GOAL_OUT_OF_STAGE_REACH,
+                       {"goal_distance_to_stage_set": distance, "remaining_reach": remaining,
+                        "goal_tolerance": query.goal_tolerance, "stage_cells": stage.cell_count,
+                        **resolution},
+                       f"stage {stage.stage}: the goal is {distance:.3f} m from {what}, "
+                       f"farther than the remaining reach {remaining:.3f} m")

@@ -1,0 +1,237 @@
+"""The planner: scene -> base stage -> fiber lifts -> search -> lift -> verify -> result.
+
+``FibrationPlanner`` holds one scene and caches what each stage depends on: the base occupancy
+on the scene and grid, the stage workspaces on the start's base component, so moving the start
+within its component or changing the goal reuses them. A query that neither finds a verified
+trajectory nor proves infeasibility is retried at finer resolutions until its time budget is
+spent, then answered ``unknown`` with what was tried.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import certificates
+from .base_stage import BaseOccupancy, BaseStage, build_base_stage, build_occupancy
+from .fiber_lift import lift
+from .lift import densify
+from .result import Certificate, PlanResult, Reason, Status, Trajectory
+from .scene import Query, Scene, SceneError
+from .kinematics import tip_position
+from .search import ReducedSpaceSearch, SearchSettings
+from .verify import ArmChecker, verify_trajectory
+from .workspace import Lattice, StageWorkspace
+
+RESOLUTION_LIMITS = {
+    "base_grid": (32, 2048),
+    "lattice_cell": (0.005, 0.5),
+    "fiber_samples": (16, 1024),
+    "search_step": (0.005, 0.5),
+    "orientation_bins": (16, 1024),
+}
+
+
+@dataclass(frozen=True)
+class Resolution:
+    base_grid: int = 256          # N x N cells over (q1, q2)
+    lattice_cell: float = 0.04    # m, workspace lattice of the stage sets
+    fiber_samples: int = 64       # orientations per S^1 fiber in the lifts
+    search_step: float = 0.05     # m, pivot lattice of the reduced-space search
+    orientation_bins: int = 64    # fiber bins of the last link in the search
+
+    def __post_init__(self) -> None:
+        for name, (low, high) in RESOLUTION_LIMITS.items():
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise SceneError(f"resolution {name} must be in [{low}, {high}], got {value!r}")
+
+    def refined(self) -> "Resolution":
+        """Twice as fine everywhere, clamped to the limits."""
+        def clamp(name, value):
+            low, high = RESOLUTION_LIMITS[name]
+            return type(getattr(self, name))(min(high, max(low, value)))
+        return Resolution(clamp("base_grid", self.base_grid * 2),
+                          clamp("lattice_cell", self.lattice_cell / 2),
+                          clamp("fiber_samples", self.fiber_samples * 2),
+                          clamp("search_step", self.search_step / 2),
+                          clamp("orientation_bins", self.orientation_bins * 2))
+
+
+class _StageChain:
+    """R_1R .. R_nR for one start component, built lazily so a query can stop early."""
+
+    def __init__(self, scene: Scene, base: BaseStage, samples: int):
+        self.scene, self.samples = scene, samples
+        self.stages: list[StageWorkspace] = [base.r1, base.r2]
+
+    def get(self, m: int, work: dict) -> StageWorkspace:
+        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
+        while len(self.stages) < m:
+            began = time.perf_counter()
+            stage, stats = lift(self.scene, self.stages[-1], self.samples)
+            work["time_s"][f"lift_{stage.stage}"] = time.perf_counter() - began
+            work["stage_link_checks"] += stats.link_checks
+            self.stages.append(stage)
+        return self.stages[m - 1]
+
+
+class FibrationPlanner:
+    def __init__(self, scene: Scene, resolution: Resolution = Resolution(), max_refinements: int = 2,
+                 safety_margin: float = 0.002):
+        self.scene = scene
+        self.resolution = resolution
+        self.max_refinements = max_refinements
+        # searched motions keep this distance (m) from obstacles where the start allows it
+        self.safety_margin = safety_margin
+        self.validity = ArmChecker(scene)
+        self._search_checkers: dict[float, ArmChecker] = {}
+        self._lock = threading.Lock()
+        self._occupancy: dict[int, BaseOccupancy] = {}
+        self._chains: dict[tuple, _StageChain] = {}
+
+    # ---- stage workspaces -------------------------------------------------------------------
+    def _lattice(self, resolution: Resolution) -> Lattice:
+        return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
+
+    def _chain(self, resolution: Resolution, start, work: dict) -> _StageChain | None:
+        began = time.perf_counter()
+        occupancy = self._occupancy.get(resolution.base_grid)
+        if occupancy is None:
+            occupancy = self._occupancy[resolution.base_grid] = build_occupancy(self.scene, resolution.base_grid)
+            work["stage_link_checks"] += occupancy.link_checks
+        cell = occupancy.cell_of(start[0], start[1])
+        component = int(occupancy.components[cell])
+        key = (resolution, component)
+        chain = self._chains.get(key)
+        if chain is None and component:
+            base = build_base_stage(self.scene, occupancy, cell, self._lattice(resolution))
+            chain = self._chains[key] = _StageChain(self.scene, base, resolution.fiber_samples)
+            work["time_s"]["base_stage"] = time.perf_counter() - began
+        return chain
+
+    def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
+        """R_1R .. R_nR for the start's base component (for plots and diagnostics)."""
+        work = {"time_s": {}, "stage_link_checks": 0}
+        with self._lock:
+            chain = self._chain(resolution or self.resolution, start, work)
+            if chain is None:
+                return []
+            return [chain.get(m, work) for m in range(1, self.scene.arm.n + 1)]
+
+    @property
+    def link_checks(self) -> int:
+        return self.validity.link_checks + sum(c.link_checks for c in self._search_checkers.values())
+
+    def _search_checker(self, start_clearance: float) -> ArmChecker:
+        """A start closer than the margin still gets a plan: the margin shrinks to fit it."""
+        margin = min(self.safety_margin, 0.5 * start_clearance)
+        if margin not in self._search_checkers:
+            self._search_checkers[margin] = ArmChecker(self.scene, margin)
+        return self._search_checkers[margin]
+
+    # ---- planning ---------------------------------------------------------------------------
+    def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity: float = 1.0,
+             max_joint_step: float = 0.05) -> PlanResult:
+        query.check_against(self.scene.arm)
+        if not (max_joint_velocity > 0 and max_joint_step > 0 and time_budget > 0):
+            raise SceneError("time_budget, max_joint_velocity and max_joint_step must be positive")
+        with self._lock:
+            return self._plan(query, time_budget, max_joint_velocity, max_joint_step)
+
+    def _plan(self, query: Query, time_budget, max_joint_velocity, max_joint_step) -> PlanResult:
+        began = time.perf_counter()
+        deadline = time.monotonic() + time_budget
+        timings: dict[str, float] = {}
+        checks_before = self.link_checks
+        names = self.scene.arm.joint_names
+        stats: dict = {"time_s": timings, "stage_link_checks": 0, "resolution": asdict(self.resolution)}
+
+        def finish(result: PlanResult) -> PlanResult:
+            timings["total"] = time.perf_counter() - began
+            stats["collision_checks"] = stats["stage_link_checks"] + self.link_checks - checks_before
+            n, samples = self.scene.arm.n, self.resolution.fiber_samples
+            stats["full_grid_link_checks"] = n * float(samples) ** n
+            result.stats = stats
+            return result
+
+        def infeasible(certificate: Certificate) -> PlanResult:
+            return finish(PlanResult(Status.INFEASIBLE, names, certificate=certificate,
+                                     message=f"infeasible: {certificate.explanation} "
+                                             f"[stage {certificate.stage}, {certificate.reason.value}]"))
+
+        start = np.asarray(query.start, dtype=float)
+        start_clearance = self.validity.link_clearances(start)[0]
+        certificate = certificates.check_reach(self.scene, query)
+        certificate = certificate or certificates.check_start(self.scene, start_clearance)
+        certificate = certificate or certificates.check_goal_region(self.scene, query)
+        timings["trivial_checks"] = time.perf_counter() - began
+        if certificate:
+            return infeasible(certificate)
+
+        tried = []
+        resolution = self.resolution
+        timed_out = False
+        for attempt in range(self.max_refinements + 1):
+            stage_began = time.perf_counter()
+            chain = self._chain(resolution, start, stats)
+            if chain is None:
+                # the exact check said the start is free, yet its whole cell counts as blocked:
+                # only possible through rounding, so claim nothing
+                tried.append({**asdict(resolution), "outcome": "start cell blocked"})
+                break
+            for m in range(1, self.scene.arm.n + 1):
+                certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(resolution))
+                if certificate:
+                    break
+            stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+            timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
+            if certificate:
+                return infeasible(certificate)
+
+            search_began = time.perf_counter()
+            settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
+            checker = self._search_checker(float(start_clearance.min()))
+            outcome = ReducedSpaceSearch(checker, settings).run(start, np.asarray(query.goal),
+                                                                     query.goal_tolerance, deadline)
+            timings["search"] = timings.get("search", 0.0) + time.perf_counter() - search_began
+            stats["search"] = {"expansions": outcome.expansions, "nodes": outcome.nodes,
+                               "connect_attempts": outcome.connect_attempts}
+            if outcome.path is not None:
+                result = self._trajectory(outcome.path, query, max_joint_velocity, max_joint_step, timings)
+                if result is not None:
+                    return finish(result)
+                tried.append({**asdict(resolution), "outcome": "path failed final verification"})
+            else:
+                tried.append({**asdict(resolution), "outcome": "timeout" if outcome.timed_out else "search exhausted",
+                              "expansions": outcome.expansions})
+            if outcome.timed_out or time.monotonic() > deadline:
+                timed_out = True
+                break
+            resolution = resolution.refined()
+
+        reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
+        summary = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, step {t['search_step']:g} m: "
+                            f"{t['outcome']}" for t in tried)
+        return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
+                                 message=f"unknown: no verified trajectory and no proof ({summary})"))
+
+    def _trajectory(self, path, query: Query, max_joint_velocity, max_joint_step, timings) -> PlanResult | None:
+        lift_began = time.perf_counter()
+        positions = densify(path, max_joint_step)
+        timings["lift"] = time.perf_counter() - lift_began
+        verify_began = time.perf_counter()
+        check = verify_trajectory(self.scene, positions)
+        self.validity.link_checks += check.link_checks
+        timings["verify"] = time.perf_counter() - verify_began
+        tip = tip_position(self.scene.arm.link_lengths, positions[-1])
+        if not check.ok or np.linalg.norm(tip - np.asarray(query.goal)) > query.goal_tolerance:
+            return None
+        trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, max_joint_velocity)
+        return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
+                          message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
+                                  f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
+
