@@ -1,0 +1,32 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'fibration_ros'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml'))),
+    ],
+    # rclpy and the message packages are not listed: on a ROS system they come from the
+    # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
+    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml'],
+    extras_require={'demo': ['matplotlib'], 'test': ['pytest', 'hypothesis']},
+    zip_safe=True,
+    maintainer='fibration_ros maintainers',
+    maintainer_email='maintainers@fibration-ros.dev',
+    description='Planar n-R arm planner with infeasibility certificates, as a ROS 2 node',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'fibration_node = fibration_ros.node:main',
+            'fibration-plan = fibration_ros.cli:main',
+            'fibration-demo = fibration_ros.demo:main',
+        ],
+    },
+)
