@@ -132,10 +132,7 @@ class _Snapshot:
 @dataclass
 class _LastPlan:
     scene: Scene
-    start: tuple[float, ...]
-    goal: tuple[float, float] | None
     positions: np.ndarray | None  # the published trajectory, None when there was none
-    dense: np.ndarray              # positions (or the start) sampled for the deviation test
 
 
 def _densify(positions: np.ndarray, step: float = START_DEVIATION_RAD / 2) -> np.ndarray:
@@ -171,6 +168,9 @@ class FibrationPlannerNode(Node):
         self._goal = settings.goal
         self._changes: set[str] = set()
         self._last: _LastPlan | None = None
+        # where the arm was meant to be for the latest plan (its path, or its start while it
+        # runs): joint states far from it mean the arm left the plan
+        self._reference: np.ndarray | None = None
         self._last_outcome: Outcome | None = None
         self._input_problems: dict[str, str] = {}  # input -> why its latest message was refused
         self._trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
@@ -297,9 +297,10 @@ class FibrationPlannerNode(Node):
             first = self._start is None
             self._start = start
             # Only auto_replan cares where the arm went; flag once per plan, not per message.
-            moved = (self._settings.auto_replan and self._last is not None
+            reference = self._reference
+            moved = (self._settings.auto_replan and reference is not None
                      and "start" not in self._changes
-                     and _deviation(self._last.dense, start) > START_DEVIATION_RAD)
+                     and _deviation(reference, start) > START_DEVIATION_RAD)
         if first or moved:
             self._mark_changed("start")
 
@@ -373,6 +374,8 @@ class FibrationPlannerNode(Node):
             else:
                 self._publish_markers(snapshot, ())
         except Exception as error:  # noqa: BLE001 - the node must outlive a core failure
+            if not self.context.ok():
+                return  # shut down mid-computation: nobody is left to tell
             self.get_logger().error(f"updating after {sorted(changes)} failed: {error!r}")
 
     def _invalidated(self, snapshot: _Snapshot, verdict) -> None:
@@ -385,12 +388,13 @@ class FibrationPlannerNode(Node):
                                   {"failed_segment": segment,
                                    "min_clearance": verdict.min_clearance})
         self._report(outcome, snapshot)
-        self.get_logger().warning(outcome.message)
 
     def _plan_job(self, snapshot: _Snapshot) -> Outcome:
         try:
             outcome = self._plan(snapshot)
         except Exception as error:  # noqa: BLE001 - a core failure is an answer, not a crash
+            if not self.context.ok():
+                raise  # shut down mid-plan: its publications failed, nobody is left to tell
             self.get_logger().error(f"planner failed: {error!r}")
             outcome = Outcome.unknown("planner_error", f"the planner raised {error!r}",
                                       snapshot.goal, snapshot.settings.resolution)
@@ -407,6 +411,7 @@ class FibrationPlannerNode(Node):
         if snapshot.goal is None:
             return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
                                    "parameter", None, resolution)
+        self._reference = np.asarray([snapshot.start])
         planner = self._planner_for(snapshot)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
         result = planner.plan(query, time_budget=settings.planning_timeout,
@@ -427,8 +432,9 @@ class FibrationPlannerNode(Node):
                 outcome = outcome_from_result(result, snapshot.goal, resolution)
         else:
             outcome = outcome_from_result(result, snapshot.goal, resolution)
-        dense = _densify(positions) if positions is not None else np.asarray([snapshot.start])
-        self._last = _LastPlan(snapshot.scene, snapshot.start, snapshot.goal, positions, dense)
+        if positions is not None:
+            self._reference = _densify(positions)
+        self._last = _LastPlan(snapshot.scene, positions)
         self._trajectory_invalid = ""
         self._publish_markers(snapshot, workspaces, positions)
         return outcome
@@ -496,7 +502,8 @@ class FibrationPlannerNode(Node):
         self._diagnostics_pub.publish(array)
 
     def destroy_node(self):
-        self._worker.shutdown(wait=False, cancel_futures=True)
+        # a plan in progress finishes first: it publishes through this node's handles
+        self._worker.shutdown(wait=True, cancel_futures=True)
         return super().destroy_node()
 
 
