@@ -102,11 +102,10 @@ class Inbox:
 class Probe:
     """The test's own rclpy node, in its own context on the test's domain, spun in a thread."""
 
-    def __init__(self, domain: int, target: str = "/fibration_planner"):
+    def __init__(self, domain: int):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        self.target = target
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.node = rclpy.create_node("fibration_test_probe", context=self.context)
@@ -115,8 +114,6 @@ class Probe:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
 
-    def name(self, relative: str) -> str:
-        return f"{self.target}/{relative}"
 
     def subscribe(self, msg_type, topic: str, qos=10) -> Inbox:
         inbox = Inbox()
@@ -207,14 +204,16 @@ def start_node(ros_install, domain_id, probe, tmp_path_factory):
     processes = []
     logs = tmp_path_factory.mktemp("node_logs")
 
-    def start(params_file: str | None = None, **params) -> NodeProcess:
+    def start(params_file: str | None = None, node_name: str = "fibration_planner",
+              **params) -> NodeProcess:
         args = (["--params-file", params_file] if params_file else []) + parameter_args(params)
+        args += ["-r", f"__node:={node_name}"]
         node = NodeProcess(node_executable(), ros_install.env, domain_id, args,
                            logs / f"node{len(processes)}.log")
         processes.append(node)
         from std_srvs.srv import Trigger
 
-        client = probe.node.create_client(Trigger, probe.name("plan"))
+        client = probe.node.create_client(Trigger, f"/{node_name}/plan")
         try:
             deadline = time.monotonic() + 30.0
             while not client.wait_for_service(timeout_sec=0.2):
@@ -249,7 +248,7 @@ def diagnostic_values(status) -> dict[str, str]:
 class PlannerIO:
     """Subscriptions and publishers for one node under test, with a joint state stream."""
 
-    def __init__(self, probe: Probe, joint_names):
+    def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner"):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
         from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
@@ -261,14 +260,15 @@ class PlannerIO:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.probe = probe
+        self.node = node
         self.joint_names = list(joint_names)
-        self.trajectories = probe.subscribe(JointTrajectory, probe.name("trajectory"))
-        self.infeasibility = probe.subscribe(DiagnosticStatus, probe.name("infeasibility"),
+        self.trajectories = probe.subscribe(JointTrajectory, node + "/trajectory")
+        self.infeasibility = probe.subscribe(DiagnosticStatus, node + "/infeasibility",
                                              latched)
         self.diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
-        self.markers = probe.subscribe(MarkerArray, probe.name("markers"), latched)
-        self._goal = probe.publisher(PointStamped, probe.name("goal"))
-        self._obstacles = probe.publisher(PolygonInstanceStamped, probe.name("obstacles"), 100)
+        self.markers = probe.subscribe(MarkerArray, node + "/markers", latched)
+        self._goal = probe.publisher(PointStamped, node + "/goal")
+        self._obstacles = probe.publisher(PolygonInstanceStamped, node + "/obstacles", 100)
         self._joint_states = probe.node.create_publisher(JointState, "joint_states",
                                                          qos_profile_sensor_data)
         self.start = None
@@ -315,10 +315,13 @@ class PlannerIO:
         msg.polygon.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in points]
         self._obstacles.publish(msg)
 
+    def name(self, relative: str) -> str:
+        return f"{self.node}/{relative}"
+
     def plan(self):
         from std_srvs.srv import Trigger
 
-        return self.probe.call(Trigger, self.probe.name("plan"))
+        return self.probe.call(Trigger, self.name("plan"))
 
 
 def square(cx: float, cy: float, half: float):

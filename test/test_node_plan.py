@@ -130,7 +130,7 @@ def test_obstacles_are_added_replaced_and_removed_by_id(io, paper):
 
     io.obstacle(8, on_goal)
     wait_dynamic(io, lambda rings: len(rings) == 2)
-    cleared = io.probe.call(Trigger, io.probe.name("clear_obstacles"))
+    cleared = io.probe.call(Trigger, io.name("clear_obstacles"))
     assert cleared.success and "removed 2 dynamic" in cleared.message
     markers = wait_dynamic(io, lambda rings: not rings)
     static = [m for m in markers.markers if m.ns == "obstacles_static"]
