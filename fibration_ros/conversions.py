@@ -63,9 +63,13 @@ def resolve_path(path: str) -> Path:
         from ament_index_python.packages import get_package_share_directory
         share = Path(get_package_share_directory(package))
     except (LookupError, OSError):
-        # pip-installed (no colcon workspace): setup.py's data_files land in this prefix's share/
-        share = Path(sys.prefix) / "share" / package
-        if not share.is_dir():
+        # Outside a colcon workspace: a pip install puts setup.py's data_files in the prefix's
+        # share/, and an editable install's source checkout is laid out like share/<package>.
+        candidates = [Path(sys.prefix) / "share" / package]
+        if package == "fibration_ros":
+            candidates.append(Path(__file__).resolve().parents[1])
+        share = next((c for c in candidates if (c / "package.xml").is_file()), None)
+        if share is None:
             raise InputError(f"cannot resolve {path}: package '{package}' is neither in the "
                              f"ament index (AMENT_PREFIX_PATH) nor installed under {sys.prefix}")
     return share / relative
