@@ -83,13 +83,20 @@ class ObstacleGeometry:
                 shape = shape.buffer(offset, quad_segs=QUAD_SEGS)
             polygons.extend(p for p in getattr(shape, "geoms", [shape]) if not p.is_empty)
         self.polygons = polygons
-        edges = []
-        for polygon in polygons:
+        edges, owner = [], []
+        for index, polygon in enumerate(polygons):
             for ring in [polygon.exterior, *polygon.interiors]:
                 xy = np.asarray(ring.coords)
                 edges.append(np.hstack([xy[:-1], xy[1:]]))
+                owner.append(np.full(len(xy) - 1, index))
         self.edges = np.vstack(edges) if edges else np.zeros((0, 4))
-        self._prepared = [shapely.prepare(p) or p for p in polygons]
+        self.edge_owner = np.concatenate(owner) if owner else np.zeros(0, dtype=int)
+        # bounding circles: a cheap lower bound on the distance to each polygon
+        self.bound_centers = np.array([np.asarray(p.exterior.coords).mean(axis=0) for p in polygons]).reshape(-1, 2)
+        self.bound_radii = np.array([np.linalg.norm(np.asarray(p.exterior.coords) - c, axis=1).max()
+                                     for p, c in zip(polygons, self.bound_centers)])
+        for polygon in polygons:
+            shapely.prepare(polygon)
 
     @property
     def empty(self) -> bool:
@@ -106,23 +113,32 @@ class ObstacleGeometry:
             inside |= shapely.intersects_xy(polygon, points[:, 0], points[:, 1])
         return inside
 
-    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Distance from each segment a[i]-b[i] to the obstacle set (0 when they meet)."""
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray, exact_within: float = math.inf) -> np.ndarray:
+        """Distance from each segment a[i]-b[i] to the obstacle set (0 when they meet).
+
+        Beyond ``exact_within`` of a polygon's bounding circle the distance to that circle is
+        returned instead: a lower bound, which is all a clearance certificate needs.
+        """
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         clearance = np.full(len(a), np.inf)
         if len(self.circle_radii):
             distance = point_segment_distance(self.circle_centers[None], a[:, None], b[:, None])
             clearance = np.minimum(clearance, (distance - self.circle_radii).min(axis=1))
-        if len(self.edges):
-            distance = segment_segment_distance(a[:, None], b[:, None],
-                                                self.edges[None, :, :2], self.edges[None, :, 2:])
-            clearance = np.minimum(clearance, distance.min(axis=1))
-            # A segment with no boundary crossing is inside a polygon iff an endpoint is.
-            inside = np.zeros(len(a), dtype=bool)
-            for polygon in self.polygons:
-                inside |= shapely.intersects_xy(polygon, a[:, 0], a[:, 1])
-            clearance = np.where(inside, 0.0, clearance)
+        for index, polygon in enumerate(self.polygons):
+            bound = point_segment_distance(self.bound_centers[index], a, b) - self.bound_radii[index]
+            near = np.nonzero(bound <= exact_within)[0]
+            far = np.ones(len(a), dtype=bool)
+            far[near] = False
+            clearance[far] = np.minimum(clearance[far], bound[far])
+            if not len(near):
+                continue
+            edges = self.edges[self.edge_owner == index]
+            distance = segment_segment_distance(a[near, None], b[near, None], edges[None, :, :2],
+                                                edges[None, :, 2:]).min(axis=1)
+            # a segment with no boundary crossing is inside the polygon iff an endpoint is
+            inside = shapely.intersects_xy(polygon, a[near, 0], a[near, 1])
+            clearance[near] = np.minimum(clearance[near], np.where(inside, 0.0, distance))
         return np.maximum(clearance, 0.0)
 
     def blocked_orientations(self, pivots: np.ndarray, length: float, samples: int,

@@ -22,9 +22,19 @@ from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Query, Scene, SceneError
 from .kinematics import tip_position
-from .search import ReducedSpaceSearch, SearchSettings
+from .repair import JointSpaceRepair
+from .search import ReducedSpaceSearch, SearchSettings, goal_configurations
+from .geometry import wrap_angle
 from .verify import ArmChecker, verify_trajectory
 from .workspace import Lattice, StageWorkspace
+
+# the search certifies motions with clearance lower bounds beyond this distance (m)
+SEARCH_EXACT_WITHIN = 0.3
+# the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) before the
+# joint-space repair takes over
+SEARCH_SHARE = 0.3
+SEARCH_SECONDS = 0.3
+GOAL_CONFIGURATIONS = 16
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -130,7 +140,7 @@ class FibrationPlanner:
         """A start closer than the margin still gets a plan: the margin shrinks to fit it."""
         margin = min(self.safety_margin, 0.5 * start_clearance)
         if margin not in self._search_checkers:
-            self._search_checkers[margin] = ArmChecker(self.scene, margin)
+            self._search_checkers[margin] = ArmChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
         return self._search_checkers[margin]
 
     # ---- planning ---------------------------------------------------------------------------
@@ -192,23 +202,16 @@ class FibrationPlanner:
             if certificate:
                 return infeasible(certificate)
 
-            search_began = time.perf_counter()
-            settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
-            checker = self._search_checker(float(start_clearance.min()))
-            outcome = ReducedSpaceSearch(checker, settings).run(start, np.asarray(query.goal),
-                                                                     query.goal_tolerance, deadline)
-            timings["search"] = timings.get("search", 0.0) + time.perf_counter() - search_began
-            stats["search"] = {"expansions": outcome.expansions, "nodes": outcome.nodes,
-                               "connect_attempts": outcome.connect_attempts}
-            if outcome.path is not None:
-                result = self._trajectory(outcome.path, query, max_joint_velocity, max_joint_step, timings)
+            path, outcome = self._search(resolution, start, query, deadline, stats)
+            if path is not None:
+                result = self._trajectory(path, query, max_joint_velocity, max_joint_step, timings)
                 if result is not None:
                     return finish(result)
                 tried.append({**asdict(resolution), "outcome": "path failed final verification"})
             else:
-                tried.append({**asdict(resolution), "outcome": "timeout" if outcome.timed_out else "search exhausted",
-                              "expansions": outcome.expansions})
-            if outcome.timed_out or time.monotonic() > deadline:
+                tried.append({**asdict(resolution), "outcome": "timeout" if time.monotonic() > deadline
+                              else "search exhausted", "expansions": outcome.expansions if outcome else 0})
+            if time.monotonic() > deadline:
                 timed_out = True
                 break
             resolution = resolution.refined()
@@ -218,6 +221,41 @@ class FibrationPlanner:
                             f"{t['outcome']}" for t in tried)
         return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
                                  message=f"unknown: no verified trajectory and no proof ({summary})"))
+
+    def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict):
+        """Reduced-space A* for a share of the remaining time, then the joint-space repair grown
+        from everything the A* certified. Seeded, so equal queries get equal answers."""
+        timings = stats["time_s"]
+        began = time.perf_counter()
+        goal = np.asarray(query.goal, dtype=float)
+        checker = self._search_checker(float(self.validity.link_clearances(start).min()))
+        rng = np.random.default_rng(0)
+        targets = goal_configurations(checker, goal, query.goal_tolerance, start, GOAL_CONFIGURATIONS, rng)
+        if len(targets):
+            # the cheapest answer first: one straight joint motion onto a goal configuration
+            ends = start + wrap_angle(targets - start)
+            direct = checker.certify_motions(np.repeat(start[None], len(ends), axis=0), ends)
+            if direct.any():
+                timings["search"] = timings.get("search", 0.0) + time.perf_counter() - began
+                stats["search"] = {"direct": True, "goal_configurations": len(targets)}
+                return [start, ends[int(np.argmax(direct))]], None
+        settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
+        search_deadline = min(deadline, time.monotonic() + min(
+            SEARCH_SECONDS, SEARCH_SHARE * max(0.0, deadline - time.monotonic())))
+        outcome = ReducedSpaceSearch(checker, settings).run(start, goal, query.goal_tolerance, targets, search_deadline)
+        timings["search"] = timings.get("search", 0.0) + time.perf_counter() - began
+        stats["search"] = {"expansions": outcome.expansions, "nodes": outcome.nodes,
+                           "connect_attempts": outcome.connect_attempts, "goal_configurations": len(targets)}
+        path = outcome.path
+        if path is None and len(targets) and time.monotonic() < deadline:
+            repair_began = time.perf_counter()
+            repair = JointSpaceRepair(checker, rng)
+            path = repair.run(outcome.tree, targets, deadline)
+            if path is not None:
+                path = repair.shortcut(path)
+            timings["repair"] = timings.get("repair", 0.0) + time.perf_counter() - repair_began
+            stats["repair"] = {"found": path is not None}
+        return path, outcome
 
     def _trajectory(self, path, query: Query, max_joint_velocity, max_joint_step, timings) -> PlanResult | None:
         lift_began = time.perf_counter()

@@ -19,7 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import TWO_PI
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from .geometry import TWO_PI, ObstacleGeometry, wrap_angle
 from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
 from .verify import ArmChecker
 
@@ -31,19 +35,107 @@ class SearchSettings:
     step: float = 0.05              # pivot lattice cell and step length (m)
     orientation_bins: int = 64      # fiber bins of the last link
     det_j_epsilon: float = 0.25     # max |det J_a - det J_b| / (l1 l2) along an edge
-    heuristic_weight: float = 2.0   # weighted A*: answers fast, paths need not be shortest
+    heuristic_weight: float = 4.0   # weighted A*: answers fast, paths need not be shortest
     max_joint_step: float = 0.3     # rad, per edge
     connect_radius: float = 0.3     # m: try to pull the tip onto the goal from this close
     max_connect_attempts: int = 300
+    batch: int = 4                  # nodes expanded together: one vectorized collision batch
+    heuristic_cell: float = 0.05    # m, lattice of the workspace distance heuristic
 
 
 @dataclass
 class SearchOutcome:
     path: list[np.ndarray] | None
     expansions: int
-    nodes: int
     timed_out: bool
     connect_attempts: int
+    tree: tuple[np.ndarray, np.ndarray]   # every certified configuration and its parent index
+
+    @property
+    def nodes(self) -> int:
+        return len(self.tree[0])
+
+
+class WorkspaceDistance:
+    """Geodesic distance to the goal through the free workspace, the search's heuristic.
+
+    Dijkstra on a lattice of the plane minus the obstacles grown by the link radius, so the tip
+    is drawn around obstacles instead of into them. Cells without a free path get the value of
+    the nearest cell that has one plus the distance to it.
+    """
+
+    def __init__(self, obstacles: ObstacleGeometry, goal: np.ndarray, reach: float, cell: float):
+        self.cell = cell
+        self.half_extent = reach + 2 * cell
+        size = int(math.ceil(2 * self.half_extent / cell))
+        axis = (np.arange(size) + 0.5) * cell - self.half_extent
+        xs, ys = np.meshgrid(axis, axis, indexing="ij")
+        centers = np.stack([xs.ravel(), ys.ravel()], axis=1)
+        free = ~obstacles.points_inside(centers) if not obstacles.empty else np.ones(len(centers), bool)
+        index = np.arange(size * size).reshape(size, size)
+        rows, cols, weights = [], [], []
+        for dr, dc in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            a = index[max(0, -dr):size - max(0, dr), max(0, -dc):size - max(0, dc)]
+            b = index[max(0, dr):size - max(0, -dr) or None, max(0, dc):size - max(0, -dc) or None]
+            a, b = a.ravel(), b.ravel()
+            both = free[a] & free[b]
+            rows.append(a[both])
+            cols.append(b[both])
+            weights.append(np.full(both.sum(), cell * math.hypot(dr, dc)))
+        graph = csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(size * size, size * size))
+        goal_cell = np.clip(np.floor((goal + self.half_extent) / cell).astype(int), 0, size - 1)
+        free_cells = np.nonzero(free)[0]
+        if not len(free_cells):
+            self.field = np.linalg.norm(centers - goal, axis=1).reshape(size, size)
+            return
+        source = index[goal_cell[0], goal_cell[1]]
+        if not free[source]:
+            source = free_cells[np.argmin(np.linalg.norm(centers[free_cells] - goal, axis=1))]
+        field = dijkstra(graph, directed=False, indices=int(source)).reshape(size, size)
+        field += np.linalg.norm(centers[source] - goal)
+        unreached = ~np.isfinite(field)
+        if unreached.all():
+            field = np.linalg.norm(centers - goal, axis=1).reshape(size, size)
+        elif unreached.any():
+            gap, (near_r, near_c) = ndimage.distance_transform_edt(unreached, return_indices=True)
+            field = np.where(unreached, field[near_r, near_c] + gap * cell, field)
+        self.field = field
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        cells = np.clip(np.floor((points + self.half_extent) / self.cell).astype(int), 0, self.field.shape[0] - 1)
+        return self.field[cells[..., 0], cells[..., 1]]
+
+
+def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
+                        count: int, rng: np.random.Generator, seeds: int = 192) -> np.ndarray:
+    """Collision-free configurations with the tip at the goal: batched damped Newton from the
+    start, small perturbations of it and random seeds; the closest to the start (by joint
+    positions) first, at most ``count``."""
+    lengths = checker.lengths
+    n = len(lengths)
+    q = np.vstack([start, start + rng.normal(0, 0.5, (seeds // 2, n)),
+                   rng.uniform(-math.pi, math.pi, (seeds - seeds // 2, n))])
+    for _ in range(40):
+        tips = joint_positions(lengths, q)[:, -1]
+        error = goal - tips
+        if (np.linalg.norm(error, axis=1) < 0.2 * tolerance).all():
+            break
+        phi = np.cumsum(q, axis=1)
+        jacobian = np.stack([np.cumsum((-lengths * np.sin(phi))[:, ::-1], axis=1)[:, ::-1],
+                             np.cumsum((lengths * np.cos(phi))[:, ::-1], axis=1)[:, ::-1]], axis=1)
+        gram = jacobian @ jacobian.transpose(0, 2, 1) + 1e-4 * np.eye(2)
+        step = np.einsum("bjk,bk->bj", jacobian.transpose(0, 2, 1) @ np.linalg.inv(gram), error)
+        step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+        q = q + step
+    reached = np.linalg.norm(joint_positions(lengths, q)[:, -1] - goal, axis=1) < 0.2 * tolerance
+    q = q[reached]
+    if not len(q):
+        return q
+    q = q[(checker.link_clearances(q) > 0).all(axis=1)]
+    q = start + wrap_angle(q - start)        # nearest copy to the start on the torus
+    spread = np.abs(joint_positions(lengths, q)[:, 1:] - joint_positions(lengths, start)[1:]).sum(axis=(1, 2))
+    return q[np.argsort(spread)[:count]]
 
 
 class ReducedSpaceSearch:
@@ -61,10 +153,15 @@ class ReducedSpaceSearch:
         branch = np.sin(q[:, 1]) >= 0
         return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
-    def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, deadline: float) -> SearchOutcome:
+    def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, targets: np.ndarray,
+            deadline: float) -> SearchOutcome:
+        """Search from ``start``; ``targets`` are goal configurations to connect to when near."""
         settings = self.settings
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
+        grown = ObstacleGeometry(self.checker.scene.obstacles, self.checker.scene.arm.link_radius)
+        heuristic = WorkspaceDistance(grown, goal, float(self.lengths.sum()), settings.heuristic_cell)
+        target_points = joint_positions(self.lengths, targets)[:, 1:] if len(targets) else None
         configs = [start]
         clearances = [self.checker.link_clearances(start)[0]]
         parents = [-1]
@@ -72,65 +169,88 @@ class ReducedSpaceSearch:
         points = joint_positions(self.lengths, start)
         visited = set(self.keys(start[None], points[None]))
         counter = itertools.count()
-        heap = [(np.linalg.norm(points[-1] - goal), next(counter), 0)]
+        heap = [(0.0, next(counter), 0)]
         expansions = attempts = 0
+
+        def outcome(path, timed_out=False) -> SearchOutcome:
+            return SearchOutcome(path, expansions, timed_out, attempts, (np.array(configs), np.array(parents)))
+
         while heap:
-            if expansions % 32 == 0 and time.monotonic() > deadline:
-                return SearchOutcome(None, expansions, len(configs), True, attempts)
-            _, _, node = heapq.heappop(heap)
-            expansions += 1
-            q = configs[node]
+            if time.monotonic() > deadline:
+                return outcome(None, timed_out=True)
+            batch = [heapq.heappop(heap)[2] for _ in range(min(settings.batch, len(heap)))]
+            expansions += len(batch)
+            q = np.array([configs[node] for node in batch])
             points = joint_positions(self.lengths, q)
-            distance = float(np.linalg.norm(points[-1] - goal))
-            if distance <= tolerance:
-                return SearchOutcome(self._path(configs, parents, node), expansions, len(configs), False, attempts)
-            if distance < settings.connect_radius and attempts < settings.max_connect_attempts:
-                attempts += 1
-                tail = self._connect(q, clearances[node], goal, tolerance)
-                if tail is not None:
-                    return SearchOutcome(self._path(configs, parents, node) + tail, expansions,
-                                         len(configs), False, attempts)
-            for q_new, c_new, tip, cost, key in self._successors(q, points, clearances[node]):
+            distance = np.linalg.norm(points[:, -1] - goal, axis=1)
+            if target_points is not None:
+                near = np.linalg.norm(points[:, None, 1:] - target_points[None], axis=-1).mean(axis=2)
+                slot, which = np.nonzero(near < settings.connect_radius)
+                if len(slot):
+                    # straight joint motions onto the nearest copies of the goal configurations
+                    ends = q[slot] + wrap_angle(targets[which] - q[slot])
+                    ok = self.checker.certify_motions(q[slot], ends)
+                    if ok.any():
+                        first = int(np.argmax(ok))
+                        return outcome(self._path(configs, parents, batch[slot[first]]) + [ends[first]])
+            for node, d in zip(batch, distance):
+                if d <= tolerance:
+                    return outcome(self._path(configs, parents, node))
+                if d < settings.connect_radius and attempts < settings.max_connect_attempts:
+                    attempts += 1
+                    tail = self._connect(configs[node], goal, tolerance)
+                    if tail is not None:
+                        return outcome(self._path(configs, parents, node) + tail)
+            clear = np.array([clearances[node] for node in batch])
+            origin, q_new, c_new, new_points, cost = self._successors(q, points, clear)
+            h = heuristic(new_points[:, -1])
+            for parent_slot, q_next, c_next, step_cost, h_next, key in zip(
+                    origin.tolist(), q_new, c_new, cost.tolist(), h.tolist(), self.keys(q_new, new_points)):
                 if key in visited:
                     continue
                 visited.add(key)
-                configs.append(q_new)
-                clearances.append(c_new)
-                parents.append(node)
-                costs.append(costs[node] + cost)
-                h = float(np.linalg.norm(tip - goal))
-                heapq.heappush(heap, (costs[-1] + settings.heuristic_weight * h, next(counter), len(configs) - 1))
-        return SearchOutcome(None, expansions, len(configs), False, attempts)
+                parent = batch[parent_slot]
+                configs.append(q_next)
+                clearances.append(c_next)
+                parents.append(parent)
+                costs.append(costs[parent] + step_cost)
+                heapq.heappush(heap, (costs[-1] + settings.heuristic_weight * h_next, next(counter), len(configs) - 1))
+        return outcome(None)
 
     def _successors(self, q: np.ndarray, points: np.ndarray, clearance: np.ndarray):
-        settings, n = self.settings, self.n
-        jacobian = point_jacobian(self.lengths, q, n - 1)
-        pseudo_inverse = damped_pseudo_inverse(jacobian, damping=0.1 * settings.step / 0.05)
-        proximal = (_DIRECTIONS * settings.step) @ pseudo_inverse.T          # (8, n-1)
-        largest = np.abs(proximal).max(axis=1, keepdims=True)
+        """Certified successors of a batch of configurations q (B, n)."""
+        settings, n, lengths = self.settings, self.n, self.lengths
+        batch = len(q)
+        # Jacobians of the last pivot w.r.t. the first n-1 joints, all at once: (B, 2, n-1)
+        phi = np.cumsum(q[:, :n - 1], axis=1)
+        jacobian = np.stack([np.cumsum((-lengths[:n - 1] * np.sin(phi))[:, ::-1], axis=1)[:, ::-1],
+                             np.cumsum((lengths[:n - 1] * np.cos(phi))[:, ::-1], axis=1)[:, ::-1]], axis=1)
+        damping = 0.1 * settings.step / 0.05
+        gram = jacobian @ jacobian.transpose(0, 2, 1) + damping ** 2 * np.eye(2)
+        pseudo_inverse = jacobian.transpose(0, 2, 1) @ np.linalg.inv(gram)          # (B, n-1, 2)
+        proximal = np.einsum("dk,bjk->bdj", _DIRECTIONS * settings.step, pseudo_inverse)  # (B, 8, n-1)
+        largest = np.abs(proximal).max(axis=2, keepdims=True)
         proximal *= np.minimum(1.0, settings.max_joint_step / np.maximum(largest, 1e-12))
-        fiber_steps = np.array([-1.0, 0.0, 1.0]) * self.bin_width
-        moves = np.zeros((8 * 3 + 2, n))
-        moves[:24, :n - 1] = np.repeat(proximal, 3, axis=0)
+        moves = np.zeros((batch, 8 * 3 + 2, n))
+        moves[:, :24, :n - 1] = np.repeat(proximal, 3, axis=1)
         # keep link n's absolute orientation, then step it along the fiber
-        moves[:24, n - 1] = -moves[:24, :n - 1].sum(axis=1) + np.tile(fiber_steps, 8)
-        moves[24:, n - 1] = [-self.bin_width, self.bin_width]
-        candidates = q + moves
-        l1l2 = self.lengths[0] * self.lengths[1]
-        branch_ok = np.abs(l1l2 * (np.sin(candidates[:, 1]) - math.sin(q[1]))) < settings.det_j_epsilon * l1l2
-        candidates, moves = candidates[branch_ok], moves[branch_ok]
-        if not len(candidates):
-            return ()
+        fiber = np.tile(np.array([-1.0, 0.0, 1.0]) * self.bin_width, 8)
+        moves[:, :24, n - 1] = -moves[:, :24, :n - 1].sum(axis=2) + fiber
+        moves[:, 24:, n - 1] = [-self.bin_width, self.bin_width]
+        candidates = (q[:, None, :] + moves).reshape(-1, n)
+        origin = np.repeat(np.arange(batch), moves.shape[1])
+        moves = moves.reshape(-1, n)
+        keep = np.abs(np.sin(candidates[:, 1]) - np.sin(q[origin, 1])) < settings.det_j_epsilon
+        candidates, moves, origin = candidates[keep], moves[keep], origin[keep]
         c_new = self.checker.link_clearances(candidates)
-        free = self.checker.certify_motions(np.repeat(q[None], len(candidates), axis=0), candidates,
-                                            np.repeat(clearance[None], len(candidates), axis=0), c_new)
-        candidates, moves = candidates[free], moves[free]
-        new_points = joint_positions(self.lengths, candidates)
-        cost = (np.linalg.norm(new_points[:, n - 1] - points[n - 1], axis=1)
-                + self.lengths[-1] * np.abs(moves.sum(axis=1)))
-        return zip(candidates, c_new[free], new_points[:, -1], cost, self.keys(candidates, new_points))
+        free = self.checker.certify_motions(q[origin], candidates, clearance[origin], c_new)
+        candidates, moves, origin, c_new = candidates[free], moves[free], origin[free], c_new[free]
+        new_points = joint_positions(lengths, candidates)
+        cost = (np.linalg.norm(new_points[:, n - 1] - points[origin, n - 1], axis=1)
+                + lengths[-1] * np.abs(moves.sum(axis=1)))
+        return origin, candidates, c_new, new_points, cost
 
-    def _connect(self, q: np.ndarray, clearance: np.ndarray, goal: np.ndarray, tolerance: float):
+    def _connect(self, q: np.ndarray, goal: np.ndarray, tolerance: float):
         """Newton steps of the whole chain towards the goal; the certified waypoints, or None."""
         waypoints = [q]
         current = q

@@ -8,6 +8,7 @@ certified together, one vectorized batch of clearance evaluations per bisection 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,11 +28,13 @@ class ArmChecker:
     distance (the planner's searches use it; pure validity checks use 0).
     """
 
-    def __init__(self, scene: Scene, safety_margin: float = 0.0):
+    def __init__(self, scene: Scene, safety_margin: float = 0.0, exact_within: float = math.inf):
         self.scene = scene
         self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
         self.radius = scene.arm.link_radius + safety_margin
         self.obstacles = ObstacleGeometry(scene.obstacles, 0.0)
+        # clearances farther than this from an obstacle may be lower bounds (cheaper, still sound)
+        self.exact_within = exact_within
         self.link_checks = 0
 
     def link_clearances(self, q: np.ndarray) -> np.ndarray:
@@ -43,7 +46,7 @@ class ArmChecker:
         self.link_checks += len(a)
         if self.obstacles.empty:
             return np.full(q.shape, np.inf)
-        return self.obstacles.segment_clearance(a, b).reshape(q.shape) - self.radius
+        return self.obstacles.segment_clearance(a, b, self.exact_within).reshape(q.shape) - self.radius
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
                         clear_b: np.ndarray | None = None) -> np.ndarray:

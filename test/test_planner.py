@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+
+from fibration_ros.planner import FibrationPlanner, Resolution
+from fibration_ros.result import Reason, Status
+from fibration_ros.scene import Query, SceneError, load_scenario
+
+SCENARIOS = "../shared/scenarios"
+
+
+@pytest.fixture(scope="module")
+def paper_5r():
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    return scenario, FibrationPlanner(scenario.scene)
+
+
+def test_warm_queries_reuse_the_stages(paper_5r):
+    scenario, planner = paper_5r
+    cold = planner.plan(scenario.query)
+    assert "base_stage" in cold.stats["time_s"] and "lift_5" in cold.stats["time_s"]
+    # a new goal, and a start moved a little within the same base component: search only
+    moved = Query(tuple(np.array(scenario.query.start) + 0.01), (-1.5, 1.0), 0.02)
+    warm = planner.plan(moved)
+    assert warm.status is Status.FEASIBLE
+    assert "base_stage" not in warm.stats["time_s"] and not any(k.startswith("lift_") for k in warm.stats["time_s"])
+    assert warm.stats["collision_checks"] < cold.stats["collision_checks"]
+
+
+def test_stage_workspaces_grow_and_contain_the_start_arm(paper_5r):
+    scenario, planner = paper_5r
+    stages = planner.stage_workspaces(scenario.query.start)
+    assert [s.stage for s in stages] == [1, 2, 3, 4, 5]
+    from fibration_ros.kinematics import joint_positions
+    points = joint_positions(scenario.scene.arm.link_lengths, np.array(scenario.query.start))
+    for stage in stages:
+        assert stage.distance_to(points[stage.stage]) == 0.0
+        assert stage.centers.shape == (stage.cell_count, 2) and stage.branch.shape == (stage.cell_count,)
+    assert stages[1].cell_count < stages[4].cell_count
+
+
+def test_trajectory_timing_respects_the_velocity_limit(paper_5r):
+    scenario, planner = paper_5r
+    trajectory = planner.plan(scenario.query, max_joint_velocity=0.5).trajectory
+    speed = np.abs(np.diff(trajectory.positions, axis=0)) / np.diff(trajectory.time_from_start)[:, None]
+    assert speed.max() <= 0.5 + 1e-9
+    assert (trajectory.velocities[-1] == 0).all() and (trajectory.velocities[0] == 0).all()
+    assert np.abs(np.diff(trajectory.positions, axis=0)).max() <= 0.05 + 1e-12
+
+
+def test_unknown_reports_what_was_tried():
+    scenario = load_scenario(f"{SCENARIOS}/slot_wide_5r.yaml")
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.05)
+    assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
+    assert result.tried and result.message.startswith("unknown")
+    assert result.trajectory is None and result.certificate is None
+
+
+def test_start_in_collision_is_a_named_reason():
+    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+    result = FibrationPlanner(scenario.scene).plan(Query((1.57, 0.0, 0.0), (1.0, 1.0)))
+    assert result.status is Status.INFEASIBLE and result.certificate.reason is Reason.START_IN_COLLISION
+
+
+def test_bad_resolution_and_query_raise_scene_errors():
+    with pytest.raises(SceneError, match="base_grid"):
+        Resolution(base_grid=4)
+    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+    with pytest.raises(SceneError, match="start has 2"):
+        FibrationPlanner(scenario.scene).plan(Query((0.0, 0.0), (1.0, 1.0)))

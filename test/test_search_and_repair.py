@@ -1,0 +1,57 @@
+"""The reduced-space A* and the joint-space repair return certified, continuous paths."""
+import time
+
+import numpy as np
+
+from fibration_ros.kinematics import tip_position
+from fibration_ros.repair import JointSpaceRepair
+from fibration_ros.scene import Query, load_scenario
+from fibration_ros.search import ReducedSpaceSearch, SearchSettings, WorkspaceDistance, goal_configurations
+from fibration_ros.geometry import ObstacleGeometry
+from fibration_ros.verify import ArmChecker
+from independent_checker import check_trajectory
+
+SCENARIOS = "../shared/scenarios"
+
+
+def test_goal_configurations_put_the_tip_on_the_goal_without_collision():
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    checker = ArmChecker(scenario.scene)
+    goal = np.array(scenario.query.goal)
+    targets = goal_configurations(checker, goal, 0.02, np.array(scenario.query.start), 8, np.random.default_rng(1))
+    assert len(targets) == 8
+    assert (np.linalg.norm(tip_position(scenario.scene.arm.link_lengths, targets) - goal, axis=1) < 0.005).all()
+    assert (checker.link_clearances(targets) > 0).all()
+
+
+def test_workspace_distance_goes_around_obstacles():
+    scenario = load_scenario(f"{SCENARIOS}/slot_wide_5r.yaml")
+    field = WorkspaceDistance(ObstacleGeometry(scenario.scene.obstacles, 0.05), np.array([2.1, 0.0]), 4.0, 0.05)
+    behind_wall = field(np.array([[2.8, 0.0]]))[0]   # right of the box: must come round through the slot
+    assert behind_wall > 2.0 and field(np.array([[2.1, 0.0]]))[0] < 0.1
+
+
+def test_reduced_space_search_path_is_a_valid_trajectory():
+    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+    checker = ArmChecker(scenario.scene)
+    outcome = ReducedSpaceSearch(checker, SearchSettings()).run(
+        np.array(scenario.query.start), np.array(scenario.query.goal), 0.02, np.zeros((0, 3)), time.monotonic() + 20)
+    assert outcome.path is not None and outcome.nodes == len(outcome.tree[0]) > 1
+    report = check_trajectory(scenario.scene, scenario.query, np.array(outcome.path))
+    assert report.ok, report.detail
+
+
+def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    query = Query(scenario.query.start, (3.0, 0.0), 0.02)   # the arm must swing under a box
+    checker = ArmChecker(scenario.scene)
+    start = np.array(query.start)
+    rng = np.random.default_rng(0)
+    targets = goal_configurations(checker, np.array(query.goal), 0.02, start, 16, rng)
+    repair = JointSpaceRepair(checker, rng)
+    path = repair.run((start[None], None), targets, time.monotonic() + 30)
+    assert path is not None
+    for candidate in (path, repair.shortcut(path)):
+        report = check_trajectory(scenario.scene, query, np.array(candidate))
+        assert report.ok, report.detail
+    assert len(repair.shortcut(path)) <= len(path)
