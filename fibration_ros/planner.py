@@ -34,6 +34,8 @@ SEARCH_EXACT_WITHIN = 0.3
 # joint-space repair takes over
 SEARCH_SHARE = 0.3
 SEARCH_SECONDS = 0.3
+# a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
+REFINEMENT_COST = 8.0
 GOAL_CONFIGURATIONS = 16
 
 RESOLUTION_LIMITS = {
@@ -74,16 +76,19 @@ class Resolution:
 class _StageChain:
     """R_1R .. R_nR for one start component, built lazily so a query can stop early."""
 
-    def __init__(self, scene: Scene, base: BaseStage, samples: int):
+    def __init__(self, scene: Scene, base: BaseStage, samples: int, base_seconds: float):
         self.scene, self.samples = scene, samples
         self.stages: list[StageWorkspace] = [base.r1, base.r2]
+        self.build_seconds = base_seconds   # what building these stages has cost so far
 
     def get(self, m: int, work: dict) -> StageWorkspace:
         """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
         while len(self.stages) < m:
             began = time.perf_counter()
             stage, stats = lift(self.scene, self.stages[-1], self.samples)
-            work["time_s"][f"lift_{stage.stage}"] = time.perf_counter() - began
+            seconds = time.perf_counter() - began
+            work["time_s"][f"lift_{stage.stage}"] = seconds
+            self.build_seconds += seconds
             work["stage_link_checks"] += stats.link_checks
             self.stages.append(stage)
         return self.stages[m - 1]
@@ -119,8 +124,9 @@ class FibrationPlanner:
         chain = self._chains.get(key)
         if chain is None and component:
             base = build_base_stage(self.scene, occupancy, cell, self._lattice(resolution))
-            chain = self._chains[key] = _StageChain(self.scene, base, resolution.fiber_samples)
-            work["time_s"]["base_stage"] = time.perf_counter() - began
+            seconds = time.perf_counter() - began
+            chain = self._chains[key] = _StageChain(self.scene, base, resolution.fiber_samples, seconds)
+            work["time_s"]["base_stage"] = seconds
         return chain
 
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
@@ -184,7 +190,6 @@ class FibrationPlanner:
 
         tried = []
         resolution = self.resolution
-        timed_out = False
         for attempt in range(self.max_refinements + 1):
             stage_began = time.perf_counter()
             chain = self._chain(resolution, start, stats)
@@ -202,20 +207,25 @@ class FibrationPlanner:
             if certificate:
                 return infeasible(certificate)
 
-            path, outcome = self._search(resolution, start, query, deadline, stats)
+            # A finer level costs about REFINEMENT_COST times this one's stages: when that fits in
+            # half the remaining time, the search here gets a third of it and leaves the rest.
+            remaining = deadline - time.monotonic()
+            refine = attempt < self.max_refinements and REFINEMENT_COST * chain.build_seconds < remaining / 2
+            search_deadline = time.monotonic() + remaining / 3 if refine else deadline
+            path, outcome = self._search(resolution, start, query, search_deadline, stats)
             if path is not None:
                 result = self._trajectory(path, query, max_joint_velocity, max_joint_step, timings)
                 if result is not None:
                     return finish(result)
                 tried.append({**asdict(resolution), "outcome": "path failed final verification"})
             else:
-                tried.append({**asdict(resolution), "outcome": "timeout" if time.monotonic() > deadline
-                              else "search exhausted", "expansions": outcome.expansions if outcome else 0})
-            if time.monotonic() > deadline:
-                timed_out = True
+                tried.append({**asdict(resolution), "outcome": "no verified path in the time given",
+                              "expansions": outcome.expansions if outcome else 0})
+            if not refine or time.monotonic() >= deadline:
                 break
             resolution = resolution.refined()
 
+        timed_out = time.monotonic() >= deadline - 1e-3
         reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
         summary = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, step {t['search_step']:g} m: "
                             f"{t['outcome']}" for t in tried)

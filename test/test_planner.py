@@ -67,3 +67,13 @@ def test_bad_resolution_and_query_raise_scene_errors():
     scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
     with pytest.raises(SceneError, match="start has 2"):
         FibrationPlanner(scenario.scene).plan(Query((0.0, 0.0), (1.0, 1.0)))
+
+
+def test_an_undecided_query_is_refined_until_the_proof_holds():
+    """A goal just beyond the caged arm's reach: the default lattice is too coarse to prove it."""
+    scenario = load_scenario(f"{SCENARIOS}/caged_base_5r.yaml")
+    direction = np.array([-2.6, -1.6]) / np.linalg.norm([-2.6, -1.6])
+    query = Query(scenario.query.start, tuple(1.95 * direction), 0.02)
+    result = FibrationPlanner(scenario.scene).plan(query, time_budget=6.0)
+    assert result.status is Status.INFEASIBLE, result.message
+    assert result.certificate.evidence["base_grid"] > Resolution().base_grid
