@@ -35,17 +35,20 @@ def io(start_node, ros_install, probe):
 
 def blocker_on(path_positions, scene: Scene, query: Query, half: float = 0.05):
     """A square on the planned tip path, clear of the arm at the start and of the goal, that
-    still leaves a way round (asked of the core in-process: the test is about the node)."""
+    still leaves a way round (asked of the core in-process: the test is about the node).
+    Far from the base it only constrains the outer links, which keeps the detour easy."""
     tips = tip_path(scene.arm.link_lengths, path_positions)
     arm_at_start = shapely.LineString(joint_positions(scene.arm.link_lengths,
                                                       np.array(query.start)))
-    for tip in tips[len(tips) // 4: 3 * len(tips) // 4: max(1, len(tips) // 16)]:
+    for tip in tips[len(tips) // 10: 9 * len(tips) // 10: max(1, len(tips) // 20)]:
         box = square(float(tip[0]), float(tip[1]), half)
         shape = shapely.Polygon(box)
-        if shape.distance(arm_at_start) < 0.1 or shape.distance(shapely.Point(query.goal)) < 0.3:
+        if np.hypot(*tip) < 0.55 * scene.arm.total_length \
+                or shape.distance(arm_at_start) < 0.1 \
+                or shape.distance(shapely.Point(query.goal)) < 0.3:
             continue
         blocked = Scene(scene.arm, scene.obstacles + (polygon_obstacle(box),))
-        if FibrationPlanner(blocked).plan(query, time_budget=3.0).status is Status.FEASIBLE:
+        if FibrationPlanner(blocked).plan(query, time_budget=10.0).status is Status.FEASIBLE:
             return box
     raise AssertionError("no place for a blocking obstacle on the tip path")
 
@@ -78,7 +81,7 @@ def test_a_new_goal_replans(io, paper):
 
 
 def test_a_burst_of_obstacles_invalidates_the_trajectory_and_gives_one_replan(io, paper):
-    old = trajectory_positions(io.trajectories.wait_for(timeout=30))
+    old = trajectory_positions(io.trajectories.messages[-1])  # the plan now in force
     query = Query(tuple(io.start), NEW_GOAL)  # where the tests before left it
     box = blocker_on(old, paper.scene, query)
     harmless = [square(5.0 + 0.5 * i, 5.0, 0.1) for i in range(4)]
