@@ -56,9 +56,14 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWor
             free_at[rows, cols] = free[:, k] & in_branch
             r, c = pad + shift_rows[k], pad + shift_cols[k]
             landed[r:r + size, c:c + size] |= free_at
-        inner = landed[pad:pad + size, pad:pad + size]
-        # tips cannot leave the lattice (it covers the total reach), so the pad is empty
-        return lattice.mark_cells(inner, uncertainty)
+        # A sample may land beyond the lattice (its centre is not a true position); fold the pad
+        # onto the border cells, as Lattice.mark clips indices, so no uncertainty disk is lost.
+        fold = np.clip(np.arange(size + 2 * pad) - pad, 0, size - 1)
+        rows_folded = np.zeros((size, size + 2 * pad), dtype=bool)
+        np.logical_or.at(rows_folded, fold, landed)
+        folded = np.zeros((size, size), dtype=bool)
+        np.logical_or.at(folded.T, fold, rows_folded.T)
+        return lattice.mark_cells(folded, uncertainty)
 
     stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down))
     stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
