@@ -52,7 +52,7 @@ class Resolution:
     base_grid: int = 256          # N x N cells over (q1, q2)
     lattice_cell: float = 0.04    # m, workspace lattice of the stage sets
     fiber_samples: int = 64       # orientations per S^1 fiber in the lifts
-    search_step: float = 0.05     # m, pivot lattice of the reduced-space search
+    search_step: float = 0.1      # m, pivot lattice of the reduced-space search
     orientation_bins: int = 64    # fiber bins of the last link in the search
 
     def __post_init__(self) -> None:
