@@ -33,7 +33,7 @@ SEARCH_EXACT_WITHIN = 0.3
 # the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) before the
 # joint-space repair takes over
 SEARCH_SHARE = 0.3
-SEARCH_SECONDS = 0.3
+SEARCH_SECONDS = 0.1
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
 GOAL_CONFIGURATIONS = 16

@@ -39,13 +39,15 @@ class _Tree:
 
 
 class JointSpaceRepair:
-    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 0.3, batch: int = 16):
+    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 0.4, batch: int = 16):
         self.checker = checker
         self.rng = rng
-        self.step = step                       # m: the most an arm point moves per extension
-        self.batch = batch
         # weights: moving joint i by d moves the arm by at most d * (chain length beyond joint i)
         self.weights = np.cumsum(checker.lengths[::-1])[::-1]
+        # an extension moves the arm by at most this fraction of its length (long motions are
+        # cheap to certify when free, and fail fast when not)
+        self.step = step * float(checker.lengths.sum())
+        self.batch = batch
 
     def _distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.abs(wrap_angle(b - a)) @ self.weights

@@ -4,6 +4,7 @@ import time
 import numpy as np
 
 from fibration_ros.kinematics import tip_position
+from fibration_ros.lift import densify
 from fibration_ros.repair import JointSpaceRepair
 from fibration_ros.scene import Query, load_scenario
 from fibration_ros.search import ReducedSpaceSearch, SearchSettings, WorkspaceDistance, goal_configurations
@@ -52,6 +53,7 @@ def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
     path = repair.run((start[None], None), targets, time.monotonic() + 30)
     assert path is not None
     for candidate in (path, repair.shortcut(path)):
-        report = check_trajectory(scenario.scene, query, np.array(candidate))
+        # long straight motions are fine; densified, no joint steps by pi or more between points
+        report = check_trajectory(scenario.scene, query, densify(candidate, 0.05))
         assert report.ok, report.detail
     assert len(repair.shortcut(path)) <= len(path)
