@@ -32,19 +32,20 @@ def det_j(l1: float, l2: float, q2) -> np.ndarray:
 
 
 def point_jacobian(link_lengths, q: np.ndarray, links: int) -> np.ndarray:
-    """2 x links Jacobian of the tip of link ``links`` w.r.t. q_1..q_links (single config)."""
+    """(..., 2, links) Jacobian of the tip of link ``links`` w.r.t. q_1..q_links."""
     lengths = np.asarray(link_lengths, dtype=float)[:links]
-    phi = absolute_angles(q[:links])
+    phi = absolute_angles(np.asarray(q, dtype=float)[..., :links])
     # column i: sum over k >= i of l_k * (-sin phi_k, cos phi_k)
-    dx = np.cumsum((-lengths * np.sin(phi))[::-1])[::-1]
-    dy = np.cumsum((lengths * np.cos(phi))[::-1])[::-1]
-    return np.stack([dx, dy])
+    dx = np.flip(np.cumsum(np.flip(-lengths * np.sin(phi), -1), axis=-1), -1)
+    dy = np.flip(np.cumsum(np.flip(lengths * np.cos(phi), -1), axis=-1), -1)
+    return np.stack([dx, dy], axis=-2)
 
 
 def damped_pseudo_inverse(jacobian: np.ndarray, damping: float) -> np.ndarray:
-    """J^T (J J^T + damping^2 I)^-1: bounded steps near singular configurations."""
-    rows = jacobian.shape[0]
-    return jacobian.T @ np.linalg.inv(jacobian @ jacobian.T + damping ** 2 * np.eye(rows))
+    """J^T (J J^T + damping^2 I)^-1 over stacks of Jacobians: bounded steps near singularities."""
+    transpose = np.swapaxes(jacobian, -1, -2)
+    rows = jacobian.shape[-2]
+    return transpose @ np.linalg.inv(jacobian @ transpose + damping ** 2 * np.eye(rows))
 
 
 def chain_reach(link_lengths) -> np.ndarray:

@@ -18,13 +18,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .geometry import TWO_PI, ObstacleGeometry, wrap_angle
-from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
+from .kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
 from .verify import ArmChecker
 
 _DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4])
@@ -121,11 +120,8 @@ def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float,
         error = goal - tips
         if (np.linalg.norm(error, axis=1) < 0.2 * tolerance).all():
             break
-        phi = np.cumsum(q, axis=1)
-        jacobian = np.stack([np.cumsum((-lengths * np.sin(phi))[:, ::-1], axis=1)[:, ::-1],
-                             np.cumsum((lengths * np.cos(phi))[:, ::-1], axis=1)[:, ::-1]], axis=1)
-        gram = jacobian @ jacobian.transpose(0, 2, 1) + 1e-4 * np.eye(2)
-        step = np.einsum("bjk,bk->bj", jacobian.transpose(0, 2, 1) @ np.linalg.inv(gram), error)
+        pseudo_inverse = damped_pseudo_inverse(point_jacobian(lengths, q, n), 0.01)
+        step = np.einsum("bjk,bk->bj", pseudo_inverse, error)
         step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
         q = q + step
     reached = np.linalg.norm(joint_positions(lengths, q)[:, -1] - goal, axis=1) < 0.2 * tolerance
@@ -150,7 +146,7 @@ class ReducedSpaceSearch:
         """Reduced-space nodes of configurations q (M, n) with joint positions (M, n+1, 2)."""
         cells = np.floor(points[:, self.n - 1] / self.settings.step).astype(int)
         bins = (((q.sum(axis=1) + math.pi) % TWO_PI) // self.bin_width).astype(int)
-        branch = np.sin(q[:, 1]) >= 0
+        branch = det_j(self.lengths[0], self.lengths[1], q[:, 1]) >= 0
         return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
     def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, targets: np.ndarray,
@@ -221,13 +217,8 @@ class ReducedSpaceSearch:
         """Certified successors of a batch of configurations q (B, n)."""
         settings, n, lengths = self.settings, self.n, self.lengths
         batch = len(q)
-        # Jacobians of the last pivot w.r.t. the first n-1 joints, all at once: (B, 2, n-1)
-        phi = np.cumsum(q[:, :n - 1], axis=1)
-        jacobian = np.stack([np.cumsum((-lengths[:n - 1] * np.sin(phi))[:, ::-1], axis=1)[:, ::-1],
-                             np.cumsum((lengths[:n - 1] * np.cos(phi))[:, ::-1], axis=1)[:, ::-1]], axis=1)
-        damping = 0.1 * settings.step / 0.05
-        gram = jacobian @ jacobian.transpose(0, 2, 1) + damping ** 2 * np.eye(2)
-        pseudo_inverse = jacobian.transpose(0, 2, 1) @ np.linalg.inv(gram)          # (B, n-1, 2)
+        # the last pivot's Jacobians w.r.t. the first n-1 joints, for the whole batch
+        pseudo_inverse = damped_pseudo_inverse(point_jacobian(lengths, q, n - 1), 0.1 * settings.step / 0.05)
         proximal = np.einsum("dk,bjk->bdj", _DIRECTIONS * settings.step, pseudo_inverse)  # (B, 8, n-1)
         largest = np.abs(proximal).max(axis=2, keepdims=True)
         proximal *= np.minimum(1.0, settings.max_joint_step / np.maximum(largest, 1e-12))
@@ -240,7 +231,8 @@ class ReducedSpaceSearch:
         candidates = (q[:, None, :] + moves).reshape(-1, n)
         origin = np.repeat(np.arange(batch), moves.shape[1])
         moves = moves.reshape(-1, n)
-        keep = np.abs(np.sin(candidates[:, 1]) - np.sin(q[origin, 1])) < settings.det_j_epsilon
+        l1, l2 = lengths[:2]
+        keep = np.abs(det_j(l1, l2, candidates[:, 1]) - det_j(l1, l2, q[origin, 1])) < settings.det_j_epsilon * l1 * l2
         candidates, moves, origin = candidates[keep], moves[keep], origin[keep]
         c_new = self.checker.link_clearances(candidates)
         free = self.checker.certify_motions(q[origin], candidates, clearance[origin], c_new)
