@@ -1,0 +1,183 @@
+"""OMPL's sampling planners on our problems, with our validity model (benchmark-only; needs `ompl`).
+
+- State space: n SO(2) joints (continuous, like ours), OMPL's compound L1 metric.
+- Validity: the independent checker's collision predicate for one configuration (exact segment
+  geometry, closed obstacles, thick links via distance <= link_radius), no self-collision.
+- Motion checks: OMPL's discrete validator, at a resolution such that no arm point moves more than
+  MOTION_STEP between checked states (moving joints by an L1 distance d moves no point more than
+  d * total length). Its answers are still re-checked: a returned path counts only after
+  the independent checker accepts it.
+- Goal: the tip within the goal tolerance, as a GoalSampleableRegion whose samples come from
+  inverse kinematics, so bidirectional planners (RRTConnect, PRM) can grow trees from the goal.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from fibration_ros.scene import Circle, PolygonObstacle, Query, Scene
+
+MOTION_STEP = 0.005  # metres an arm point may move between OMPL's motion-check samples
+# PRM is left out: its solve() checks for solutions in a second thread, which calls our Python
+# validity checker while the binding's solve() still holds the GIL, and deadlocks. No multilevel
+# planner (QRRT) is in the 2.0.1 bindings.
+PLANNERS = {"RRTConnect": og.RRTConnect, "RRT": og.RRT}
+
+ou.setLogLevel(ou.LOG_NONE)
+
+
+class CollisionModel:
+    """Does one configuration collide? The same predicate as test/independent_checker.py."""
+
+    def __init__(self, scene: Scene):
+        self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
+        self.radius = float(scene.arm.link_radius)
+        circles = [o for o in scene.obstacles if isinstance(o, Circle)]
+        self.centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+        self.reach = np.array([c.radius for c in circles], dtype=float) + self.radius
+        self.polygons = np.array([shapely.Polygon(p.shell, p.holes)
+                                  for p in scene.obstacles if isinstance(p, PolygonObstacle)])
+        for polygon in self.polygons:
+            shapely.prepare(polygon)
+        self.link_checks = 0
+
+    def points(self, q) -> np.ndarray:
+        angles = np.cumsum(q)
+        steps = np.stack([np.cos(angles), np.sin(angles)], axis=1) * self.lengths[:, None]
+        return np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+
+    def collides(self, q) -> bool:
+        self.link_checks += len(self.lengths)
+        p = self.points(q)
+        a, ab = p[:-1], p[1:] - p[:-1]
+        if len(self.reach):
+            ap = self.centers[None, :, :] - a[:, None, :]
+            t = np.clip(np.einsum("lcd,ld->lc", ap, ab) / np.einsum("ld,ld->l", ab, ab)[:, None], 0, 1)
+            gap = ap - t[..., None] * ab[:, None, :]
+            if np.any(np.einsum("lcd,lcd->lc", gap, gap) <= self.reach[None, :] ** 2):
+                return True
+        if len(self.polygons):
+            links = shapely.linestrings(np.stack([a, p[1:]], axis=1))
+            test = (shapely.dwithin(links[:, None], self.polygons[None, :], self.radius)
+                    if self.radius > 0 else shapely.intersects(links[:, None], self.polygons[None, :]))
+            if np.any(test):
+                return True
+        return False
+
+
+def _values(state, n: int) -> list[float]:
+    return [state[i].value for i in range(n)]
+
+
+class IKGoal(ob.GoalSampleableRegion):
+    """Tip within tolerance of the goal; samples are random exact inverse-kinematics solutions."""
+
+    def __init__(self, si, lengths, goal, tolerance, rng: np.random.Generator):
+        super().__init__(si)
+        self.setThreshold(tolerance)
+        self.lengths = list(lengths)
+        self.goal = np.asarray(goal, dtype=float)
+        self.rng = rng
+        n = len(self.lengths)
+        # Annulus of tip positions the links after k can reach: [inner_k, outer_k].
+        self.outer = [sum(self.lengths[k:]) for k in range(n + 1)]
+        self.inner = [max(0.0, 2 * max(self.lengths[k:], default=0.0) - self.outer[k])
+                      for k in range(n + 1)]
+
+    def distanceGoal(self, state):
+        n = len(self.lengths)
+        x = y = angle = 0.0
+        for i, value in enumerate(_values(state, n)):
+            angle += value
+            x += self.lengths[i] * math.cos(angle)
+            y += self.lengths[i] * math.sin(angle)
+        return math.hypot(x - self.goal[0], y - self.goal[1])
+
+    def maxSampleCount(self):
+        return 10 ** 9  # a continuum of IK solutions
+
+    def sample_angles(self) -> list[float] | None:
+        n = len(self.lengths)
+        point, absolute = np.zeros(2), []
+        for k in range(n - 2):  # place links 1..n-2 at random, keeping the goal reachable
+            for _ in range(64):
+                theta = self.rng.uniform(-math.pi, math.pi)
+                nxt = point + self.lengths[k] * np.array([math.cos(theta), math.sin(theta)])
+                distance = np.linalg.norm(self.goal - nxt)
+                if self.inner[k + 1] <= distance <= self.outer[k + 1]:
+                    break
+            else:
+                return None
+            point = nxt
+            absolute.append(theta)
+        a, b = self.lengths[-2], self.lengths[-1]
+        d = self.goal - point
+        distance = float(np.hypot(*d))
+        cos_elbow = (distance ** 2 - a * a - b * b) / (2 * a * b)
+        if abs(cos_elbow) > 1:
+            return None
+        elbow = self.rng.choice([-1.0, 1.0]) * math.acos(cos_elbow)
+        first = math.atan2(d[1], d[0]) - math.atan2(b * math.sin(elbow), a + b * math.cos(elbow))
+        absolute += [first, first + elbow]
+        relative = np.diff(np.concatenate([[0.0], absolute]))
+        return list((relative + math.pi) % (2 * math.pi) - math.pi)
+
+    def sampleGoal(self, state):
+        angles = None
+        while angles is None:
+            angles = self.sample_angles()
+        for i, value in enumerate(angles):
+            state[i].value = value
+
+
+@dataclass
+class PeerRun:
+    planner: str
+    outcome: str            # "feasible" (checker-verified) | "timeout" | "rejected"
+    time_s: float
+    link_checks: int
+    positions: np.ndarray | None
+    detail: str = ""
+
+
+def plan(scene: Scene, query: Query, planner: str, time_limit: float, seed: int) -> PeerRun:
+    """One OMPL run; the caller re-checks ``positions`` with the independent checker."""
+    n = scene.arm.n
+    model = CollisionModel(scene)
+    space = ob.CompoundStateSpace()
+    for _ in range(n):
+        space.addSubspace(ob.SO2StateSpace(), 1.0)
+    space.lock()
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda state: not model.collides(_values(state, n)))
+    si = setup.getSpaceInformation()
+    si.setStateValidityCheckingResolution(MOTION_STEP / scene.arm.total_length / space.getMaximumExtent())
+    start = space.allocState()
+    for i, value in enumerate(query.start):
+        start[i].value = value
+    space.enforceBounds(start)  # OMPL's SO(2) lives in [-pi, pi); we restore the start's winding
+    setup.setStartState(start)
+    goal = IKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance,
+                  np.random.default_rng(seed))
+    setup.setGoal(goal)
+    setup.setPlanner(PLANNERS[planner](si))
+    began = time.perf_counter()
+    status = setup.solve(time_limit)
+    elapsed = time.perf_counter() - began
+    if not setup.haveExactSolutionPath():
+        return PeerRun(planner, "timeout", elapsed, model.link_checks, None, str(status))
+    path = setup.getSolutionPath()
+    raw = np.array([_values(path.getState(i), n) for i in range(path.getStateCount())])
+    # OMPL interpolates each joint the short way round; unwrapping makes that the straight
+    # joint-space motion, and the offset puts the first point back on the given start.
+    unwrapped = np.unwrap(raw, axis=0)
+    unwrapped += np.asarray(query.start) - unwrapped[0]
+    unwrapped[0] = query.start
+    return PeerRun(planner, "feasible", elapsed, model.link_checks, unwrapped)
