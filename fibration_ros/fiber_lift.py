@@ -48,14 +48,12 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWor
     pad = int(math.ceil(length / lattice.cell)) + 1
 
     def project(branch_mask: np.ndarray) -> np.ndarray:
-        in_branch = branch_mask[rows, cols]
+        free_here = np.zeros((samples, size, size), dtype=bool)
+        free_here[:, rows, cols] = (free & branch_mask[rows, cols][:, None]).T
         landed = np.zeros((size + 2 * pad, size + 2 * pad), dtype=bool)
-        free_at = np.zeros((size, size), dtype=bool)
         for k in range(samples):
-            free_at[:] = False
-            free_at[rows, cols] = free[:, k] & in_branch
             r, c = pad + shift_rows[k], pad + shift_cols[k]
-            landed[r:r + size, c:c + size] |= free_at
+            landed[r:r + size, c:c + size] |= free_here[k]
         # A sample may land beyond the lattice (its centre is not a true position); fold the pad
         # onto the border cells, as Lattice.mark clips indices, so no uncertainty disk is lost.
         fold = np.clip(np.arange(size + 2 * pad) - pad, 0, size - 1)

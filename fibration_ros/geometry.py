@@ -235,11 +235,12 @@ def _rasterize_arcs(owners, centres, halves, rows, samples, phase, step) -> np.n
     blocked[owners[whole]] = True
     some = (count > 0) & ~whole
     owners, first, count = owners[some], first[some] % samples, count[some]
-    # Difference array over a doubled circle handles arcs that wrap past k = K - 1; laid out
-    # (K, P) so the cumulative sum runs over contiguous rows.
-    marks = np.zeros((2 * samples + 1, rows), dtype=np.int16)
-    np.add.at(marks, (first, owners), 1)
-    np.add.at(marks, (first + count, owners), -1)
+    # Difference array over a doubled circle handles arcs that wrap past k = K - 1; only rows
+    # that own an arc take part, laid out (K, rows) so the cumulative sum runs over contiguous rows.
+    rows_with_arcs, row = np.unique(owners, return_inverse=True)
+    marks = np.zeros((2 * samples + 1, len(rows_with_arcs)), dtype=np.int16)
+    np.add.at(marks, (first, row), 1)
+    np.add.at(marks, (first + count, row), -1)
     covered = np.cumsum(marks, axis=0, dtype=np.int16)[:2 * samples] > 0
-    blocked |= (covered[:samples] | covered[samples:]).T
+    blocked[rows_with_arcs] |= (covered[:samples] | covered[samples:]).T
     return blocked
