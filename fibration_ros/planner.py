@@ -143,8 +143,9 @@ class FibrationPlanner:
         return self.validity.link_checks + sum(c.link_checks for c in self._search_checkers.values())
 
     def _search_checker(self, start_clearance: float) -> ArmChecker:
-        """A start closer than the margin still gets a plan: the margin shrinks to fit it."""
-        margin = min(self.safety_margin, 0.5 * start_clearance)
+        """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
+        0.1 mm steps, so the cache of checkers stays small however many queries come)."""
+        margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
         if margin not in self._search_checkers:
             self._search_checkers[margin] = ArmChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
         return self._search_checkers[margin]

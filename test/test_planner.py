@@ -77,3 +77,10 @@ def test_an_undecided_query_is_refined_until_the_proof_holds():
     result = FibrationPlanner(scenario.scene).plan(query, time_budget=6.0)
     assert result.status is Status.INFEASIBLE, result.message
     assert result.certificate.evidence["base_grid"] > Resolution().base_grid
+
+
+def test_a_start_closer_than_the_safety_margin_still_plans():
+    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+    planner = FibrationPlanner(scenario.scene, safety_margin=0.2)   # the start is 0.15 m from a circle
+    result = planner.plan(scenario.query)
+    assert result.status is Status.FEASIBLE, result.message
