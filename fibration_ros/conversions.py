@@ -52,6 +52,7 @@ class Settings:
     max_joint_velocity: float
     obstacles_durability: str
     planning_timeout: float
+    max_obstacles: int
 
 
 def resolve_path(path: str) -> Path:
@@ -128,6 +129,9 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     if durability not in DURABILITIES:
         raise InputError(f"obstacles_durability must be one of {list(DURABILITIES)}, "
                          f"got {durability!r}")
+    max_obstacles = values["max_obstacles"]
+    if isinstance(max_obstacles, bool) or not isinstance(max_obstacles, int) or max_obstacles < 1:
+        raise InputError(f"max_obstacles must be a positive integer, got {max_obstacles!r}")
     velocity = _number(values["max_joint_velocity"], "max_joint_velocity")
     timeout = _number(values["planning_timeout"], "planning_timeout")
     if velocity <= 0.0 or timeout <= 0.0:
@@ -140,7 +144,8 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"])),
                     goal=goal, goal_tolerance=tolerance, resolution=resolution,
                     auto_replan=bool(values["auto_replan"]), max_joint_velocity=velocity,
-                    obstacles_durability=durability, planning_timeout=timeout)
+                    obstacles_durability=durability, planning_timeout=timeout,
+                    max_obstacles=max_obstacles)
 
 
 def format_resolution(resolution: Resolution) -> str:
@@ -170,33 +175,66 @@ def goal_from_point(msg, base_frame: str) -> tuple[float, float]:
     return check_goal(msg.point.x, msg.point.y, "goal")
 
 
+def _collinear(xy: Sequence[tuple[float, float]]) -> bool:
+    """All points on one line (NaN coordinates are not: the core refuses them by name)."""
+    points = np.asarray(xy, dtype=float)
+    offsets = points - points[0]
+    far = offsets[np.argmax(np.abs(offsets).sum(axis=1))]
+    cross = far[0] * offsets[:, 1] - far[1] * offsets[:, 0]
+    return bool(np.all(cross == 0.0))
+
+
 def obstacle_from_polygon(msg, base_frame: str) -> tuple[int, Obstacle | None]:
     """geometry_msgs/PolygonInstanceStamped -> (id, obstacle), or (id, None) to remove it."""
     check_frame(msg.header.frame_id, base_frame, f"obstacle id {msg.polygon.id}")
     points = msg.polygon.polygon.points
     if not points:
         return msg.polygon.id, None
+    xy = [(p.x, p.y) for p in points]
+    if len(set(xy)) >= 3 and _collinear(xy):
+        # the core would call a flat ring self-intersecting, which hides what is wrong
+        raise InputError(f"obstacle 'id {msg.polygon.id}' has zero area: its points are collinear")
     try:
-        return msg.polygon.id, polygon_obstacle([(p.x, p.y) for p in points],
-                                                name=f"id {msg.polygon.id}")
+        return msg.polygon.id, polygon_obstacle(xy, name=f"id {msg.polygon.id}")
     except SceneError as error:
         raise InputError(str(error)) from None
 
 
 def start_from_joint_state(msg, joint_names: Sequence[str]) -> tuple[float, ...]:
-    """sensor_msgs/JointState -> start configuration, matched by name (extra joints ignored)."""
+    """sensor_msgs/JointState -> start configuration, matched by name (extra joints ignored).
+
+    The message's own rule is that every array has one entry per name, or is empty: a message
+    that breaks it pairs names and values in a way its sender did not mean, so it is refused
+    whole, even when only velocity or effort is off."""
+    if not msg.name:
+        raise InputError("joint_states message is empty (no joint names)")
     if len(msg.position) != len(msg.name):
         raise InputError(f"joint_states has {len(msg.name)} names but "
                          f"{len(msg.position)} positions")
-    index = {name: i for i, name in enumerate(msg.name)}
+    for field_name in ("velocity", "effort"):
+        values = getattr(msg, field_name)
+        if len(values) and len(values) != len(msg.name):
+            raise InputError(f"joint_states has {len(msg.name)} names but {len(values)} "
+                             f"{field_name} entries")
+    index: dict[str, int] = {}
+    for i, name in enumerate(msg.name):
+        if name in index:
+            raise InputError(f"joint_states names joint '{name}' twice")
+        index[name] = i
     missing = [name for name in joint_names if name not in index]
     if missing:
-        raise InputError(f"joint_states lacks joints {missing}")
+        raise InputError(f"joint_states lacks joints {missing} (it has {list(msg.name)})")
     start = tuple(float(msg.position[index[name]]) for name in joint_names)
     if not all(math.isfinite(v) for v in start):
         raise InputError(f"joint_states has non-finite positions for {list(joint_names)}: "
                          f"{list(start)}")
     return start
+
+
+def ignored_joints(msg, joint_names: Sequence[str]) -> list[str]:
+    """Joints of an accepted joint state that the arm does not have (other robots' joints)."""
+    ours = set(joint_names)
+    return [name for name in msg.name if name not in ours]
 
 
 # --------------------------------------------------------------------------- outputs

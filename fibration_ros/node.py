@@ -2,15 +2,19 @@
 JointTrajectory or a diagnostic that says why there is none out.
 
 Threads: input callbacks only validate and record (under ``_lock``); every planner call (stage
-workspaces, planning, re-verification) runs on one worker thread, so a long computation never
-stalls the executor. ``~/plan`` sits in its own callback group and waits for the worker, while
-the MultiThreadedExecutor keeps serving the topics on its other threads.
+workspaces, planning, re-verification) is sent by one worker thread to the planning process
+(``planning_process``), which the worker stops when a call overruns planning_timeout, so a long
+computation never stalls the executor nor the next request. ``~/plan`` sits in its own
+callback group and waits for the worker, while the MultiThreadedExecutor keeps serving the
+topics on its other threads.
 """
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import sys
 import threading
+from collections import Counter
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass
@@ -34,14 +38,14 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fibration_ros.conversions import (InputError, Outcome, Settings, format_resolution,
-                                       goal_from_point, key_values, markers_msg,
-                                       obstacle_from_polygon, outcome_from_result,
+                                       goal_from_point, ignored_joints, key_values,
+                                       markers_msg, obstacle_from_polygon, outcome_from_result,
                                        outcome_status, settings_from_parameters,
                                        start_from_joint_state, trajectory_to_msg)
-from fibration_ros.planner import FibrationPlanner
+from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
+                                            PlanningTimeout, VerifyJob, WorkspacesJob)
 from fibration_ros.result import Status
 from fibration_ros.scene import Obstacle, Query, Scene
-from fibration_ros.verify import verify_trajectory
 
 NODE_NAME = "fibration_planner"
 # A burst of obstacle messages (one per obstacle) should cost one replan, not one each.
@@ -50,8 +54,11 @@ DIAGNOSTICS_PERIOD_S = 1.0
 # How far (rad, any joint) the measured start may be from the planned path before the last
 # plan no longer describes where the arm is.
 START_DEVIATION_RAD = 0.05
-# ~/plan waits this much beyond planning_timeout: jobs queued ahead of it and stage
-# construction after an input change are not covered by the planner's own time budget.
+# The core answers on its own once its budget is spent; past this much more, the planning
+# process is stopped instead (it was building stages, which the budget does not bound).
+KILL_GRACE_S = 1.0
+# ~/plan waits this much beyond planning_timeout: for jobs queued ahead of it (each bounded by
+# planning_timeout + KILL_GRACE_S) and for a planning process restarted after a timeout.
 SERVICE_WAIT_MARGIN_S = 30.0
 
 
@@ -106,8 +113,10 @@ PARAMETERS = (
           floating_range=(0.01, 100.0)),
     _Spec("obstacles_durability", "volatile", "durability of the ~/obstacles subscription",
           "volatile or transient_local", read_only=True),
-    _Spec("planning_timeout", 5.0, "time budget of one plan (s)",
+    _Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",
           floating_range=(0.05, 600.0)),
+    _Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
+          integer_range=(1, 100000)),
 )
 
 
@@ -123,10 +132,20 @@ class _Snapshot:
     dynamic: tuple[Obstacle, ...]
     start: tuple[float, ...] | None
     goal: tuple[float, float] | None
+    # which obstacle set this is: the count of accepted obstacle changes, and the header stamp
+    # of the latest accepted ~/obstacles message ("none" before any)
+    obstacles_revision: int
+    obstacles_stamp: str
+    generation: int  # of the inputs: a refresh job for an older one is superseded
 
     @property
     def scene(self) -> Scene:
         return Scene(self.settings.arm, self.settings.static_obstacles + self.dynamic)
+
+    def provenance(self) -> dict:
+        return {"obstacles_revision": self.obstacles_revision,
+                "obstacles_stamp": self.obstacles_stamp,
+                "start": list(self.start) if self.start is not None else "none"}
 
 
 @dataclass
@@ -150,6 +169,10 @@ def _deviation(dense: np.ndarray, q: tuple[float, ...]) -> float:
     return float(np.abs(wrapped).max(axis=1).min())
 
 
+def _stamp_text(stamp) -> str:
+    return f"{stamp.sec}.{stamp.nanosec:09d}"
+
+
 class FibrationPlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
@@ -164,19 +187,28 @@ class FibrationPlannerNode(Node):
         self._lock = threading.Lock()
         self._settings = settings
         self._dynamic: dict[int, Obstacle] = {}
+        self._obstacles_revision = 0
+        self._obstacles_stamp = "none"
         self._start: tuple[float, ...] | None = None
+        self._ignored_joints: list[str] = []
         self._goal = settings.goal
         self._changes: set[str] = set()
+        self._generation = 0  # bumped by every input change that may call for a replan
         self._last: _LastPlan | None = None
         # where the arm was meant to be for the latest plan (its path, or its start while it
-        # runs): joint states far from it mean the arm left the plan
+        # runs): joint states far from it mean the arm left the plan. Set under the lock when
+        # a plan is scheduled, so the joint states that follow compare with that plan's start.
         self._reference: np.ndarray | None = None
         self._last_outcome: Outcome | None = None
-        self._input_problems: dict[str, str] = {}  # input -> why its latest message was refused
+        # input -> why its latest message was refused (cleared by the next accepted one), and
+        # the refusals since the last /diagnostics message, so that even one bad message in a
+        # good stream shows up there once
+        self._input_problems: dict[str, str] = {}
+        self._recent_problems: dict[str, str] = {}
+        self._refused: Counter = Counter()
         self._trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
         self._pending_validation: Settings | None = None
-        self._planner: FibrationPlanner | None = None  # worker thread only
-        self._planner_key = None
+        self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fibration_planning")
 
         self._inputs = MutuallyExclusiveCallbackGroup()
@@ -245,15 +277,25 @@ class FibrationPlannerNode(Node):
     # ------------------------------------------------------------------ inputs
 
     def _reject(self, source: str, problem: str) -> None:
-        self._input_problems[source] = problem
-        self.get_logger().warning(problem, throttle_duration_sec=5.0)
+        with self._lock:
+            new = self._input_problems.get(source) != problem
+            self._input_problems[source] = self._recent_problems[source] = problem
+            self._refused[source] += 1
+        # a new complaint is logged at once; a stream repeating it, every few seconds
+        # (rclpy fixes a call site's throttling on first use: one call site each)
+        if new:
+            self.get_logger().warning(problem)
+        else:
+            self.get_logger().warning(problem, throttle_duration_sec=5.0)
 
     def _accept(self, source: str) -> None:
-        self._input_problems.pop(source, None)
+        with self._lock:
+            self._input_problems.pop(source, None)
 
     def _mark_changed(self, what: str) -> None:
         with self._lock:
             self._changes.add(what)
+            self._generation += 1
         self._debounce.reset()
 
     def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
@@ -263,10 +305,20 @@ class FibrationPlannerNode(Node):
             self._reject("obstacles", f"ignored obstacle: {error}")
             return
         with self._lock:
+            limit = self._settings.max_obstacles
+            full = obstacle is not None and key not in self._dynamic \
+                and len(self._dynamic) >= limit
             if obstacle is None:
                 known = self._dynamic.pop(key, None) is not None
-            else:
+            elif not full:
                 self._dynamic[key] = obstacle
+            if not full and (obstacle is not None or known):
+                self._obstacles_revision += 1
+                self._obstacles_stamp = _stamp_text(msg.header.stamp)
+        if full:
+            self._reject("obstacles", f"ignored obstacle id {key}: already {limit} dynamic "
+                         "obstacles (max_obstacles); replace or remove known ids")
+            return
         if obstacle is None and not known:
             self._reject("obstacles", f"ignored removal of obstacle id {key}: no such id")
             return
@@ -287,8 +339,9 @@ class FibrationPlannerNode(Node):
             self._mark_changed("goal")
 
     def _on_joint_state(self, msg: JointState) -> None:
+        names = self._settings.arm.joint_names
         try:
-            start = start_from_joint_state(msg, self._settings.arm.joint_names)
+            start = start_from_joint_state(msg, names)
         except InputError as error:
             self._reject("joint_states", f"ignored joint state: {error}")
             return
@@ -296,6 +349,7 @@ class FibrationPlannerNode(Node):
         with self._lock:
             first = self._start is None
             self._start = start
+            self._ignored_joints = ignored_joints(msg, names)
             # Only auto_replan cares where the arm went; flag once per plan, not per message.
             reference = self._reference
             moved = (self._settings.auto_replan and reference is not None
@@ -309,6 +363,8 @@ class FibrationPlannerNode(Node):
             removed = len(self._dynamic)
             self._dynamic.clear()
             static = len(self._settings.static_obstacles)
+            if removed:
+                self._obstacles_revision += 1
         if removed:
             self._mark_changed("obstacles")
         response.success = True
@@ -318,18 +374,23 @@ class FibrationPlannerNode(Node):
 
     def _snapshot_locked(self) -> _Snapshot:
         return _Snapshot(self._settings, tuple(self._dynamic[k] for k in sorted(self._dynamic)),
-                         self._start, self._goal)
+                         self._start, self._goal, self._obstacles_revision,
+                         self._obstacles_stamp, self._generation)
 
-    def _snapshot(self) -> _Snapshot:
+    def _snapshot(self, to_plan: bool = False) -> _Snapshot:
+        """A copy of the inputs; ``to_plan``: a plan from its start is about to be scheduled."""
         with self._lock:
-            return self._snapshot_locked()
+            snapshot = self._snapshot_locked()
+            if to_plan and snapshot.start is not None and snapshot.goal is not None:
+                self._reference = np.asarray([snapshot.start])
+            return snapshot
 
     # ------------------------------------------------------------------ planning
 
     def _on_plan(self, request, response):
-        snapshot = self._snapshot()
+        snapshot = self._snapshot(to_plan=True)
         future: Future = self._worker.submit(self._plan_job, snapshot)
-        wait = snapshot.settings.planning_timeout + SERVICE_WAIT_MARGIN_S
+        wait = snapshot.settings.planning_timeout + KILL_GRACE_S + SERVICE_WAIT_MARGIN_S
         try:
             outcome = future.result(timeout=wait)
         except FutureTimeout:
@@ -338,45 +399,45 @@ class FibrationPlannerNode(Node):
                                 "will still be published when it comes")
             return response
         response.success = outcome.status is Status.FEASIBLE
-        response.message = outcome.message
+        response.message = (f"{outcome.message} [obstacles revision "
+                            f"{snapshot.obstacles_revision}, stamp {snapshot.obstacles_stamp}]")
         return response
 
     def _on_settled(self) -> None:
         self._debounce.cancel()
         with self._lock:
             changes, self._changes = self._changes, set()
-        self._worker.submit(self._refresh_job, changes)
+            auto = self._settings.auto_replan
+        self._worker.submit(self._refresh_job, changes, self._snapshot(to_plan=auto))
 
-    def _planner_for(self, snapshot: _Snapshot) -> FibrationPlanner:
-        """One planner per scene and resolution: it keeps its stages for as long as they hold."""
-        key = (snapshot.scene, snapshot.settings.resolution)
-        if key != self._planner_key:
-            self._planner = FibrationPlanner(snapshot.scene, snapshot.settings.resolution)
-            self._planner_key = key
-        return self._planner
+    def _core_timeout(self, snapshot: _Snapshot) -> float:
+        return snapshot.settings.planning_timeout + KILL_GRACE_S
 
-    def _refresh_job(self, changes: set[str]) -> None:
+    def _stage_workspaces(self, snapshot: _Snapshot):
+        return self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                            snapshot.start), self._core_timeout(snapshot))
+
+    def _refresh_job(self, changes: set[str], snapshot: _Snapshot) -> None:
         """After inputs settle: re-check the last trajectory, then replan or just prepare."""
-        snapshot = self._snapshot()
         try:
             last = self._last
             if last is not None and last.positions is not None and snapshot.scene != last.scene \
                     and len(last.positions[0]) == snapshot.settings.arm.n:
-                verdict = verify_trajectory(snapshot.scene, last.positions)
+                verdict = self._core.run(VerifyJob(snapshot.scene, last.positions),
+                                         self._core_timeout(snapshot))
                 if not verdict.ok:
                     self._invalidated(snapshot, verdict)
             ready = snapshot.start is not None and snapshot.goal is not None
             if snapshot.settings.auto_replan and ready:
-                self._plan_job(snapshot)
+                self._plan_job(snapshot, superseded_drops=True)
             elif snapshot.start is not None:
-                self._publish_markers(snapshot, self._planner_for(snapshot)
-                                      .stage_workspaces(snapshot.start))
+                self._publish_markers(snapshot, self._stage_workspaces(snapshot))
             else:
                 self._publish_markers(snapshot, ())
         except Exception as error:  # noqa: BLE001 - the node must outlive a core failure
             if not self.context.ok():
                 return  # shut down mid-computation: nobody is left to tell
-            self.get_logger().error(f"updating after {sorted(changes)} failed: {error!r}")
+            self.get_logger().error(f"updating after {sorted(changes)} failed: {error}")
 
     def _invalidated(self, snapshot: _Snapshot, verdict) -> None:
         segment = verdict.failed_segment
@@ -389,38 +450,55 @@ class FibrationPlannerNode(Node):
                                    "min_clearance": verdict.min_clearance})
         self._report(outcome, snapshot)
 
-    def _plan_job(self, snapshot: _Snapshot) -> Outcome:
+    def _plan_job(self, snapshot: _Snapshot, superseded_drops: bool = False) -> Outcome:
+        """Plan and report. An automatic replan whose inputs changed meanwhile is dropped:
+        the replan for the newer inputs is already scheduled, and a controller should not
+        start moving along a path to an old goal or around old obstacles."""
         try:
-            outcome = self._plan(snapshot)
+            outcome = self._plan(snapshot, superseded_drops)
         except Exception as error:  # noqa: BLE001 - a core failure is an answer, not a crash
             if not self.context.ok():
                 raise  # shut down mid-plan: its publications failed, nobody is left to tell
             self.get_logger().error(f"planner failed: {error!r}")
             outcome = Outcome.unknown("planner_error", f"the planner raised {error!r}",
                                       snapshot.goal, snapshot.settings.resolution)
-        self._report(outcome, snapshot)
+        if outcome is not None:
+            self._report(outcome, snapshot)
         return outcome
 
-    def _plan(self, snapshot: _Snapshot) -> Outcome:
+    def _plan(self, snapshot: _Snapshot, superseded_drops: bool) -> Outcome | None:
         settings = snapshot.settings
         resolution = settings.resolution
         if snapshot.start is None:
             names = ", ".join(settings.arm.joint_names)
+            refused = self._input_problems.get("joint_states")
+            why = f"; the latest was refused: {refused}" if refused else ""
             return Outcome.unknown("no_joint_state", "no joint state has arrived yet on "
-                                   f"joint_states (needs {names})", snapshot.goal, resolution)
+                                   f"joint_states (needs {names}){why}", snapshot.goal,
+                                   resolution)
         if snapshot.goal is None:
             return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
                                    "parameter", None, resolution)
-        self._reference = np.asarray([snapshot.start])
-        planner = self._planner_for(snapshot)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
-        result = planner.plan(query, time_budget=settings.planning_timeout,
-                              max_joint_velocity=settings.max_joint_velocity)
-        workspaces = planner.stage_workspaces(snapshot.start)
+        try:
+            result, workspaces, verdict = self._core.run(
+                PlanJob(snapshot.scene, resolution, query, settings.planning_timeout,
+                        settings.max_joint_velocity), self._core_timeout(snapshot))
+        except PlanningTimeout as timeout:
+            return Outcome.unknown(
+                "timeout", f"planning did not finish within planning_timeout "
+                f"({settings.planning_timeout:g} s); reached: {timeout.reached}; the planning "
+                "process was restarted", snapshot.goal, resolution,
+                {"reached": timeout.reached})
+        except PlanningFailure as failure:
+            return Outcome.unknown("planner_error", f"the planner failed: {failure}",
+                                   snapshot.goal, resolution)
+        if superseded_drops and snapshot.generation != self._generation:
+            self.get_logger().info("dropped an automatic replan: its inputs changed meanwhile")
+            return None
         positions = None
         if result.status is Status.FEASIBLE:
             trajectory = result.trajectory
-            verdict = verify_trajectory(snapshot.scene, trajectory.positions)
             if not verdict.ok:
                 outcome = Outcome.unknown("verification_failed", "the planner's trajectory "
                                           f"fails verification at segment "
@@ -440,6 +518,9 @@ class FibrationPlannerNode(Node):
         return outcome
 
     def _report(self, outcome: Outcome, snapshot: _Snapshot) -> None:
+        # every answer says which inputs it is for
+        outcome = dataclasses.replace(outcome, evidence={**outcome.evidence,
+                                                         **snapshot.provenance()})
         self._last_outcome = outcome
         if outcome.status is not Status.FEASIBLE:
             self._infeasibility_pub.publish(
@@ -468,9 +549,14 @@ class FibrationPlannerNode(Node):
 
     def _publish_diagnostics(self) -> None:
         """diagnostic_updater style: one status per task, refreshed every period."""
-        snapshot = self._snapshot()
+        with self._lock:
+            snapshot = self._snapshot_locked()
+            reported = {**self._recent_problems, **self._input_problems}
+            self._recent_problems = {}
+            refused = dict(self._refused)
+            ignored = list(self._ignored_joints)
         outcome, invalid = self._last_outcome, self._trajectory_invalid
-        problems = [self._input_problems[k] for k in sorted(self._input_problems)]
+        problems = [reported[k] for k in sorted(reported)]
         if invalid:
             planning = DiagnosticStatus(level=DiagnosticStatus.WARN, message=invalid)
         elif outcome is None:
@@ -494,26 +580,39 @@ class FibrationPlannerNode(Node):
                 ("goal", list(snapshot.goal) if snapshot.goal else "none"),
                 ("static_obstacles", len(snapshot.settings.static_obstacles)),
                 ("dynamic_obstacles", len(snapshot.dynamic)),
+                ("obstacles_revision", snapshot.obstacles_revision),
+                ("obstacles_stamp", snapshot.obstacles_stamp),
                 ("auto_replan", snapshot.settings.auto_replan),
                 ("problems", "; ".join(problems) or "none"),
+                ("ignored_joints", ignored or "none"),
+                ("refused_messages", refused or "none"),
                 ("resolution", format_resolution(snapshot.settings.resolution))]))
         array = DiagnosticArray(status=[planning, inputs])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_pub.publish(array)
 
     def destroy_node(self):
-        # a plan in progress finishes first: it publishes through this node's handles
+        # Killing the planning process ends a long core call at once; the worker then sees it
+        # fail, and finishes its job before the node's handles go.
+        self._core.close()
         self._worker.shutdown(wait=True, cancel_futures=True)
+        self._core.discard()
         return super().destroy_node()
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except Exception as error:  # noqa: BLE001 - e.g. malformed --ros-args: one line, exit 2
+        print(f"{NODE_NAME}: invalid arguments: {' '.join(str(error).split())}",
+              file=sys.stderr)
+        return 2
     try:
         node = FibrationPlannerNode()
     except (StartupError, ParameterException) as error:
         # bad start-up parameters: one line, no traceback, non-zero exit
-        print(f"{NODE_NAME}: invalid parameters: {error}", file=sys.stderr)
+        print(f"{NODE_NAME}: invalid parameters: {' '.join(str(error).split())}",
+              file=sys.stderr)
         rclpy.try_shutdown()
         return 2
     executor = MultiThreadedExecutor(num_threads=4)

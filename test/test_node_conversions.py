@@ -17,7 +17,7 @@ PARAMETERS = {"link_lengths": [1.0, 1.0, 0.6], "joint_names": None, "link_radius
               "goal": None, "goal_tolerance": 0.02, "base_grid": 256, "lattice_cell": 0.04,
               "fiber_samples": 64, "search_step": 0.05, "auto_replan": False,
               "max_joint_velocity": 1.0, "obstacles_durability": "volatile",
-              "planning_timeout": 5.0}
+              "planning_timeout": 5.0, "max_obstacles": 256}
 
 
 def test_joint_states_are_matched_by_name():

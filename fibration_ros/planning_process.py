@@ -1,0 +1,181 @@
+"""The planning core in a child process that the node can stop.
+
+The core honours its time budget in the search, but not while it builds stage workspaces: with
+fine resolutions or thousands of obstacles that alone can take minutes, and a Python thread
+cannot be interrupted. So every core call of the node runs here, in one long-lived child that
+keeps its planner (and so the stage workspaces) between jobs; a job that overruns its deadline
+gets the child killed and replaced, and the node answers ``unknown`` with what the child had
+reached. The child imports only the core (no rclpy), and computing there also leaves the node
+process's GIL to its executor, which keeps the topics responsive while a plan runs.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import signal
+import threading
+import time
+from dataclasses import dataclass
+
+# Started with 'spawn': forking the node would copy its DDS threads' locks in whatever state
+# they are in.
+_CONTEXT = multiprocessing.get_context("spawn")
+# How long a fresh child may take to import numpy, shapely, scipy and the core.
+START_TIMEOUT_S = 60.0
+
+
+class PlanningTimeout(Exception):
+    """A job overran its deadline; ``reached`` says how far the child had got."""
+
+    def __init__(self, seconds: float, reached: str):
+        super().__init__(f"no answer within {seconds:.3g} s ({reached})")
+        self.seconds, self.reached = seconds, reached
+
+
+class PlanningFailure(Exception):
+    """The core raised in the child; the text is the child's repr of the exception."""
+
+
+@dataclass(frozen=True)
+class PlanJob:
+    scene: object
+    resolution: object
+    query: object
+    time_budget: float
+    max_joint_velocity: float
+
+
+@dataclass(frozen=True)
+class WorkspacesJob:
+    scene: object
+    resolution: object
+    start: tuple
+
+
+@dataclass(frozen=True)
+class VerifyJob:
+    scene: object
+    positions: object
+
+
+class PlanningProcess:
+    """One child at a time. ``run`` and ``discard`` belong to one thread (the node's worker);
+    ``close`` may come from any thread, and ends a job in progress at once."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._closed = False
+        self._process = None
+        self._conn = None
+
+    @property
+    def pid(self) -> int | None:
+        process = self._process
+        return process.pid if process is not None else None
+
+    def _ensure_started(self) -> None:
+        if self._process is not None and self._process.is_alive():
+            return
+        self.discard()
+        parent, child = _CONTEXT.Pipe()
+        with self._lock:
+            if self._closed:
+                raise PlanningFailure("the node is shutting down")
+            process = _CONTEXT.Process(target=_serve, args=(child,), name="fibration_planning",
+                                       daemon=True)
+            process.start()
+            self._process, self._conn = process, parent
+        child.close()
+        if not parent.poll(START_TIMEOUT_S) or parent.recv() != ("ready",):
+            self.discard()
+            raise PlanningFailure(f"the planning process did not start within "
+                                  f"{START_TIMEOUT_S:g} s")
+
+    def run(self, job, timeout: float):
+        """The job's answer, or PlanningTimeout after ``timeout`` s of work in the child."""
+        self._ensure_started()
+        deadline = time.monotonic() + timeout
+        reached = "the job had not started"
+        try:
+            self._conn.send(job)
+            while True:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self._conn.poll(remaining):
+                    self.discard()  # the only way to interrupt the core: a fresh child
+                    raise PlanningTimeout(timeout, reached)
+                kind, value = self._conn.recv()
+                if kind == "progress":
+                    reached = value
+                elif kind == "error":
+                    raise PlanningFailure(value)
+                else:
+                    return value
+        except (EOFError, OSError):
+            self.discard()
+            raise PlanningFailure(f"the planning process ended ({reached})") from None
+
+    def close(self) -> None:
+        """No more jobs; a running one fails now (its child is killed)."""
+        with self._lock:
+            self._closed = True
+            if self._process is not None:
+                self._process.kill()
+
+    def discard(self) -> None:
+        """Kill and reap the child, if any; the next job starts a fresh one."""
+        with self._lock:
+            process, conn, self._process, self._conn = self._process, self._conn, None, None
+        if process is not None:
+            process.kill()
+            process.join()
+            conn.close()
+
+
+def _serve(conn) -> None:
+    """The child's loop: one job at a time, the planner kept while scene and resolution hold."""
+    # Ctrl-C in a terminal signals the whole process group; the node decides when this ends.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from fibration_ros.planner import FibrationPlanner
+    from fibration_ros.verify import verify_trajectory
+
+    planner, key = None, None
+
+    def planner_for(scene, resolution):
+        nonlocal planner, key
+        if key != (scene, resolution):
+            planner, key = FibrationPlanner(scene, resolution), (scene, resolution)
+        return planner
+
+    def workspaces(scene, resolution, start):
+        conn.send(("progress", "building the stage workspaces R_1R..R_nR"))
+        built = planner_for(scene, resolution).stage_workspaces(start)
+        cells = ", ".join(str(w.cell_count) for w in built) or "none: the start cell is blocked"
+        conn.send(("progress", f"stage workspaces built (lattice cells per stage: {cells})"))
+        return built
+
+    conn.send(("ready",))
+    while True:
+        try:
+            job = conn.recv()
+        except (EOFError, OSError):
+            return  # the node is gone
+        try:
+            if isinstance(job, PlanJob):
+                began = time.monotonic()
+                built = workspaces(job.scene, job.resolution, job.query.start)
+                # planning_timeout covers the stages too: the search gets what is left
+                budget = max(1e-3, job.time_budget - (time.monotonic() - began))
+                result = planner.plan(job.query, time_budget=budget,
+                                      max_joint_velocity=job.max_joint_velocity)
+                verdict = None
+                if result.trajectory is not None:
+                    conn.send(("progress", "verifying the trajectory"))
+                    verdict = verify_trajectory(job.scene, result.trajectory.positions)
+                answer = (result, built, verdict)
+            elif isinstance(job, WorkspacesJob):
+                answer = workspaces(job.scene, job.resolution, job.start)
+            else:
+                answer = verify_trajectory(job.scene, job.positions)
+        except Exception as error:  # noqa: BLE001 - reported to the node, which answers unknown
+            conn.send(("error", repr(error)))
+            continue
+        conn.send(("done", answer))
