@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .geometry import TWO_PI, ObstacleGeometry
 from .scene import Scene
-from .workspace import Lattice, StageWorkspace
+from .workspace import Lattice, Representatives, StageWorkspace
 
 # Certificates must not rest on rounding: shrink blocked arcs by this much.
 ARC_MARGIN = 1e-9
@@ -122,6 +122,10 @@ def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[i
     up = (high >= 0) | (low <= -math.pi + 1e-12)
     down = (low <= 0) | (high >= math.pi - 1e-12)
     uncertainty = h * (l1 + 2 * l2)  # q1 moves the tip by <= h (l1 + l2), q2 by <= h l2
+    parent = np.full(lattice.size * lattice.size, -1, dtype=np.int64)
+    landing = np.clip(lattice.index(tip), 0, lattice.size - 1)
+    parent[landing[:, 0] * lattice.size + landing[:, 1]] = cells[:, 0] * occupancy.grid + cells[:, 1]
+    representatives = Representatives(parent.reshape(lattice.size, lattice.size), None, None, centers)
     r2 = StageWorkspace(2, lattice, lattice.mark(tip[up], uncertainty),
-                        lattice.mark(tip[down], uncertainty))
+                        lattice.mark(tip[down], uncertainty), representatives)
     return BaseStage(occupancy, component, cells, r1, r2)

@@ -16,7 +16,7 @@ import numpy as np
 from .base_stage import ARC_MARGIN
 from .geometry import TWO_PI, ObstacleGeometry
 from .scene import Scene
-from .workspace import StageWorkspace
+from .workspace import Representatives, StageWorkspace
 
 
 @dataclass
@@ -63,6 +63,23 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWor
         np.logical_or.at(folded.T, fold, rows_folded.T)
         return lattice.mark_cells(folded, uncertainty)
 
-    stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down))
+    stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
+                           _representatives(previous, rows, cols, free, phi, shift_rows, shift_cols))
     stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
     return stage, stats
+
+
+def _representatives(previous: StageWorkspace, rows, cols, free, phi, shift_rows, shift_cols) -> Representatives:
+    """Each landing cell keeps the (pivot cell, orientation) of one free sample that lands in it."""
+    size = previous.lattice.size
+    parent = np.full(size * size, -1, dtype=np.int64)
+    orientation = np.zeros(size * size)
+    pivot = rows * size + cols
+    for k in range(len(phi)):
+        ok = free[:, k]
+        r, c = rows[ok] + shift_rows[k], cols[ok] + shift_cols[k]
+        inside = (r >= 0) & (r < size) & (c >= 0) & (c < size)
+        target = r[inside] * size + c[inside]
+        parent[target] = pivot[ok][inside]
+        orientation[target] = phi[k]
+    return Representatives(parent.reshape(size, size), orientation.reshape(size, size), previous, None)

@@ -37,6 +37,7 @@ SEARCH_SECONDS = 0.1
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
 GOAL_CONFIGURATIONS = 16
+GOAL_HINT_CELLS = 64
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -213,7 +214,8 @@ class FibrationPlanner:
             remaining = deadline - time.monotonic()
             refine = attempt < self.max_refinements and REFINEMENT_COST * chain.build_seconds < remaining / 2
             search_deadline = time.monotonic() + remaining / 3 if refine else deadline
-            path, outcome = self._search(resolution, start, query, search_deadline, stats)
+            path, outcome = self._search(resolution, start, query, search_deadline, stats,
+                                         self._goal_hints(chain.get(self.scene.arm.n, stats), query))
             if path is not None:
                 result = self._trajectory(path, query, max_joint_velocity, max_joint_step, timings)
                 if result is not None:
@@ -233,7 +235,17 @@ class FibrationPlanner:
         return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
                                  message=f"unknown: no verified trajectory and no proof ({summary})"))
 
-    def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict):
+    @staticmethod
+    def _goal_hints(tips: StageWorkspace, query: Query) -> np.ndarray:
+        """Representatives of the start component's tip cells nearest the goal: IK seeds."""
+        rows, cols = np.nonzero(tips.mask)
+        distance = np.linalg.norm(tips.lattice.centers(rows, cols) - np.asarray(query.goal), axis=1)
+        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
+        hints = tips.representative_configurations(rows[nearest], cols[nearest])
+        return hints[~np.isnan(hints).any(axis=1)]
+
+    def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict,
+                hints: np.ndarray):
         """Reduced-space A* for a share of the remaining time, then the joint-space repair grown
         from everything the A* certified. Seeded, so equal queries get equal answers."""
         timings = stats["time_s"]
@@ -241,7 +253,8 @@ class FibrationPlanner:
         goal = np.asarray(query.goal, dtype=float)
         checker = self._search_checker(float(self.validity.link_clearances(start).min()))
         rng = np.random.default_rng(0)
-        targets = goal_configurations(checker, goal, query.goal_tolerance, start, GOAL_CONFIGURATIONS, rng)
+        targets = goal_configurations(checker, goal, query.goal_tolerance, start, GOAL_CONFIGURATIONS, rng,
+                                      hints=hints)
         if len(targets):
             # the cheapest answer first: one straight joint motion onto a goal configuration
             ends = start + wrap_angle(targets - start)

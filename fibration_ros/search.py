@@ -107,13 +107,15 @@ class WorkspaceDistance:
 
 
 def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
-                        count: int, rng: np.random.Generator, seeds: int = 192) -> np.ndarray:
+                        count: int, rng: np.random.Generator, seeds: int = 192,
+                        hints: np.ndarray | None = None) -> np.ndarray:
     """Collision-free configurations with the tip at the goal: batched damped Newton from the
-    start, small perturbations of it and random seeds; the closest to the start (by joint
-    positions) first, at most ``count``."""
+    start, ``hints`` (e.g. stage representatives near the goal), small perturbations of the start
+    and random seeds; the closest to the start (by joint positions) first, at most ``count``."""
     lengths = checker.lengths
     n = len(lengths)
-    q = np.vstack([start, start + rng.normal(0, 0.5, (seeds // 2, n)),
+    hints = np.zeros((0, n)) if hints is None else hints
+    q = np.vstack([start, hints, start + rng.normal(0, 0.5, (seeds // 2, n)),
                    rng.uniform(-math.pi, math.pi, (seeds - seeds // 2, n))])
     for _ in range(40):
         tips = joint_positions(lengths, q)[:, -1]

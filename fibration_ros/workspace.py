@@ -51,6 +51,22 @@ class Lattice:
 
 
 @dataclass
+class Representatives:
+    """One representative configuration per lattice cell, stored as a chain of parents.
+
+    Stage 2 cells point at the base grid cell (q1, q2) whose centre they came from; stage m > 2
+    cells point at a cell of stage m-1 and keep link m's absolute orientation, so a whole
+    configuration is read back by walking the chain (cheap, and memory stays one int and one
+    float per cell and stage).
+    """
+
+    parent: np.ndarray                 # (size, size) int64 flat index, -1 where no sample landed
+    orientation: np.ndarray | None     # (size, size) absolute orientation of link m (m > 2)
+    previous: "StageWorkspace | None"  # stage m-1 (m > 2)
+    base_centers: np.ndarray | None    # the base grid's cell centres (m = 2)
+
+
+@dataclass
 class StageWorkspace:
     """R_mR: possible positions of the tip of link m, split by the 2R base's det J sign."""
 
@@ -58,6 +74,35 @@ class StageWorkspace:
     lattice: Lattice
     elbow_up: np.ndarray     # bool mask: reachable with det J >= 0 (q2 in [0, pi])
     elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
+    representatives: Representatives | None = None
+
+    def representative_configurations(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """(k, m) joint angles of the cells' representatives; rows of NaN where a cell has none.
+
+        They are samples (cell centres of the stage before), not verified configurations: the
+        planner uses them as seeds.
+        """
+        count = len(rows)
+        absolute = np.full((count, self.stage), np.nan)
+        index = rows * self.lattice.size + cols
+        have = np.ones(count, dtype=bool)
+        stage = self
+        while stage.stage > 2:
+            reps = stage.representatives
+            found = reps.parent.ravel()[index]
+            have &= found >= 0
+            absolute[:, stage.stage - 1] = reps.orientation.ravel()[index]
+            index = np.where(found >= 0, found, 0)
+            stage = reps.previous
+        parent = stage.representatives.parent.ravel()[index]
+        have &= parent >= 0
+        centers = stage.representatives.base_centers
+        q1 = centers[np.where(have, parent, 0) // len(centers)]
+        q2 = centers[np.where(have, parent, 0) % len(centers)]
+        absolute[:, 0], absolute[:, 1] = q1, q1 + q2
+        q = np.diff(absolute, axis=1, prepend=0.0)
+        q[~have] = np.nan
+        return q
 
     @property
     def cell_size(self) -> float:

@@ -45,3 +45,22 @@ def test_a_lift_never_loses_samples_that_land_beyond_the_lattice():
     stages = FibrationPlanner(scenario.scene, coarse).stage_workspaces(scenario.query.start)
     tip_far = joint_positions(scenario.scene.arm.link_lengths, np.array([0.0, 0.0, 0.0]))[-1]  # full reach
     assert stages[-1].distance_to(tip_far) == 0.0
+
+
+def test_representatives_reach_their_cells_from_the_start_component():
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    planner = FibrationPlanner(scenario.scene)
+    stages = planner.stage_workspaces(scenario.query.start)
+    occupancy = planner._occupancy[Resolution().base_grid]
+    component = occupancy.components[occupancy.cell_of(*scenario.query.start[:2])]
+    for stage in stages[1:]:
+        rows, cols = np.nonzero(stage.mask)
+        q = stage.representative_configurations(rows, cols)
+        have = ~np.isnan(q).any(axis=1)
+        assert have.mean() > 0.2 and q.shape[1] == stage.stage
+        tips = joint_positions(scenario.scene.arm.link_lengths[:stage.stage], q[have])[:, -1]
+        drift = np.linalg.norm(tips - stage.lattice.centers(rows[have], cols[have]), axis=1)
+        # each stage adds at most half a cell diagonal: the sample sits at the pivot cell's centre
+        assert drift.max() <= (stage.stage - 1) * stage.cell_size / np.sqrt(2) + 1e-9
+        base = np.array([occupancy.cell_of(a, b) for a, b in q[have][:500, :2]])
+        assert (occupancy.components[base[:, 0], base[:, 1]] == component).all()
