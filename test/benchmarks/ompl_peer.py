@@ -105,25 +105,33 @@ class IKGoal(ob.GoalSampleableRegion):
 
     def sample_angles(self) -> list[float] | None:
         n = len(self.lengths)
+        # Aim at a random point of the tolerance disk (the goal itself may lie just beyond reach).
+        radius, angle = 0.9 * self.getThreshold() * math.sqrt(self.rng.random()), self.rng.uniform(0, 2 * math.pi)
+        target = self.goal + radius * np.array([math.cos(angle), math.sin(angle)])
+        if not self.inner[0] <= float(np.hypot(*target)) <= self.outer[0]:
+            return None
         point, absolute = np.zeros(2), []
-        for k in range(n - 2):  # place links 1..n-2 at random, keeping the goal reachable
-            for _ in range(64):
-                theta = self.rng.uniform(-math.pi, math.pi)
-                nxt = point + self.lengths[k] * np.array([math.cos(theta), math.sin(theta)])
-                distance = np.linalg.norm(self.goal - nxt)
-                if self.inner[k + 1] <= distance <= self.outer[k + 1]:
-                    break
-            else:
+        for k in range(n - 2):
+            # Link k+1's absolute angle theta keeps the goal within the annulus the remaining
+            # links reach iff cos(theta - phi) lies in [c_lo, c_hi] (law of cosines); sample that
+            # arc directly, so near-singular goals (at full reach) never stall the sampler.
+            d_vec = target - point
+            d, phi, l = float(np.hypot(*d_vec)) + 1e-12, math.atan2(d_vec[1], d_vec[0]), self.lengths[k]
+            c_lo = (d * d + l * l - self.outer[k + 1] ** 2) / (2 * d * l)
+            c_hi = (d * d + l * l - self.inner[k + 1] ** 2) / (2 * d * l)
+            if c_lo > 1.0 + 1e-9 or c_hi < -1.0 - 1e-9:  # slack for goals at full reach
                 return None
-            point = nxt
+            low, high = math.acos(min(c_hi, 1.0)), math.acos(max(c_lo, -1.0))
+            theta = phi + self.rng.choice([-1.0, 1.0]) * self.rng.uniform(low, high)
+            point = point + l * np.array([math.cos(theta), math.sin(theta)])
             absolute.append(theta)
         a, b = self.lengths[-2], self.lengths[-1]
-        d = self.goal - point
+        d = target - point
         distance = float(np.hypot(*d))
         cos_elbow = (distance ** 2 - a * a - b * b) / (2 * a * b)
-        if abs(cos_elbow) > 1:
+        if abs(cos_elbow) > 1 + 1e-9:
             return None
-        elbow = self.rng.choice([-1.0, 1.0]) * math.acos(cos_elbow)
+        elbow = self.rng.choice([-1.0, 1.0]) * math.acos(max(-1.0, min(1.0, cos_elbow)))
         first = math.atan2(d[1], d[0]) - math.atan2(b * math.sin(elbow), a + b * math.cos(elbow))
         absolute += [first, first + elbow]
         relative = np.diff(np.concatenate([[0.0], absolute]))
@@ -131,7 +139,7 @@ class IKGoal(ob.GoalSampleableRegion):
 
     def sampleGoal(self, state):
         angles = None
-        while angles is None:
+        while angles is None:  # targets outside the reach annulus are drawn again
             angles = self.sample_angles()
         for i, value in enumerate(angles):
             state[i].value = value

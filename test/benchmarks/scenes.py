@@ -238,13 +238,13 @@ def horn(n: int, wall: float = 0.002) -> dict:
     start = [0.0] + [math.pi / n] * (n - 1)
     goal_q = [math.pi - 0.001] + [0.0] * (n - 1)
     goal = joint_positions([w] * n, goal_q)[-1]
-    return _ompl_scene(f"ompl_horn_{n:02d}", n, walls, goal, start, MODEL_NOTES["horn"])
+    return _ompl_scene(f"ompl_horn_{n:02d}", n, walls, np.round(goal, 7), start, MODEL_NOTES["horn"])
 
 
 def _ompl_scene(name, n, obstacles, goal, start, note) -> dict:
     return {"name": name, "description": note, "robot": {"link_lengths": [1.0 / n] * n},
             "obstacles": obstacles, "start": [float(v) for v in start],
-            "goal": _round([goal])[0], "goal_tolerance": 0.01}
+            "goal": _round([goal], 7)[0], "goal_tolerance": 0.01}
 
 
 def generate(directory: Path = SCENE_DIR) -> list[Path]:
