@@ -90,6 +90,11 @@ class IKGoal(ob.GoalSampleableRegion):
         self.outer = [sum(self.lengths[k:]) for k in range(n + 1)]
         self.inner = [max(0.0, 2 * max(self.lengths[k:], default=0.0) - self.outer[k])
                       for k in range(n + 1)]
+        # No IK solution at all (goal disk outside the reach annulus): offer no goal samples,
+        # so the planners search until their time limit instead of waiting on the sampler.
+        distance = float(np.hypot(*self.goal))
+        self.samples = 10 ** 9 if (distance - 0.9 * tolerance <= self.outer[0]
+                                   and distance + 0.9 * tolerance >= self.inner[0]) else 0
 
     def distanceGoal(self, state):
         n = len(self.lengths)
@@ -101,7 +106,7 @@ class IKGoal(ob.GoalSampleableRegion):
         return math.hypot(x - self.goal[0], y - self.goal[1])
 
     def maxSampleCount(self):
-        return 10 ** 9  # a continuum of IK solutions
+        return self.samples  # a continuum of IK solutions, or none
 
     def sample_angles(self) -> list[float] | None:
         n = len(self.lengths)
@@ -148,7 +153,7 @@ class IKGoal(ob.GoalSampleableRegion):
 @dataclass
 class PeerRun:
     planner: str
-    outcome: str            # "feasible" (checker-verified) | "timeout" | "rejected"
+    outcome: str            # "feasible" (to be checked) | "timeout" | "gave_up"
     time_s: float
     link_checks: int
     positions: np.ndarray | None
@@ -180,7 +185,9 @@ def plan(scene: Scene, query: Query, planner: str, time_limit: float, seed: int)
     status = setup.solve(time_limit)
     elapsed = time.perf_counter() - began
     if not setup.haveExactSolutionPath():
-        return PeerRun(planner, "timeout", elapsed, model.link_checks, None, str(status))
+        # Stopping well before the limit means OMPL gave up (e.g. no goal state to sample).
+        outcome = "timeout" if elapsed >= 0.9 * time_limit else "gave_up"
+        return PeerRun(planner, outcome, elapsed, model.link_checks, None, str(status))
     path = setup.getSolutionPath()
     raw = np.array([_values(path.getState(i), n) for i in range(path.getStateCount())])
     # OMPL interpolates each joint the short way round; unwrapping makes that the straight

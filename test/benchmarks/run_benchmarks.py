@@ -172,6 +172,8 @@ def main(argv=None) -> int:
          "rows": rows}, indent=1))
     import report
     report.write(args.out, rows, machine(), elapsed, args)
+    from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
+    plotting.main([str(args.out / "figures"), *map(str, sorted(SHARED.glob("*.yaml")))])
     print(f"wrote {args.out / 'benchmarks.md'} in {elapsed:.0f} s")
     return 0
 
