@@ -30,7 +30,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -200,6 +200,7 @@ class FibrationPlannerNode(Node):
         # a plan is scheduled, so the joint states that follow compare with that plan's start.
         self._reference: np.ndarray | None = None
         self._last_outcome: Outcome | None = None
+        self._markers_key = None  # what the latest ~/markers showed
         # input -> why its latest message was refused (cleared by the next accepted one), and
         # the refusals since the last /diagnostics message, so that even one bad message in a
         # good stream shows up there once
@@ -221,7 +222,10 @@ class FibrationPlannerNode(Node):
         self._markers_pub = self.create_publisher(MarkerArray, "~/markers", latched)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
-        obstacles_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+        # Each message is one obstacle change, so none may be dropped: keep all, and a
+        # flood pushes back on its (reliable) publisher instead of overwriting changes.
+        obstacles_qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                   reliability=ReliabilityPolicy.RELIABLE,
                                    durability=DurabilityPolicy.TRANSIENT_LOCAL
                                    if settings.obstacles_durability == "transient_local"
                                    else DurabilityPolicy.VOLATILE)
@@ -533,6 +537,14 @@ class FibrationPlannerNode(Node):
 
     def _publish_markers(self, snapshot: _Snapshot, workspaces, positions=None) -> None:
         settings = snapshot.settings
+        # Repeated requests on unchanged inputs give the same picture: building and sending
+        # tens of thousands of workspace cells again would only cost time (latched anyway).
+        key = (snapshot.scene, settings.resolution, settings.base_frame,
+               settings.goal_tolerance, snapshot.start, snapshot.goal, len(workspaces),
+               None if positions is None else positions.tobytes())
+        if key == self._markers_key:
+            return
+        self._markers_key = key
         self._markers_pub.publish(markers_msg(
             settings.base_frame, self.get_clock().now().to_msg(), settings.arm,
             settings.static_obstacles, snapshot.dynamic, snapshot.start, snapshot.goal,

@@ -251,8 +251,8 @@ class PlannerIO:
     def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner"):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
-        from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
-                               qos_profile_sensor_data)
+        from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
+                               ReliabilityPolicy, qos_profile_sensor_data)
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
         from visualization_msgs.msg import MarkerArray
@@ -268,7 +268,10 @@ class PlannerIO:
         self.diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
         self.markers = probe.subscribe(MarkerArray, node + "/markers", latched)
         self._goal = probe.publisher(PointStamped, node + "/goal")
-        self._obstacles = probe.publisher(PolygonInstanceStamped, node + "/obstacles", 100)
+        # as the node's subscription: every obstacle change arrives, a flood is slowed down
+        self._obstacles = probe.publisher(PolygonInstanceStamped, node + "/obstacles",
+                                          QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                                     reliability=ReliabilityPolicy.RELIABLE))
         self._joint_states = probe.node.create_publisher(JointState, "joint_states",
                                                          qos_profile_sensor_data)
         self.start = None
@@ -344,3 +347,33 @@ def dynamic_rings(markers_msg) -> list:
 def wait_dynamic(io: PlannerIO, predicate, timeout: float = 10.0):
     """Wait until the node's markers show dynamic obstacles satisfying predicate(rings)."""
     return io.markers.wait_for(lambda m: predicate(dynamic_rings(m)), timeout)
+
+
+# --------------------------------------------------------------------------- processes
+
+def rss_kib(pid: int) -> int:
+    """Resident memory of one process (VmRSS, KiB)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise AssertionError(f"no VmRSS for process {pid}")
+
+
+def child_pids(pid: int) -> list[int]:
+    """Direct children of a process (the node's planning process)."""
+    children = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # ended while we looked
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+def repeat_while(probe: Probe, publisher, msg, period: float = 0.1):
+    """Publish msg every period until the returned timer is cancelled: one best-effort sample
+    may be lost, a stream of them is not."""
+    publisher.publish(msg)
+    return probe.node.create_timer(period, lambda: publisher.publish(msg))
