@@ -290,11 +290,12 @@ class PlannerIO:
 
     def inputs(self, predicate, timeout: float = 10.0) -> dict[str, str]:
         """Wait until the node's /diagnostics 'inputs' entry satisfies predicate(values)."""
+        name = self.node.rsplit("/", 1)[-1] + ": inputs"  # /diagnostics is shared
+
         def matches(array):
-            return any(s.name.endswith(": inputs") and predicate(diagnostic_values(s))
-                       for s in array.status)
+            return any(s.name == name and predicate(diagnostic_values(s)) for s in array.status)
         array = self.diagnostics.wait_for(matches, timeout, after=self.diagnostics.mark())
-        return next(diagnostic_values(s) for s in array.status if s.name.endswith(": inputs"))
+        return next(diagnostic_values(s) for s in array.status if s.name == name)
 
     def set_start(self, start) -> None:
         self.start = [float(v) for v in start]
@@ -309,11 +310,13 @@ class PlannerIO:
         msg.point.x, msg.point.y = float(x), float(y)
         self._goal.publish(msg)
 
-    def obstacle(self, obstacle_id: int, points, frame: str = "base_link") -> None:
+    def obstacle(self, obstacle_id: int, points, frame: str = "base_link",
+                 stamp_sec: int = 0) -> None:
         from geometry_msgs.msg import Point32, PolygonInstanceStamped
 
         msg = PolygonInstanceStamped()
         msg.header.frame_id = frame
+        msg.header.stamp.sec = stamp_sec
         msg.polygon.id = obstacle_id
         msg.polygon.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in points]
         self._obstacles.publish(msg)
@@ -325,6 +328,15 @@ class PlannerIO:
         from std_srvs.srv import Trigger
 
         return self.probe.call(Trigger, self.name("plan"))
+
+    def plan_async(self):
+        """Send ~/plan and return its future at once (the client lives as long as the io)."""
+        from std_srvs.srv import Trigger
+
+        if not hasattr(self, "_plan_client"):
+            self._plan_client = self.probe.node.create_client(Trigger, self.name("plan"))
+            assert self._plan_client.wait_for_service(timeout_sec=20.0)
+        return self._plan_client.call_async(Trigger.Request())
 
 
 def square(cx: float, cy: float, half: float):
@@ -370,6 +382,14 @@ def child_pids(pid: int) -> list[int]:
         if int(fields[1]) == pid:
             children.append(int(stat.parent.name))
     return children
+
+
+def planning_process_pid(node_pid: int) -> int:
+    """The node's planning process (multiprocessing's resource tracker is a child too)."""
+    found = [pid for pid in child_pids(node_pid)
+             if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    assert len(found) == 1, f"expected one planning process, found {found}"
+    return found[0]
 
 
 def repeat_while(probe: Probe, publisher, msg, period: float = 0.1):
