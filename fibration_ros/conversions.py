@@ -178,6 +178,8 @@ def goal_from_point(msg, base_frame: str) -> tuple[float, float]:
 def _collinear(xy: Sequence[tuple[float, float]]) -> bool:
     """All points on one line (NaN coordinates are not: the core refuses them by name)."""
     points = np.asarray(xy, dtype=float)
+    if not np.all(np.isfinite(points)):
+        return False
     offsets = points - points[0]
     far = offsets[np.argmax(np.abs(offsets).sum(axis=1))]
     cross = far[0] * offsets[:, 1] - far[1] * offsets[:, 0]

@@ -48,7 +48,8 @@ def blocker_on(path_positions, scene: Scene, query: Query, half: float = 0.05):
                 or shape.distance(shapely.Point(query.goal)) < 0.3:
             continue
         blocked = Scene(scene.arm, scene.obstacles + (polygon_obstacle(box),))
-        if FibrationPlanner(blocked).plan(query, time_budget=10.0).status is Status.FEASIBLE:
+        # the node gets 20 s for the detour too; less made this helper flaky on a busy machine
+        if FibrationPlanner(blocked).plan(query, time_budget=20.0).status is Status.FEASIBLE:
             return box
     raise AssertionError("no place for a blocking obstacle on the tip path")
 
