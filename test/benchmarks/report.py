@@ -170,7 +170,8 @@ def write(out: Path, rows, machine: str, elapsed: float, args) -> None:
     if proofs:
         times = [_median(r["ours"]["cold"]) for r in proofs]
         lines.append(f"- Infeasible scenes ({len(proofs)}): our proof, cold, median {statistics.median(times):.3f} s "
-                     f"(max {max(times):.3f} s); OMPL timed out at {limit:g} s on all of them.")
+                     f"(max {max(times):.3f} s); OMPL answered none of them (timeouts at {limit:g} s; "
+                     f"RRTConnect gives up at once where no goal state exists at all).")
     n5 = [r for r in rows if r["n"] == 5 and r["ours"]["outcome"] == "feasible"]
     if n5:
         lines.append("- Collision checks at n = 5, full grid n N^n over ours: " + ", ".join(
