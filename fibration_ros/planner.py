@@ -209,13 +209,17 @@ class FibrationPlanner:
             if certificate:
                 return infeasible(certificate)
 
-            # A finer level costs about REFINEMENT_COST times this one's stages: when that fits in
-            # half the remaining time, the search here gets a third of it and leaves the rest.
+            # A finer level can only help a proof where the goal is reached through the sets'
+            # margins alone: when a stage sample (representative) comes near the goal, the search
+            # gets all the time. Otherwise, when the finer stages (about REFINEMENT_COST times
+            # this level's) fit in half the remaining time, it gets a third and leaves the rest.
+            tips = chain.get(self.scene.arm.n, stats)
+            hints = self._goal_hints(tips, query)
             remaining = deadline - time.monotonic()
-            refine = attempt < self.max_refinements and REFINEMENT_COST * chain.build_seconds < remaining / 2
+            refine = (attempt < self.max_refinements and not self._goal_sampled(hints, tips, query)
+                      and REFINEMENT_COST * chain.build_seconds < remaining / 2)
             search_deadline = time.monotonic() + remaining / 3 if refine else deadline
-            path, outcome = self._search(resolution, start, query, search_deadline, stats,
-                                         self._goal_hints(chain.get(self.scene.arm.n, stats), query))
+            path, outcome = self._search(resolution, start, query, search_deadline, stats, hints)
             if path is not None:
                 result = self._trajectory(path, query, max_joint_velocity, max_joint_step, timings)
                 if result is not None:
@@ -243,6 +247,14 @@ class FibrationPlanner:
         nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
         hints = tips.representative_configurations(rows[nearest], cols[nearest])
         return hints[~np.isnan(hints).any(axis=1)]
+
+    def _goal_sampled(self, hints: np.ndarray, tips: StageWorkspace, query: Query) -> bool:
+        """Does a representative's tip come within its own drift bound (plus a cell) of the goal?"""
+        if not len(hints):
+            return False
+        reach = (self.scene.arm.n - 1) * tips.cell_size / math.sqrt(2.0) + tips.cell_size + query.goal_tolerance
+        distance = np.linalg.norm(tip_position(self.scene.arm.link_lengths, hints) - np.asarray(query.goal), axis=1)
+        return bool(distance.min() <= reach)
 
     def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict,
                 hints: np.ndarray):

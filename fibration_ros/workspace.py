@@ -29,6 +29,13 @@ class Lattice:
         return np.stack([(rows + 0.5) * self.cell - self.half_extent,
                          (cols + 0.5) * self.cell - self.half_extent], axis=-1)
 
+    def annulus(self, inner: float, outer: float) -> np.ndarray:
+        """Cells that meet the closed annulus inner <= |x| <= outer (with a rounding margin)."""
+        axis = (np.arange(self.size) + 0.5) * self.cell - self.half_extent
+        distance = np.hypot(axis[:, None], axis[None, :])
+        half_diagonal = self.cell / math.sqrt(2.0) + 1e-9
+        return (distance - half_diagonal <= outer) & (distance + half_diagonal >= inner)
+
     def mark(self, points: np.ndarray, uncertainty: float) -> np.ndarray:
         """Mask of cells that meet some disk(point, uncertainty)."""
         mask = np.zeros((self.size, self.size), dtype=bool)
@@ -75,6 +82,15 @@ class StageWorkspace:
     elbow_up: np.ndarray     # bool mask: reachable with det J >= 0 (q2 in [0, pi])
     elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
     representatives: Representatives | None = None
+
+    def clip_to_reach(self, link_lengths) -> "StageWorkspace":
+        """Drop cells the chain of links 1..m cannot reach at all, whatever the obstacles: the
+        tip of link m lies in the annulus max(0, 2 max l - sum l) <= |x| <= sum l."""
+        lengths = link_lengths[:self.stage]
+        ring = self.lattice.annulus(max(0.0, 2 * max(lengths) - sum(lengths)), sum(lengths))
+        self.elbow_up &= ring
+        self.elbow_down &= ring
+        return self
 
     def representative_configurations(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """(k, m) joint angles of the cells' representatives; rows of NaN where a cell has none.

@@ -73,7 +73,7 @@ def test_an_undecided_query_is_refined_until_the_proof_holds():
     """A goal just beyond the caged arm's reach: the default lattice is too coarse to prove it."""
     scenario = load_scenario(f"{SCENARIOS}/caged_base_5r.yaml")
     direction = np.array([-2.6, -1.6]) / np.linalg.norm([-2.6, -1.6])
-    query = Query(scenario.query.start, tuple(1.95 * direction), 0.02)
+    query = Query(scenario.query.start, tuple(1.93 * direction), 0.02)
     result = FibrationPlanner(scenario.scene).plan(query, time_budget=6.0)
     assert result.status is Status.INFEASIBLE, result.message
     assert result.certificate.evidence["base_grid"] > Resolution().base_grid
