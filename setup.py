@@ -16,7 +16,9 @@ setup(
     # rclpy and the message packages are not listed: on a ROS system they come from the
     # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
     install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml'],
-    extras_require={'demo': ['matplotlib'], 'test': ['pytest', 'hypothesis']},
+    # matplotlib draws the demo's picture and the figures; OMPL is only a benchmark peer
+    extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'], 'bench': ['ompl', 'matplotlib'],
+                    'test': ['pytest', 'hypothesis']},
     zip_safe=True,
     maintainer='fibration_ros maintainers',
     maintainer_email='maintainers@fibration-ros.dev',
@@ -27,6 +29,7 @@ setup(
             'fibration_node = fibration_ros.node:main',
             'fibration-plan = fibration_ros.cli:main',
             'fibration-demo = fibration_ros.demo:main',
+            'fibration-figures = fibration_ros.plotting:main',
         ],
     },
 )

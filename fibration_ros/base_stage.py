@@ -115,7 +115,7 @@ def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[i
     q1_cells = np.unique(cells[:, 0])
     elbow_positions = l1 * np.stack([np.cos(centers[q1_cells]), np.sin(centers[q1_cells])], axis=1)
     r1_mask = lattice.mark(elbow_positions, l1 * h)
-    r1 = StageWorkspace(1, lattice, r1_mask, r1_mask.copy()).clip_to_reach(scene.arm.link_lengths)
+    r1 = StageWorkspace(1, lattice, r1_mask, r1_mask.copy()).clip(scene)
 
     # det J = l1 l2 sin(q2) can be >= 0 in the closed cell iff it meets [0, pi] (q2 = -pi is pi).
     low, high = q2 - h, q2 + h
@@ -127,5 +127,5 @@ def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[i
     parent[landing[:, 0] * lattice.size + landing[:, 1]] = cells[:, 0] * occupancy.grid + cells[:, 1]
     representatives = Representatives(parent.reshape(lattice.size, lattice.size), None, None, centers)
     r2 = StageWorkspace(2, lattice, lattice.mark(tip[up], uncertainty),
-                        lattice.mark(tip[down], uncertainty), representatives).clip_to_reach(scene.arm.link_lengths)
+                        lattice.mark(tip[down], uncertainty), representatives).clip(scene)
     return BaseStage(occupancy, component, cells, r1, r2)

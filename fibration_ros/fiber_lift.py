@@ -65,7 +65,7 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWor
 
     stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
                            _representatives(previous, rows, cols, free, phi, shift_rows, shift_cols)
-                           ).clip_to_reach(scene.arm.link_lengths)
+                           ).clip(scene)
     stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
     return stage, stats
 

@@ -9,8 +9,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import ndimage
+
+from .geometry import ObstacleGeometry
+from .scene import Scene
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,17 @@ class Lattice:
         return ndimage.binary_dilation(containing, structure=footprint)
 
 
+@lru_cache(maxsize=8)
+def _outside_obstacles(lattice: Lattice, scene: Scene) -> np.ndarray:
+    """Cells not wholly inside an obstacle grown by the link radius: a cell is dropped only when
+    its centre lies in the grown obstacle eroded by the half-diagonal (and a rounding margin)."""
+    inside = ObstacleGeometry(scene.obstacles, scene.arm.link_radius - lattice.cell / math.sqrt(2.0) - 1e-9)
+    axis = (np.arange(lattice.size) + 0.5) * lattice.cell - lattice.half_extent
+    xs, ys = np.meshgrid(axis, axis, indexing="ij")
+    centers = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    return ~inside.points_inside(centers).reshape(lattice.size, lattice.size)
+
+
 @dataclass
 class Representatives:
     """One representative configuration per lattice cell, stored as a chain of parents.
@@ -83,13 +99,15 @@ class StageWorkspace:
     elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
     representatives: Representatives | None = None
 
-    def clip_to_reach(self, link_lengths) -> "StageWorkspace":
-        """Drop cells the chain of links 1..m cannot reach at all, whatever the obstacles: the
-        tip of link m lies in the annulus max(0, 2 max l - sum l) <= |x| <= sum l."""
-        lengths = link_lengths[:self.stage]
-        ring = self.lattice.annulus(max(0.0, 2 * max(lengths) - sum(lengths)), sum(lengths))
-        self.elbow_up &= ring
-        self.elbow_down &= ring
+    def clip(self, scene: Scene) -> "StageWorkspace":
+        """Drop cells no tip of link m can be in: outside the chain's reach annulus
+        max(0, 2 max l - sum l) <= |x| <= sum l (over links 1..m), or wholly inside an obstacle
+        (grown by the link radius: the tip is a point of the arm)."""
+        lengths = scene.arm.link_lengths[:self.stage]
+        allowed = self.lattice.annulus(max(0.0, 2 * max(lengths) - sum(lengths)), sum(lengths))
+        allowed &= _outside_obstacles(self.lattice, scene)
+        self.elbow_up &= allowed
+        self.elbow_down &= allowed
         return self
 
     def representative_configurations(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
