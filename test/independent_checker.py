@@ -66,7 +66,7 @@ def _point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) ->
     return np.linalg.norm(points[None, :, :] - closest, axis=-1)
 
 
-class _Clearance:
+class Clearance:
     """Clearance of whole configurations: min over links and obstacles of distance - link_radius."""
 
     def __init__(self, scene: Scene):
@@ -135,7 +135,7 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
     if miss > query.goal_tolerance:
         return _fail(f"final tip is {miss:.4f} m from the goal (tolerance {query.goal_tolerance})")
 
-    clearance = _Clearance(scene)
+    clearance = Clearance(scene)
     if not len(steps):
         value = float(clearance.of(q)[0])
         if value <= 0.0:

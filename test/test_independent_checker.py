@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
-from independent_checker import _Clearance, check_trajectory, joint_positions
+from independent_checker import Clearance, check_trajectory, joint_positions
 
 ARM = Arm((1.0, 1.0, 0.6))
 
@@ -44,7 +44,7 @@ def test_clean_trajectory_passes_and_reports_clearance():
 def test_collision_between_waypoints_is_found_even_with_only_two_points():
     scene = Scene(ARM, (ON_ARC,))
     ends = SWEEP[[0, -1]]
-    assert _Clearance(scene).of(ends).min() > 0.0  # both waypoints are free on their own
+    assert Clearance(scene).of(ends).min() > 0.0  # both waypoints are free on their own
     report = check_trajectory(scene, query_for(ends), ends)
     assert not report.ok and "collision" in report.detail
 
@@ -132,7 +132,7 @@ def test_clearance_agrees_with_shapely_buffers(q, cx, cy, r, link_radius):
     points = joint_positions(arm.link_lengths, q)
     links = [shapely.LineString(points[i:i + 2]) for i in range(arm.n)]
     for obstacle, shape in ((circle, shapely.Point(cx, cy)), (square, square.geometry())):
-        value = _Clearance(Scene(arm, (obstacle,))).of(np.array([q]))[0]
+        value = Clearance(Scene(arm, (obstacle,))).of(np.array([q]))[0]
         grow = r if obstacle is circle else 0.0
         expected = min(shape.distance(link) for link in links) - grow - link_radius
         assert value == pytest.approx(expected, abs=1e-9)

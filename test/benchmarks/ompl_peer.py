@@ -22,7 +22,8 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from fibration_ros.scene import Circle, PolygonObstacle, Query, Scene
+from fibration_ros.scene import Query, Scene
+from independent_checker import Clearance
 
 MOTION_STEP = 0.005  # metres an arm point may move between OMPL's motion-check samples
 # PRM is left out: its solve() checks for solutions in a second thread, which calls our Python
@@ -37,15 +38,10 @@ class CollisionModel:
     """Does one configuration collide? The same predicate as test/independent_checker.py."""
 
     def __init__(self, scene: Scene):
-        self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
-        self.radius = float(scene.arm.link_radius)
-        circles = [o for o in scene.obstacles if isinstance(o, Circle)]
-        self.centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
-        self.reach = np.array([c.radius for c in circles], dtype=float) + self.radius
-        self.polygons = np.array([shapely.Polygon(p.shell, p.holes)
-                                  for p in scene.obstacles if isinstance(p, PolygonObstacle)])
-        for polygon in self.polygons:
-            shapely.prepare(polygon)
+        # the checker's compiled obstacles; this class only adds OMPL's fast one-state test
+        model = Clearance(scene)
+        self.lengths, self.radius, self.polygons = model.lengths, model.radius, model.polygons
+        self.centers, self.reach = model.centers, model.circle_radii + model.radius
         self.link_checks = 0
 
     def points(self, q) -> np.ndarray:

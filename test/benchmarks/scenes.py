@@ -29,7 +29,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # the independent checker lives in test/
 
 from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle  # noqa: E402
-from independent_checker import _Clearance, check_trajectory, joint_positions  # noqa: E402
+from independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
 SCENE_DIR = HERE / "scenes"
 FAMILY_SIZES = (3, 4, 5, 7, 10, 15, 20)
@@ -114,24 +114,24 @@ def feasible_instance(n: int, seed: int, count: int = 8) -> dict:
         if len(obstacles) == count:
             break
         entry = _random_obstacle(rng)
-        if _Clearance(Scene(arm, (_obstacle(entry),))).of(witness).min() > WITNESS_CLEARANCE:
+        if Clearance(Scene(arm, (_obstacle(entry),))).of(witness).min() > WITNESS_CLEARANCE:
             obstacles.append(entry)
     scene = Scene(arm, tuple(_obstacle(e) for e in obstacles))
     proof = check_trajectory(scene, Query(tuple(start), tuple(goal), 0.02), witness[[0, -1]])
     assert proof.ok, f"feasible instance n={n} lost its witness: {proof.detail}"
-    return {
-        "name": f"family_{n:02d}r_feasible",
-        "description": f"Generated (seed {seed}): {n} links, total length {TOTAL_LENGTH} m, "
-                       f"{len(obstacles)} random circles and convex polygons accepted only if the "
-                       f"straight joint-space motion from the start to a goal configuration keeps "
-                       f"{WITNESS_CLEARANCE} m clear of them. Feasible by construction.",
-        "expect": "feasible",
-        "robot": {"link_lengths": lengths},
-        "obstacles": obstacles,
-        "start": [round(float(v), 6) for v in start],
-        "goal": _round([goal])[0],
-        "goal_tolerance": 0.02,
-    }
+    return _scenario(f"family_{n:02d}r_feasible",
+                     f"Generated (seed {seed}): {n} links, total length {TOTAL_LENGTH} m, "
+                     f"{len(obstacles)} random circles and convex polygons accepted only if the "
+                     f"straight joint-space motion from the start to a goal configuration keeps "
+                     f"{WITNESS_CLEARANCE} m clear of them. Feasible by construction.",
+                     "feasible", lengths, obstacles, start, goal)
+
+
+def _scenario(name, description, expect, lengths, obstacles, start, goal) -> dict:
+    return {"name": name, "description": description, "expect": expect,
+            "robot": {"link_lengths": lengths}, "obstacles": obstacles,
+            "start": [round(float(v), 6) for v in start], "goal": _round([goal])[0],
+            "goal_tolerance": 0.02}
 
 
 def infeasible_instance(n: int, seed: int, count: int = 6) -> dict:
@@ -159,7 +159,7 @@ def infeasible_instance(n: int, seed: int, count: int = 6) -> dict:
     for _ in range(1000):
         start = rng.uniform(-0.8, 0.8, n)
         start[0] = middle + rng.uniform(-0.5, 0.5) * half
-        if _Clearance(Scene(arm, scene_posts)).of(start[None])[0] > 0.02:
+        if Clearance(Scene(arm, scene_posts)).of(start[None])[0] > 0.02:
             break
     else:
         raise RuntimeError(f"no free start for the caged instance n={n}")
@@ -169,22 +169,14 @@ def infeasible_instance(n: int, seed: int, count: int = 6) -> dict:
         if len(obstacles) == count + 2:
             break
         entry = _random_obstacle(rng)
-        if _Clearance(Scene(arm, (_obstacle(entry),))).of(start_config)[0] > 0.02:
+        if Clearance(Scene(arm, (_obstacle(entry),))).of(start_config)[0] > 0.02:
             obstacles.append(entry)
-    return {
-        "name": f"family_{n:02d}r_infeasible",
-        "description": f"Generated (seed {seed}): {n} links, total length {TOTAL_LENGTH} m. Two posts "
-                       f"at radius {post_r:.3f} pin link 1 to a {2 * half + 0.3:.2f} rad sector; the "
-                       f"goal, on the far side, is {margin:.3f} m beyond what links 2..{n} reach from "
-                       f"any point link 1's tip can be. Plus {len(obstacles) - 2} random obstacles. Infeasible "
-                       f"by construction.",
-        "expect": "infeasible",
-        "robot": {"link_lengths": lengths},
-        "obstacles": obstacles,
-        "start": [round(float(v), 6) for v in start],
-        "goal": _round([goal])[0],
-        "goal_tolerance": 0.02,
-    }
+    return _scenario(f"family_{n:02d}r_infeasible",
+                     f"Generated (seed {seed}): {n} links, total length {TOTAL_LENGTH} m. Two posts "
+                     f"at radius {post_r:.3f} pin link 1 to a {2 * half + 0.3:.2f} rad sector; the "
+                     f"goal, on the far side, is {margin:.3f} m beyond what links 2..{n} reach from "
+                     f"any point link 1's tip can be. Plus {len(obstacles) - 2} random obstacles. "
+                     f"Infeasible by construction.", "infeasible", lengths, obstacles, start, goal)
 
 
 def _box(x0, y0, x1, y1, shift):
