@@ -175,17 +175,6 @@ def goal_from_point(msg, base_frame: str) -> tuple[float, float]:
     return check_goal(msg.point.x, msg.point.y, "goal")
 
 
-def _collinear(xy: Sequence[tuple[float, float]]) -> bool:
-    """All points on one line (NaN coordinates are not: the core refuses them by name)."""
-    points = np.asarray(xy, dtype=float)
-    if not np.all(np.isfinite(points)):
-        return False
-    offsets = points - points[0]
-    far = offsets[np.argmax(np.abs(offsets).sum(axis=1))]
-    cross = far[0] * offsets[:, 1] - far[1] * offsets[:, 0]
-    return bool(np.all(cross == 0.0))
-
-
 def obstacle_from_polygon(msg, base_frame: str) -> tuple[int, Obstacle | None]:
     """geometry_msgs/PolygonInstanceStamped -> (id, obstacle), or (id, None) to remove it."""
     check_frame(msg.header.frame_id, base_frame, f"obstacle id {msg.polygon.id}")
@@ -193,9 +182,6 @@ def obstacle_from_polygon(msg, base_frame: str) -> tuple[int, Obstacle | None]:
     if not points:
         return msg.polygon.id, None
     xy = [(p.x, p.y) for p in points]
-    if len(set(xy)) >= 3 and _collinear(xy):
-        # the core would call a flat ring self-intersecting, which hides what is wrong
-        raise InputError(f"obstacle 'id {msg.polygon.id}' has zero area: its points are collinear")
     try:
         return msg.polygon.id, polygon_obstacle(xy, name=f"id {msg.polygon.id}")
     except SceneError as error:

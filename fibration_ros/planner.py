@@ -259,7 +259,7 @@ class FibrationPlanner:
     def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict,
                 hints: np.ndarray):
         """Reduced-space A* for a share of the remaining time, then the joint-space repair grown
-        from everything the A* certified. Seeded, so equal queries get equal answers."""
+        from everything the A* certified. The draws are seeded; the hand-over is by time."""
         timings = stats["time_s"]
         began = time.perf_counter()
         goal = np.asarray(query.goal, dtype=float)

@@ -18,6 +18,8 @@ from shapely.validation import explain_validity
 # Coordinates beyond this are rejected: they are almost surely unit errors, and they would
 # ruin the floating-point margins the certificates rely on.
 MAX_COORDINATE = 1.0e4
+# Smaller polygons (m^2) are degenerate: no link could be blocked by them alone.
+MIN_AREA = 1.0e-12
 
 
 class SceneError(ValueError):
@@ -129,11 +131,14 @@ def polygon_obstacle(shell: Any, holes: Any = (), name: str = "polygon") -> Poly
     shell_ring = _ring(shell, f"obstacle '{name}'")
     hole_rings = tuple(_ring(h, f"obstacle '{name}' hole {i}") for i, h in enumerate(holes or ()))
     obstacle = PolygonObstacle(shell=shell_ring, holes=hole_rings, name=name)
+    # degenerate first: shapely calls a collinear ring a self-intersection, which misleads
+    if shapely.MultiPoint(shell_ring).convex_hull.area <= MIN_AREA:
+        raise SceneError(f"obstacle '{name}' has zero area (its points are collinear or too close)")
     polygon = obstacle.geometry()
     if not polygon.is_valid:
         raise SceneError(f"obstacle '{name}' is not a simple polygon: {explain_validity(polygon)}")
-    if polygon.area <= 0.0:
-        raise SceneError(f"obstacle '{name}' has zero area")
+    if polygon.area <= MIN_AREA:
+        raise SceneError(f"obstacle '{name}' has zero area (its holes fill it)")
     return obstacle
 
 

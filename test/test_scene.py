@@ -20,7 +20,8 @@ def test_arm_defaults_and_validation():
 
 @pytest.mark.parametrize("shell, message", [
     ([[0, 0], [1, 0]], "at least 3 distinct points"),
-    ([[0, 0], [1, 0], [2, 0]], "zero area|not a simple polygon"),
+    ([[0, 0], [1, 0], [2, 0]], "zero area"),
+    ([[0, 0], [1e-7, 0], [0, 1e-7]], "zero area"),
     ([[0, 0], [1, 1], [1, 0], [0, 1]], "not a simple polygon"),
     ([[0, 0], [1, math.nan], [1, 1]], "finite"),
     ([[0, 0], [1e9, 0], [1, 1]], "beyond"),
