@@ -200,7 +200,12 @@ class FibrationPlanner:
                 # only possible through rounding, so claim nothing
                 tried.append({**asdict(resolution), "outcome": "start cell blocked"})
                 break
+            out_of_time = False
             for m in range(1, self.scene.arm.n + 1):
+                # a lift is the unit of stage work that can be skipped when the budget is gone
+                if len(chain.stages) < m and time.monotonic() > deadline:
+                    out_of_time = True
+                    break
                 certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(resolution))
                 if certificate:
                     break
@@ -208,6 +213,10 @@ class FibrationPlanner:
             timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
             if certificate:
                 return infeasible(certificate)
+            if out_of_time:
+                tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
+                                                               f"R_{len(chain.stages)}R of R_{self.scene.arm.n}R"})
+                break
 
             # A finer level can only help a proof where the goal is reached through the sets'
             # margins alone: when a stage sample (representative) comes near the goal, the search

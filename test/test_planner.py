@@ -84,3 +84,11 @@ def test_a_start_closer_than_the_safety_margin_still_plans():
     planner = FibrationPlanner(scenario.scene, safety_margin=0.2)   # the start is 0.15 m from a circle
     result = planner.plan(scenario.query)
     assert result.status is Status.FEASIBLE, result.message
+
+
+def test_the_budget_also_bounds_building_the_stages():
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    fine = Resolution(base_grid=256, lattice_cell=0.01, fiber_samples=256)   # seconds per lift
+    result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.2)
+    assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
+    assert "time ran out after building R_1R..R_" in result.message
