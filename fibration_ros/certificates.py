@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 from shapely.geometry import Point
 
 from .geometry import QUAD_SEGS

@@ -68,7 +68,7 @@ def _plots(out: Path, rows, limit) -> list[str]:
             # a run that timed out is plotted at the time limit (an upper bound it never beat)
             ax.plot(ns, [_median(r[peer]["times"]) for r in part], style, label=f"OMPL {peer}")
         grid = [r for r in part if r["grid"].get("times")]
-        ax.plot([r["n"] for r in grid], [r["grid"]["times"][0] for r in grid], "d-", label=f"T^n grid BFS")
+        ax.plot([r["n"] for r in grid], [r["grid"]["times"][0] for r in grid], "d-", label="T^n grid BFS")
         ax.axhline(limit, color="grey", lw=0.8, ls=":")
         ax.set_yscale("log")
         ax.set_xlabel("links n")
