@@ -56,6 +56,15 @@ class JointSpaceRepair:
         distance = np.abs(wrap_angle(samples[:, None, :] - tree.q[None])) @ self.weights
         return np.argmin(distance, axis=1)
 
+    def _extend(self, tree: _Tree, targets: np.ndarray) -> np.ndarray:
+        """One certified step from each target's nearest node towards it; the new nodes."""
+        near = self._nearest(tree, targets)
+        delta = wrap_angle(targets - tree.q[near])
+        scale = np.minimum(1.0, self.step / np.maximum(np.abs(delta) @ self.weights, 1e-12))
+        new = tree.q[near] + delta * scale[:, None]
+        ok = self.checker.certify_motions(tree.q[near], new)
+        return tree.add(new[ok], near[ok]) if ok.any() else np.zeros(0, dtype=int)
+
     def run(self, start_tree: tuple[np.ndarray, np.ndarray], goals: np.ndarray, deadline: float):
         """A certified path from the start tree's root (index 0) to a goal, or None."""
         sides = [_Tree(*start_tree), _Tree(goals)]
@@ -64,17 +73,15 @@ class JointSpaceRepair:
         while time.monotonic() < deadline:
             tree, other = sides[grow], sides[1 - grow]
             samples = self.rng.uniform(-math.pi, math.pi, (self.batch, n))
-            near = self._nearest(tree, samples)
-            delta = wrap_angle(samples - tree.q[near])
-            scale = np.minimum(1.0, self.step / np.maximum(np.abs(delta) @ self.weights, 1e-12))
-            new = tree.q[near] + delta * scale[:, None]
-            ok = self.checker.certify_motions(tree.q[near], new)
-            if ok.any():
-                added = tree.add(new[ok], near[ok])
+            added = self._extend(tree, samples)
+            if len(added):
                 # connect: straight motions from the new nodes to the nearest of the other side
                 partner = self._nearest(other, tree.q[added])
                 ends = tree.q[added] + wrap_angle(other.q[partner] - tree.q[added])
                 joined = self.checker.certify_motions(tree.q[added], ends)
+                if not joined.any():
+                    # the other side grows towards them instead (RRT-Connect's pull)
+                    self._extend(other, tree.q[added])
                 if joined.any():
                     first = int(np.argmax(joined))
                     mine, theirs = int(added[first]), int(partner[first])
