@@ -39,13 +39,15 @@ class _Tree:
 
 
 class JointSpaceRepair:
-    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 0.4, batch: int = 16):
+    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 2.0, batch: int = 16):
         self.checker = checker
         self.rng = rng
         # weights: moving joint i by d moves the arm by at most d * (chain length beyond joint i)
         self.weights = np.cumsum(checker.lengths[::-1])[::-1]
-        # an extension moves the arm by at most this fraction of its length (long motions are
-        # cheap to certify when free, and fail fast when not)
+        # an extension's weighted joint motion is at most this many arm lengths: long motions
+        # are cheap to certify when free and fail fast when not, and short steps crowd the tree
+        # near the start (OMPL's corridor, constricted and horn chains: 0.4 took 1.4-1.8 s
+        # median over 6 seeds, 2.0 takes 0.4-0.6 s)
         self.step = step * float(checker.lengths.sum())
         self.batch = batch
 
