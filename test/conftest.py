@@ -239,6 +239,23 @@ def scenarios() -> Path:
     return SCENARIOS
 
 
+@pytest.fixture(scope="module")
+def paper(scenarios):
+    """The default scene of the node tests; a module needing another defines its own."""
+    from fibration_ros.scene import load_scenario
+
+    return load_scenario(scenarios / "paper_3r.yaml")
+
+
+@pytest.fixture(scope="module")
+def io(start_node, ros_install, probe, paper):
+    """A node on the paper's 3R config, fed the scenario's start as its joint state."""
+    start_node(installed_config(ros_install, "paper_3r.yaml"))
+    io = PlannerIO(probe, ["joint1", "joint2", "joint3"])
+    io.set_start(paper.query.start)
+    return io
+
+
 # --------------------------------------------------------------------------- node I/O
 
 def diagnostic_values(status) -> dict[str, str]:

@@ -4,7 +4,7 @@ scenario whose proof comes from a later stage."""
 from __future__ import annotations
 
 import pytest
-from conftest import PlannerIO, diagnostic_values, installed_config
+from conftest import PlannerIO, diagnostic_values
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.srv import (DescribeParameters, GetParameters, SetParameters,
                                 SetParametersAtomically)
@@ -14,19 +14,6 @@ from fibration_ros.kinematics import joint_positions
 from fibration_ros.scene import load_scenario
 
 JOINTS = ["joint1", "joint2", "joint3"]
-
-
-@pytest.fixture(scope="module")
-def paper(scenarios):
-    return load_scenario(scenarios / "paper_3r.yaml")
-
-
-@pytest.fixture(scope="module")
-def io(start_node, ros_install, probe, paper):
-    start_node(installed_config(ros_install, "paper_3r.yaml"))
-    io = PlannerIO(probe, JOINTS)
-    io.set_start(paper.query.start)
-    return io
 
 
 def set_parameters(io, **values):

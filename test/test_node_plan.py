@@ -15,14 +15,9 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 from std_srvs.srv import Trigger
 
-from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle
+from fibration_ros.scene import Query, Scene, polygon_obstacle
 
 JOINTS = ["joint1", "joint2", "joint3"]
-
-
-@pytest.fixture(scope="module")
-def paper(scenarios):
-    return load_scenario(scenarios / "paper_3r.yaml")
 
 
 @pytest.fixture(scope="module")

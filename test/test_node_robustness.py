@@ -15,30 +15,15 @@ import subprocess
 import numpy as np
 import pytest
 import shapely
-from conftest import (PlannerIO, diagnostic_values, dynamic_rings, installed_config,
-                      node_executable, repeat_while, square, wait_dynamic)
+from conftest import (PlannerIO, diagnostic_values, dynamic_rings, node_executable, repeat_while, square, wait_dynamic)
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from fibration_ros.kinematics import joint_positions
-from fibration_ros.scene import load_scenario
 
 JOINTS = ["joint1", "joint2", "joint3"]
 NAN, INF = float("nan"), float("inf")
-
-
-@pytest.fixture(scope="module")
-def paper(scenarios):
-    return load_scenario(scenarios / "paper_3r.yaml")
-
-
-@pytest.fixture(scope="module")
-def io(start_node, ros_install, probe, paper):
-    start_node(installed_config(ros_install, "paper_3r.yaml"))
-    io = PlannerIO(probe, JOINTS)
-    io.set_start(paper.query.start)
-    return io
 
 
 @pytest.fixture(scope="module")
@@ -193,6 +178,11 @@ def malformed(tmp_path_factory):
 
 
 @pytest.mark.parametrize("args, complaint", [
+    (["-p", "link_lengths:=[1.0,-0.5,0.6]", "-p", "joint_names:=[a,b,c]"],
+     "link_lengths[1] must be positive"),
+    (["-p", "link_lengths:=[1.0]"], "at least 2 links"),
+    (["-p", "obstacles_file:=/nonexistent/scene.yaml"], "cannot read"),
+    (["-p", "base_grid:=4"], "out of range"),
     (["-p", "link_lengths:=[1.0,.nan,0.6]"], "link_lengths[1] must be finite"),
     (["-p", "link_lengths:=[1.0,0.0,0.6]"], "link_lengths[1] must be positive"),
     (["-p", "link_lengths:=[1.0,1.0]", "-p", "joint_names:=[a,b,c]"],

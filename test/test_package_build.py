@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import ast
 import os
-import subprocess
 from pathlib import Path
 
-import pytest
 from catkin_pkg.package import parse_package
 from conftest import REPO, node_executable
 
@@ -42,21 +40,3 @@ def test_the_manifest_declares_every_ros_package_the_code_imports():
                                                                          "ament_index_python")}
     assert ros <= depends, f"missing exec_depend: {sorted(ros - depends)}"
     assert {"python3-numpy", "python3-shapely"} <= depends
-
-
-@pytest.mark.parametrize("args, complaint", [
-    (["-p", "link_lengths:=[1.0,-0.5,0.6]", "-p", "joint_names:=[a,b,c]"],
-     "link_lengths[1] must be positive"),
-    (["-p", "link_lengths:=[1.0]"], "at least 2 links"),
-    (["-p", "obstacles_file:=/nonexistent/scene.yaml"], "cannot read"),
-    (["-p", "base_grid:=4"], "out of range"),
-])
-def test_unusable_startup_parameters_exit_with_one_line(ros_install, domain_id, args,
-                                                        complaint):
-    run = subprocess.run([str(node_executable()), "--ros-args", *args], capture_output=True,
-                         text=True, timeout=60,
-                         env=dict(ros_install.env, ROS_DOMAIN_ID=str(domain_id)))
-    assert run.returncode != 0
-    lines = [line for line in run.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and complaint in lines[0], run.stderr
-    assert "Traceback" not in run.stdout + run.stderr

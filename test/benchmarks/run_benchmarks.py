@@ -139,9 +139,12 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "docs", help="docs directory to write")
     parser.add_argument("--runs", type=int, default=3, help="runs per planner on feasible scenes")
     parser.add_argument("--ompl-time", type=float, default=4.0, help="OMPL time limit per run (s)")
-    parser.add_argument("--budget", type=float, default=2.0, help="our planner's time budget (s)")
+    parser.add_argument("--budget", type=float, default=None,
+                        help="our planner's time budget (s); default: the OMPL time limit, so both get the same")
     parser.add_argument("--only", nargs="*", help="scenario names to run (default: all)")
     args = parser.parse_args(argv)
+    if args.budget is None:
+        args.budget = args.ompl_time
     began = time.perf_counter()
     ompl_peer.ou.RNG.setSeed(12345)  # OMPL's global seed: the runs differ, the sequence repeats
 
