@@ -31,9 +31,10 @@ from .workspace import Lattice, StageWorkspace
 # the search certifies motions with clearance lower bounds beyond this distance (m)
 SEARCH_EXACT_WITHIN = 0.3
 # the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) before the
-# joint-space repair takes over
+# joint-space repair takes over (0.03 s instead of 0.1 s: paper_5r warm 0.15 -> 0.09 s, corridor
+# 0.19 -> 0.13 s cold, and no benchmark scene lost its answer)
 SEARCH_SHARE = 0.3
-SEARCH_SECONDS = 0.1
+SEARCH_SECONDS = 0.03
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
 GOAL_CONFIGURATIONS = 16
