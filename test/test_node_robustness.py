@@ -15,7 +15,8 @@ import subprocess
 import numpy as np
 import pytest
 import shapely
-from conftest import (PlannerIO, diagnostic_values, dynamic_rings, node_executable, repeat_while, square, wait_dynamic)
+from conftest import (PlannerIO, diagnostic_values, dynamic_rings, node_executable, repeat_while,
+                      square, wait_dynamic)
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
