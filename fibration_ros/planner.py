@@ -16,8 +16,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import certificates
-from .base_stage import BaseOccupancy, BaseStage, build_base_stage, build_occupancy
-from .fiber_lift import lift
 from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Query, Scene, SceneError
@@ -26,7 +24,8 @@ from .repair import JointSpaceRepair
 from .search import ReducedSpaceSearch, SearchSettings, goal_configurations
 from .geometry import wrap_angle
 from .verify import ArmChecker, verify_trajectory
-from .workspace import Lattice, StageWorkspace
+from .stages import StageCache
+from .workspace import StageWorkspace
 
 # the search certifies motions with clearance lower bounds beyond this distance (m)
 SEARCH_EXACT_WITHIN = 0.3
@@ -75,27 +74,6 @@ class Resolution:
                           clamp("orientation_bins", self.orientation_bins * 2))
 
 
-class _StageChain:
-    """R_1R .. R_nR for one start component, built lazily so a query can stop early."""
-
-    def __init__(self, scene: Scene, base: BaseStage, samples: int, base_seconds: float):
-        self.scene, self.samples = scene, samples
-        self.stages: list[StageWorkspace] = [base.r1, base.r2]
-        self.build_seconds = base_seconds   # what building these stages has cost so far
-
-    def get(self, m: int, work: dict) -> StageWorkspace:
-        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
-        while len(self.stages) < m:
-            began = time.perf_counter()
-            stage, stats = lift(self.scene, self.stages[-1], self.samples)
-            seconds = time.perf_counter() - began
-            work["time_s"][f"lift_{stage.stage}"] = seconds
-            self.build_seconds += seconds
-            work["stage_link_checks"] += stats.link_checks
-            self.stages.append(stage)
-        return self.stages[m - 1]
-
-
 class FibrationPlanner:
     def __init__(self, scene: Scene, resolution: Resolution = Resolution(), max_refinements: int = 2,
                  safety_margin: float = 0.002):
@@ -107,35 +85,14 @@ class FibrationPlanner:
         self.validity = ArmChecker(scene)
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
-        self._occupancy: dict[int, BaseOccupancy] = {}
-        self._chains: dict[tuple, _StageChain] = {}
+        self.stages = StageCache(scene)
 
     # ---- stage workspaces -------------------------------------------------------------------
-    def _lattice(self, resolution: Resolution) -> Lattice:
-        return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
-
-    def _chain(self, resolution: Resolution, start, work: dict) -> _StageChain | None:
-        began = time.perf_counter()
-        occupancy = self._occupancy.get(resolution.base_grid)
-        if occupancy is None:
-            occupancy = self._occupancy[resolution.base_grid] = build_occupancy(self.scene, resolution.base_grid)
-            work["stage_link_checks"] += occupancy.link_checks
-        cell = occupancy.cell_of(start[0], start[1])
-        component = int(occupancy.components[cell])
-        key = (resolution, component)
-        chain = self._chains.get(key)
-        if chain is None and component:
-            base = build_base_stage(self.scene, occupancy, cell, self._lattice(resolution))
-            seconds = time.perf_counter() - began
-            chain = self._chains[key] = _StageChain(self.scene, base, resolution.fiber_samples, seconds)
-            work["time_s"]["base_stage"] = seconds
-        return chain
-
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
         """R_1R .. R_nR for the start's base component (for plots and diagnostics)."""
         work = {"time_s": {}, "stage_link_checks": 0}
         with self._lock:
-            chain = self._chain(resolution or self.resolution, start, work)
+            chain = self.stages.chain(resolution or self.resolution, start, work)
             if chain is None:
                 return []
             return [chain.get(m, work) for m in range(1, self.scene.arm.n + 1)]
@@ -147,21 +104,28 @@ class FibrationPlanner:
     def _search_checker(self, start_clearance: float) -> ArmChecker:
         """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
         0.1 mm steps, so the cache of checkers stays small however many queries come)."""
+        if not math.isfinite(start_clearance):   # no obstacle at all
+            return self._search_checkers.setdefault(self.safety_margin, ArmChecker(self.scene, self.safety_margin))
         margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
         if margin not in self._search_checkers:
             self._search_checkers[margin] = ArmChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
         return self._search_checkers[margin]
 
     # ---- planning ---------------------------------------------------------------------------
-    def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity: float = 1.0,
-             max_joint_step: float = 0.05) -> PlanResult:
+    def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
+             max_joint_step: float = 0.05, max_joint_acceleration=None) -> PlanResult:
+        """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint."""
         query.check_against(self.scene.arm)
-        if not (max_joint_velocity > 0 and max_joint_step > 0 and time_budget > 0):
-            raise SceneError("time_budget, max_joint_velocity and max_joint_step must be positive")
+        limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
+        if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
+                and time_budget > 0):
+            raise SceneError("time_budget, max_joint_velocity, max_joint_acceleration and max_joint_step "
+                             "must be positive")
+        timing = (max_joint_velocity, max_joint_acceleration)
         with self._lock:
-            return self._plan(query, time_budget, max_joint_velocity, max_joint_step)
+            return self._plan(query, time_budget, timing, max_joint_step)
 
-    def _plan(self, query: Query, time_budget, max_joint_velocity, max_joint_step) -> PlanResult:
+    def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
         began = time.perf_counter()
         deadline = time.monotonic() + time_budget
         timings: dict[str, float] = {}
@@ -195,7 +159,7 @@ class FibrationPlanner:
         resolution = self.resolution
         for attempt in range(self.max_refinements + 1):
             stage_began = time.perf_counter()
-            chain = self._chain(resolution, start, stats)
+            chain = self.stages.chain(resolution, start, stats)
             if chain is None:
                 # the exact check said the start is free, yet its whole cell counts as blocked:
                 # only possible through rounding, so claim nothing
@@ -231,7 +195,7 @@ class FibrationPlanner:
             search_deadline = time.monotonic() + remaining / 3 if refine else deadline
             path, outcome = self._search(resolution, start, query, search_deadline, stats, hints)
             if path is not None:
-                result = self._trajectory(path, query, max_joint_velocity, max_joint_step, timings)
+                result = self._trajectory(path, query, timing, max_joint_step, timings)
                 if result is not None:
                     return finish(result)
                 tried.append({**asdict(resolution), "outcome": "path failed final verification"})
@@ -303,7 +267,7 @@ class FibrationPlanner:
             stats["repair"] = {"found": path is not None}
         return path, outcome
 
-    def _trajectory(self, path, query: Query, max_joint_velocity, max_joint_step, timings) -> PlanResult | None:
+    def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
         lift_began = time.perf_counter()
         positions = densify(path, max_joint_step)
         timings["lift"] = time.perf_counter() - lift_began
@@ -314,7 +278,7 @@ class FibrationPlanner:
         tip = tip_position(self.scene.arm.link_lengths, positions[-1])
         if not check.ok or np.linalg.norm(tip - np.asarray(query.goal)) > query.goal_tolerance:
             return None
-        trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, max_joint_velocity)
+        trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
         return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
                                   f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")

@@ -79,8 +79,12 @@ class Trajectory:
     velocities: np.ndarray
 
     @classmethod
-    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity: float) -> "Trajectory":
+    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity,
+              max_joint_acceleration=None) -> "Trajectory":
         """Time a piecewise-linear path so that no joint exceeds ``max_joint_velocity``.
+
+        ``max_joint_velocity`` is a scalar or one value per joint. ``max_joint_acceleration`` is
+        accepted for the controller-ready timing (issue 11) and not used yet.
 
         Consecutive duplicate points are dropped so times strictly increase; interior velocities
         average the neighbouring segments, the first and last are zero (start and stop at rest).
@@ -89,7 +93,7 @@ class Trajectory:
         steps = np.abs(np.diff(positions, axis=0)).max(axis=1) if len(positions) > 1 else np.zeros(0)
         keep = np.concatenate([[True], steps > 1e-12])
         positions = positions[keep]
-        durations = np.abs(np.diff(positions, axis=0)).max(axis=1) / max_joint_velocity
+        durations = (np.abs(np.diff(positions, axis=0)) / np.asarray(max_joint_velocity, dtype=float)).max(axis=1)
         times = np.concatenate([[0.0], np.cumsum(durations)])
         velocities = np.zeros_like(positions)
         if len(positions) > 2:

@@ -45,13 +45,22 @@ def _point(value: Any, what: str) -> tuple[float, float]:
     return (x, y)
 
 
+JointLimit = Union[tuple[float, float], None]
+
+
 @dataclass(frozen=True)
 class Arm:
-    """Planar serial arm: base joint at the origin, relative joint angles, continuous joints."""
+    """Planar serial arm: base joint at the origin, relative joint angles.
+
+    ``joint_limits`` has one entry per joint: ``(lower, upper)`` in radians, or None for a
+    continuous joint (the default for every joint). A limited joint's factor of the
+    configuration space is the interval, not a circle: its angle is never wrapped.
+    """
 
     link_lengths: tuple[float, ...]
     joint_names: tuple[str, ...] = ()
     link_radius: float = 0.0
+    joint_limits: tuple[JointLimit, ...] = ()
 
     def __post_init__(self) -> None:
         lengths = tuple(_finite(v, f"link_lengths[{i}]") for i, v in enumerate(self.link_lengths))
@@ -69,9 +78,15 @@ class Arm:
         radius = _finite(self.link_radius, "link_radius")
         if radius < 0.0:
             raise SceneError(f"link_radius must be >= 0, got {radius}")
+        limits = tuple(self.joint_limits) or (None,) * len(lengths)
+        if len(limits) != len(lengths):
+            raise SceneError(
+                f"joint_limits has {len(limits)} entries but there are {len(lengths)} joints")
+        limits = tuple(_joint_limit(limit, names[i]) for i, limit in enumerate(limits))
         object.__setattr__(self, "link_lengths", lengths)
         object.__setattr__(self, "joint_names", names)
         object.__setattr__(self, "link_radius", radius)
+        object.__setattr__(self, "joint_limits", limits)
 
     @property
     def n(self) -> int:
@@ -80,6 +95,38 @@ class Arm:
     @property
     def total_length(self) -> float:
         return float(sum(self.link_lengths))
+
+    @property
+    def limited(self) -> np.ndarray:
+        """(n,) bool: which joints have limits (the others are continuous)."""
+        return np.array([limit is not None for limit in self.joint_limits], dtype=bool)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """(n,) lower limits, -inf for continuous joints."""
+        return np.array([-math.inf if limit is None else limit[0] for limit in self.joint_limits])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """(n,) upper limits, +inf for continuous joints."""
+        return np.array([math.inf if limit is None else limit[1] for limit in self.joint_limits])
+
+    def outside_limits(self, q) -> list[int]:
+        """Indices of the joints of configuration ``q`` that lie outside their limits."""
+        q = np.asarray(q, dtype=float)
+        return [int(i) for i in np.nonzero((q < self.lower) | (q > self.upper))[0]]
+
+
+def _joint_limit(limit: Any, joint: str) -> JointLimit:
+    if limit is None:
+        return None
+    if not isinstance(limit, (list, tuple, np.ndarray)) or len(limit) != 2:
+        raise SceneError(f"joint_limits for '{joint}' must be [lower, upper] or null, got {limit!r}")
+    lower = _finite(limit[0], f"joint_limits lower for '{joint}'")
+    upper = _finite(limit[1], f"joint_limits upper for '{joint}'")
+    if not lower < upper:
+        raise SceneError(f"joint_limits for '{joint}' need lower < upper, got [{lower}, {upper}]")
+    return (lower, upper)
 
 
 @dataclass(frozen=True)
@@ -215,8 +262,11 @@ def parse_arm(robot: Any) -> Arm:
     lengths = robot["link_lengths"]
     if not isinstance(lengths, (list, tuple)):
         raise SceneError(f"link_lengths must be a list, got {lengths!r}")
+    limits = robot.get("joint_limits") or ()
+    if not isinstance(limits, (list, tuple)):
+        raise SceneError(f"joint_limits must be a list (one entry per joint), got {limits!r}")
     return Arm(tuple(lengths), tuple(robot.get("joint_names") or ()),
-               robot.get("link_radius", 0.0) or 0.0)
+               robot.get("link_radius", 0.0) or 0.0, tuple(limits))
 
 
 def parse_scenario(data: Any, source: str = "") -> Scenario:

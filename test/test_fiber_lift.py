@@ -20,7 +20,7 @@ def test_every_free_configuration_of_the_component_lies_in_the_stage_sets(name, 
     scenario = load_scenario(f"{SCENARIOS}/{name}.yaml")
     planner = FibrationPlanner(scenario.scene, resolution)
     stages = planner.stage_workspaces(scenario.query.start)
-    occupancy = planner._occupancy[resolution.base_grid]
+    occupancy = planner.stages.occupancy[resolution.base_grid]
     component = occupancy.components[occupancy.cell_of(*scenario.query.start[:2])]
     rng = np.random.default_rng(11)
     start = np.array(scenario.query.start)
@@ -51,7 +51,7 @@ def test_representatives_reach_their_cells_from_the_start_component():
     scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
     planner = FibrationPlanner(scenario.scene)
     stages = planner.stage_workspaces(scenario.query.start)
-    occupancy = planner._occupancy[Resolution().base_grid]
+    occupancy = planner.stages.occupancy[Resolution().base_grid]
     component = occupancy.components[occupancy.cell_of(*scenario.query.start[:2])]
     for stage in stages[1:]:
         rows, cols = np.nonzero(stage.mask)
