@@ -1,9 +1,16 @@
-"""Base stage: the 2R subchain's free configuration space on a toroidal grid, its start component,
+"""Base stage: the 2R subchain's free configuration space on a grid, its start component,
 and the reachable workspaces R_1R and R_2R labelled by det J = l1 l2 sin(q2).
 
-Cells are conservative: a cell of T^2 is blocked only when every configuration in the closed cell
+Cells are conservative: a cell is blocked only when every configuration in the closed cell
 collides (the link's exact blocked arcs against obstacles eroded by how far the link can move
 inside the cell), so the start's component contains every continuous path of links 1-2.
+
+A continuous joint's axis is the circle [-pi, pi) and wraps; a limited joint's axis is its
+interval [lower, upper] (never wrapped), tiled by cells of the same width 2 pi / grid. The
+tiling overhangs the interval by less than a cell, split evenly: the extra configurations can
+only add free cells and connections, the safe side for proofs. (A limit spanning 2 pi or more
+is treated as continuous, also the safe side.) So the start's component holds every continuous
+path of links 1-2 that respects the limits, and R_1R is the arc the limits of joint 1 allow.
 """
 from __future__ import annotations
 
@@ -16,56 +23,111 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .geometry import TWO_PI, ObstacleGeometry
-from .scene import Scene
+from .scene import Scene, SceneError
 from .workspace import Lattice, Representatives, StageWorkspace
 
 # Certificates must not rest on rounding: shrink blocked arcs by this much.
 ARC_MARGIN = 1e-9
+# a start this close outside a limit (rad) still counts as on it: rounding, not a violation
+LIMIT_TOLERANCE = 1e-9
 
 
 @dataclass
 class BaseOccupancy:
-    """Possibly-free cells of T^2 and their wrap-around components (depends on the scene only)."""
+    """Possibly-free cells of the (q1, q2) box and their components (depends on the scene only).
+
+    ``grid`` cells of width 2 pi / grid would cover a full circle; a continuous axis has exactly
+    that many, a limited one as many as cover its interval (``shape``).
+    """
 
     grid: int
-    free: np.ndarray        # (N, N) bool, axis 0 = q1, axis 1 = q2
-    components: np.ndarray  # (N, N) int, 0 for blocked cells, merged across the seams
+    free: np.ndarray        # (N1, N2) bool, axis 0 = q1, axis 1 = q2
+    components: np.ndarray  # (N1, N2) int, 0 for blocked cells, merged across continuous seams
     link_checks: int
+    origins: tuple[float, float] = (-math.pi, -math.pi)   # lower edge of each axis' first cell
+    wraps: tuple[bool, bool] = (True, True)               # continuous joint: the axis is a circle
+    limits: tuple = (None, None)                          # (lower, upper) of a non-wrapping axis
+    joint_names: tuple[str, str] = ("joint1", "joint2")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.free.shape
 
     @property
     def half_width(self) -> float:
         return math.pi / self.grid
 
-    def centers(self) -> np.ndarray:
-        return -math.pi + (np.arange(self.grid) + 0.5) * TWO_PI / self.grid
+    @property
+    def step(self) -> float:
+        return TWO_PI / self.grid
+
+    def centers(self, axis: int = 0) -> np.ndarray:
+        """Cell centres of joint ``axis`` (0: q1, 1: q2; the same array when both are continuous)."""
+        return self.origins[axis] + (np.arange(self.shape[axis]) + 0.5) * self.step
 
     def cell_of(self, q1: float, q2: float) -> tuple[int, int]:
-        step = TWO_PI / self.grid
-        return (int(((q1 + math.pi) % TWO_PI) // step) % self.grid,
-                int(((q2 + math.pi) % TWO_PI) // step) % self.grid)
+        """The cell holding (q1, q2); a limited joint outside its limits is a SceneError."""
+        cell = []
+        for axis, q in enumerate((q1, q2)):
+            if self.wraps[axis]:
+                cell.append(int(((q - self.origins[axis]) % TWO_PI) // self.step) % self.grid)
+                continue
+            lower, upper = self.limits[axis]
+            if not lower - LIMIT_TOLERANCE <= q <= upper + LIMIT_TOLERANCE:
+                raise SceneError(f"joint '{self.joint_names[axis]}' is at {q}, outside its limits "
+                                 f"[{lower}, {upper}]")
+            # closed cells: a value on a cell boundary (or the interval's end) may go either side
+            cell.append(int(np.clip((q - self.origins[axis]) // self.step, 0, self.shape[axis] - 1)))
+        return cell[0], cell[1]
+
+
+def _axis(limit, grid: int) -> tuple[int, float, bool]:
+    """(cells, origin, wraps) of one joint's axis.
+
+    A limit of 2 pi or more is treated as continuous: ignoring a limit only enlarges the
+    component and the stage sets (safe for proofs), and keeps the grid at most N x N.
+    """
+    if limit is None or limit[1] - limit[0] >= TWO_PI:
+        return grid, -math.pi, True
+    lower, upper = limit
+    step = TWO_PI / grid
+    cells = max(1, math.ceil((upper - lower) / step - 1e-9))
+    return cells, lower - 0.5 * (cells * step - (upper - lower)), False
 
 
 def build_occupancy(scene: Scene, grid: int) -> BaseOccupancy:
-    l1, l2 = scene.arm.link_lengths[:2]
-    radius = scene.arm.link_radius
+    arm = scene.arm
+    l1, l2 = arm.link_lengths[:2]
+    radius = arm.link_radius
     h = math.pi / grid
-    centers = -math.pi + (np.arange(grid) + 0.5) * 2 * h
+    (rows, origin1, wrap1), (cols, origin2, wrap2) = (_axis(limit, grid) for limit in arm.joint_limits[:2])
+    centers1 = origin1 + (np.arange(rows) + 0.5) * 2 * h
     # Link 1 inside a cell: fixed pivot, orientation within h of the centre -> moves <= l1 h.
+    # Orientation samples phi_k = origin1 + h + k 2h (mod 2 pi) are the q1 centres (k = i mod N).
     link1 = ObstacleGeometry(scene.obstacles, radius - l1 * h)
-    blocked1 = link1.blocked_orientations(np.zeros((1, 2)), l1, grid, arc_margin=ARC_MARGIN)[0]
+    by_orientation1 = link1.blocked_orientations(np.zeros((1, 2)), l1, grid, phase=origin1 + h,
+                                                 arc_margin=ARC_MARGIN)[0]
+    blocked1 = by_orientation1[np.arange(rows) % grid]
     # Link 2: pivot within l1 h of its centre position, orientation q1 + q2 within 2h.
     link2 = ObstacleGeometry(scene.obstacles, radius - (l1 * h + 2 * l2 * h))
-    pivots = l1 * np.stack([np.cos(centers), np.sin(centers)], axis=1)
-    # q1_i + q2_j = (i + j + 1) 2h - 2 pi: sample phi_k = k 2h and read k = i + j + 1 (mod N).
-    by_orientation = link2.blocked_orientations(pivots, l2, grid, phase=0.0, arc_margin=ARC_MARGIN)
-    i, j = np.meshgrid(np.arange(grid), np.arange(grid), indexing="ij")
+    pivots = l1 * np.stack([np.cos(centers1), np.sin(centers1)], axis=1)
+    # q1_i + q2_j = origin1 + origin2 + (i + j + 1) 2h: sample phi_k = origin1 + origin2 + k 2h,
+    # read k = i + j + 1 (mod N: the orientation of link 2 is an angle even when q1, q2 are not).
+    by_orientation = link2.blocked_orientations(pivots, l2, grid, phase=origin1 + origin2,
+                                                arc_margin=ARC_MARGIN)
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
     blocked2 = by_orientation[i, (i + j + 1) % grid]
     free = ~(blocked1[:, None] | blocked2)
-    return BaseOccupancy(grid, free, toroidal_components(free), link_checks=grid + grid * grid)
+    return BaseOccupancy(grid, free, toroidal_components(free, (wrap1, wrap2)),
+                         link_checks=grid + rows * grid, origins=(origin1, origin2), wraps=(wrap1, wrap2),
+                         limits=tuple(None if wrap else limit for wrap, limit in
+                                      zip((wrap1, wrap2), arm.joint_limits[:2])),
+                         joint_names=arm.joint_names[:2])
 
 
-def toroidal_components(free: np.ndarray) -> np.ndarray:
-    """Face-connected components of a boolean grid on the torus (labels >= 1, 0 = blocked).
+def toroidal_components(free: np.ndarray, wraps: tuple[bool, bool] = (True, True)) -> np.ndarray:
+    """Face-connected components of a boolean grid (labels >= 1, 0 = blocked), wrapping around
+    the axes flagged in ``wraps`` (continuous joints) and never around a limited joint's axis.
 
     ndimage.label finds the planar components; labels that touch across the q = +-pi seams are
     then merged as a graph problem.
@@ -73,8 +135,12 @@ def toroidal_components(free: np.ndarray) -> np.ndarray:
     labels, count = ndimage.label(free)
     if count == 0:
         return labels
-    pairs = np.concatenate([np.stack([labels[0, :], labels[-1, :]], axis=1),
-                            np.stack([labels[:, 0], labels[:, -1]], axis=1)])
+    seams = [np.zeros((0, 2), dtype=labels.dtype)]
+    if wraps[0]:
+        seams.append(np.stack([labels[0, :], labels[-1, :]], axis=1))
+    if wraps[1]:
+        seams.append(np.stack([labels[:, 0], labels[:, -1]], axis=1))
+    pairs = np.concatenate(seams)
     pairs = pairs[(pairs[:, 0] > 0) & (pairs[:, 1] > 0)]
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count + 1, count + 1))
     _, merged = connected_components(graph, directed=False)
@@ -107,25 +173,32 @@ def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[i
     l1, l2 = scene.arm.link_lengths[:2]
     h = occupancy.half_width
     cells = np.argwhere(occupancy.components == component)
-    centers = occupancy.centers()
-    q1, q2 = centers[cells[:, 0]], centers[cells[:, 1]]
+    centers1, centers2 = occupancy.centers(0), occupancy.centers(1)
+    q1, q2 = centers1[cells[:, 0]], centers2[cells[:, 1]]
     elbow = np.stack([np.cos(q1), np.sin(q1)], axis=1) * l1
     tip = elbow + l2 * np.stack([np.cos(q1 + q2), np.sin(q1 + q2)], axis=1)
 
+    # R_1R: the elbow over the component's q1 cells, which lie in the limit box: with joint 1
+    # limited this is the arc the limits allow (each closed cell's arc is within l1 h of its
+    # centre's elbow position, so the disks cover the arc).
     q1_cells = np.unique(cells[:, 0])
-    elbow_positions = l1 * np.stack([np.cos(centers[q1_cells]), np.sin(centers[q1_cells])], axis=1)
+    elbow_positions = l1 * np.stack([np.cos(centers1[q1_cells]), np.sin(centers1[q1_cells])], axis=1)
     r1_mask = lattice.mark(elbow_positions, l1 * h)
     r1 = StageWorkspace(1, lattice, r1_mask, r1_mask.copy()).clip(scene)
 
-    # det J = l1 l2 sin(q2) can be >= 0 in the closed cell iff it meets [0, pi] (q2 = -pi is pi).
-    low, high = q2 - h, q2 + h
-    up = (high >= 0) | (low <= -math.pi + 1e-12)
-    down = (low <= 0) | (high >= math.pi - 1e-12)
+    # det J = l1 l2 sin(q2) can be >= 0 in the closed cell [low, high] iff it meets [0, pi] + 2 pi k,
+    # <= 0 iff it meets [pi, 2 pi] + 2 pi k (a limited q2 need not lie in [-pi, pi)); the 1e-12
+    # counts a touching end as meeting, the side that keeps both labels.
+    low, width = q2 - h, 2 * h
+    phase = np.mod(low, TWO_PI)
+    up = (phase <= math.pi + 1e-12) | (phase + width >= TWO_PI - 1e-12)
+    down = (phase >= math.pi - 1e-12) | (phase + width >= math.pi - 1e-12) | (phase <= 1e-12)
     uncertainty = h * (l1 + 2 * l2)  # q1 moves the tip by <= h (l1 + l2), q2 by <= h l2
     parent = np.full(lattice.size * lattice.size, -1, dtype=np.int64)
     landing = np.clip(lattice.index(tip), 0, lattice.size - 1)
-    parent[landing[:, 0] * lattice.size + landing[:, 1]] = cells[:, 0] * occupancy.grid + cells[:, 1]
-    representatives = Representatives(parent.reshape(lattice.size, lattice.size), None, None, centers)
+    parent[landing[:, 0] * lattice.size + landing[:, 1]] = cells[:, 0] * occupancy.shape[1] + cells[:, 1]
+    representatives = Representatives(parent.reshape(lattice.size, lattice.size), None, None,
+                                      (centers1, centers2))
     r2 = StageWorkspace(2, lattice, lattice.mark(tip[up], uncertainty),
                         lattice.mark(tip[down], uncertainty), representatives).clip(scene)
     return BaseStage(occupancy, component, cells, r1, r2)

@@ -20,6 +20,8 @@ from shapely.validation import explain_validity
 MAX_COORDINATE = 1.0e4
 # Smaller polygons (m^2) are degenerate: no link could be blocked by them alone.
 MIN_AREA = 1.0e-12
+# Joint limits beyond this (rad, about 16 turns) are almost surely placeholders or unit errors.
+MAX_JOINT_ANGLE = 100.0
 
 
 class SceneError(ValueError):
@@ -126,6 +128,9 @@ def _joint_limit(limit: Any, joint: str) -> JointLimit:
     upper = _finite(limit[1], f"joint_limits upper for '{joint}'")
     if not lower < upper:
         raise SceneError(f"joint_limits for '{joint}' need lower < upper, got [{lower}, {upper}]")
+    if max(abs(lower), abs(upper)) > MAX_JOINT_ANGLE:
+        raise SceneError(f"joint_limits for '{joint}' go beyond {MAX_JOINT_ANGLE:g} rad: [{lower}, {upper}] "
+                         "(use null for a continuous joint)")
     return (lower, upper)
 
 
@@ -262,9 +267,13 @@ def parse_arm(robot: Any) -> Arm:
     lengths = robot["link_lengths"]
     if not isinstance(lengths, (list, tuple)):
         raise SceneError(f"link_lengths must be a list, got {lengths!r}")
-    limits = robot.get("joint_limits") or ()
-    if not isinstance(limits, (list, tuple)):
-        raise SceneError(f"joint_limits must be a list (one entry per joint), got {limits!r}")
+    # absent or null: every joint continuous; a list must have one entry per joint (Arm checks)
+    limits = robot.get("joint_limits")
+    if limits is None:
+        limits = ()
+    elif not isinstance(limits, (list, tuple)) or not limits:
+        raise SceneError(f"joint_limits must be a list with one entry per joint ([lower, upper] or null), "
+                         f"got {limits!r}")
     return Arm(tuple(lengths), tuple(robot.get("joint_names") or ()),
                robot.get("link_radius", 0.0) or 0.0, tuple(limits))
 

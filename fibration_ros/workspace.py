@@ -86,7 +86,7 @@ class Representatives:
     parent: np.ndarray                 # (size, size) int64 flat index, -1 where no sample landed
     orientation: np.ndarray | None     # (size, size) absolute orientation of link m (m > 2)
     previous: "StageWorkspace | None"  # stage m-1 (m > 2)
-    base_centers: np.ndarray | None    # the base grid's cell centres (m = 2)
+    base_centers: tuple | None         # the base grid's (q1, q2) cell centres (m = 2)
 
 
 @dataclass
@@ -130,9 +130,9 @@ class StageWorkspace:
             stage = reps.previous
         parent = stage.representatives.parent.ravel()[index]
         have &= parent >= 0
-        centers = stage.representatives.base_centers
-        q1 = centers[np.where(have, parent, 0) // len(centers)]
-        q2 = centers[np.where(have, parent, 0) % len(centers)]
+        centers1, centers2 = stage.representatives.base_centers
+        q1 = centers1[np.where(have, parent, 0) // len(centers2)]
+        q2 = centers2[np.where(have, parent, 0) % len(centers2)]
         absolute[:, 0], absolute[:, 1] = q1, q1 + q2
         q = np.diff(absolute, axis=1, prepend=0.0)
         q[~have] = np.nan

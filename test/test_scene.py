@@ -64,3 +64,44 @@ def test_scenario_parsing_and_errors(tmp_path):
         load_scenario(broken)
     with pytest.raises(SceneError, match="cannot read"):
         load_scenario(tmp_path / "missing.yaml")
+
+
+def test_joint_limits_are_parsed_one_per_joint():
+    robot = {"link_lengths": [1, 1, 0.5], "joint_limits": [[-2.8, 2.8], None, [0, 1.5]]}
+    arm = parse_scenario({"robot": robot, "start": [0, 0.2, 1], "goal": [1, 1]}).scene.arm
+    assert arm.joint_limits == ((-2.8, 2.8), None, (0.0, 1.5))
+    assert list(arm.limited) == [True, False, True]
+    assert arm.outside_limits([3.0, 9.0, -0.1]) == [0, 2] and arm.outside_limits([0, 9.0, 1.5]) == []
+    for absent in ({}, {"joint_limits": None}):
+        arm = parse_scenario({"robot": {"link_lengths": [1, 1], **absent}, "start": [0, 0], "goal": [1, 1]}).scene.arm
+        assert arm.joint_limits == (None, None)
+
+
+@pytest.mark.parametrize("limits, message", [
+    ([[-1, 1]], "joint_limits has 1 entries but there are 2 joints"),
+    ([[-1, 1], None, None], "3 entries"),
+    ([], "one entry per joint"),
+    ({"joint1": [-1, 1]}, "one entry per joint"),
+    ([[-1, 1], 0.5], "'joint2' must be \\[lower, upper\\] or null"),
+    ([[-1, 1], [1, 2, 3]], "'joint2' must be \\[lower, upper\\]"),
+    ([[1, 1], None], "'joint1' need lower < upper"),
+    ([[2, -2], None], "'joint1' need lower < upper"),
+    ([[-math.inf, 1], None], "lower for 'joint1' must be finite"),
+    ([[-1, math.nan], None], "upper for 'joint1' must be finite"),
+    ([["a", 1], None], "must be a number"),
+    ([[-1e6, 1e6], None], "beyond 100 rad"),
+])
+def test_bad_joint_limits_are_refused_naming_the_joint(limits, message):
+    with pytest.raises(SceneError, match=message):
+        parse_scenario({"robot": {"link_lengths": [1, 1], "joint_limits": limits}, "start": [0, 0], "goal": [1, 1]})
+
+
+def test_bad_joint_limits_exit_2_from_the_cli(tmp_path):
+    import subprocess
+    import sys
+    path = tmp_path / "bad_limits.yaml"
+    path.write_text("robot: {link_lengths: [1, 1], joint_limits: [[0.5, -0.5], null]}\nstart: [0, 0]\ngoal: [1, 1]\n")
+    done = subprocess.run([sys.executable, "-m", "fibration_ros.cli", str(path)], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.count("\n") == 1 and "lower < upper" in done.stderr and "joint1" in done.stderr
