@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from dataclasses import replace
@@ -14,6 +15,7 @@ from dataclasses import replace
 from .planner import FibrationPlanner, Resolution
 from .result import PlanResult, Status
 from .scene import Query, SceneError, load_scenario
+from .timing import DEFAULT_MAX_JOINT_ACCELERATION
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,7 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="PNG", help="write a picture of the result (needs matplotlib)")
     parser.add_argument("--time-budget", type=float, default=2.0, help="seconds before 'unknown' (2)")
-    parser.add_argument("--max-joint-velocity", type=float, default=1.0, help="rad/s for timing (1)")
+    parser.add_argument("--max-joint-velocity", type=float, nargs="+", default=[1.0], metavar="V",
+                        help="rad/s for timing: one value, or one per joint (1)")
+    parser.add_argument("--max-joint-acceleration", type=float, nargs="+", default=None, metavar="A",
+                        help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
     defaults = Resolution()
     parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
     parser.add_argument("--lattice-cell", type=float, default=defaults.lattice_cell)
@@ -47,6 +52,17 @@ def describe(result: PlanResult) -> str:
     return "\n".join(lines)
 
 
+def _per_joint(values, option: str, n: int):
+    """A scalar, one value per joint, or None (the default); anything else is bad input."""
+    if values is None:
+        return None
+    if len(values) not in (1, n):
+        raise SceneError(f"{option} takes one value or one per joint ({n}), got {len(values)}")
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise SceneError(f"{option} must be positive and finite, got {values}")
+    return values[0] if len(values) == 1 else list(values)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     began = time.perf_counter()
@@ -59,7 +75,11 @@ def main(argv: list[str] | None = None) -> int:
         resolution = replace(Resolution(), base_grid=args.base_grid, lattice_cell=args.lattice_cell,
                              fiber_samples=args.fiber_samples, search_step=args.search_step)
         planner = FibrationPlanner(scenario.scene, resolution)
-        result = planner.plan(query, time_budget=args.time_budget, max_joint_velocity=args.max_joint_velocity)
+        result = planner.plan(query, time_budget=args.time_budget,
+                              max_joint_velocity=_per_joint(args.max_joint_velocity, "--max-joint-velocity",
+                                                            scenario.scene.arm.n),
+                              max_joint_acceleration=_per_joint(args.max_joint_acceleration,
+                                                                "--max-joint-acceleration", scenario.scene.arm.n))
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from .timing import SAMPLE_PERIOD, time_parameterize
+
 
 def plain(value: Any) -> Any:
     """JSON-safe copy: numpy scalars and arrays to Python, non-finite floats to strings."""
@@ -45,6 +47,7 @@ class Reason(str, Enum):
     GOAL_IN_OBSTACLE = "goal_in_obstacle"              # tolerance disk inside a grown obstacle
     GOAL_REGION_DISCONNECTED = "goal_region_disconnected"  # free workspace splits base and goal
     START_IN_COLLISION = "start_in_collision"
+    START_OUTSIDE_LIMITS = "start_outside_limits"      # a joint of the start lies outside its limits
     GOAL_OUT_OF_STAGE_REACH = "goal_out_of_stage_reach"  # stage m: goal farther than sum_{k>m} l_k
     # not decided
     SEARCH_EXHAUSTED = "search_exhausted"
@@ -71,39 +74,35 @@ class Certificate:
 
 @dataclass
 class Trajectory:
-    """Joint positions (T x n), unwrapped, with times and velocities for a max joint speed."""
+    """Joint positions (T x n), unwrapped, with times, velocities and accelerations.
+
+    The piecewise-linear path through ``positions`` is the verified one; ``timed`` makes it a
+    motion a joint_trajectory_controller can follow within per-joint limits.
+    """
 
     joint_names: tuple[str, ...]
     positions: np.ndarray
     time_from_start: np.ndarray
     velocities: np.ndarray
+    accelerations: np.ndarray | None = None
 
     @classmethod
     def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity,
-              max_joint_acceleration=None) -> "Trajectory":
-        """Time a piecewise-linear path so that no joint exceeds ``max_joint_velocity``.
-
-        ``max_joint_velocity`` is a scalar or one value per joint. ``max_joint_acceleration`` is
-        accepted for the controller-ready timing (issue 11) and not used yet.
-
-        Consecutive duplicate points are dropped so times strictly increase; interior velocities
-        average the neighbouring segments, the first and last are zero (start and stop at rest).
+              max_joint_acceleration=None, sample_period: float = SAMPLE_PERIOD) -> "Trajectory":
+        """Time-optimal timing along the path through ``positions`` (see ``timing``): no joint
+        exceeds ``max_joint_velocity`` (rad/s) or ``max_joint_acceleration`` (rad/s^2; None:
+        DEFAULT_MAX_JOINT_ACCELERATION = 2.0), each a scalar or one value per joint. At rest at
+        the first and last point and at every corner; every given point is kept, and points are
+        added at most ``sample_period`` apart on the same path; times increase strictly.
         """
-        positions = np.asarray(positions, dtype=float)
-        steps = np.abs(np.diff(positions, axis=0)).max(axis=1) if len(positions) > 1 else np.zeros(0)
-        keep = np.concatenate([[True], steps > 1e-12])
-        positions = positions[keep]
-        durations = (np.abs(np.diff(positions, axis=0)) / np.asarray(max_joint_velocity, dtype=float)).max(axis=1)
-        times = np.concatenate([[0.0], np.cumsum(durations)])
-        velocities = np.zeros_like(positions)
-        if len(positions) > 2:
-            segment_velocity = np.diff(positions, axis=0) / durations[:, None]
-            velocities[1:-1] = 0.5 * (segment_velocity[:-1] + segment_velocity[1:])
-        return cls(tuple(joint_names), positions, times, velocities)
+        times, points, velocities, accelerations = time_parameterize(
+            positions, max_joint_velocity, max_joint_acceleration, sample_period)
+        return cls(tuple(joint_names), points, times, velocities, accelerations)
 
     def to_dict(self) -> dict[str, Any]:
+        accelerations = None if self.accelerations is None else self.accelerations.tolist()
         return {"positions": self.positions.tolist(), "time_from_start": self.time_from_start.tolist(),
-                "velocities": self.velocities.tolist()}
+                "velocities": self.velocities.tolist(), "accelerations": accelerations}
 
 
 @dataclass

@@ -67,7 +67,9 @@ def test_trajectory_messages_have_strictly_increasing_times():
     trajectory = Trajectory.timed(("a", "b"), positions, max_joint_velocity=2.0)
     msg = trajectory_to_msg(trajectory, "base_link")
     times = [p.time_from_start.sec * 10**9 + p.time_from_start.nanosec for p in msg.points]
-    assert times == [0, 250_000_000, 400_000_000, 650_000_000]
+    # the timing is time-optimal under acceleration limits now (test_timing pins its values)
+    assert times == [round(t * 1e9) for t in trajectory.time_from_start] and times[0] == 0
+    assert all(b > a for a, b in zip(times, times[1:]))
     assert msg.joint_names == ["a", "b"] and list(msg.points[-1].velocities) == [0.0, 0.0]
     assert msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0
 
