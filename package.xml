@@ -25,6 +25,8 @@
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- urdf_parser_py (PyPI: urdfdom-py), reads the robot's URDF -->
+  <exec_depend>urdfdom_py</exec_depend>
   <!-- only the fibration-demo script draws its picture -->
   <exec_depend>python3-matplotlib</exec_depend>
 

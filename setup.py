@@ -11,11 +11,11 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml') + glob('config/*.urdf'))),
     ],
     # rclpy and the message packages are not listed: on a ROS system they come from the
     # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
-    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml'],
+    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml', 'urdfdom-py'],
     # matplotlib draws the demo's picture and the figures; OMPL is only a benchmark peer
     extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'], 'bench': ['ompl', 'matplotlib'],
                     'test': ['pytest', 'hypothesis']},
