@@ -97,7 +97,8 @@ def time_parameterize(positions, max_velocity, max_acceleration=None, sample_per
         count = max(1, math.ceil(profile.duration / sample_period))
         grid = np.linspace(0.0, profile.duration, count + 1)[1:-1]
         gap = 1e-3 * profile.duration / count  # a grid time this close to a verified one is redundant
-        nearest = np.abs(grid[:, None] - verified[None, :]).min(axis=1) if len(grid) else grid
+        right = np.clip(np.searchsorted(verified, grid), 0, len(verified) - 1)
+        nearest = np.minimum(np.abs(grid - verified[right]), np.abs(grid - verified[np.maximum(right - 1, 0)]))
         local = np.concatenate([verified, grid[nearest > gap]])
         is_verified = np.concatenate([np.ones(len(verified), bool), np.zeros(int((nearest > gap).sum()), bool)])
         order = np.argsort(local, kind="stable")
