@@ -18,17 +18,24 @@ from .scene import Query, SceneError, load_scenario
 from .timing import DEFAULT_MAX_JOINT_ACCELERATION
 
 
+class _OneLineErrors(argparse.ArgumentParser):
+    """Bad arguments are bad input too: one line on stderr and exit 2, without the usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fibration-plan", description=__doc__.splitlines()[0])
+    parser = _OneLineErrors(prog="fibration-plan", description=__doc__.splitlines()[0])
     parser.add_argument("scenario", help="scenario YAML file (format: shared/scenarios/README.md)")
     parser.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="override the goal")
     parser.add_argument("--start", nargs="+", type=float, metavar="Q", help="override the start angles")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="PNG", help="write a picture of the result (needs matplotlib)")
     parser.add_argument("--time-budget", type=float, default=2.0, help="seconds before 'unknown' (2)")
-    parser.add_argument("--max-joint-velocity", type=float, nargs="+", default=[1.0], metavar="V",
-                        help="rad/s for timing: one value, or one per joint (1)")
-    parser.add_argument("--max-joint-acceleration", type=float, nargs="+", default=None, metavar="A",
+    parser.add_argument("--max-joint-velocity", type=_numbers, default=[1.0], metavar="V[,V..]",
+                        help="rad/s for timing: one value, or one per joint, comma-separated (1)")
+    parser.add_argument("--max-joint-acceleration", type=_numbers, default=None, metavar="A[,A..]",
                         help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
     defaults = Resolution()
     parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
@@ -50,6 +57,13 @@ def describe(result: PlanResult) -> str:
     if result.certificate is not None:
         lines.append("certificate: " + json.dumps(result.certificate.to_dict()))
     return "\n".join(lines)
+
+
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
 
 
 def _per_joint(values, option: str, n: int):

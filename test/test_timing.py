@@ -116,7 +116,7 @@ def run_cli(*args):
 
 def test_the_cli_times_with_velocity_and_acceleration_limits():
     import json
-    done = run_cli(f"{SCENARIOS}/paper_3r.yaml", "--json", "--max-joint-velocity", "0.5", "0.8", "1.0",
+    done = run_cli(f"{SCENARIOS}/paper_3r.yaml", "--json", "--max-joint-velocity", "0.5,0.8,1.0",
                    "--max-joint-acceleration", "0.7")
     assert done.returncode == 0, done.stderr
     trajectory = json.loads(done.stdout)["trajectory"]
@@ -125,7 +125,7 @@ def test_the_cli_times_with_velocity_and_acceleration_limits():
     check_controller_ready(result, result.positions, [0.5, 0.8, 1.0], 0.7)
     slow = json.loads(run_cli(f"{SCENARIOS}/paper_3r.yaml", "--json", "--max-joint-acceleration", "0.1").stdout)
     assert slow["trajectory"]["time_from_start"][-1] > trajectory["time_from_start"][-1]
-    for bad in (["--max-joint-acceleration", "0"], ["--max-joint-acceleration", "1", "2"],
-                ["--max-joint-velocity", "nan"], ["--max-joint-velocity", "-1", "1", "1"]):
+    for bad in (["--max-joint-acceleration", "0"], ["--max-joint-acceleration", "1,2"],
+                ["--max-joint-velocity", "nan"], ["--max-joint-velocity", "-1,1,1"], ["--max-joint-velocity", "1;2"]):
         done = run_cli(f"{SCENARIOS}/paper_3r.yaml", *bad)
         assert done.returncode == 2 and done.stdout == "" and len(done.stderr.strip().splitlines()) == 1, done.stderr
