@@ -58,7 +58,8 @@ def test_a_limit_of_a_full_turn_or_more_is_treated_as_continuous():
     assert occupancy.shape == (64, 64) and occupancy.wraps == (True, True)
 
 
-@pytest.mark.parametrize("limits", [((-0.5, 0.5), (0.3, 2.5)), ((1.0, 3.9), (-3.0, -0.2)), ((-2.0, 2.0), None)])
+@pytest.mark.parametrize("limits", [((-0.5, 0.5), (0.3, 2.5)), ((1.0, 3.9), (-3.0, -0.2)), ((-2.0, 2.0), None),
+                                    (None, (0.5, 2.0))])
 def test_limited_cells_are_conservative(limits):
     """Every sample of a blocked cell collides, and every free configuration inside the limits
     falls in a free cell of the start's kind (exact checks)."""
@@ -74,7 +75,9 @@ def test_limited_cells_are_conservative(limits):
     checker = ArmChecker(scene)
     for q in (centers + rng.uniform(-h, h, centers.shape), centers + h * rng.choice([-1.0, 1.0], centers.shape)):
         assert (checker.link_clearances(q).min(axis=1) <= 0).all()
-    lower, upper = np.maximum(scene.arm.lower[:2], -math.pi), np.minimum(scene.arm.upper[:2], math.pi)
+    limited = scene.arm.limited[:2]
+    lower = np.where(limited, scene.arm.lower[:2], -math.pi)
+    upper = np.where(limited, scene.arm.upper[:2], math.pi)
     q = rng.uniform(lower, upper, (4000, 2))
     free = checker.link_clearances(q).min(axis=1) > 0
     cells = np.array([occupancy.cell_of(*c) for c in q[free]])
