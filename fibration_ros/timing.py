@@ -94,9 +94,11 @@ def time_parameterize(positions, max_velocity, max_acceleration=None, sample_per
         profile = _Profile(arc[last] - arc[first], top_speed, top_accel)
         # the verified points of the piece (its start is already out) and a uniform grid
         verified = profile.time_at(arc[first + 1:last + 1] - arc[first])
-        count = max(1, math.ceil(profile.duration / sample_period))
+        # a grid time within `gap` of a verified one is dropped, which widens an interval by at
+        # most `gap`: the grid is 0.1 % finer than the period so intervals stay within it
+        count = max(1, math.ceil(profile.duration / (0.999 * sample_period)))
         grid = np.linspace(0.0, profile.duration, count + 1)[1:-1]
-        gap = 1e-3 * profile.duration / count  # a grid time this close to a verified one is redundant
+        gap = 1e-3 * profile.duration / count
         right = np.clip(np.searchsorted(verified, grid), 0, len(verified) - 1)
         nearest = np.minimum(np.abs(grid - verified[right]), np.abs(grid - verified[np.maximum(right - 1, 0)]))
         local = np.concatenate([verified, grid[nearest > gap]])

@@ -129,3 +129,23 @@ def test_the_cli_times_with_velocity_and_acceleration_limits():
                 ["--max-joint-velocity", "nan"], ["--max-joint-velocity", "-1,1,1"], ["--max-joint-velocity", "1;2"]):
         done = run_cli(f"{SCENARIOS}/paper_3r.yaml", *bad)
         assert done.returncode == 2 and done.stdout == "" and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31), corners=st.integers(2, 6), joints=st.integers(1, 4),
+       step=st.sampled_from([0.01, 0.05, 0.3, 10.0]), repeat=st.booleans(),
+       velocity=st.floats(0.05, 20.0), acceleration=st.floats(0.05, 20.0), spread=st.floats(1.0, 10.0))
+def test_any_path_and_limits_give_a_controller_ready_motion(seed, corners, joints, step, repeat, velocity,
+                                                            acceleration, spread):
+    rng = np.random.default_rng(seed)
+    waypoints = np.cumsum(rng.normal(scale=rng.uniform(1e-4, 2.0), size=(corners, joints)), axis=0)
+    if repeat:   # a repeated waypoint is no motion (and no stop of its own)
+        waypoints = np.insert(waypoints, 1, waypoints[1], axis=0)
+    path = densify(list(waypoints), step)
+    velocities = velocity * rng.uniform(1.0, spread, joints)
+    accelerations = acceleration * rng.uniform(1.0, spread, joints)
+    trajectory = Trajectory.timed(tuple(f"j{i}" for i in range(joints)), path, velocities, accelerations)
+    check_controller_ready(trajectory, path, velocities, accelerations)
