@@ -163,3 +163,35 @@ def test_unknown_tags_do_not_reach_stderr(capfd):
     xml = three_r().replace("</robot>", '<gazebo><plugin name="x"/></gazebo></robot>')
     assert arm_from_urdf(xml, "base").arm.n == 3
     assert capfd.readouterr().err == ""
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), moving=st.integers(2, 6), fixed=st.integers(0, 3))
+def test_random_planar_chains_match_the_urdf_kinematics(seed, moving, fixed):
+    rng = np.random.default_rng(seed)
+    kinds = ["revolute"] * moving + ["fixed"] * fixed
+    rng.shuffle(kinds)
+    chain = []
+    for i, kind in enumerate(kinds + ["fixed"]):          # the last fixed joint carries the tip
+        first_moving = kind == "revolute" and not any(m for _, _, m in chain)
+        xyz = (0.0, 0.0, 0.0) if first_moving else (*rng.uniform(-1, 1, 2).tolist(), 0.0)
+        chain.append((xyz, (0.0, 0.0, float(rng.uniform(-3, 3))), kind == "revolute"))
+    # a fixed joint before the first moving one must not move it off the origin
+    first = next(i for i, (_, _, m) in enumerate(chain) if m)
+    chain[:first] = [((0.0, 0.0, 0.0), rpy, m) for _, rpy, m in chain[:first]]
+    links = [f"link{i}" for i in range(len(chain) + 1)]
+    joints = [joint(f"j{i}", links[i], links[i + 1], "revolute" if m else "fixed",
+                    xyz=" ".join(map(repr, xyz)), rpy=" ".join(map(repr, rpy)))
+              for i, (xyz, rpy, m) in enumerate(chain)]
+    try:
+        parsed = arm_from_urdf(robot(*joints), "link0")
+    except SceneError as error:   # only a link that happens to have (almost) zero length
+        assert "same place" in str(error)
+        return
+    assert parsed.arm.n == sum(m for _, _, m in chain) and parsed.tip_frame == links[-1]
+    q = rng.uniform(-2, 2, (20, parsed.arm.n))
+    expected = np.array([urdf_tip(chain, qi) for qi in q])
+    assert tip_position(parsed.arm.link_lengths, parsed.to_planner(q)) == pytest.approx(expected, abs=1e-9)
