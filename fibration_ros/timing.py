@@ -82,9 +82,9 @@ def time_parameterize(positions, max_velocity, max_acceleration=None, sample_per
     bounds = np.concatenate([[0], np.nonzero(corner)[0] + 1, [len(points) - 1]])
     arc = np.concatenate([[0.0], np.cumsum(lengths)])     # arc length of every verified point
 
-    times, out_positions, out_velocities, out_accelerations = [np.zeros(1)], [points[:1]], [], []
-    out_velocities.append(np.zeros((1, n)))
-    out_accelerations.append(np.zeros((1, n)))
+    # the start, at rest; each piece then adds its points after its own start
+    times, out_positions = [np.zeros(1)], [points[:1]]
+    out_velocities, out_accelerations = [np.zeros((1, n))], [np.zeros((1, n))]
     clock = 0.0
     for first, last in zip(bounds[:-1], bounds[1:]):
         u = (points[last] - points[first]) / (arc[last] - arc[first])
