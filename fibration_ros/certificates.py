@@ -80,15 +80,25 @@ def check_start(scene: Scene, clearances: np.ndarray) -> Certificate | None:
 
 
 def check_stage(scene: Scene, query: Query, stage: StageWorkspace, resolution: dict) -> Certificate | None:
+    """Stage m: the goal's tolerance disk is farther than the remaining reach from every possible
+    tip of link m. R_mR is the projection of the start's component (fiber_lift), so this is also
+    the stage where the start's component stops reaching the goal."""
+    if not stage.certifiable:
+        return None   # a lift lost the start's own pair to rounding: its sets prove nothing
     lengths = scene.arm.link_lengths
     remaining = float(sum(lengths[stage.stage:]))
     distance = stage.distance_to(query.goal)
     if distance - query.goal_tolerance <= remaining + MARGIN * (1 + remaining):
         return None
     what = (f"R_{stage.stage}R" if stage.stage < scene.arm.n else "the possibly reachable tip positions")
+    components = stage.evidence.get("components")
+    source = ("" if components is None else
+              f" (the projection of the start's component, one of {components} "
+              + (f"in R_{stage.stage - 1}R x S^1)" if stage.stage > 2 else "of the base stage)"))
     return Certificate(stage.stage, Reason.GOAL_OUT_OF_STAGE_REACH,
                        {"goal_distance_to_stage_set": distance, "remaining_reach": remaining,
                         "goal_tolerance": query.goal_tolerance, "stage_cells": stage.cell_count,
+                        **{f"stage_{name}": value for name, value in stage.evidence.items()},
                         **resolution},
-                       f"stage {stage.stage}: the goal is {distance:.3f} m from {what}, "
+                       f"stage {stage.stage}: the goal is {distance:.3f} m from {what}{source}, "
                        f"farther than the remaining reach {remaining:.3f} m")

@@ -1,10 +1,38 @@
-"""Fiber lift: R_mR x S^1 -> R_(m+1)R, checking only link m+1.
+"""Fiber lift: R_mR x S^1 -> R_(m+1)R, keeping the start's connected component, checking only link m+1.
 
 Link m+1's collision depends only on its pivot (a position in R_mR) and its absolute orientation,
-so earlier links are never re-checked. For soundness the lift over-approximates: a (pivot cell,
-orientation interval) pair is dropped only if the link is blocked for every pivot in the cell and
-every orientation in the interval, which holds when the link from the cell centre at the interval
-centre meets the obstacles eroded by (cell half-diagonal + link length x interval half-width).
+so earlier links are never re-checked. The lift works on the product of R_mR's lattice cells and
+K orientation bins of link m+1:
+
+1. A (pivot cell, orientation bin) pair is dropped only if the link is blocked for every pivot in
+   the closed cell and every orientation in the closed bin, which holds when the link from the
+   cell centre at the bin centre meets the obstacles eroded by (cell half-diagonal + link length x
+   bin half-width).
+2. Of the pairs kept, only the start's component survives: face adjacency in the lattice,
+   neighbouring bins with wrap-around on the fiber. R_(m+1)R is the projection of that component
+   (tip = pivot + l (cos, sin)(orientation), grown by the same uncertainty), labelled by the det J
+   branch its pivots carry: branches are labels, not components, since det J changes sign
+   continuously along a motion.
+
+Why this is sound (the paper's "lifting preserves connectivity"). Invariant for stage m: every
+closed lattice cell that contains the tip of link m of some configuration reachable from the start
+(by a continuous collision-free motion of links 1..m) is in R_mR. It holds for R_2R (the base
+stage's component, see base_stage). Take a continuous collision-free motion of links 1..m+1 from
+the start. It projects to a continuous path t -> (p(t), phi(t)) of (tip of link m, absolute
+orientation of link m+1) in the plane x S^1. Links 1..m move without collision along it, so by the
+invariant every closed cell around p(t) is in R_mR; link m+1 is free at (p(t), phi(t)), so no
+closed (cell, bin) pair around that point is dropped (step 1 drops a pair only when all of it is
+blocked). Where the path crosses from one pair to another it passes through a point common to
+both -- a face, an edge or a corner of the 3-D grid -- and every closed pair around that point is
+kept; the pairs around one point are face-connected among themselves, so the path never leaves the
+face-connected component of the pair the start lies in. The projection of that component, grown
+by the positional uncertainty of a pair's tips, therefore holds every closed cell around a
+reachable tip of link m+1: the invariant for stage m+1.
+
+The start pair's own cell and bin hold the start configuration, which is free (checked exactly
+before any stage), so they are kept unless rounding says otherwise. When they are not, the lift
+claims nothing: the stage is marked not ``certifiable`` (and so is every stage lifted from it) and
+projects all kept pairs, as a guide for the search only.
 """
 from __future__ import annotations
 
@@ -12,11 +40,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .base_stage import ARC_MARGIN
 from .geometry import TWO_PI, ObstacleGeometry
 from .scene import Scene
 from .workspace import Representatives, StageWorkspace
+
+# face adjacency in (row, col, bin): the six face neighbours of a box
+_FACES = ndimage.generate_binary_structure(3, 1)
 
 
 @dataclass
@@ -27,8 +61,34 @@ class LiftStats:
     link_checks: int
 
 
-def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWorkspace, LiftStats]:
-    """Lift R_mR (previous, m = previous.stage) by link m+1 and project to R_(m+1)R."""
+def orientation_bin(phi: float, samples: int) -> int:
+    """The fiber bin holding orientation phi (bin k is [-pi + k step, -pi + (k+1) step])."""
+    return int(((phi + math.pi) % TWO_PI) // (TWO_PI / samples)) % samples
+
+
+def fiber_components(kept: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Face-connected components of a (rows, cols, K) boolean array whose last axis is a circle.
+
+    ndimage.label finds the components of the box; labels that meet across the fiber seam (bin 0
+    against bin K-1) are merged as a graph problem. Returns (labels, root, count): the component
+    of a box is root[labels[box]] (0 = not kept), so callers gather only the boxes they need.
+    """
+    labels, count = ndimage.label(kept, structure=_FACES)
+    if count == 0 or kept.shape[2] < 2:
+        return labels, np.arange(count + 1), count
+    pairs = np.stack([labels[:, :, 0].ravel(), labels[:, :, -1].ravel()], axis=1)
+    pairs = pairs[(pairs[:, 0] > 0) & (pairs[:, 1] > 0)]
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count + 1, count + 1))
+    merged_count, merged = connected_components(graph, directed=False)
+    root = merged + 1
+    root[0] = 0   # label 0 (not kept) has no edges: a component of its own, counted out below
+    return labels, root, merged_count - 1
+
+
+def lift(scene: Scene, previous: StageWorkspace, samples: int,
+         start_pair: tuple[tuple[int, int], int]) -> tuple[StageWorkspace, LiftStats]:
+    """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
+    ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it."""
     m = previous.stage
     length = scene.arm.link_lengths[m]
     lattice = previous.lattice
@@ -39,48 +99,66 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int) -> tuple[StageWor
     uncertainty = pivot_radius + length * half_width
     obstacles = ObstacleGeometry(scene.obstacles, scene.arm.link_radius - uncertainty)
     free = ~obstacles.blocked_orientations(pivots, length, samples, arc_margin=ARC_MARGIN)
+
+    # the product restricted to the pivots' bounding box (early stages cover little of the lattice)
+    size = lattice.size
+    low_row, low_col = (int(rows.min()), int(cols.min())) if len(rows) else (0, 0)
+    high_row, high_col = (int(rows.max()), int(cols.max())) if len(rows) else (-1, -1)
+    volume = np.zeros((high_row - low_row + 1, high_col - low_col + 1, samples), dtype=bool)
+    volume[rows - low_row, cols - low_col] = free
+    labels, root, count = fiber_components(volume)
+    (start_row, start_col), start_bin = start_pair
+    inside = (0 <= start_row - low_row < volume.shape[0]) and (0 <= start_col - low_col < volume.shape[1])
+    start_label = int(root[labels[start_row - low_row, start_col - low_col, start_bin]]) if inside else 0
+    certifiable = previous.certifiable and start_label > 0
+    kept = root[labels[rows - low_row, cols - low_col]] == start_label if start_label else free
+
     phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
     # The tip from a cell centre lands in the cell shifted by round(offset / cell) (exactly: the
     # centre sits half a cell from the cell's corner), so projecting is K shifted ORs of masks.
     shift_rows = np.floor(0.5 + length * np.cos(phi) / lattice.cell).astype(int)
     shift_cols = np.floor(0.5 + length * np.sin(phi) / lattice.cell).astype(int)
-    size = lattice.size
     pad = int(math.ceil(length / lattice.cell)) + 1
+    kept_by_bin = np.zeros((samples, size, size), dtype=bool)
+    kept_by_bin[:, rows, cols] = kept.T
 
     def project(branch_mask: np.ndarray) -> np.ndarray:
-        free_here = np.zeros((samples, size, size), dtype=bool)
-        free_here[:, rows, cols] = (free & branch_mask[rows, cols][:, None]).T
         landed = np.zeros((size + 2 * pad, size + 2 * pad), dtype=bool)
         for k in range(samples):
             r, c = pad + shift_rows[k], pad + shift_cols[k]
-            landed[r:r + size, c:c + size] |= free_here[k]
+            landed[r:r + size, c:c + size] |= kept_by_bin[k] & branch_mask
         # A sample may land beyond the lattice (its centre is not a true position); fold the pad
         # onto the border cells, as Lattice.mark clips indices, so no uncertainty disk is lost.
-        fold = np.clip(np.arange(size + 2 * pad) - pad, 0, size - 1)
-        rows_folded = np.zeros((size, size + 2 * pad), dtype=bool)
-        np.logical_or.at(rows_folded, fold, landed)
-        folded = np.zeros((size, size), dtype=bool)
-        np.logical_or.at(folded.T, fold, rows_folded.T)
-        return lattice.mark_cells(folded, uncertainty)
+        landed[pad] |= landed[:pad].any(axis=0)
+        landed[pad + size - 1] |= landed[pad + size:].any(axis=0)
+        landed[:, pad] |= landed[:, :pad].any(axis=1)
+        landed[:, pad + size - 1] |= landed[:, pad + size:].any(axis=1)
+        return lattice.mark_cells(landed[pad:pad + size, pad:pad + size], uncertainty)
 
     stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
-                           _representatives(previous, rows, cols, free, phi, shift_rows, shift_cols)
-                           ).clip(scene)
+                           _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad),
+                           certifiable=certifiable).clip(scene)
+    stage.set_fiber_component((rows, cols, kept) if start_label else None)
+    stage.evidence = {"components": int(count), "component_cells": int(kept.any(axis=1).sum()),
+                      "component_pairs": int(kept.sum()), "free_pairs": int(free.sum()),
+                      "start_pair_kept": bool(start_label)}
     stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
     return stage, stats
 
 
-def _representatives(previous: StageWorkspace, rows, cols, free, phi, shift_rows, shift_cols) -> Representatives:
-    """Each landing cell keeps the (pivot cell, orientation) of one free sample that lands in it."""
+def _representatives(previous: StageWorkspace, rows, cols, kept_by_bin, phi, shift_rows, shift_cols,
+                     pad) -> Representatives:
+    """Each landing cell keeps the (pivot cell, orientation) of one kept pair that lands in it."""
     size = previous.lattice.size
-    parent = np.full(size * size, -1, dtype=np.int64)
-    orientation = np.zeros(size * size)
-    pivot = rows * size + cols
+    pivot = np.full((size, size), -1, dtype=np.int64)
+    pivot[rows, cols] = rows * size + cols
+    parent = np.full((size + 2 * pad, size + 2 * pad), -1, dtype=np.int64)
+    orientation = np.zeros(parent.shape)
     for k in range(len(phi)):
-        ok = free[:, k]
-        r, c = rows[ok] + shift_rows[k], cols[ok] + shift_cols[k]
-        inside = (r >= 0) & (r < size) & (c >= 0) & (c < size)
-        target = r[inside] * size + c[inside]
-        parent[target] = pivot[ok][inside]
-        orientation[target] = phi[k]
-    return Representatives(parent.reshape(size, size), orientation.reshape(size, size), previous, None)
+        r, c = pad + shift_rows[k], pad + shift_cols[k]
+        here = kept_by_bin[k]
+        parent[r:r + size, c:c + size][here] = pivot[here]
+        orientation[r:r + size, c:c + size][here] = phi[k]
+    # samples landing beyond the lattice have no cell to represent
+    inner = (slice(pad, pad + size), slice(pad, pad + size))
+    return Representatives(parent[inner].copy(), orientation[inner].copy(), previous, None)

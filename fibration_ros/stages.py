@@ -1,59 +1,111 @@
 """The stage workspaces R_1R .. R_nR of one scene, built lazily and cached.
 
-``StageCache`` holds what each stage depends on: the base occupancy on the scene and the base
-grid, and one ``StageChain`` per resolution and start component, so moving the start within its
-component or changing the goal reuses them. A chain lifts one link at a time, only as far as a
-query asks, so a query can stop as soon as a stage proves it infeasible.
+Each lift keeps only the start's component (fiber_lift), so stage m+1 depends on which component
+of R_mR x S^1 the start lies in, not only on its base component. ``StageCache`` holds the base
+occupancy per grid and, per resolution and base component, a tree of lifted stages: the children
+of a stage are its lifts for the different start components met so far. A start reuses a cached
+lift exactly when its own pair (cell of the tip of link m, bin of link m+1) lies in that lift's
+component -- components are disjoint, so that pair names the component. Moving the start within
+its components or changing the goal therefore reuses every stage; a start in another component
+at stage m shares stages 1..m and lifts the rest.
+
+``StageChain`` is one start's path through that tree, lifting one link at a time only as far as
+a query asks, so a query can stop as soon as a stage proves it infeasible.
 """
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
-from .base_stage import BaseOccupancy, BaseStage, build_base_stage, build_occupancy
-from .fiber_lift import lift
+import numpy as np
+
+from .base_stage import BaseOccupancy, build_base_stage, build_occupancy
+from .fiber_lift import lift, orientation_bin
+from .kinematics import absolute_angles, joint_positions
 from .scene import Scene
 from .workspace import Lattice, StageWorkspace
 
 
-class StageChain:
-    """R_1R .. R_nR for one start component, built lazily so a query can stop early."""
+@dataclass
+class _Node:
+    """One stage workspace, what building it cost, and its lifts for the start components seen."""
 
-    def __init__(self, scene: Scene, base: BaseStage, samples: int, base_seconds: float):
+    stage: StageWorkspace
+    seconds: float
+    lifts: list["_Node"] = field(default_factory=list)
+
+
+class StageChain:
+    """R_1R .. R_nR for one start, built lazily so a query can stop early."""
+
+    def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start):
         self.scene, self.samples = scene, samples
-        self.stages: list[StageWorkspace] = [base.r1, base.r2]
-        self.build_seconds = base_seconds   # what building these stages has cost so far
+        self._r1 = r1
+        self._path = [base]   # the base node (R_2R), then one lifted node per stage
+        start = np.asarray(start, dtype=float)
+        self._tips = joint_positions(scene.arm.link_lengths, start)   # tip of link m at index m
+        self._orientations = absolute_angles(start)                 # link k+1 at index k
+        self._follow_cached()
+
+    def _start_pair(self, stage: StageWorkspace) -> tuple[tuple[int, int], int]:
+        """The start's (cell of the tip of link m, bin of link m+1) for the lift of stage m."""
+        row, col = stage.lattice.index(self._tips[stage.stage])
+        return (int(row), int(col)), orientation_bin(float(self._orientations[stage.stage]), self.samples)
+
+    def _follow_cached(self) -> None:
+        """Walk down the lifts already built whose component holds the start."""
+        while len(self._path) + 1 < self.scene.arm.n:
+            node = self._path[-1]
+            cell, bin_ = self._start_pair(node.stage)
+            child = next((c for c in node.lifts if c.stage.fiber_component_holds(cell, bin_)), None)
+            if child is None:
+                return
+            self._path.append(child)
+
+    @property
+    def stages(self) -> list[StageWorkspace]:
+        self._follow_cached()   # another chain may have lifted further in the meantime
+        return [self._r1] + [node.stage for node in self._path]
 
     @property
     def built(self) -> int:
         """How many stages exist already (R_1R .. R_builtR)."""
         return len(self.stages)
 
+    @property
+    def build_seconds(self) -> float:
+        """What building these stages has cost (cached ones included: the cost of the level)."""
+        return sum(node.seconds for node in self._path)
+
     def get(self, m: int, work: dict) -> StageWorkspace:
         """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
-        while len(self.stages) < m:
+        while self.built < m:
+            node = self._path[-1]
             began = time.perf_counter()
-            stage, stats = lift(self.scene, self.stages[-1], self.samples)
+            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage))
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}"] = seconds
-            self.build_seconds += seconds
             work["stage_link_checks"] += stats.link_checks
-            self.stages.append(stage)
+            child = _Node(stage, seconds)
+            if stage.has_fiber_component:   # an uncertain lift names no component to reuse
+                node.lifts.append(child)
+            self._path.append(child)
         return self.stages[m - 1]
 
 
 class StageCache:
-    """Base occupancies per grid and stage chains per (resolution, start component)."""
+    """Base occupancies per grid and trees of stages per (resolution, start base component)."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.occupancy: dict[int, BaseOccupancy] = {}
-        self.chains: dict[tuple, StageChain] = {}
+        self.bases: dict[tuple, tuple[StageWorkspace, _Node]] = {}
 
     def lattice(self, resolution) -> Lattice:
         return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
 
     def chain(self, resolution, start, work: dict) -> StageChain | None:
-        """The chain of the start's base component; None when the start's base cell is blocked."""
+        """The chain of the start's components; None when the start's base cell is blocked."""
         began = time.perf_counter()
         occupancy = self.occupancy.get(resolution.base_grid)
         if occupancy is None:
@@ -61,11 +113,15 @@ class StageCache:
             work["stage_link_checks"] += occupancy.link_checks
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
+        if not component:
+            return None
         key = (resolution, component)
-        chain = self.chains.get(key)
-        if chain is None and component:
+        if key not in self.bases:
             base = build_base_stage(self.scene, occupancy, cell, self.lattice(resolution))
+            base.r2.evidence = {"components": int(np.count_nonzero(np.unique(occupancy.components))),
+                                "component_cells": base.cell_count, "base_grid": occupancy.grid}
             seconds = time.perf_counter() - began
-            chain = self.chains[key] = StageChain(self.scene, base, resolution.fiber_samples, seconds)
+            self.bases[key] = (base.r1, _Node(base.r2, seconds))
             work["time_s"]["base_stage"] = seconds
-        return chain
+        r1, root = self.bases[key]
+        return StageChain(self.scene, r1, root, resolution.fiber_samples, start)

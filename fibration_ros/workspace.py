@@ -7,8 +7,7 @@ reachable set. That over-approximation is what makes the certificates sound.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -91,13 +90,56 @@ class Representatives:
 
 @dataclass
 class StageWorkspace:
-    """R_mR: possible positions of the tip of link m, split by the 2R base's det J sign."""
+    """R_mR: possible positions of the tip of link m, split by the 2R base's det J sign.
+
+    A lifted stage also keeps the start's component in R_(m-1)R x S^1 it is the projection of
+    (``fiber_component``, bit-packed along the fiber), and ``evidence`` for certificates.
+    ``certifiable`` is False when a lift could not place the start in a kept pair (rounding): such
+    a stage, and every stage lifted from it, guides the search but proves nothing.
+    """
 
     stage: int
     lattice: Lattice
     elbow_up: np.ndarray     # bool mask: reachable with det J >= 0 (q2 in [0, pi])
     elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
     representatives: Representatives | None = None
+    certifiable: bool = True
+    evidence: dict = field(default_factory=dict)
+    _packed_component: np.ndarray | None = None   # (size, size, ceil(K / 8)) uint8
+    fiber_samples: int = 0
+
+    def set_fiber_component(self, pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> None:
+        """Keep the component, given as (rows, cols, (P, K) bool) of its pivot cells, bit-packed
+        on the (size, size) lattice: 8x less memory than bools over long chains."""
+        if pairs is None:
+            self._packed_component, self.fiber_samples = None, 0
+            return
+        rows, cols, kept = pairs
+        size = self.lattice.size
+        self._packed_component = np.zeros((size, size, (kept.shape[1] + 7) // 8), dtype=np.uint8)
+        self._packed_component[rows, cols] = np.packbits(kept, axis=1)
+        self.fiber_samples = kept.shape[1]
+
+    @property
+    def fiber_component(self) -> np.ndarray | None:
+        """(size, size, K) bool: the start's component of (pivot cell of link m, orientation bin
+        of link m) pairs that this stage projects; None for the base stages and uncertain lifts."""
+        if self._packed_component is None:
+            return None
+        return np.unpackbits(self._packed_component, axis=2, count=self.fiber_samples).astype(bool)
+
+    @property
+    def has_fiber_component(self) -> bool:
+        return self._packed_component is not None
+
+    def fiber_component_holds(self, cell: tuple[int, int], orientation_bin: int) -> bool:
+        """Is the pair (cell, bin) in the fiber component? (a cheap look-up in the packed bits)"""
+        row, col = cell
+        size = self.lattice.size
+        if self._packed_component is None or not (0 <= row < size and 0 <= col < size):
+            return False
+        byte = self._packed_component[row, col, orientation_bin // 8]
+        return bool((byte >> (7 - orientation_bin % 8)) & 1)
 
     def clip(self, scene: Scene) -> "StageWorkspace":
         """Drop cells no tip of link m can be in: outside the chain's reach annulus
