@@ -1,0 +1,281 @@
+"""An independent oracle for small n: a conservative grid over the whole torus T^n.
+
+It shares no code with the planner's geometry or stages (its own forward kinematics, its own
+exact segment-obstacle distances), so the tests can hold the planner's answers against it.
+
+A cell (centre q, half-width h per joint) is
+- certainly blocked when some point of some link k lies deeper in an obstacle (grown by the link
+  radius) than b_k = h * sum_{i<=k} (l_i + .. + l_k), the most any point of link k moves inside the
+  cell (joint i moves a point by at most h times its distance to joint i, which is at most
+  l_i + .. + l_k): then every configuration of the closed cell collides;
+- certainly free when every link's clearance exceeds its b_k: then every configuration is free.
+
+Answers:
+- "infeasible" when the start's face-connected component (wrap-around on every joint) of cells
+  not certainly blocked holds no cell whose tip can come within the tolerance of the goal (tip of
+  the centre within tolerance + b_n). A continuous collision-free motion passes only through
+  closed cells holding a free configuration, none certainly blocked, and where it crosses from a
+  cell to another all the closed cells around the crossing point are such cells, face-connected
+  among themselves; so it never leaves that component, and its end would be such a cell.
+- "feasible" when a face-connected path of certainly free cells joins the start's cell to a cell
+  whose centre's tip is within the tolerance (with a margin): the straight motions start -> centre
+  and centre -> neighbouring centre stay inside the union of the two closed free cells.
+- None otherwise, and for arms with joint limits (not modelled here).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+# samples along a link where the depth inside a polygon is measured (a lower bound on the deepest)
+DEPTH_SAMPLES = np.linspace(0.0, 1.0, 9)
+MARGIN = 1e-9
+
+
+def _point_segment_distance(px, py, ax, ay, bx, by):
+    abx, aby = bx - ax, by - ay
+    length2 = abx * abx + aby * aby
+    t = np.clip(((px - ax) * abx + (py - ay) * aby) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+    return np.hypot(px - ax - t * abx, py - ay - t * aby)
+
+
+def _orientation(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def _segment_segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
+    """0 when the segments meet (touching counts), else the distance between them."""
+    o1, o2 = _orientation(ax, ay, bx, by, cx, cy), _orientation(ax, ay, bx, by, dx, dy)
+    o3, o4 = _orientation(cx, cy, dx, dy, ax, ay), _orientation(cx, cy, dx, dy, bx, by)
+    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+    nearest = np.minimum(np.minimum(_point_segment_distance(ax, ay, cx, cy, dx, dy),
+                                    _point_segment_distance(bx, by, cx, cy, dx, dy)),
+                         np.minimum(_point_segment_distance(cx, cy, ax, ay, bx, by),
+                                    _point_segment_distance(dx, dy, ax, ay, bx, by)))
+    return np.where(crossing, 0.0, nearest)
+
+
+class _Obstacles:
+    """Circles as (centre, radius); polygons as shapely shapes plus their boundary edges."""
+
+    def __init__(self, obstacles, link_radius: float):
+        self.link_radius = link_radius
+        self.circles = [(np.asarray(o.center, dtype=float), float(o.radius)) for o in obstacles
+                        if hasattr(o, "radius")]
+        self.polygons = []
+        for o in obstacles:
+            if hasattr(o, "shell"):
+                shape = shapely.Polygon(o.shell, o.holes)
+                rings = [np.asarray(shape.exterior.coords)] + [np.asarray(r.coords) for r in shape.interiors]
+                edges = np.vstack([np.hstack([ring[:-1], ring[1:]]) for ring in rings])
+                self.polygons.append((shape, edges))
+
+    def clearance_and_depth(self, ax, ay, bx, by):
+        """Per segment: its distance to the grown obstacles (0 when it meets one) and a lower bound
+        on how deep its deepest point lies inside one (<= 0 when it lies in none)."""
+        r = self.link_radius
+        clearance = np.full(ax.shape, np.inf)
+        depth = np.full(ax.shape, -np.inf)
+        for centre, radius in self.circles:
+            signed = _point_segment_distance(centre[0], centre[1], ax, ay, bx, by) - (radius + r)
+            clearance = np.minimum(clearance, np.maximum(signed, 0.0))
+            depth = np.maximum(depth, -signed)   # exact: the point nearest the centre is deepest
+        for shape, edges in self.polygons:
+            to_edges = np.full(ax.shape, np.inf)
+            for x1, y1, x2, y2 in edges:
+                to_edges = np.minimum(to_edges, _segment_segment_distance(ax, ay, bx, by, x1, y1, x2, y2))
+            # no boundary crossing: the segment is inside iff an endpoint is
+            inside = (to_edges == 0.0) | shapely.intersects_xy(shape, ax, ay)
+            clearance = np.minimum(clearance, np.where(inside, 0.0, np.maximum(to_edges - r, 0.0)))
+            for s in DEPTH_SAMPLES:
+                px, py = ax + s * (bx - ax), ay + s * (by - ay)
+                boundary = np.full(ax.shape, np.inf)
+                for x1, y1, x2, y2 in edges:
+                    boundary = np.minimum(boundary, _point_segment_distance(px, py, x1, y1, x2, y2))
+                point_inside = shapely.intersects_xy(shape, px, py)
+                depth = np.maximum(depth, np.where(point_inside, boundary, -boundary) + r)
+        return clearance, depth
+
+
+def _torus_components(mask: np.ndarray) -> np.ndarray:
+    """Face-connected components of a boolean array, every axis wrapping (0 = not in mask)."""
+    labels, count = ndimage.label(mask, structure=ndimage.generate_binary_structure(mask.ndim, 1))
+    pairs = [np.stack([np.take(labels, 0, axis=a).ravel(), np.take(labels, -1, axis=a).ravel()], axis=1)
+             for a in range(mask.ndim)]
+    pairs = np.concatenate(pairs)
+    pairs = pairs[(pairs[:, 0] > 0) & (pairs[:, 1] > 0)]
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count + 1, count + 1))
+    _, merged = connected_components(graph, directed=False)
+    root = merged + 1
+    root[0] = 0
+    return root[labels]
+
+
+def classify_cells(scenario, cells_per_joint: int):
+    """(blocked, free, tip centres, b_n) over the whole grid, axis i = joint i."""
+    arm, query = scenario.scene.arm, scenario.query
+    lengths = np.asarray(arm.link_lengths, dtype=float)
+    n, N = len(lengths), cells_per_joint
+    h = math.pi / N
+    centres = -math.pi + (np.arange(N) + 0.5) * 2 * h
+    obstacles = _Obstacles(scenario.scene.obstacles, arm.link_radius)
+    blocked = np.zeros((N,) * n, dtype=bool)
+    free = np.ones((N,) * n, dtype=bool)
+    pivot_x, pivot_y, orientation = np.zeros(()), np.zeros(()), np.zeros(())
+    for k in range(n):
+        # joint k's angle adds a trailing axis: arrays over the first k+1 joints
+        orientation = orientation[..., None] + centres
+        ax, ay = np.broadcast_to(pivot_x[..., None], orientation.shape), np.broadcast_to(pivot_y[..., None],
+                                                                                         orientation.shape)
+        bx, by = ax + lengths[k] * np.cos(orientation), ay + lengths[k] * np.sin(orientation)
+        bound = h * sum(lengths[i:k + 1].sum() for i in range(k + 1))
+        clearance, depth = obstacles.clearance_and_depth(ax, ay, bx, by)
+        shape = orientation.shape + (1,) * (n - k - 1)
+        blocked |= (depth > bound + MARGIN).reshape(shape)
+        free &= (clearance > bound + MARGIN).reshape(shape)
+        pivot_x, pivot_y = bx, by
+    tip_bound = h * sum(lengths[i:].sum() for i in range(n))
+    goal_distance = np.hypot(pivot_x - query.goal[0], pivot_y - query.goal[1])
+    return blocked, free, goal_distance, tip_bound
+
+
+def decide(scenario, cells_per_joint: int = 160) -> str | None:
+    """"feasible", "infeasible" or None (undecided at this grid, or joint limits)."""
+    arm, query = scenario.scene.arm, scenario.query
+    if any(limit is not None for limit in arm.joint_limits):
+        return None
+    N = cells_per_joint
+    blocked, free, goal_distance, tip_bound = classify_cells(scenario, N)
+    start = tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start)
+    tolerance = query.goal_tolerance
+    if free[start]:
+        free_components = _torus_components(free)
+        reaching = free & (goal_distance < tolerance - MARGIN)
+        if (free_components[reaching] == free_components[start]).any():
+            return "feasible"
+    if blocked[start]:
+        return None   # the start is checked free elsewhere; a blocked cell here is rounding
+    components = _torus_components(~blocked)
+    may_reach = ~blocked & (goal_distance <= tolerance + tip_bound + MARGIN)
+    if not (components[may_reach] == components[start]).any():
+        return "infeasible"
+    return None
+
+
+# ---- seeded 3R scenes for the tests (and benchmarks) that hold the planner against the oracle ----
+
+def _scenario(name, lengths, obstacles, start, goal, tolerance=0.02):
+    from fibration_ros.scene import Arm, Circle, Query, Scenario, Scene
+    circles = tuple(Circle(tuple(map(float, c)), float(r)) for c, r in obstacles)
+    return Scenario(name, Scene(Arm(tuple(map(float, lengths))), circles),
+                    Query(tuple(map(float, start)), tuple(map(float, goal)), tolerance))
+
+
+def _direction(angle):
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+def _joints(lengths, q):
+    phi = np.cumsum(q)
+    steps = np.asarray(lengths)[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)]), phi
+
+
+def _arm_clearance(lengths, q, obstacles):
+    points, _ = _joints(lengths, q)
+    return min(float(_point_segment_distance(c[0], c[1], *points[k], *points[k + 1])) - r
+               for c, r in obstacles for k in range(len(lengths)))
+
+
+def _posts_beside(pivot, angle, rng, distances, gap=(0.02, 0.06), radius=(0.06, 0.12)):
+    """Two posts either side of the ray pivot -> angle, at the given distances along it."""
+    posts = []
+    for distance in distances:
+        for side in (1.0, -1.0):
+            r = rng.uniform(*radius)
+            offset = r + rng.uniform(*gap)
+            posts.append((pivot + distance * _direction(angle) + side * offset * _direction(angle + math.pi / 2), r))
+    return posts
+
+
+def generated_scene(family: str, seed: int):
+    """A seeded 3R scene of the family "caged_link", "trapped_arm" or "cluttered", or None when the
+    draw gives no valid query (start colliding, goal inside an obstacle or out of reach)."""
+    rng = np.random.default_rng(seed)
+    lengths = rng.uniform(0.7, 1.0, 3)
+    start = rng.uniform(-math.pi, math.pi, 3)
+    points, phi = _joints(lengths, start)
+    if family == "caged_link":
+        # links 1-2 hemmed in near their ends, link 3 caged between posts beside its pivot; the
+        # goal on the far side of link 3's pivot
+        obstacles = (_posts_beside(np.zeros(2), phi[0], rng, [0.8 * lengths[0]])
+                     + _posts_beside(points[1], phi[1], rng, [0.8 * lengths[1]])
+                     + _posts_beside(points[2], phi[2], rng, [rng.uniform(0.25, 0.4)]))
+        goal = points[2] + lengths[2] * rng.uniform(0.6, 1.0) * _direction(phi[2] + math.pi + rng.uniform(-0.6, 0.6))
+    elif family == "trapped_arm":
+        obstacles = []
+        for k in range(3):
+            obstacles += _posts_beside(points[k], phi[k], rng, [rng.uniform(0.3, 0.9) * lengths[k]],
+                                       gap=(0.02, 0.1))
+        goal = _direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.3, 0.95) * lengths.sum()
+    elif family == "cluttered":
+        obstacles = [(_direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.4, 0.95) * lengths.sum(),
+                      rng.uniform(0.08, 0.22)) for _ in range(int(rng.integers(6, 11)))]
+        goal = _direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.3, 0.95) * lengths.sum()
+    else:
+        raise ValueError(f"unknown scene family {family!r}")
+    tolerance = 0.02
+    obstacles = [(c, r) for c, r in obstacles if np.linalg.norm(c) > r + 0.05]   # the base stays free
+    if (_arm_clearance(lengths, start, obstacles) < 0.01
+            or any(np.linalg.norm(goal - c) <= r + tolerance for c, r in obstacles)
+            or np.linalg.norm(goal) > lengths.sum() - tolerance):
+        return None
+    return _scenario(f"{family}_{seed}", lengths, obstacles, start, goal, tolerance)
+
+
+def generated_scenes(family: str, count: int, first_seed: int = 0):
+    """The first ``count`` valid scenes of a family, from seeds first_seed, first_seed + 1, ..."""
+    scenes, seed = [], first_seed
+    while len(scenes) < count:
+        scene = generated_scene(family, seed)
+        if scene is not None:
+            scenes.append(scene)
+        seed += 1
+    return scenes
+
+
+def main(argv=None) -> int:
+    """Sweep the generated families: oracle answer vs the planner's, with counts."""
+    import argparse
+    import time
+    from fibration_ros.planner import FibrationPlanner
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--count", type=int, default=10, help="scenes per family (10)")
+    parser.add_argument("--cells", type=int, default=120, help="oracle cells per joint (120)")
+    parser.add_argument("--budget", type=float, default=10.0, help="planner time budget, s (10)")
+    args = parser.parse_args(argv)
+    totals: dict[tuple, int] = {}
+    for family in ("caged_link", "trapped_arm", "cluttered"):
+        for scenario in generated_scenes(family, args.count):
+            began = time.perf_counter()
+            oracle = decide(scenario, args.cells)
+            oracle_seconds = time.perf_counter() - began
+            result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=args.budget)
+            planner = result.status.value
+            verdict = ("CONTRADICTION" if oracle and planner not in (oracle, "unknown") else
+                       "agree" if oracle == planner else "planner only" if oracle is None and planner != "unknown"
+                       else "oracle only" if planner == "unknown" and oracle else "neither")
+            totals[verdict] = totals.get(verdict, 0) + 1
+            print(f"{scenario.name:16s} oracle {str(oracle):10s} {oracle_seconds:5.2f} s   planner {planner:10s} "
+                  f"{result.stats['time_s']['total']:5.2f} s   {verdict}", flush=True)
+    print(totals)
+    return 1 if "CONTRADICTION" in totals else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
