@@ -111,7 +111,14 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     inside = (0 <= start_row - low_row < volume.shape[0]) and (0 <= start_col - low_col < volume.shape[1])
     start_label = int(root[labels[start_row - low_row, start_col - low_col, start_bin]]) if inside else 0
     certifiable = previous.certifiable and start_label > 0
-    kept = root[labels[rows - low_row, cols - low_col]] == start_label if start_label else free
+    if start_label and count > 1:
+        # compare on the box (fast) and gather only the pivots' rows
+        in_start = root == start_label
+        parts = np.nonzero(in_start)[0]
+        kept_volume = labels == parts[0] if len(parts) == 1 else in_start[labels]
+        kept = kept_volume[rows - low_row, cols - low_col]
+    else:
+        kept = free   # one component holds every kept pair (or the start is lost: project them all)
 
     phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
     # The tip from a cell centre lands in the cell shifted by round(offset / cell) (exactly: the
@@ -139,10 +146,11 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
                            _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad),
                            certifiable=certifiable).clip(scene)
     stage.set_fiber_component((rows, cols, kept) if start_label else None)
-    stage.evidence = {"components": int(count), "component_cells": int(kept.any(axis=1).sum()),
-                      "component_pairs": int(kept.sum()), "free_pairs": int(free.sum()),
-                      "start_pair_kept": bool(start_label)}
-    stats = LiftStats(len(pivots), samples, int(free.sum()), len(pivots) * samples)
+    free_pairs = int(np.count_nonzero(free))
+    stage.evidence = {"components": int(count), "component_cells": int(np.count_nonzero(kept.any(axis=1))),
+                      "component_pairs": free_pairs if kept is free else int(np.count_nonzero(kept)),
+                      "free_pairs": free_pairs, "start_pair_kept": bool(start_label)}
+    stats = LiftStats(len(pivots), samples, free_pairs, len(pivots) * samples)
     return stage, stats
 
 
