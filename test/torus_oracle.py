@@ -225,7 +225,7 @@ def generated_scene(family: str, seed: int):
         goal = _direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.3, 0.95) * lengths.sum()
     elif family == "cluttered":
         obstacles = [(_direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.4, 0.95) * lengths.sum(),
-                      rng.uniform(0.08, 0.22)) for _ in range(int(rng.integers(6, 11)))]
+                      rng.uniform(0.08, 0.25)) for _ in range(int(rng.integers(8, 15)))]
         goal = _direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.3, 0.95) * lengths.sum()
     else:
         raise ValueError(f"unknown scene family {family!r}")
