@@ -203,23 +203,24 @@ def _posts_beside(pivot, angle, rng, distances, gap=(0.02, 0.06), radius=(0.06, 
     return posts
 
 
-def generated_scene(family: str, seed: int):
-    """A seeded 3R scene of the family "caged_link", "trapped_arm" or "cluttered", or None when the
+def generated_scene(family: str, seed: int, n: int = 3):
+    """A seeded nR scene of the family "caged_link", "trapped_arm" or "cluttered", or None when the
     draw gives no valid query (start colliding, goal inside an obstacle or out of reach)."""
     rng = np.random.default_rng(seed)
-    lengths = rng.uniform(0.7, 1.0, 3)
-    start = rng.uniform(-math.pi, math.pi, 3)
+    lengths = rng.uniform(0.7, 1.0, n) * (3 / n)  # every arm about as long as the 3R ones
+    start = rng.uniform(-math.pi, math.pi, n)
     points, phi = _joints(lengths, start)
     if family == "caged_link":
-        # links 1-2 hemmed in near their ends, link 3 caged between posts beside its pivot; the
-        # goal on the far side of link 3's pivot
-        obstacles = (_posts_beside(np.zeros(2), phi[0], rng, [0.8 * lengths[0]])
-                     + _posts_beside(points[1], phi[1], rng, [0.8 * lengths[1]])
-                     + _posts_beside(points[2], phi[2], rng, [rng.uniform(0.25, 0.4)]))
-        goal = points[2] + lengths[2] * rng.uniform(0.6, 1.0) * _direction(phi[2] + math.pi + rng.uniform(-0.6, 0.6))
+        # links 1..n-1 hemmed in near their ends, link n caged between posts beside its pivot;
+        # the goal on the far side of link n's pivot
+        obstacles = []
+        for k in range(n - 1):
+            obstacles += _posts_beside(points[k], phi[k], rng, [0.8 * lengths[k]])
+        obstacles += _posts_beside(points[-2], phi[-1], rng, [rng.uniform(0.25, 0.4) * (3 / n)])
+        goal = points[-2] + lengths[-1] * rng.uniform(0.6, 1.0) * _direction(phi[-1] + math.pi + rng.uniform(-0.6, 0.6))
     elif family == "trapped_arm":
         obstacles = []
-        for k in range(3):
+        for k in range(n):
             obstacles += _posts_beside(points[k], phi[k], rng, [rng.uniform(0.3, 0.9) * lengths[k]],
                                        gap=(0.02, 0.1))
         goal = _direction(rng.uniform(-math.pi, math.pi)) * rng.uniform(0.3, 0.95) * lengths.sum()
@@ -235,14 +236,14 @@ def generated_scene(family: str, seed: int):
             or any(np.linalg.norm(goal - c) <= r + tolerance for c, r in obstacles)
             or np.linalg.norm(goal) > lengths.sum() - tolerance):
         return None
-    return _scenario(f"{family}_{seed}", lengths, obstacles, start, goal, tolerance)
+    return _scenario(f"{family}_{n}r_{seed}", lengths, obstacles, start, goal, tolerance)
 
 
-def generated_scenes(family: str, count: int, first_seed: int = 0):
+def generated_scenes(family: str, count: int, first_seed: int = 0, n: int = 3):
     """The first ``count`` valid scenes of a family, from seeds first_seed, first_seed + 1, ..."""
     scenes, seed = [], first_seed
     while len(scenes) < count:
-        scene = generated_scene(family, seed)
+        scene = generated_scene(family, seed, n)
         if scene is not None:
             scenes.append(scene)
         seed += 1
@@ -258,10 +259,11 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=10, help="scenes per family (10)")
     parser.add_argument("--cells", type=int, default=120, help="oracle cells per joint (120)")
     parser.add_argument("--budget", type=float, default=10.0, help="planner time budget, s (10)")
+    parser.add_argument("--links", type=int, default=3, help="n of the nR arms (3)")
     args = parser.parse_args(argv)
     totals: dict[tuple, int] = {}
     for family in ("caged_link", "trapped_arm", "cluttered"):
-        for scenario in generated_scenes(family, args.count):
+        for scenario in generated_scenes(family, args.count, n=args.links):
             began = time.perf_counter()
             oracle = decide(scenario, args.cells)
             oracle_seconds = time.perf_counter() - began
