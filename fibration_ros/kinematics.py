@@ -45,7 +45,15 @@ def damped_pseudo_inverse(jacobian: np.ndarray, damping: float) -> np.ndarray:
     """J^T (J J^T + damping^2 I)^-1 over stacks of Jacobians: bounded steps near singularities."""
     transpose = np.swapaxes(jacobian, -1, -2)
     rows = jacobian.shape[-2]
-    return transpose @ np.linalg.inv(jacobian @ transpose + damping ** 2 * np.eye(rows))
+    if rows != 2:
+        return transpose @ np.linalg.inv(jacobian @ transpose + damping ** 2 * np.eye(rows))
+    # planar points: the 2 x 2 inverse in closed form (a stacked np.linalg.inv costs 3x more)
+    a = np.einsum("...k,...k->...", jacobian[..., 0, :], jacobian[..., 0, :]) + damping ** 2
+    b = np.einsum("...k,...k->...", jacobian[..., 0, :], jacobian[..., 1, :])
+    c = np.einsum("...k,...k->...", jacobian[..., 1, :], jacobian[..., 1, :]) + damping ** 2
+    determinant = a * c - b * b
+    inverse = np.stack([np.stack([c, -b], axis=-1), np.stack([-b, a], axis=-1)], axis=-2)
+    return transpose @ (inverse / determinant[..., None, None])
 
 
 def chain_reach(link_lengths) -> np.ndarray:

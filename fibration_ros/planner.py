@@ -19,25 +19,30 @@ from . import certificates
 from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Query, Scene, SceneError
+from .answer_search import AnswerSearch
 from .kinematics import tip_position
-from .repair import JointSpaceRepair
-from .search import ReducedSpaceSearch, SearchSettings, goal_configurations
-from .geometry import wrap_angle
 from .verify import ArmChecker, verify_trajectory
 from .stages import StageCache
 from .workspace import StageWorkspace
 
 # the search certifies motions with clearance lower bounds beyond this distance (m)
 SEARCH_EXACT_WITHIN = 0.3
-# the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) before the
-# joint-space repair takes over (0.03 s instead of 0.1 s: paper_5r warm 0.15 -> 0.09 s, corridor
-# 0.19 -> 0.13 s cold, and no benchmark scene lost its answer)
+# the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) once a
+# chain is complete (0.03 s: paper_5r warm 0.15 -> 0.09 s, corridor 0.19 -> 0.13 s cold)
 SEARCH_SHARE = 0.3
 SEARCH_SECONDS = 0.03
+# the first bidirectional slice, right after the base stage (at most this share of the budget)
+FIRST_SLICE_SECONDS = 0.015
+FIRST_SLICE_SHARE = 0.1
+# after each lift the search gets this share of the lift's time, so a proof costs at most
+# 1.5x its stages and an answer the search finds costs at most 3x its search
+SLICE_PER_LIFT = 0.5
+MIN_SLICE_SECONDS = 0.003
+# shortcutting may take this share of the time spent finding the path (at least the minimum)
+SHORTCUT_SHARE = 0.5
+SHORTCUT_MIN_SECONDS = 0.01
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
-GOAL_CONFIGURATIONS = 16
-GOAL_HINT_CELLS = 64
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -86,6 +91,8 @@ class FibrationPlanner:
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
         self.stages = StageCache(scene)
+        # the search heuristic's distance fields, per goal (they depend on nothing else)
+        self._heuristics: dict = {}
 
     # ---- stage workspaces -------------------------------------------------------------------
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
@@ -126,6 +133,11 @@ class FibrationPlanner:
             return self._plan(query, time_budget, timing, max_joint_step)
 
     def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
+        """Work in the order of what an answer costs: the stage-0 proofs, one straight motion
+        onto a goal configuration, the base stage's proofs, a short bidirectional search, then
+        the lifts (the proof attempt) each followed by a search slice, so whichever answer is
+        cheaper arrives first; once a chain is complete its sets guide the search, and finer
+        chains follow while the budget allows."""
         began = time.perf_counter()
         deadline = time.monotonic() + time_budget
         timings: dict[str, float] = {}
@@ -150,16 +162,43 @@ class FibrationPlanner:
         start_clearance = self.validity.link_clearances(start)[0]
         certificate = certificates.check_reach(self.scene, query)
         certificate = certificate or certificates.check_start(self.scene, start_clearance)
+        certificate = certificate or self._check_start_limits(start)
         certificate = certificate or certificates.check_goal_region(self.scene, query)
         timings["trivial_checks"] = time.perf_counter() - began
         if certificate:
             return infeasible(certificate)
 
-        tried = []
+        checker = self._search_checker(float(start_clearance.min()))
+        search = AnswerSearch(checker, query.goal, query.goal_tolerance, start, heuristics=self._heuristics)
+        tried: list[dict] = []
+
+        def answer(path) -> PlanResult | None:
+            """The verified trajectory of a found path, or None (noted) when it fails verification."""
+            search_seconds = time.perf_counter() - began
+            shortcut_began = time.perf_counter()
+            if len(path) > 2:
+                path = search.repair.shortcut(path, min(deadline, time.monotonic() + max(
+                    SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds)))
+            timings["shortcut"] = time.perf_counter() - shortcut_began
+            stats["search"] = search.summary()
+            result = self._trajectory(path, query, timing, max_joint_step, timings)
+            if result is None:
+                tried.append({**asdict(self.resolution), "outcome": "path failed final verification"})
+            return result
+
+        def sliced(path_or_none):
+            return None if path_or_none is None else answer(path_or_none)
+
+        result = sliced(search.direct())
+        if result:
+            return finish(result)
+
         resolution = self.resolution
+        first_slice = True
         for attempt in range(self.max_refinements + 1):
             stage_began = time.perf_counter()
             chain = self.stages.chain(resolution, start, stats)
+            timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
             if chain is None:
                 # the exact check said the start is free, yet its whole cell counts as blocked:
                 # only possible through rounding, so claim nothing
@@ -167,105 +206,101 @@ class FibrationPlanner:
                 break
             out_of_time = False
             for m in range(1, self.scene.arm.n + 1):
+                lifting = chain.built < m
                 # a lift is the unit of stage work that can be skipped when the budget is gone
-                if len(chain.stages) < m and time.monotonic() > deadline:
+                if lifting and time.monotonic() > deadline:
                     out_of_time = True
                     break
-                certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(resolution))
+                stage_began = time.perf_counter()
+                stage = chain.get(m, stats)
+                lift_seconds = time.perf_counter() - stage_began
+                certificate = certificates.check_stage(self.scene, query, stage, asdict(resolution))
+                timings["stages"] += time.perf_counter() - stage_began
                 if certificate:
-                    break
+                    return infeasible(certificate)
+                if m == 2 and first_slice:
+                    # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
+                    # before the first search slice
+                    first_slice = False
+                    slice_seconds = min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)
+                elif lifting and m > 2:
+                    slice_seconds = max(MIN_SLICE_SECONDS, SLICE_PER_LIFT * lift_seconds)
+                else:
+                    continue
+                result = sliced(search.grow(min(deadline, time.monotonic() + slice_seconds)))
+                if result:
+                    return finish(result)
             stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-            timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
-            if certificate:
-                return infeasible(certificate)
             if out_of_time:
                 tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
-                                                               f"R_{len(chain.stages)}R of R_{self.scene.arm.n}R"})
+                                                               f"R_{chain.built}R of R_{self.scene.arm.n}R"})
                 break
 
-            # A finer level can only help a proof where the goal is reached through the sets'
-            # margins alone: when a stage sample (representative) comes near the goal, the search
-            # gets all the time. Otherwise, when the finer stages (about REFINEMENT_COST times
-            # this level's) fit in half the remaining time, it gets a third and leaves the rest.
+            # The complete chain guides the search: goal seeds from its sets, then the A* inside
+            # the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
+            # through the sets' margins alone: when a stage sample comes near the goal, the
+            # search keeps all the time; otherwise finer stages follow when they (about
+            # REFINEMENT_COST times this chain) fit in half the remaining time.
             tips = chain.get(self.scene.arm.n, stats)
-            hints = self._goal_hints(tips, query)
+            pivots = chain.get(self.scene.arm.n - 1, stats)
+            result = sliced(search.guide(tips, pivots))
+            if result:
+                return finish(result)
             remaining = deadline - time.monotonic()
-            refine = (attempt < self.max_refinements and not self._goal_sampled(hints, tips, query)
+            refine = (attempt < self.max_refinements and not self._goal_sampled(search, tips, query)
                       and REFINEMENT_COST * chain.build_seconds < remaining / 2)
+            a_star_deadline = time.monotonic() + min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
+            result = sliced(search.reduced(resolution, min(deadline, a_star_deadline), pivots))
+            if result:
+                return finish(result)
             search_deadline = time.monotonic() + remaining / 3 if refine else deadline
-            path, outcome = self._search(resolution, start, query, search_deadline, stats, hints)
-            if path is not None:
-                result = self._trajectory(path, query, timing, max_joint_step, timings)
-                if result is not None:
-                    return finish(result)
-                tried.append({**asdict(resolution), "outcome": "path failed final verification"})
-            else:
-                tried.append({**asdict(resolution), "outcome": "no verified path in the time given",
-                              "expansions": outcome.expansions if outcome else 0})
+            result = sliced(search.grow(min(deadline, search_deadline)))
+            if result:
+                return finish(result)
+            tried.append({**asdict(resolution), "outcome": "no verified path in the time given"})
             if not refine or time.monotonic() >= deadline:
                 break
             resolution = resolution.refined()
 
+        if time.monotonic() < deadline and not tried[-1]["outcome"].startswith("time ran out"):
+            # nothing left to refine: the search keeps the rest of the budget
+            result = sliced(search.grow(deadline))
+            if result:
+                return finish(result)
+        summary = search.summary()
+        stats["search"] = summary
         timed_out = time.monotonic() >= deadline - 1e-3
         reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
-        summary = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, step {t['search_step']:g} m: "
-                            f"{t['outcome']}" for t in tried)
+        stages = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, fiber {t['fiber_samples']}, "
+                           f"step {t['search_step']:g} m: {t['outcome']}" for t in tried)
+        undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
+                     f"nodes, {summary['goal_configurations']} goal configurations "
+                     f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "
+                     f"the start side's tip came within {summary['closest_tip_distance']:.3f} m of the goal")
         return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
-                                 message=f"unknown: no verified trajectory and no proof ({summary})"))
+                                 message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
 
-    @staticmethod
-    def _goal_hints(tips: StageWorkspace, query: Query) -> np.ndarray:
-        """Representatives of the start component's tip cells nearest the goal: IK seeds."""
-        rows, cols = np.nonzero(tips.mask)
-        distance = np.linalg.norm(tips.lattice.centers(rows, cols) - np.asarray(query.goal), axis=1)
-        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
-        hints = tips.representative_configurations(rows[nearest], cols[nearest])
-        return hints[~np.isnan(hints).any(axis=1)]
+    def _check_start_limits(self, start: np.ndarray) -> Certificate | None:
+        outside = self.scene.arm.outside_limits(start)
+        if not outside:
+            return None
+        arm = self.scene.arm
+        joints = [arm.joint_names[i] for i in outside]
+        detail = ", ".join(f"{arm.joint_names[i]} = {start[i]:.4f} not in [{arm.lower[i]:g}, {arm.upper[i]:g}]"
+                           for i in outside)
+        return Certificate(0, Reason.START_OUTSIDE_LIMITS,
+                           {"joints": joints, "positions": [float(start[i]) for i in outside],
+                            "limits": [list(arm.joint_limits[i]) for i in outside]},
+                           f"the start is outside the joint limits ({detail})")
 
-    def _goal_sampled(self, hints: np.ndarray, tips: StageWorkspace, query: Query) -> bool:
+    def _goal_sampled(self, search: AnswerSearch, tips: StageWorkspace, query: Query) -> bool:
         """Does a representative's tip come within its own drift bound (plus a cell) of the goal?"""
+        hints = search._representative_hints(tips)
         if not len(hints):
             return False
         reach = (self.scene.arm.n - 1) * tips.cell_size / math.sqrt(2.0) + tips.cell_size + query.goal_tolerance
         distance = np.linalg.norm(tip_position(self.scene.arm.link_lengths, hints) - np.asarray(query.goal), axis=1)
         return bool(distance.min() <= reach)
-
-    def _search(self, resolution: Resolution, start: np.ndarray, query: Query, deadline: float, stats: dict,
-                hints: np.ndarray):
-        """Reduced-space A* for a share of the remaining time, then the joint-space repair grown
-        from everything the A* certified. The draws are seeded; the hand-over is by time."""
-        timings = stats["time_s"]
-        began = time.perf_counter()
-        goal = np.asarray(query.goal, dtype=float)
-        checker = self._search_checker(float(self.validity.link_clearances(start).min()))
-        rng = np.random.default_rng(0)
-        targets = goal_configurations(checker, goal, query.goal_tolerance, start, GOAL_CONFIGURATIONS, rng,
-                                      hints=hints)
-        if len(targets):
-            # the cheapest answer first: one straight joint motion onto a goal configuration
-            ends = start + wrap_angle(targets - start)
-            direct = checker.certify_motions(np.repeat(start[None], len(ends), axis=0), ends)
-            if direct.any():
-                timings["search"] = timings.get("search", 0.0) + time.perf_counter() - began
-                stats["search"] = {"direct": True, "goal_configurations": len(targets)}
-                return [start, ends[int(np.argmax(direct))]], None
-        settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
-        search_deadline = min(deadline, time.monotonic() + min(
-            SEARCH_SECONDS, SEARCH_SHARE * max(0.0, deadline - time.monotonic())))
-        outcome = ReducedSpaceSearch(checker, settings).run(start, goal, query.goal_tolerance, targets, search_deadline)
-        timings["search"] = timings.get("search", 0.0) + time.perf_counter() - began
-        stats["search"] = {"expansions": outcome.expansions, "nodes": outcome.nodes,
-                           "connect_attempts": outcome.connect_attempts, "goal_configurations": len(targets)}
-        path = outcome.path
-        if path is None and len(targets) and time.monotonic() < deadline:
-            repair_began = time.perf_counter()
-            repair = JointSpaceRepair(checker, rng)
-            path = repair.run(outcome.tree, targets, deadline)
-            if path is not None:
-                path = repair.shortcut(path)
-            timings["repair"] = timings.get("repair", 0.0) + time.perf_counter() - repair_began
-            stats["repair"] = {"found": path is not None}
-        return path, outcome
 
     def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
         lift_began = time.perf_counter()
@@ -278,6 +313,8 @@ class FibrationPlanner:
         tip = tip_position(self.scene.arm.link_lengths, positions[-1])
         if not check.ok or np.linalg.norm(tip - np.asarray(query.goal)) > query.goal_tolerance:
             return None
+        if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
+            return None   # every point inside the box: so is every straight motion between them
         trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
         return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "

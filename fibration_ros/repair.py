@@ -1,47 +1,70 @@
-"""Repair: local replanning in joint space when the reduced-space search stalls.
+"""Repair: a bidirectional tree search in joint space, resumable in slices.
 
-The reduced space keeps one configuration per node, so the search can stall where the arm's body
-must change shape first (a self-motion the node key cannot see). The repair grows a bidirectional
-tree in T^n from every configuration the search already certified (its tree is reachable from
-the start) towards collision-free goal configurations, connecting the two sides with certified
-straight motions, RRT-Connect style. Batches of samples are extended and certified together.
-Finally the path is shortcut: a waypoint is dropped whenever the motion that skips it certifies.
+It is the planner's first search (a short slice right after the direct motion) and the one that
+keeps running between the stage lifts and after them, so whichever answer is cheaper comes first.
+The start side holds the start (and later everything the reduced-space A* certified: reachable
+from the start); the goal side's roots are goal configurations, and new roots join it while the
+search runs. The two sides are connected by certified straight motions, RRT-Connect style, and
+batches of samples are extended and certified together. Every motion follows
+``JointSpace.delta`` (limited joints are never wrapped) and every sample lies in the limit box,
+so the whole tree stays inside the limits. Finally the path is shortcut.
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from .geometry import wrap_angle
+from .joint_space import JointSpace
 from .verify import ArmChecker
+
+# a share of the samples is drawn near existing nodes (Gaussian, this many rad): narrow passages
+# next to the trees are found sooner than by uniform samples alone
+NEAR_SAMPLE_SHARE = 0.25
+NEAR_SAMPLE_SIGMA = 0.3
 
 
 class _Tree:
-    def __init__(self, roots: np.ndarray, parents: np.ndarray | None = None):
-        self.q = np.array(roots, dtype=float)
-        self.parent = np.full(len(self.q), -1) if parents is None else np.array(parents)
+    """Configurations and parent indices in arrays that grow by doubling."""
+
+    def __init__(self, n: int):
+        self._q = np.zeros((64, n))
+        self._parent = np.full(64, -1)
+        self.size = 0
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q[:self.size]
+
+    @property
+    def parent(self) -> np.ndarray:
+        return self._parent[:self.size]
 
     def add(self, q: np.ndarray, parents: np.ndarray) -> np.ndarray:
-        first = len(self.q)
-        self.q = np.vstack([self.q, q])
-        self.parent = np.concatenate([self.parent, parents])
-        return np.arange(first, len(self.q))
+        count = len(q)
+        while self.size + count > len(self._q):
+            self._q = np.vstack([self._q, np.zeros_like(self._q)])
+            self._parent = np.concatenate([self._parent, np.full(len(self._parent), -1)])
+        self._q[self.size:self.size + count] = q
+        self._parent[self.size:self.size + count] = parents
+        self.size += count
+        return np.arange(self.size - count, self.size)
 
     def branch(self, node: int) -> list[np.ndarray]:
         """Configurations from the node back to its root."""
         path = []
         while node >= 0:
-            path.append(self.q[node])
-            node = self.parent[node]
+            path.append(self._q[node].copy())
+            node = self._parent[node]
         return path
 
 
 class JointSpaceRepair:
-    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 2.0, batch: int = 16):
+    def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 2.0, batch: int = 16,
+                 space: JointSpace | None = None):
         self.checker = checker
         self.rng = rng
+        self.space = space or JointSpace(checker.scene.arm)
         # weights: moving joint i by d moves the arm by at most d * (chain length beyond joint i)
         self.weights = np.cumsum(checker.lengths[::-1])[::-1]
         # an extension's weighted joint motion is at most this many arm lengths: long motions
@@ -50,58 +73,150 @@ class JointSpaceRepair:
         # median over 6 seeds, 2.0 takes 0.4-0.6 s)
         self.step = step * float(checker.lengths.sum())
         self.batch = batch
+        n = len(checker.lengths)
+        self.sides = [_Tree(n), _Tree(n)]
+        self._grow = 0
+        self.rounds = 0
+
+    # ---- the trees ------------------------------------------------------------------------------
+    def add_start_nodes(self, q: np.ndarray, parents: np.ndarray | None = None) -> None:
+        """Configurations reachable from the start, ``parents`` indexing into ``q``. The first
+        call's roots (-1) are the start; later calls (the A* tree, rooted at the start too)
+        hang their roots on the start, node 0."""
+        tree = self.sides[0]
+        offset = tree.size
+        q = np.asarray(q, dtype=float).reshape(-1, tree.q.shape[1])
+        if parents is None:
+            parents = np.full(len(q), -1) if offset == 0 else np.zeros(len(q), dtype=int)
+        parents = np.where(np.asarray(parents) >= 0, np.asarray(parents) + offset, -1 if offset == 0 else 0)
+        tree.add(q, parents)
+
+    def add_goals(self, goals: np.ndarray) -> None:
+        """New roots of the goal side (collision-free goal configurations inside the limits)."""
+        if len(goals):
+            self.sides[1].add(np.asarray(goals, dtype=float), np.full(len(goals), -1))
+
+    @property
+    def start_nodes(self) -> np.ndarray:
+        return self.sides[0].q
 
     def _distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.abs(wrap_angle(b - a)) @ self.weights
+        return np.abs(self.space.delta(a, b)) @ self.weights
 
     def _nearest(self, tree: _Tree, samples: np.ndarray) -> np.ndarray:
-        distance = np.abs(wrap_angle(samples[:, None, :] - tree.q[None])) @ self.weights
+        distance = np.abs(self.space.delta(tree.q[None], samples[:, None, :])) @ self.weights
         return np.argmin(distance, axis=1)
+
+    def _samples(self) -> np.ndarray:
+        samples = self.space.sample(self.rng, self.batch)
+        near = int(NEAR_SAMPLE_SHARE * self.batch)
+        tree = self.sides[self._grow]
+        if near and tree.size:
+            around = tree.q[self.rng.integers(0, tree.size, near)]
+            samples[:near] = self.space.clip(around + self.rng.normal(0.0, NEAR_SAMPLE_SIGMA, around.shape))
+        return samples
 
     def _extend(self, tree: _Tree, targets: np.ndarray) -> np.ndarray:
         """One certified step from each target's nearest node towards it; the new nodes."""
         near = self._nearest(tree, targets)
-        delta = wrap_angle(targets - tree.q[near])
+        delta = self.space.delta(tree.q[near], targets)
         scale = np.minimum(1.0, self.step / np.maximum(np.abs(delta) @ self.weights, 1e-12))
         new = tree.q[near] + delta * scale[:, None]
         ok = self.checker.certify_motions(tree.q[near], new)
         return tree.add(new[ok], near[ok]) if ok.any() else np.zeros(0, dtype=int)
 
-    def run(self, start_tree: tuple[np.ndarray, np.ndarray], goals: np.ndarray, deadline: float):
-        """A certified path from the start tree's root (index 0) to a goal, or None."""
-        sides = [_Tree(*start_tree), _Tree(goals)]
-        n = sides[0].q.shape[1]
-        grow = 0
+    # ---- the search ----------------------------------------------------------------------------
+    def grow(self, deadline: float) -> list[np.ndarray] | None:
+        """Grow both sides until they connect (a certified path from the start, index 0, to a
+        goal root) or the deadline passes (None; the trees are kept for the next slice)."""
+        sides = self.sides
+        if not sides[0].size:
+            return None
         while time.monotonic() < deadline:
-            tree, other = sides[grow], sides[1 - grow]
-            samples = self.rng.uniform(-math.pi, math.pi, (self.batch, n))
-            added = self._extend(tree, samples)
+            self.rounds += 1
+            if not sides[1].size:
+                self._grow = 0
+                self._extend(sides[0], self._samples())
+                continue
+            tree, other = sides[self._grow], sides[1 - self._grow]
+            added = self._extend(tree, self._samples())
             if len(added):
                 # connect: straight motions from the new nodes to the nearest of the other side
                 partner = self._nearest(other, tree.q[added])
-                ends = tree.q[added] + wrap_angle(other.q[partner] - tree.q[added])
+                ends = self.space.toward(tree.q[added], other.q[partner])
                 joined = self.checker.certify_motions(tree.q[added], ends)
                 if not joined.any():
                     # the other side grows towards them instead (RRT-Connect's pull)
                     self._extend(other, tree.q[added])
-                if joined.any():
+                else:
                     first = int(np.argmax(joined))
                     mine, theirs = int(added[first]), int(partner[first])
-                    offset = ends[first] - other.q[theirs]   # a multiple of 2 pi per joint
+                    # a multiple of 2 pi on continuous joints, 0 on limited ones
+                    offset = ends[first] - other.q[theirs]
                     # the start side keeps its angles; the goal side is shifted to meet it
-                    if grow == 0:
+                    if self._grow == 0:
                         return tree.branch(mine)[::-1] + [q + offset for q in other.branch(theirs)]
                     return other.branch(theirs)[::-1] + [q - offset for q in tree.branch(mine)]
-            grow = 1 - grow
+            self._grow = 1 - self._grow
         return None
 
-    def shortcut(self, path: list[np.ndarray]) -> list[np.ndarray]:
-        """Greedy shortcutting: from each kept waypoint jump to the farthest one it certifies."""
-        path = np.array(path)
+    def run(self, start_tree: tuple[np.ndarray, np.ndarray | None], goals: np.ndarray, deadline: float):
+        """A certified path from the start tree's root (index 0) to a goal, or None."""
+        self.add_start_nodes(*start_tree)
+        self.add_goals(goals)
+        return self.grow(deadline)
+
+    # ---- shortcutting --------------------------------------------------------------------------
+    def shortcut(self, path: list[np.ndarray], deadline: float | None = None, rounds: int = 30,
+                 batch: int = 24) -> list[np.ndarray]:
+        """Greedy vertex shortcutting (from each kept waypoint jump to the farthest one it
+        certifies), then random partial shortcuts between points on the path's motions, each
+        round keeping the certified one that saves the most length (the sum over motions of the
+        largest joint change). Motions follow the path's own angles, so limits stay respected."""
+        path = self._drop_vertices(np.array(path, dtype=float))
+        for _ in range(rounds):
+            if len(path) < 3 or (deadline is not None and time.monotonic() > deadline):
+                break
+            path = self._partial_shortcut(path, batch)
+        return list(self._drop_vertices(path))
+
+    def _drop_vertices(self, path: np.ndarray) -> np.ndarray:
         kept = [0]
         while kept[-1] < len(path) - 1:
             here = kept[-1]
             later = np.arange(here + 1, len(path))
             ok = self.checker.certify_motions(np.repeat(path[here][None], len(later), axis=0), path[later])
             kept.append(int(later[np.nonzero(ok)[0].max()]) if ok.any() else here + 1)
-        return list(path[kept])
+        return path[kept]
+
+    def _partial_shortcut(self, path: np.ndarray, batch: int) -> np.ndarray:
+        steps = np.abs(np.diff(path, axis=0)).max(axis=1)
+        along = np.concatenate([[0.0], np.cumsum(steps)])
+        total = along[-1]
+        if total <= 0:
+            return path
+        pairs = np.sort(self.rng.uniform(0.0, total, (batch, 2)), axis=1)
+        at = [self._point_at(path, along, pairs[:, k]) for k in (0, 1)]
+        (qa, ia), (qb, ib) = at
+        useful = ib > ia      # on different motions: a shortcut inside one motion saves nothing
+        if not useful.any():
+            return path
+        qa, qb, ia, ib, pairs = qa[useful], qb[useful], ia[useful], ib[useful], pairs[useful]
+        saving = (pairs[:, 1] - pairs[:, 0]) - np.abs(qb - qa).max(axis=1)
+        order = np.argsort(-saving)
+        order = order[saving[order] > 1e-6]
+        if not len(order):
+            return path
+        ok = self.checker.certify_motions(qa[order], qb[order])
+        if not ok.any():
+            return path
+        best = order[int(np.argmax(ok))]
+        return np.vstack([path[:ia[best] + 1], qa[best], qb[best], path[ib[best] + 1:]])
+
+    @staticmethod
+    def _point_at(path: np.ndarray, along: np.ndarray, s: np.ndarray):
+        """Points at path length s, and the index of the motion each lies on."""
+        index = np.clip(np.searchsorted(along, s, side="right") - 1, 0, len(path) - 2)
+        span = along[index + 1] - along[index]
+        fraction = np.where(span > 0, (s - along[index]) / np.where(span > 0, span, 1.0), 0.0)
+        return path[index] + fraction[:, None] * (path[index + 1] - path[index]), index

@@ -45,6 +45,7 @@ class Reason(str, Enum):
     GOAL_IN_OBSTACLE = "goal_in_obstacle"              # tolerance disk inside a grown obstacle
     GOAL_REGION_DISCONNECTED = "goal_region_disconnected"  # free workspace splits base and goal
     START_IN_COLLISION = "start_in_collision"
+    START_OUTSIDE_LIMITS = "start_outside_limits"       # a limited joint starts outside its limits
     GOAL_OUT_OF_STAGE_REACH = "goal_out_of_stage_reach"  # stage m: goal farther than sum_{k>m} l_k
     # not decided
     SEARCH_EXHAUSTED = "search_exhausted"

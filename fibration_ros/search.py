@@ -22,7 +22,9 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import TWO_PI, ObstacleGeometry, wrap_angle
+from .geometry import TWO_PI, ObstacleGeometry
+from .goal_sampler import goal_configurations  # noqa: F401  (the search's goal side)
+from .joint_space import JointSpace
 from .kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
 from .verify import ArmChecker
 
@@ -106,40 +108,16 @@ class WorkspaceDistance:
         return self.field[cells[..., 0], cells[..., 1]]
 
 
-def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
-                        count: int, rng: np.random.Generator, seeds: int = 192,
-                        hints: np.ndarray | None = None) -> np.ndarray:
-    """Collision-free configurations with the tip at the goal: batched damped Newton from the
-    start, ``hints`` (e.g. stage representatives near the goal), small perturbations of the start
-    and random seeds; the closest to the start (by joint positions) first, at most ``count``."""
-    lengths = checker.lengths
-    n = len(lengths)
-    hints = np.zeros((0, n)) if hints is None else hints
-    q = np.vstack([start, hints, start + rng.normal(0, 0.5, (seeds // 2, n)),
-                   rng.uniform(-math.pi, math.pi, (seeds - seeds // 2, n))])
-    for _ in range(40):
-        tips = joint_positions(lengths, q)[:, -1]
-        error = goal - tips
-        if (np.linalg.norm(error, axis=1) < 0.2 * tolerance).all():
-            break
-        pseudo_inverse = damped_pseudo_inverse(point_jacobian(lengths, q, n), 0.01)
-        step = np.einsum("bjk,bk->bj", pseudo_inverse, error)
-        step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
-        q = q + step
-    reached = np.linalg.norm(joint_positions(lengths, q)[:, -1] - goal, axis=1) < 0.2 * tolerance
-    q = q[reached]
-    if not len(q):
-        return q
-    q = q[(checker.link_clearances(q) > 0).all(axis=1)]
-    q = start + wrap_angle(q - start)        # nearest copy to the start on the torus
-    spread = np.abs(joint_positions(lengths, q)[:, 1:] - joint_positions(lengths, start)[1:]).sum(axis=(1, 2))
-    return q[np.argsort(spread)[:count]]
-
-
 class ReducedSpaceSearch:
-    def __init__(self, checker: ArmChecker, settings: SearchSettings):
+    def __init__(self, checker: ArmChecker, settings: SearchSettings, space: JointSpace | None = None,
+                 within=None):
+        """``within``: the stage R_(n-1)R of the start's component, or None. Every configuration
+        reachable from the start has its last pivot in that set (it over-approximates), so
+        successors outside it are dropped without losing any reachable one."""
         self.checker = checker
         self.settings = settings
+        self.space = space or JointSpace(checker.scene.arm)
+        self.within = within
         self.lengths = checker.lengths
         self.n = len(self.lengths)
         self.bin_width = TWO_PI / settings.orientation_bins
@@ -151,14 +129,18 @@ class ReducedSpaceSearch:
         branch = det_j(self.lengths[0], self.lengths[1], q[:, 1]) >= 0
         return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
+    def heuristic(self, goal: np.ndarray) -> WorkspaceDistance:
+        grown = ObstacleGeometry(self.checker.scene.obstacles, self.checker.scene.arm.link_radius)
+        return WorkspaceDistance(grown, goal, float(self.lengths.sum()), self.settings.heuristic_cell)
+
     def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, targets: np.ndarray,
-            deadline: float) -> SearchOutcome:
-        """Search from ``start``; ``targets`` are goal configurations to connect to when near."""
+            deadline: float, heuristic: WorkspaceDistance | None = None) -> SearchOutcome:
+        """Search from ``start``; ``targets`` are goal configurations to connect to when near.
+        ``heuristic``: a distance field to this goal built earlier (it depends on the goal only)."""
         settings = self.settings
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
-        grown = ObstacleGeometry(self.checker.scene.obstacles, self.checker.scene.arm.link_radius)
-        heuristic = WorkspaceDistance(grown, goal, float(self.lengths.sum()), settings.heuristic_cell)
+        heuristic = heuristic or self.heuristic(goal)
         target_points = joint_positions(self.lengths, targets)[:, 1:] if len(targets) else None
         configs = [start]
         clearances = [self.checker.link_clearances(start)[0]]
@@ -186,7 +168,7 @@ class ReducedSpaceSearch:
                 slot, which = np.nonzero(near < settings.connect_radius)
                 if len(slot):
                     # straight joint motions onto the nearest copies of the goal configurations
-                    ends = q[slot] + wrap_angle(targets[which] - q[slot])
+                    ends = self.space.toward(q[slot], targets[which])
                     ok = self.checker.certify_motions(q[slot], ends)
                     if ok.any():
                         first = int(np.argmax(ok))
@@ -235,6 +217,11 @@ class ReducedSpaceSearch:
         moves = moves.reshape(-1, n)
         l1, l2 = lengths[:2]
         keep = np.abs(det_j(l1, l2, candidates[:, 1]) - det_j(l1, l2, q[origin, 1])) < settings.det_j_epsilon * l1 * l2
+        keep &= self.space.inside(candidates)   # the box is convex: a motion between inside points stays in
+        if self.within is not None:
+            lattice = self.within.lattice
+            pivot = np.clip(lattice.index(joint_positions(lengths[:n - 1], candidates[:, :n - 1])[:, -1]), 0, lattice.size - 1)
+            keep &= self.within.mask[pivot[:, 0], pivot[:, 1]]
         candidates, moves, origin = candidates[keep], moves[keep], origin[keep]
         c_new = self.checker.link_clearances(candidates)
         free = self.checker.certify_motions(q[origin], candidates, clearance[origin], c_new)
@@ -258,6 +245,8 @@ class ReducedSpaceSearch:
             current = current + step
             waypoints.append(current)
         else:
+            return None
+        if not self.space.inside(np.array(waypoints)).all():
             return None
         if len(waypoints) == 1:
             return []

@@ -56,4 +56,6 @@ def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
         # long straight motions are fine; densified, no joint steps by pi or more between points
         report = check_trajectory(scenario.scene, query, densify(candidate, 0.05))
         assert report.ok, report.detail
-    assert len(repair.shortcut(path)) <= len(path)
+    def length(points):   # sum over motions of the largest joint change
+        return np.abs(np.diff(np.array(points), axis=0)).max(axis=1).sum()
+    assert length(repair.shortcut(path)) <= length(path) + 1e-9

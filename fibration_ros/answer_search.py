@@ -1,0 +1,175 @@
+"""The feasible side of one query, run in slices between the stage lifts.
+
+``AnswerSearch`` keeps its state across slices: the goal configurations drawn so far (new ones
+join the goal tree while the search runs), the bidirectional joint-space tree, and the
+reduced-space A*'s certified nodes (merged into the start side). The planner calls, cheapest
+first: ``direct`` (one straight joint motion onto a goal configuration), ``grow`` slices (the
+bidirectional search, drawing more goal configurations as it goes), ``guide`` once a stage chain
+is complete (stage representatives near the goal, and the lift's fiber component where it
+exists, seed new goal configurations), and ``reduced`` (A* on R_(n-1)R x S^1 inside the start's
+stage set). Every path it returns is made of certified motions inside the joint limits.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .goal_sampler import GoalSampler
+from .joint_space import JointSpace
+from .kinematics import tip_position
+from .repair import JointSpaceRepair
+from .search import ReducedSpaceSearch, SearchSettings
+from .verify import ArmChecker
+from .workspace import StageWorkspace
+
+FIRST_DRAW_SEEDS = 96
+DRAW_SEEDS = 48
+# one goal draw per this much growing (s): roots keep joining without starving the trees
+DRAW_EVERY = 0.015
+MAX_GOAL_ROOTS = 4000
+GOAL_HINT_CELLS = 64
+# the A* tries the goal configurations whose arms lie nearest the start's
+A_STAR_TARGETS = 64
+
+
+class AnswerSearch:
+    def __init__(self, checker: ArmChecker, goal, tolerance: float, start: np.ndarray, seed: int = 0,
+                 heuristics: dict | None = None):
+        self.checker = checker
+        self.arm = checker.scene.arm
+        self.space = JointSpace(self.arm)
+        self.goal = np.asarray(goal, dtype=float)
+        self.tolerance = tolerance
+        self.start = np.asarray(start, dtype=float)
+        self.rng = np.random.default_rng(seed)
+        self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
+        self.repair = JointSpaceRepair(checker, self.rng, space=self.space)
+        self.repair.add_start_nodes(self.start[None])
+        self.heuristics = {} if heuristics is None else heuristics
+        self._grown_since_draw = 0.0
+        self.seconds = {"goals": 0.0, "grow": 0.0, "reduced": 0.0}
+        self.a_star = {"runs": 0, "expansions": 0}
+        self.direct_tried = 0
+
+    # ---- goal configurations -------------------------------------------------------------------
+    def _draw(self, seeds: int, hints: np.ndarray | None = None) -> np.ndarray:
+        if len(self.sampler.found) >= MAX_GOAL_ROOTS:
+            return np.zeros((0, self.arm.n))
+        began = time.perf_counter()
+        new = self.sampler.draw(seeds, hints)
+        self.repair.add_goals(new)
+        self.seconds["goals"] += time.perf_counter() - began
+        self._grown_since_draw = 0.0
+        return new
+
+    def direct(self) -> list[np.ndarray] | None:
+        """The cheapest answer: one straight joint motion from the start onto a goal configuration."""
+        new = self._draw(FIRST_DRAW_SEEDS)
+        return self._direct(new)
+
+    def _direct(self, targets: np.ndarray) -> list[np.ndarray] | None:
+        if not len(targets):
+            return None
+        began = time.perf_counter()
+        self.direct_tried += len(targets)
+        ends = self.space.toward(self.start, targets)
+        ok = self.checker.certify_motions(np.repeat(self.start[None], len(ends), axis=0), ends)
+        self.seconds["grow"] += time.perf_counter() - began
+        return [self.start, ends[int(np.argmax(ok))]] if ok.any() else None
+
+    # ---- slices --------------------------------------------------------------------------------
+    def grow(self, deadline: float) -> list[np.ndarray] | None:
+        """Grow the bidirectional tree until ``deadline``, drawing new goal roots as it goes."""
+        while time.monotonic() < deadline:
+            if self._grown_since_draw >= DRAW_EVERY or not len(self.sampler.found):
+                self._draw(DRAW_SEEDS)
+            began = time.perf_counter()
+            path = self.repair.grow(min(deadline, time.monotonic() + DRAW_EVERY))
+            spent = time.perf_counter() - began
+            self.seconds["grow"] += spent
+            self._grown_since_draw += spent
+            if path is not None:
+                return path
+        return None
+
+    def guide(self, tips: StageWorkspace, pivots: StageWorkspace | None) -> list[np.ndarray] | None:
+        """Seed goal configurations from what the complete stage chain knows: representatives
+        of the tip cells nearest the goal, and, where the lift keeps the start's fiber component,
+        (pivot cell, orientation) pairs of it whose link lands on the goal. Guides only: every
+        configuration they yield is checked like any other."""
+        hints = [self._representative_hints(tips)]
+        component = getattr(tips, "fiber_component", None)
+        if component is not None and pivots is not None:
+            hints.append(self._fiber_hints(component, tips, pivots))
+        hints = np.vstack(hints)
+        new = self._draw(len(hints) + DRAW_SEEDS // 2, hints)
+        return self._direct(new)
+
+    def _representative_hints(self, tips: StageWorkspace) -> np.ndarray:
+        rows, cols = np.nonzero(tips.mask)
+        if tips.representatives is None or not len(rows):
+            return np.zeros((0, self.arm.n))
+        distance = np.linalg.norm(tips.lattice.centers(rows, cols) - self.goal, axis=1)
+        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
+        hints = tips.representative_configurations(rows[nearest], cols[nearest])
+        return hints[~np.isnan(hints).any(axis=1)]
+
+    def _fiber_hints(self, component: np.ndarray, tips: StageWorkspace, pivots: StageWorkspace) -> np.ndarray:
+        """(pivot cell of link n, orientation bin of link n) pairs in the start's component whose
+        link from the cell centre ends within a cell of the goal: the representative of the pivot
+        cell (links 1..n-1) and the bin's orientation for link n."""
+        n = self.arm.n
+        try:
+            size, _, bins = component.shape
+            rows, cols, k = np.nonzero(component)
+        except (AttributeError, ValueError):
+            return np.zeros((0, n))
+        if not len(rows) or pivots.representatives is None:
+            return np.zeros((0, n))
+        phi = -math.pi + (k + 0.5) * 2 * math.pi / bins
+        centres = pivots.lattice.centers(rows, cols)
+        ends = centres + self.arm.link_lengths[-1] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        distance = np.linalg.norm(ends - self.goal, axis=1)
+        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
+        nearest = nearest[distance[nearest] <= self.tolerance + 2 * pivots.lattice.cell]
+        proximal = pivots.representative_configurations(rows[nearest], cols[nearest])
+        last = phi[nearest] - proximal.sum(axis=1)
+        hints = np.hstack([proximal, last[:, None]])
+        return hints[~np.isnan(hints).any(axis=1)]
+
+    def reduced(self, resolution, deadline: float, within: StageWorkspace | None) -> list[np.ndarray] | None:
+        """A* on R_(n-1)R x S^1 inside the start's stage set; its certified tree joins the
+        start side of the bidirectional search either way."""
+        began = time.perf_counter()
+        settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
+        search = ReducedSpaceSearch(self.checker, settings, self.space, within)
+        key = (tuple(self.goal), settings.heuristic_cell, self.checker.scene.arm.link_radius)
+        heuristic = self.heuristics.get(key)
+        if heuristic is None:
+            if len(self.heuristics) >= 8:
+                self.heuristics.pop(next(iter(self.heuristics)))
+            heuristic = self.heuristics[key] = search.heuristic(self.goal)
+        found = self.sampler.found
+        if len(found) > A_STAR_TARGETS:
+            spread = np.abs(self.space.delta(self.start, found)).sum(axis=1)
+            found = found[np.argsort(spread)[:A_STAR_TARGETS]]
+        outcome = search.run(self.start, self.goal, self.tolerance, found, deadline, heuristic)
+        configs, parents = outcome.tree
+        if len(configs) > 1:
+            self.repair.add_start_nodes(configs[1:], np.where(parents[1:] > 0, parents[1:] - 1, -1))
+        self.a_star["runs"] += 1
+        self.a_star["expansions"] += outcome.expansions
+        self.seconds["reduced"] += time.perf_counter() - began
+        return outcome.path
+
+    # ---- reporting -----------------------------------------------------------------------------
+    def summary(self) -> dict:
+        start_side = self.repair.start_nodes
+        closest = float(np.linalg.norm(tip_position(self.arm.link_lengths, start_side) - self.goal, axis=1).min())
+        return {"goal_configurations": len(self.sampler.found), "goal_seeds": self.sampler.seeds_tried,
+                "goal_branches": self.sampler.branches, "direct_motions": self.direct_tried,
+                "start_tree_nodes": len(start_side), "goal_tree_nodes": self.repair.sides[1].size,
+                "closest_tip_distance": closest, "a_star": dict(self.a_star),
+                "time_s": {k: round(v, 4) for k, v in self.seconds.items()}}

@@ -1,0 +1,119 @@
+"""Goal configurations drawn continuously across the goal's self-motion manifold.
+
+The tip-at-goal configurations of a redundant arm form a manifold (one per det J branch of the
+2R base, and more pieces where obstacles cut it). A fixed handful of them can all lie where the
+start cannot go, so the sampler is called again and again while the search runs: each draw runs
+batched damped Newton from fresh seeds -- the start and small perturbations of it, stage
+representatives near the goal (hints), random points of the limit box in both det J branches,
+and null-space walks from the goal configurations found so far (moves along the manifold) --
+and returns the collision-free, in-limits configurations not close to earlier ones.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .joint_space import JointSpace
+from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
+from .verify import ArmChecker
+
+NEWTON_ITERATIONS = 40
+# two goal configurations closer than this (rad, largest joint difference) count as one
+DISTINCT = 0.05
+
+
+class GoalSampler:
+    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
+                 rng: np.random.Generator):
+        self.checker, self.space, self.rng = checker, space, rng
+        self.lengths = checker.lengths
+        self.goal = np.asarray(goal, dtype=float)
+        self.tolerance = tolerance
+        self.start = np.asarray(start, dtype=float)
+        self.found = np.zeros((0, len(self.lengths)))
+        self.draws = 0
+        self.seeds_tried = 0
+
+    @property
+    def branches(self) -> dict[str, int]:
+        """How many goal configurations lie in each det J branch of the 2R base."""
+        up = int((np.sin(self.found[:, 1]) >= 0).sum())
+        return {"elbow_up": up, "elbow_down": len(self.found) - up}
+
+    def _seeds(self, count: int, hints: np.ndarray | None) -> np.ndarray:
+        n = len(self.lengths)
+        parts = [np.zeros((0, n)) if hints is None else np.asarray(hints, dtype=float).reshape(-1, n)]
+        if self.draws == 0:
+            parts.append(self.start[None])
+            parts.append(self.start + self.rng.normal(0.0, 0.5, (count // 2, n)))
+        elif len(self.found):
+            # walks along the manifold: random null-space moves from known goal configurations
+            origin = self.found[self.rng.integers(0, len(self.found), count // 2)]
+            jacobian = point_jacobian(self.lengths, origin, n)
+            move = self.rng.normal(0.0, 0.6, origin.shape)
+            move -= np.einsum("bkj,bj->bk", damped_pseudo_inverse(jacobian, 1e-3), np.einsum("bjk,bk->bj", jacobian, move))
+            parts.append(origin + move)
+        random = self.space.sample(self.rng, max(0, count - sum(len(p) for p in parts)))
+        # both det J branches of the 2R base get seeds
+        random[1::2, 1] = -random[1::2, 1]
+        parts.append(self.space.clip(random))
+        return np.vstack(parts)
+
+    def draw(self, count: int = 64, hints: np.ndarray | None = None, limit: int | None = None) -> np.ndarray:
+        """New goal configurations (the nearest copies to the start, inside the limits), the
+        ones whose arm lies closest to the start's first; at most ``limit``."""
+        q = self._seeds(count, hints)
+        self.draws += 1
+        self.seeds_tried += len(q)
+        q = self._newton(q)
+        if not len(q):
+            return q
+        q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
+        q = self.space.toward(self.start, q)     # nearest copy on continuous joints
+        q, inside = self.space.into_limits(q)    # limited joints: the copy inside the limits
+        q = q[inside]
+        if len(q) and len(self.found):
+            close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
+            q = q[~close]
+        if len(q) > 1:
+            keep = [0]
+            for i in range(1, len(q)):   # distinct among themselves (few rows: draws are small)
+                if np.abs(self.space.delta(q[keep], q[i])).max(axis=1).min() >= DISTINCT:
+                    keep.append(i)
+            q = q[keep]
+        points = joint_positions(self.lengths, q)[:, 1:]
+        spread = np.abs(points - joint_positions(self.lengths, self.start)[1:]).sum(axis=(1, 2))
+        q = q[np.argsort(spread)][:limit]
+        self.found = np.vstack([self.found, q])
+        return q
+
+    def _newton(self, q: np.ndarray) -> np.ndarray:
+        """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
+        tolerance). Only unconverged rows iterate; limited joints are kept in their box."""
+        n = len(self.lengths)
+        done = np.zeros(len(q), dtype=bool)
+        for _ in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~done)[0]
+            if not len(live):
+                break
+            error = self.goal - joint_positions(self.lengths, q[live])[:, -1]
+            converged = np.linalg.norm(error, axis=1) < 0.2 * self.tolerance
+            done[live[converged]] = True
+            live, error = live[~converged], error[~converged]
+            if not len(live):
+                break
+            pseudo_inverse = damped_pseudo_inverse(point_jacobian(self.lengths, q[live], n), 0.01)
+            step = np.einsum("bjk,bk->bj", pseudo_inverse, error)
+            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+            moved = q[live] + step
+            if self.space.any_limited:
+                moved = self.space.clip(self.space.into_limits(moved)[0])
+            q[live] = moved
+        return q[done]
+
+
+def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
+                        count: int, rng: np.random.Generator, seeds: int = 192,
+                        hints: np.ndarray | None = None) -> np.ndarray:
+    """One draw of at most ``count`` goal configurations (the closest to the start first)."""
+    sampler = GoalSampler(checker, JointSpace(checker.scene.arm), goal, tolerance, start, rng)
+    return sampler.draw(seeds, hints, limit=count)
