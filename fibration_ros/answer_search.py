@@ -25,9 +25,14 @@ from .verify import ArmChecker
 from .workspace import StageWorkspace
 
 FIRST_DRAW_SEEDS = 96
-DRAW_SEEDS = 48
+DRAW_SEEDS = 24
+# goal-tree roots from the first draw and from each later one (the nearest to the start's arm)
+FIRST_ROOTS = 16
+LATER_ROOTS = 4
 # one goal draw per this much growing (s): roots keep joining without starving the trees
-DRAW_EVERY = 0.015
+# (constricted_10, 3 runs each: every 0.015 s with 48 seeds 0.65 s / 1.5 s / unknown at 3 s;
+# every 0.06 s with 24 seeds 0.80-0.86 s)
+DRAW_EVERY = 0.06
 MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
 # the A* tries the goal configurations whose arms lie nearest the start's
@@ -54,19 +59,21 @@ class AnswerSearch:
         self.direct_tried = 0
 
     # ---- goal configurations -------------------------------------------------------------------
-    def _draw(self, seeds: int, hints: np.ndarray | None = None) -> np.ndarray:
+    def _draw(self, seeds: int, hints: np.ndarray | None = None, roots: int = LATER_ROOTS) -> np.ndarray:
+        """New goal configurations; the ``roots`` whose arms lie nearest the start's join the
+        goal tree (a flood of far roots would spread the goal side thin)."""
         if len(self.sampler.found) >= MAX_GOAL_ROOTS:
             return np.zeros((0, self.arm.n))
         began = time.perf_counter()
         new = self.sampler.draw(seeds, hints)
-        self.repair.add_goals(new)
+        self.repair.add_goals(new[:roots])
         self.seconds["goals"] += time.perf_counter() - began
         self._grown_since_draw = 0.0
         return new
 
     def direct(self) -> list[np.ndarray] | None:
         """The cheapest answer: one straight joint motion from the start onto a goal configuration."""
-        new = self._draw(FIRST_DRAW_SEEDS)
+        new = self._draw(FIRST_DRAW_SEEDS, roots=FIRST_ROOTS)
         return self._direct(new)
 
     def _direct(self, targets: np.ndarray) -> list[np.ndarray] | None:
@@ -104,7 +111,7 @@ class AnswerSearch:
         if component is not None and pivots is not None:
             hints.append(self._fiber_hints(component, tips, pivots))
         hints = np.vstack(hints)
-        new = self._draw(len(hints) + DRAW_SEEDS // 2, hints)
+        new = self._draw(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
         return self._direct(new)
 
     def _representative_hints(self, tips: StageWorkspace) -> np.ndarray:
@@ -139,9 +146,11 @@ class AnswerSearch:
         hints = np.hstack([proximal, last[:, None]])
         return hints[~np.isnan(hints).any(axis=1)]
 
-    def reduced(self, resolution, deadline: float, within: StageWorkspace | None) -> list[np.ndarray] | None:
-        """A* on R_(n-1)R x S^1 inside the start's stage set; its certified tree joins the
-        start side of the bidirectional search either way."""
+    def reduced(self, resolution, seconds: float, deadline: float,
+                within: StageWorkspace | None) -> list[np.ndarray] | None:
+        """A* on R_(n-1)R x S^1 inside the start's stage set for ``seconds`` (after its heuristic
+        is built; not past ``deadline``); its certified tree joins the start side of the
+        bidirectional search either way."""
         began = time.perf_counter()
         settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
         search = ReducedSpaceSearch(self.checker, settings, self.space, within)
@@ -155,6 +164,7 @@ class AnswerSearch:
         if len(found) > A_STAR_TARGETS:
             spread = np.abs(self.space.delta(self.start, found)).sum(axis=1)
             found = found[np.argsort(spread)[:A_STAR_TARGETS]]
+        deadline = min(deadline, time.monotonic() + seconds)
         outcome = search.run(self.start, self.goal, self.tolerance, found, deadline, heuristic)
         configs, parents = outcome.tree
         if len(configs) > 1:

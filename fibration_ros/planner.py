@@ -39,7 +39,7 @@ FIRST_SLICE_SHARE = 0.1
 SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
 # shortcutting may take this share of the time spent finding the path (at least the minimum)
-SHORTCUT_SHARE = 0.5
+SHORTCUT_SHARE = 0.25
 SHORTCUT_MIN_SECONDS = 0.01
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
@@ -249,8 +249,8 @@ class FibrationPlanner:
             remaining = deadline - time.monotonic()
             refine = (attempt < self.max_refinements and not self._goal_sampled(search, tips, query)
                       and REFINEMENT_COST * chain.build_seconds < remaining / 2)
-            a_star_deadline = time.monotonic() + min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
-            result = sliced(search.reduced(resolution, min(deadline, a_star_deadline), pivots))
+            a_star_seconds = min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
+            result = sliced(search.reduced(resolution, a_star_seconds, deadline, pivots))
             if result:
                 return finish(result)
             search_deadline = time.monotonic() + remaining / 3 if refine else deadline

@@ -18,10 +18,8 @@ import numpy as np
 from .joint_space import JointSpace
 from .verify import ArmChecker
 
-# a share of the samples is drawn near existing nodes (Gaussian, this many rad): narrow passages
-# next to the trees are found sooner than by uniform samples alone
-NEAR_SAMPLE_SHARE = 0.25
-NEAR_SAMPLE_SIGMA = 0.3
+# partial shortcutting stops after this many rounds in a row that found nothing shorter
+IDLE_ROUNDS = 3
 
 
 class _Tree:
@@ -107,15 +105,6 @@ class JointSpaceRepair:
         distance = np.abs(self.space.delta(tree.q[None], samples[:, None, :])) @ self.weights
         return np.argmin(distance, axis=1)
 
-    def _samples(self) -> np.ndarray:
-        samples = self.space.sample(self.rng, self.batch)
-        near = int(NEAR_SAMPLE_SHARE * self.batch)
-        tree = self.sides[self._grow]
-        if near and tree.size:
-            around = tree.q[self.rng.integers(0, tree.size, near)]
-            samples[:near] = self.space.clip(around + self.rng.normal(0.0, NEAR_SAMPLE_SIGMA, around.shape))
-        return samples
-
     def _extend(self, tree: _Tree, targets: np.ndarray) -> np.ndarray:
         """One certified step from each target's nearest node towards it; the new nodes."""
         near = self._nearest(tree, targets)
@@ -136,10 +125,10 @@ class JointSpaceRepair:
             self.rounds += 1
             if not sides[1].size:
                 self._grow = 0
-                self._extend(sides[0], self._samples())
+                self._extend(sides[0], self.space.sample(self.rng, self.batch))
                 continue
             tree, other = sides[self._grow], sides[1 - self._grow]
-            added = self._extend(tree, self._samples())
+            added = self._extend(tree, self.space.sample(self.rng, self.batch))
             if len(added):
                 # connect: straight motions from the new nodes to the nearest of the other side
                 partner = self._nearest(other, tree.q[added])
@@ -174,10 +163,13 @@ class JointSpaceRepair:
         round keeping the certified one that saves the most length (the sum over motions of the
         largest joint change). Motions follow the path's own angles, so limits stay respected."""
         path = self._drop_vertices(np.array(path, dtype=float))
+        idle = 0
         for _ in range(rounds):
-            if len(path) < 3 or (deadline is not None and time.monotonic() > deadline):
+            if len(path) < 3 or idle >= IDLE_ROUNDS or (deadline is not None and time.monotonic() > deadline):
                 break
-            path = self._partial_shortcut(path, batch)
+            shorter = self._partial_shortcut(path, batch)
+            idle = idle + 1 if shorter is path else 0
+            path = shorter
         return list(self._drop_vertices(path))
 
     def _drop_vertices(self, path: np.ndarray) -> np.ndarray:

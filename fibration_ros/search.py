@@ -23,7 +23,6 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .geometry import TWO_PI, ObstacleGeometry
-from .goal_sampler import goal_configurations  # noqa: F401  (the search's goal side)
 from .joint_space import JointSpace
 from .kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
 from .verify import ArmChecker

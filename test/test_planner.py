@@ -1,9 +1,14 @@
+import time
+
 import numpy as np
 import pytest
 
+from fibration_ros.lift import densify
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.result import Reason, Status
 from fibration_ros.scene import Query, SceneError, load_scenario
+
+from independent_checker import check_trajectory
 
 SCENARIOS = "../shared/scenarios"
 
@@ -17,7 +22,10 @@ def paper_5r():
 def test_warm_queries_reuse_the_stages(paper_5r):
     scenario, planner = paper_5r
     cold = planner.plan(scenario.query)
-    assert "base_stage" in cold.stats["time_s"] and "lift_5" in cold.stats["time_s"]
+    # the cold query answers as soon as its search does, so it may stop before the last lift;
+    # the rest of the chain is built here as a proof attempt would build it
+    assert cold.status is Status.FEASIBLE and "base_stage" in cold.stats["time_s"]
+    assert len(planner.stage_workspaces(scenario.query.start)) == 5
     # a new goal, and a start moved a little within the same base component: search only
     moved = Query(tuple(np.array(scenario.query.start) + 0.01), (-1.5, 1.0), 0.02)
     warm = planner.plan(moved)
@@ -92,3 +100,48 @@ def test_the_budget_also_bounds_building_the_stages():
     result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.2)
     assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
     assert "time ran out after building R_1R..R_" in result.message
+
+
+def test_a_limited_joint_turns_the_long_way_round():
+    """Joint 1 may not cross +-pi: the only way to the goal is 4.8 rad round the other side."""
+    scenario = load_scenario("../shared/targets/limits_long_way_3r.yaml")
+    arm = scenario.scene.arm
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=10.0)
+    assert result.status is Status.FEASIBLE, result.message
+    positions = result.trajectory.positions
+    assert (positions >= arm.lower - 1e-12).all() and (positions <= arm.upper + 1e-12).all()
+    assert positions[0, 0] - positions[:, 0].min() > 4.0     # joint 1 went down from 2.4, not across pi
+    report = check_trajectory(scenario.scene, scenario.query, positions)
+    assert report.ok, report.detail
+
+
+def test_a_start_outside_its_limits_is_infeasible_naming_the_joint():
+    scenario = load_scenario("../shared/targets/limits_long_way_3r.yaml")
+    start = (2.4, 2.7, 0.2)    # joint2 is limited to [-2.5, 2.5]
+    result = FibrationPlanner(scenario.scene).plan(Query(start, scenario.query.goal, 0.02))
+    assert result.status is Status.INFEASIBLE
+    assert result.certificate.reason is Reason.START_OUTSIDE_LIMITS
+    assert result.certificate.evidence["joints"] == ["joint2"] and "joint2" in result.message
+
+
+def test_goal_configurations_and_search_stay_inside_the_limits():
+    """A box narrower than a turn on every joint: goal configurations, the repair's tree and the
+    shortcut path all keep inside it, and limited angles are never wrapped."""
+    from fibration_ros.answer_search import AnswerSearch
+    from fibration_ros.scene import Arm, Scene, circle_obstacle
+    from fibration_ros.verify import ArmChecker
+    arm = Arm((1.0, 0.8, 0.6, 0.4), joint_limits=((-0.5, 3.5), (-2.0, 2.0), None, (-1.0, 1.0)))
+    scene = Scene(arm, (circle_obstacle((0.0, 1.9), 0.3),))
+    search = AnswerSearch(ArmChecker(scene, 0.002), (-1.2, -1.5), 0.02, np.array([3.3, 0.2, 0.1, 0.0]))
+    path = search.direct() or search.grow(time.monotonic() + 10.0)
+    assert path is not None
+    found = search.sampler.found
+    assert len(found) and (found[:, [0, 1, 3]] >= arm.lower[[0, 1, 3]]).all()
+    assert (found[:, [0, 1, 3]] <= arm.upper[[0, 1, 3]]).all()
+    nodes = search.repair.start_nodes
+    assert ((nodes >= arm.lower) & (nodes <= arm.upper)).all()
+    path = np.array(search.repair.shortcut(path))
+    assert ((path >= arm.lower) & (path <= arm.upper)).all()
+    query = Query((3.3, 0.2, 0.1, 0.0), (-1.2, -1.5), 0.02)
+    report = check_trajectory(scene, query, densify(path, 0.05))
+    assert report.ok, report.detail

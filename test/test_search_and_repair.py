@@ -7,7 +7,8 @@ from fibration_ros.kinematics import tip_position
 from fibration_ros.lift import densify
 from fibration_ros.repair import JointSpaceRepair
 from fibration_ros.scene import Query, load_scenario
-from fibration_ros.search import ReducedSpaceSearch, SearchSettings, WorkspaceDistance, goal_configurations
+from fibration_ros.goal_sampler import goal_configurations
+from fibration_ros.search import ReducedSpaceSearch, SearchSettings, WorkspaceDistance
 from fibration_ros.geometry import ObstacleGeometry
 from fibration_ros.verify import ArmChecker
 from independent_checker import check_trajectory
