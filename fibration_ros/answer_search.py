@@ -35,6 +35,8 @@ LATER_ROOTS = 4
 DRAW_EVERY = 0.06
 MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
+# straight motions from the start are certified in chunks of these sizes, shortest first
+DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
 
@@ -80,11 +82,24 @@ class AnswerSearch:
         if not len(targets):
             return None
         began = time.perf_counter()
-        self.direct_tried += len(targets)
         ends = self.space.toward(self.start, targets)
-        ok = self.checker.certify_motions(np.repeat(self.start[None], len(ends), axis=0), ends)
+        # the shortest motions first, in growing chunks: a free one usually comes early, and a
+        # long blocked motion costs many bisection rounds (easy 100R: 0.42 s for all 77 at once)
+        weights = np.cumsum(self.arm.link_lengths[::-1])[::-1]
+        ends = ends[np.argsort(np.abs(ends - self.start) @ weights)]
+        first = 0
+        for size in DIRECT_CHUNKS:
+            chunk = ends[first:first + size]
+            if not len(chunk):
+                break
+            first += len(chunk)
+            self.direct_tried += len(chunk)
+            ok = self.checker.certify_motions(np.repeat(self.start[None], len(chunk), axis=0), chunk)
+            if ok.any():
+                self.seconds["grow"] += time.perf_counter() - began
+                return [self.start, chunk[int(np.argmax(ok))]]
         self.seconds["grow"] += time.perf_counter() - began
-        return [self.start, ends[int(np.argmax(ok))]] if ok.any() else None
+        return None
 
     # ---- slices --------------------------------------------------------------------------------
     def grow(self, deadline: float) -> list[np.ndarray] | None:

@@ -88,21 +88,36 @@ class GoalSampler:
 
     def _newton(self, q: np.ndarray) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
-        tolerance). Only unconverged rows iterate; limited joints are kept in their box."""
-        n = len(self.lengths)
+        tolerance). Only unconverged rows iterate; limited joints are kept in their box. The
+        tip and its 2 x n Jacobian come from one cumulative sum of the absolute angles (the
+        general kinematics functions cost 3x more here, and this runs 40 times per draw)."""
+        lengths = self.lengths
         done = np.zeros(len(q), dtype=bool)
+        damping = 0.01 ** 2
         for _ in range(NEWTON_ITERATIONS):
             live = np.nonzero(~done)[0]
             if not len(live):
                 break
-            error = self.goal - joint_positions(self.lengths, q[live])[:, -1]
-            converged = np.linalg.norm(error, axis=1) < 0.2 * self.tolerance
+            phi = np.cumsum(q[live], axis=1)
+            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
+            error_x, error_y = self.goal[0] - x.sum(axis=1), self.goal[1] - y.sum(axis=1)
+            converged = np.hypot(error_x, error_y) < 0.2 * self.tolerance
             done[live[converged]] = True
-            live, error = live[~converged], error[~converged]
+            keep = ~converged
+            live, x, y, error_x, error_y = live[keep], x[keep], y[keep], error_x[keep], error_y[keep]
             if not len(live):
                 break
-            pseudo_inverse = damped_pseudo_inverse(point_jacobian(self.lengths, q[live], n), 0.01)
-            step = np.einsum("bjk,bk->bj", pseudo_inverse, error)
+            # column i of J: the sum over k >= i of l_k (-sin phi_k, cos phi_k)
+            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1]
+            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1]
+            a = (jx * jx).sum(axis=1) + damping
+            b = (jx * jy).sum(axis=1)
+            c = (jy * jy).sum(axis=1) + damping
+            determinant = a * c - b * b
+            # step = J^T (J J^T + damping I)^-1 error
+            u = (c * error_x - b * error_y) / determinant
+            v = (a * error_y - b * error_x) / determinant
+            step = jx * u[:, None] + jy * v[:, None]
             step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
             moved = q[live] + step
             if self.space.any_limited:

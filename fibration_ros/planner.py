@@ -2,9 +2,10 @@
 
 ``FibrationPlanner`` holds one scene and caches what each stage depends on: the base occupancy
 on the scene and grid, the stage workspaces on the start's base component, so moving the start
-within its component or changing the goal reuses them. A query that neither finds a verified
-trajectory nor proves infeasibility is retried at finer resolutions until its time budget is
-spent, then answered ``unknown`` with what was tried.
+within its component or changing the goal reuses them. A query does its work in the order of
+what an answer costs (``_plan``): the cheap proofs and the cheap searches first, then the lifts
+interleaved with search slices, then finer resolutions while the budget allows; when neither a
+verified trajectory nor a proof comes, it answers ``unknown`` with what was tried.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Query, Scene, SceneError
 from .answer_search import AnswerSearch
+from .search_checker import SearchChecker
 from .kinematics import tip_position
 from .verify import ArmChecker, verify_trajectory
 from .stages import StageCache
@@ -112,10 +114,10 @@ class FibrationPlanner:
         """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
         0.1 mm steps, so the cache of checkers stays small however many queries come)."""
         if not math.isfinite(start_clearance):   # no obstacle at all
-            return self._search_checkers.setdefault(self.safety_margin, ArmChecker(self.scene, self.safety_margin))
+            return self._search_checkers.setdefault(self.safety_margin, SearchChecker(self.scene, self.safety_margin))
         margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
         if margin not in self._search_checkers:
-            self._search_checkers[margin] = ArmChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
+            self._search_checkers[margin] = SearchChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
         return self._search_checkers[margin]
 
     # ---- planning ---------------------------------------------------------------------------

@@ -33,7 +33,12 @@ def easy_scene(n: int) -> Path:
     path = HERE / f"easy_{n:03d}r.yaml"
     if not path.exists():
         from scenes import feasible_instance   # the bench branch's builder: a straight witness motion
-        data = feasible_instance(n, seed=1000 + n)
+        from fibration_ros.kinematics import tip_position
+        for seed in range(1000 + n, 1100 + n):
+            data = feasible_instance(n, seed=seed)
+            start_tip = tip_position(data["robot"]["link_lengths"], np.array(data["start"]))
+            if np.linalg.norm(start_tip - data["goal"]) > 2.0:   # the goal far from the start's tip
+                break
         data["name"] = path.stem
         path.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=120))
     return path
