@@ -33,7 +33,8 @@ SEARCH_EXACT_WITHIN = 0.3
 # chain is complete (0.03 s: paper_5r warm 0.15 -> 0.09 s, corridor 0.19 -> 0.13 s cold)
 SEARCH_SHARE = 0.3
 SEARCH_SECONDS = 0.03
-# the first bidirectional slice, right after the base stage (at most this share of the budget)
+# bidirectional slices before the base stage and right after it (at most this share of the budget)
+PRE_STAGE_SLICE_SECONDS = 0.005
 FIRST_SLICE_SECONDS = 0.015
 FIRST_SLICE_SHARE = 0.1
 # after each lift the search gets this share of the lift's time, so a proof costs at most
@@ -95,6 +96,7 @@ class FibrationPlanner:
         self.stages = StageCache(scene)
         # the search heuristic's distance fields, per goal (they depend on nothing else)
         self._heuristics: dict = {}
+        self._resolutions_built: set[Resolution] = set()
 
     # ---- stage workspaces -------------------------------------------------------------------
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
@@ -102,6 +104,7 @@ class FibrationPlanner:
         work = {"time_s": {}, "stage_link_checks": 0}
         with self._lock:
             chain = self.stages.chain(resolution or self.resolution, start, work)
+            self._resolutions_built.add(resolution or self.resolution)
             if chain is None:
                 return []
             return [chain.get(m, work) for m in range(1, self.scene.arm.n + 1)]
@@ -170,6 +173,13 @@ class FibrationPlanner:
         if certificate:
             return infeasible(certificate)
 
+        if self.resolution in self._resolutions_built:
+            # this planner built stages before: the ones already cached prove for free
+            chain = self.stages.chain(self.resolution, start, stats)
+            for m in range(1, (chain.built if chain else 0) + 1):
+                certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(self.resolution))
+                if certificate:
+                    return infeasible(certificate)
         checker = self._search_checker(float(start_clearance.min()))
         search = AnswerSearch(checker, query.goal, query.goal_tolerance, start, heuristics=self._heuristics)
         tried: list[dict] = []
@@ -194,12 +204,17 @@ class FibrationPlanner:
         result = sliced(search.direct())
         if result:
             return finish(result)
+        # a few ms of bidirectional search before any stage: many queries need no more
+        result = sliced(search.grow(time.monotonic() + min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)))
+        if result:
+            return finish(result)
 
         resolution = self.resolution
         first_slice = True
         for attempt in range(self.max_refinements + 1):
             stage_began = time.perf_counter()
             chain = self.stages.chain(resolution, start, stats)
+            self._resolutions_built.add(resolution)
             timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
             if chain is None:
                 # the exact check said the start is free, yet its whole cell counts as blocked:
