@@ -189,6 +189,30 @@ class AnswerSearch:
         self.seconds["reduced"] += time.perf_counter() - began
         return outcome.path
 
+    # ---- a shorter ending ------------------------------------------------------------------------
+    def retarget(self, path: list[np.ndarray], candidates: int = 32) -> list[np.ndarray]:
+        """End the path at whichever known goal configuration makes it shortest: from each
+        waypoint, a straight motion onto each goal configuration (the path so far plus that
+        motion's largest joint change), the cheapest few certified together. A path reaches
+        the goal wherever it ends on a goal configuration, so this only shortens it."""
+        path = np.array(path, dtype=float)
+        goals = self.sampler.found
+        if not len(goals) or len(path) < 2:
+            return list(path)
+        along = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
+        ends = self.space.toward(path[:, None], goals[None])                  # (P, G, n)
+        cost = along[:, None] + np.abs(ends - path[:, None]).max(axis=2)
+        flat = np.argsort(cost, axis=None)[:candidates]
+        flat = flat[cost.ravel()[flat] < along[-1] - 1e-6]
+        if not len(flat):
+            return list(path)
+        waypoint, goal = np.divmod(flat, len(goals))
+        ok = self.checker.certify_motions(path[waypoint], ends[waypoint, goal])
+        if not ok.any():
+            return list(path)
+        best = int(np.argmax(ok))
+        return list(path[:waypoint[best] + 1]) + [ends[waypoint[best], goal[best]]]
+
     # ---- reporting -----------------------------------------------------------------------------
     def summary(self) -> dict:
         start_side = self.repair.start_nodes

@@ -41,6 +41,8 @@ FIRST_SLICE_SHARE = 0.1
 # 1.5x its stages and an answer the search finds costs at most 3x its search
 SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
+# a finer chain is built for a proof (the search already had a third of the time): smaller slices
+REFINED_SLICE_PER_LIFT = 0.2
 # shortcutting may take this share of the time spent finding the path (at least the minimum)
 SHORTCUT_SHARE = 0.25
 SHORTCUT_MIN_SECONDS = 0.01
@@ -188,6 +190,7 @@ class FibrationPlanner:
             """The verified trajectory of a found path, or None (noted) when it fails verification."""
             search_seconds = time.perf_counter() - began
             shortcut_began = time.perf_counter()
+            path = search.retarget(path)
             if len(path) > 2:
                 path = search.repair.shortcut(path, min(deadline, time.monotonic() + max(
                     SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds)))
@@ -241,7 +244,8 @@ class FibrationPlanner:
                     first_slice = False
                     slice_seconds = min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)
                 elif lifting and m > 2:
-                    slice_seconds = max(MIN_SLICE_SECONDS, SLICE_PER_LIFT * lift_seconds)
+                    share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
+                    slice_seconds = max(MIN_SLICE_SECONDS, share * lift_seconds)
                 else:
                     continue
                 result = sliced(search.grow(min(deadline, time.monotonic() + slice_seconds)))

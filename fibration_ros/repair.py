@@ -161,24 +161,36 @@ class JointSpaceRepair:
         """Greedy vertex shortcutting (from each kept waypoint jump to the farthest one it
         certifies), then random partial shortcuts between points on the path's motions, each
         round keeping the certified one that saves the most length (the sum over motions of the
-        largest joint change). Motions follow the path's own angles, so limits stay respected."""
+        largest joint change). A shortcut turns continuous joints the short way round and shifts
+        the rest of the path by the whole turns it saves (the same poses); limited joints move
+        by plain differences between points inside the box, so they stay inside."""
         path = self._drop_vertices(np.array(path, dtype=float))
         idle = 0
         for _ in range(rounds):
             if len(path) < 3 or idle >= IDLE_ROUNDS or (deadline is not None and time.monotonic() > deadline):
                 break
             shorter = self._partial_shortcut(path, batch)
+            if shorter is path:
+                shorter = self._relax_vertex(path, batch)
             idle = idle + 1 if shorter is path else 0
             path = shorter
         return list(self._drop_vertices(path))
 
     def _drop_vertices(self, path: np.ndarray) -> np.ndarray:
+        path = path.copy()
         kept = [0]
         while kept[-1] < len(path) - 1:
             here = kept[-1]
             later = np.arange(here + 1, len(path))
-            ok = self.checker.certify_motions(np.repeat(path[here][None], len(later), axis=0), path[later])
-            kept.append(int(later[np.nonzero(ok)[0].max()]) if ok.any() else here + 1)
+            ends = self.space.toward(path[here], path[later])
+            ok = self.checker.certify_motions(np.repeat(path[here][None], len(later), axis=0), ends)
+            if not ok.any():
+                kept.append(here + 1)
+                continue
+            jump = int(np.nonzero(ok)[0].max())
+            # the rest of the path follows the jump's copy (whole turns on continuous joints)
+            path[later[jump]:] += ends[jump] - path[later[jump]]
+            kept.append(int(later[jump]))
         return path[kept]
 
     def _partial_shortcut(self, path: np.ndarray, batch: int) -> np.ndarray:
@@ -194,6 +206,9 @@ class JointSpaceRepair:
         if not useful.any():
             return path
         qa, qb, ia, ib, pairs = qa[useful], qb[useful], ia[useful], ib[useful], pairs[useful]
+        # the short way round on continuous joints: this unwinds whole turns the trees made
+        turns = self.space.toward(qa, qb) - qb
+        qb = qb + turns
         saving = (pairs[:, 1] - pairs[:, 0]) - np.abs(qb - qa).max(axis=1)
         order = np.argsort(-saving)
         order = order[saving[order] > 1e-6]
@@ -203,7 +218,36 @@ class JointSpaceRepair:
         if not ok.any():
             return path
         best = order[int(np.argmax(ok))]
-        return np.vstack([path[:ia[best] + 1], qa[best], qb[best], path[ib[best] + 1:]])
+        return np.vstack([path[:ia[best] + 1], qa[best], qb[best], path[ib[best] + 1:] + turns[best]])
+
+    def _relax_vertex(self, path: np.ndarray, batch: int) -> np.ndarray:
+        """Move one interior waypoint towards the middle of its neighbours (plus noise): the
+        certified proposal that saves the most length wins. Shortcuts alone keep a path's
+        corners; this pulls them in (OMPL's simplifier smooths for the same reason)."""
+        inner = np.arange(1, len(path) - 1)
+        if not len(inner):
+            return path
+        vertex = inner[self.rng.integers(0, len(inner), batch)]
+        before, here, after = path[vertex - 1], path[vertex], path[vertex + 1]
+        pull = self.rng.uniform(0.2, 1.0, (batch, 1))
+        proposal = here + pull * (0.5 * (before + after) - here)
+        proposal += self.rng.normal(0.0, 0.05, proposal.shape) * np.abs(after - before).max(axis=1, keepdims=True)
+        proposal = self.space.clip(proposal)
+        def cost(q):
+            return np.abs(q - before).max(axis=1) + np.abs(after - q).max(axis=1)
+        saving = cost(here) - cost(proposal)
+        order = np.argsort(-saving)
+        order = order[saving[order] > 1e-6]
+        if not len(order):
+            return path
+        ok = (self.checker.certify_motions(before[order], proposal[order])
+              & self.checker.certify_motions(proposal[order], after[order]))
+        if not ok.any():
+            return path
+        best = order[int(np.argmax(ok))]
+        relaxed = path.copy()
+        relaxed[vertex[best]] = proposal[best]
+        return relaxed
 
     @staticmethod
     def _point_at(path: np.ndarray, along: np.ndarray, s: np.ndarray):
