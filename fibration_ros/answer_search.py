@@ -121,7 +121,7 @@ class AnswerSearch:
         of the tip cells nearest the goal, and, where the lift keeps the start's fiber component,
         (pivot cell, orientation) pairs of it whose link lands on the goal. Guides only: every
         configuration they yield is checked like any other."""
-        hints = [self._representative_hints(tips)]
+        hints = [self.representative_hints(tips)]
         component = getattr(tips, "fiber_component", None)
         if component is not None and pivots is not None:
             hints.append(self._fiber_hints(component, tips, pivots))
@@ -129,7 +129,7 @@ class AnswerSearch:
         new = self._draw(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
         return self._direct(new)
 
-    def _representative_hints(self, tips: StageWorkspace) -> np.ndarray:
+    def representative_hints(self, tips: StageWorkspace) -> np.ndarray:
         rows, cols = np.nonzero(tips.mask)
         if tips.representatives is None or not len(rows):
             return np.zeros((0, self.arm.n))

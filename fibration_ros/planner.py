@@ -316,7 +316,7 @@ class FibrationPlanner:
 
     def _goal_sampled(self, search: AnswerSearch, tips: StageWorkspace, query: Query) -> bool:
         """Does a representative's tip come within its own drift bound (plus a cell) of the goal?"""
-        hints = search._representative_hints(tips)
+        hints = search.representative_hints(tips)
         if not len(hints):
             return False
         reach = (self.scene.arm.n - 1) * tips.cell_size / math.sqrt(2.0) + tips.cell_size + query.goal_tolerance

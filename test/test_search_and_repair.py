@@ -60,3 +60,26 @@ def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
     def length(points):   # sum over motions of the largest joint change
         return np.abs(np.diff(np.array(points), axis=0)).max(axis=1).sum()
     assert length(repair.shortcut(path)) <= length(path) + 1e-9
+
+
+def test_goal_draws_keep_finding_new_configurations_in_both_branches():
+    """Each draw adds goal configurations not close to earlier ones (null-space walks and fresh
+    seeds), every one with the tip on the goal, collision-free, in both det J branches."""
+    from fibration_ros.goal_sampler import DISTINCT, GoalSampler
+    from fibration_ros.joint_space import JointSpace
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    checker = ArmChecker(scenario.scene)
+    space = JointSpace(scenario.scene.arm)
+    goal = np.array(scenario.query.goal)
+    sampler = GoalSampler(checker, space, goal, 0.02, np.array(scenario.query.start), np.random.default_rng(3))
+    sizes = []
+    for _ in range(4):
+        sampler.draw(48)
+        sizes.append(len(sampler.found))
+    assert sizes[0] > 0 and all(b > a for a, b in zip(sizes, sizes[1:]))
+    found = sampler.found
+    assert (np.linalg.norm(tip_position(scenario.scene.arm.link_lengths, found) - goal, axis=1) < 0.005).all()
+    assert (checker.link_clearances(found) > 0).all()
+    gaps = np.abs(space.delta(found[:, None], found[None])).max(axis=2) + np.eye(len(found)) * 10
+    assert gaps.min() >= DISTINCT
+    assert sampler.branches["elbow_up"] > 0 and sampler.branches["elbow_down"] > 0
