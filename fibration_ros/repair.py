@@ -11,6 +11,7 @@ so the whole tree stays inside the limits. Finally the path is shortcut.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -164,23 +165,27 @@ class JointSpaceRepair:
         largest joint change). A shortcut turns continuous joints the short way round and shifts
         the rest of the path by the whole turns it saves (the same poses); limited joints move
         by plain differences between points inside the box, so they stay inside."""
-        path = self._drop_vertices(np.array(path, dtype=float))
+        deadline = math.inf if deadline is None else deadline
+        path = self._drop_vertices(np.array(path, dtype=float), deadline)
         idle = 0
         for _ in range(rounds):
-            if len(path) < 3 or idle >= IDLE_ROUNDS or (deadline is not None and time.monotonic() > deadline):
+            if len(path) < 3 or idle >= IDLE_ROUNDS or time.monotonic() > deadline:
                 break
             shorter = self._partial_shortcut(path, batch)
-            if shorter is path:
+            if shorter is path and time.monotonic() < deadline:
                 shorter = self._relax_vertex(path, batch)
             idle = idle + 1 if shorter is path else 0
             path = shorter
-        return list(self._drop_vertices(path))
+        return list(self._drop_vertices(path, deadline))
 
-    def _drop_vertices(self, path: np.ndarray) -> np.ndarray:
+    def _drop_vertices(self, path: np.ndarray, deadline: float = math.inf) -> np.ndarray:
         path = path.copy()
         kept = [0]
         while kept[-1] < len(path) - 1:
             here = kept[-1]
+            if time.monotonic() > deadline:   # out of time: the rest stays as it is
+                kept.extend(range(here + 1, len(path)))
+                break
             later = np.arange(here + 1, len(path))
             ends = self.space.toward(path[here], path[later])
             ok = self.checker.certify_motions(np.repeat(path[here][None], len(later), axis=0), ends)
