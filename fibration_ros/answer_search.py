@@ -189,6 +189,20 @@ class AnswerSearch:
         self.seconds["reduced"] += time.perf_counter() - began
         return outcome.path
 
+    def alternative(self, deadline: float) -> list[np.ndarray] | None:
+        """A second, independent bidirectional search from the start to the nearest goal
+        configurations: a path in another homotopy class can be much shorter than the first
+        one found, and shortcuts cannot move a path between classes."""
+        repair = JointSpaceRepair(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space)
+        repair.add_start_nodes(self.start[None])
+        found = self.sampler.found
+        spread = np.abs(self.space.delta(self.start, found)).max(axis=1)
+        repair.add_goals(found[np.argsort(spread)[:2 * FIRST_ROOTS]])
+        began = time.perf_counter()
+        path = repair.grow(deadline)
+        self.seconds["grow"] += time.perf_counter() - began
+        return path
+
     # ---- a shorter ending ------------------------------------------------------------------------
     def retarget(self, path: list[np.ndarray], candidates: int = 32) -> list[np.ndarray]:
         """End the path at whichever known goal configuration makes it shortest: from each
