@@ -48,6 +48,8 @@ SHORTCUT_SHARE = 0.25
 SHORTCUT_MIN_SECONDS = 0.01
 # a second search for a shorter path gets this share of the time the first answer took
 ALTERNATIVE_SHARE = 1.0
+# ... and at most this long (s): where the first search was slow, a second one is rarely quick
+ALTERNATIVE_MAX_SECONDS = 0.05
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
 
@@ -200,7 +202,8 @@ class FibrationPlanner:
             candidates = [path]
             if len(path) > 2:
                 # as long again as the first search took, another search may find a shorter class
-                other = search.alternative(min(deadline, time.monotonic() + ALTERNATIVE_SHARE * search_seconds))
+                other = search.alternative(min(deadline, time.monotonic() + min(
+                    ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
                 candidates += [other] if other is not None else []
             shortest = None
             for candidate in candidates:
