@@ -16,8 +16,10 @@ setup(
     # rclpy and the message packages are not listed: on a ROS system they come from the
     # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
     install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml'],
-    # matplotlib draws the demo's picture and the figures; OMPL is only a benchmark peer
-    extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'], 'bench': ['ompl', 'matplotlib'],
+    # matplotlib draws the demo's picture and the figures; OMPL (and numba, which compiles its
+    # collision predicate) only serve the benchmark peer
+    extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'],
+                    'bench': ['ompl==2.0.1', 'numba', 'matplotlib'],
                     'test': ['pytest', 'hypothesis']},
     zip_safe=True,
     maintainer='fibration_ros maintainers',

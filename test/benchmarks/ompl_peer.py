@@ -1,14 +1,23 @@
-"""OMPL's sampling planners on our problems, with our validity model (benchmark-only; needs `ompl`).
+"""OMPL at its best on our problems, with our validity model (benchmark-only; needs `ompl`, `numba`).
 
 - State space: n SO(2) joints (continuous, like ours), OMPL's compound L1 metric.
-- Validity: the independent checker's collision predicate for one configuration (exact segment
-  geometry, closed obstacles, thick links via distance <= link_radius), no self-collision.
-- Motion checks: OMPL's discrete validator, at a resolution such that no arm point moves more than
-  MOTION_STEP between checked states (moving joints by an L1 distance d moves no point more than
-  d * total length). Its answers are still re-checked: a returned path counts only after
-  the independent checker accepts it.
+- Validity: test/independent_checker.py's collision predicate compiled with numba
+  (compiled_collision.py; test/test_bench_peer.py checks they agree): exact segment geometry,
+  closed obstacles, thick links, no self-collision. About 1-2 us per state through the binding.
+- Motions: a custom MotionValidator that checks a whole motion in one compiled call, at states so
+  close that no arm point moves more than MOTION_STEP (the independent checker's own sampling
+  step) between neighbours, end state first and then coarse to fine. Sampled, not proved: every
+  path OMPL returns counts only after the independent checker accepts it.
 - Goal: the tip within the goal tolerance, as a GoalSampleableRegion whose samples come from
-  inverse kinematics, so bidirectional planners (RRTConnect, PRM) can grow trees from the goal.
+  inverse kinematics, so RRTConnect grows its second tree from goal configurations.
+- After the first solution, `PathSimplifier.simplifyMax` (what MoveIt does to OMPL's paths by
+  default); first-solution time and solution-plus-simplification time are reported apart.
+- Scenes with joint limits are not run: SO(2) has no bounds (an interval space would be a
+  different peer).
+
+PRM is not offered: its solve() checks for solutions in a second thread, which calls the Python
+validity checker while the binding's solve() holds the GIL, and deadlocks. The 2.0.1 bindings have
+no multilevel planner (QRRT).
 """
 from __future__ import annotations
 
@@ -17,59 +26,43 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
+from compiled_collision import CompiledModel
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
 from fibration_ros.scene import Query, Scene
-from independent_checker import Clearance
 
-MOTION_STEP = 0.005  # metres an arm point may move between OMPL's motion-check samples
-# PRM is left out: its solve() checks for solutions in a second thread, which calls our Python
-# validity checker while the binding's solve() still holds the GIL, and deadlocks. No multilevel
-# planner (QRRT) is in the 2.0.1 bindings.
+MOTION_STEP = 0.002  # metres an arm point may move between checked states: the checker's max_point_step
 PLANNERS = {"RRTConnect": og.RRTConnect, "RRT": og.RRT}
+CONFIGURATION = (
+    "OMPL 2.0.1 (PyPI) {planner} on n SO(2) joints with a goal region sampled by IK, the collision "
+    "predicate compiled with numba (about 1-2 us per state), each motion checked in one compiled "
+    f"call at states {1000 * MOTION_STEP:g} mm of arm movement apart, then "
+    "PathSimplifier.simplifyMax")
 
 ou.setLogLevel(ou.LOG_NONE)
 
 
-class CollisionModel:
-    """Does one configuration collide? The same predicate as test/independent_checker.py."""
-
-    def __init__(self, scene: Scene):
-        # the checker's compiled obstacles; this class only adds OMPL's fast one-state test
-        model = Clearance(scene)
-        self.lengths, self.radius, self.polygons = model.lengths, model.radius, model.polygons
-        self.centers, self.reach = model.centers, model.circle_radii + model.radius
-        self.link_checks = 0
-
-    def points(self, q) -> np.ndarray:
-        angles = np.cumsum(q)
-        steps = np.stack([np.cos(angles), np.sin(angles)], axis=1) * self.lengths[:, None]
-        return np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
-
-    def collides(self, q) -> bool:
-        self.link_checks += len(self.lengths)
-        p = self.points(q)
-        a, ab = p[:-1], p[1:] - p[:-1]
-        if len(self.reach):
-            ap = self.centers[None, :, :] - a[:, None, :]
-            t = np.clip(np.einsum("lcd,ld->lc", ap, ab) / np.einsum("ld,ld->l", ab, ab)[:, None], 0, 1)
-            gap = ap - t[..., None] * ab[:, None, :]
-            if np.any(np.einsum("lcd,lcd->lc", gap, gap) <= self.reach[None, :] ** 2):
-                return True
-        if len(self.polygons):
-            links = shapely.linestrings(np.stack([a, p[1:]], axis=1))
-            test = (shapely.dwithin(links[:, None], self.polygons[None, :], self.radius)
-                    if self.radius > 0 else shapely.intersects(links[:, None], self.polygons[None, :]))
-            if np.any(test):
-                return True
-        return False
-
-
 def _values(state, n: int) -> list[float]:
     return [state[i].value for i in range(n)]
+
+
+class BatchedMotionValidator(ob.MotionValidator):
+    """One compiled call per motion; the motion is OMPL's: each joint the short way round."""
+
+    def __init__(self, si, model: CompiledModel, n: int):
+        super().__init__(si)
+        self.model, self.n = model, n
+
+    def checkMotion(self, s1, s2, last_valid=None):  # noqa: N802 (OMPL's name)
+        a = np.array(_values(s1, self.n))
+        delta = (np.array(_values(s2, self.n)) - a + math.pi) % (2 * math.pi) - math.pi
+        # RRTConnect and the simplifier call the two-state form only; the form that reports the
+        # last valid state would need OMPL's pair type, so it is refused rather than half-served.
+        if last_valid is not None:
+            raise NotImplementedError("checkMotion with lastValid is not used by the peers run here")
+        return self.model.motion_free(a, a + delta, MOTION_STEP)
 
 
 class IKGoal(ob.GoalSampleableRegion):
@@ -92,7 +85,7 @@ class IKGoal(ob.GoalSampleableRegion):
         self.samples = 10 ** 9 if (distance - 0.9 * tolerance <= self.outer[0]
                                    and distance + 0.9 * tolerance >= self.inner[0]) else 0
 
-    def distanceGoal(self, state):
+    def distanceGoal(self, state):  # noqa: N802
         n = len(self.lengths)
         x = y = angle = 0.0
         for i, value in enumerate(_values(state, n)):
@@ -101,7 +94,7 @@ class IKGoal(ob.GoalSampleableRegion):
             y += self.lengths[i] * math.sin(angle)
         return math.hypot(x - self.goal[0], y - self.goal[1])
 
-    def maxSampleCount(self):
+    def maxSampleCount(self):  # noqa: N802
         return self.samples  # a continuum of IK solutions, or none
 
     def sample_angles(self) -> list[float] | None:
@@ -138,7 +131,7 @@ class IKGoal(ob.GoalSampleableRegion):
         relative = np.diff(np.concatenate([[0.0], absolute]))
         return list((relative + math.pi) % (2 * math.pi) - math.pi)
 
-    def sampleGoal(self, state):
+    def sampleGoal(self, state):  # noqa: N802
         angles = None
         while angles is None:  # targets outside the reach annulus are drawn again
             angles = self.sample_angles()
@@ -149,17 +142,43 @@ class IKGoal(ob.GoalSampleableRegion):
 @dataclass
 class PeerRun:
     planner: str
-    outcome: str            # "feasible" (to be checked) | "timeout" | "gave_up"
-    time_s: float
-    link_checks: int
-    positions: np.ndarray | None
+    outcome: str                   # "feasible" (to be checked) | "timeout" | "gave_up" | "not_run"
+    time_s: float                  # solve() until the first solution (or the limit)
+    simplify_s: float = 0.0        # simplifyMax on top of that
+    states_checked: int = 0        # configurations the compiled predicate evaluated
+    positions: np.ndarray | None = None     # the first solution, unwrapped from the start
+    simplified: np.ndarray | None = None    # after simplifyMax
     detail: str = ""
 
 
+def _unwrapped(path, n: int, start) -> np.ndarray:
+    raw = np.array([_values(path.getState(i), n) for i in range(path.getStateCount())])
+    # OMPL interpolates each joint the short way round; unwrapping makes that the straight
+    # joint-space motion, and the offset puts the first point back on the given start.
+    unwrapped = np.unwrap(raw, axis=0)
+    unwrapped += np.asarray(start) - unwrapped[0]
+    unwrapped[0] = start
+    return unwrapped
+
+
+def warm_up() -> float:
+    """Load (or compile) the numba functions once per process, so no run pays for it."""
+    from fibration_ros.scene import Arm, circle_obstacle, polygon_obstacle
+    began = time.perf_counter()
+    scene = Scene(Arm((1.0, 1.0)), (circle_obstacle((5.0, 0.0), 0.1),
+                                     polygon_obstacle([(4, 4), (5, 4), (5, 5)])))
+    model = CompiledModel(scene)
+    model.collides([0.0, 0.0])
+    model.motion_free(np.zeros(2), np.ones(2), MOTION_STEP)
+    return time.perf_counter() - began
+
+
 def plan(scene: Scene, query: Query, planner: str, time_limit: float, seed: int) -> PeerRun:
-    """One OMPL run; the caller re-checks ``positions`` with the independent checker."""
+    """One OMPL run; the caller re-checks ``positions`` and ``simplified`` with the independent checker."""
     n = scene.arm.n
-    model = CollisionModel(scene)
+    if scene.arm.limited.any():
+        return PeerRun(planner, "not_run", 0.0, detail="joint limits: the SO(2) peer has none")
+    model = CompiledModel(scene)
     space = ob.CompoundStateSpace()
     for _ in range(n):
         space.addSubspace(ob.SO2StateSpace(), 1.0)
@@ -167,28 +186,27 @@ def plan(scene: Scene, query: Query, planner: str, time_limit: float, seed: int)
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(lambda state: not model.collides(_values(state, n)))
     si = setup.getSpaceInformation()
-    si.setStateValidityCheckingResolution(MOTION_STEP / scene.arm.total_length / space.getMaximumExtent())
+    si.setMotionValidator(BatchedMotionValidator(si, model, n))
     start = space.allocState()
     for i, value in enumerate(query.start):
         start[i].value = value
     space.enforceBounds(start)  # OMPL's SO(2) lives in [-pi, pi); we restore the start's winding
     setup.setStartState(start)
-    goal = IKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance,
-                  np.random.default_rng(seed))
-    setup.setGoal(goal)
+    setup.setGoal(IKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance,
+                         np.random.default_rng(seed)))
     setup.setPlanner(PLANNERS[planner](si))
+    setup.setup()
     began = time.perf_counter()
     status = setup.solve(time_limit)
     elapsed = time.perf_counter() - began
     if not setup.haveExactSolutionPath():
         # Stopping well before the limit means OMPL gave up (e.g. no goal state to sample).
         outcome = "timeout" if elapsed >= 0.9 * time_limit else "gave_up"
-        return PeerRun(planner, outcome, elapsed, model.link_checks, None, str(status))
+        return PeerRun(planner, outcome, elapsed, states_checked=model.states_checked, detail=str(status))
     path = setup.getSolutionPath()
-    raw = np.array([_values(path.getState(i), n) for i in range(path.getStateCount())])
-    # OMPL interpolates each joint the short way round; unwrapping makes that the straight
-    # joint-space motion, and the offset puts the first point back on the given start.
-    unwrapped = np.unwrap(raw, axis=0)
-    unwrapped += np.asarray(query.start) - unwrapped[0]
-    unwrapped[0] = query.start
-    return PeerRun(planner, "feasible", elapsed, model.link_checks, unwrapped)
+    first = _unwrapped(path, n, query.start)
+    began = time.perf_counter()
+    og.PathSimplifier(si).simplifyMax(path)
+    simplify = time.perf_counter() - began
+    return PeerRun(planner, "feasible", elapsed, simplify, model.states_checked, first,
+                   _unwrapped(path, n, query.start))

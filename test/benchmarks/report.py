@@ -1,22 +1,36 @@
-"""docs/benchmarks.md and its plots from one run of run_benchmarks.py."""
+"""docs/benchmarks.md, its plots and the README headline from one run of run_benchmarks.py."""
 from __future__ import annotations
 
+import re
 import statistics
 from pathlib import Path
 
+import ompl_peer
 import scenes
 
-PEERS = ("RRTConnect", "RRT")
+README_BEGIN, README_END = "<!-- benchmark-headline:begin -->", "<!-- benchmark-headline:end -->"
 
 
 def _median(values):
+    values = list(values)
     return statistics.median(values) if values else float("nan")
 
 
 def _t(values) -> str:
+    values = list(values)
     if not values:
         return "-"
+    if len(values) == 1:
+        return f"{values[0]:.3f}"
     return f"{_median(values):.3f} ({min(values):.3f}-{max(values):.3f})"
+
+
+def _solved_times(peer, key="times"):
+    return [t for t, o in zip(peer[key], peer["outcomes"]) if o == "feasible"]
+
+
+def _total_times(peer):
+    return [t + s for t, s, o in zip(peer["times"], peer["simplify"], peer["outcomes"]) if o == "feasible"]
 
 
 def _ours_outcome(ours) -> str:
@@ -29,26 +43,131 @@ def _ours_outcome(ours) -> str:
 
 
 def _peer_time(peer, limit) -> str:
+    if peer["outcome"] == "not_run":
+        return "not run"
     if not peer["solved"]:
-        return f">{limit:g} (timeout)" if peer["outcome"] == "timeout" else peer["outcome"]
-    solved = [t for t, o in zip(peer["times"], peer["outcomes"]) if o == "feasible"]
-    return _t(solved)
+        return f">{limit:g} ({peer['outcome']})" if peer["outcome"] == "timeout" else peer["outcome"]
+    return _t(_solved_times(peer))
 
 
-def _ratio(row) -> str:
-    ours, peer = row["ours"], row["RRTConnect"]
-    if ours["outcome"] != "feasible" or not peer["solved"] or peer["solved"] < peer["runs"]:
-        return "-"
-    return f"{_median(ours['cold']) / _median(peer['times']):.2f}"
+def _both_solved(row, planner) -> bool:
+    peer = row[planner]
+    return row["ours"]["outcome"] == "feasible" and peer["solved"] == peer["runs"] and peer["runs"] > 0
 
 
-def _lengths(entry) -> str:
-    if "joint_length" not in entry:
-        return "-"
-    return f"{entry['joint_length']:.2f} / {entry['tip_length']:.2f}"
+def _ratio(row, planner, total=False) -> float | None:
+    if not _both_solved(row, planner):
+        return None
+    peer = row[planner]
+    theirs = _median(_total_times(peer) if total else _solved_times(peer))
+    return _median(row["ours"]["cold"]) / theirs
 
 
-def _plots(out: Path, rows, limit) -> list[str]:
+def _fmt(value, digits=2) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _quality_cells(q) -> str:
+    if not q or not q.get("accepted"):
+        return "- | - | -"
+    return f"{q['length']:.2f} | {q['duration']:.2f} | {q['clearance']:.4f}"
+
+
+def _peer_quality(peer, key):
+    accepted = [q for q in peer[key] if q.get("accepted")]
+    if not accepted:
+        return None
+    return {"accepted": True, **{m: _median(q[m] for q in accepted) for m in ("length", "duration", "clearance")}}
+
+
+def class_rows(rows, planner, limit) -> list[str]:
+    lines = [f"| class | scenes | expected f / i / unlabelled | ours answered | ours correct | ours unverified "
+             f"| ours wrong | ours median cold s | {planner} answered | {planner} median s (first solution) "
+             f"| {planner} on infeasible scenes |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    classes = list(dict.fromkeys(r["class"] for r in rows))
+    for name in classes:
+        part = [r for r in rows if r["class"] == name]
+        expect = [r["expect"] for r in part]
+        ours = [r["ours"] for r in part]
+        answered = [o for o in ours if o["outcome"] in ("feasible", "infeasible")]
+        peers = [r[planner] for r in part]
+        peer_answered = sum(1 for p in peers if p["solved"])
+        peer_times = [t for p in peers for t in _solved_times(p)]
+        infeasible = [r[planner] for r in part if r["expect"] == "infeasible"]
+        ran = [t for p in infeasible for t in p["times"]]
+        if not infeasible:
+            on_infeasible = "-"
+        elif any(p["solved"] for p in infeasible):
+            on_infeasible = "CLAIMED A PATH (see table)"
+        elif any(p["outcome"] == "not_run" for p in infeasible):
+            on_infeasible = "not run on some (joint limits)"
+        else:
+            on_infeasible = f"no answer on {len(infeasible)}; ran {_t(ran)} s each (limit {limit:g})"
+        lines.append(
+            f"| {name} | {len(part)} | {expect.count('feasible')} / {expect.count('infeasible')} / "
+            f"{expect.count('')} | {len(answered)} | {sum(o['verdict'] == 'correct' for o in ours)} | "
+            f"{sum(o['verdict'] == 'unverified' for o in ours)} | "
+            f"{sum(o['verdict'] in ('wrong', 'contradicts label') for o in ours)} | "
+            f"{_fmt(_median(_median(o['cold']) for o in answered) if answered else None, 3)} | "
+            f"{peer_answered} of {len(part)} | {_fmt(_median(peer_times) if peer_times else None, 3)} | "
+            f"{on_infeasible} |")
+    return lines
+
+
+def headline(run, args) -> list[str]:
+    rows, planner, limit = run["rows"], args.planners[0], args.ompl_time
+    vel, acc = run["timing"]
+    lines = [f"- Peer: {ompl_peer.CONFIGURATION.format(planner=planner)}; time limit {limit:g} s, "
+             f"ours the same budget, every path from either accepted by the independent checker."]
+    both = [r for r in rows if _both_solved(r, planner)]
+    if both:
+        first = [_ratio(r, planner) for r in both]
+        total = [_ratio(r, planner, total=True) for r in both]
+        faster = [r["name"] for r, x in zip(both, first) if x > 1]
+        lines.append(f"- Feasible scenes both solve every run ({len(both)}): our cold time over {planner}'s "
+                     f"first solution, median {_median(first):.2f} (range {min(first):.2f}-{max(first):.2f}); "
+                     + (f"OMPL's first solution is faster on {len(faster)} of {len(both)}."
+                        if faster else "ours is faster on all of them."))
+        slower_total = sum(x > 1 for x in total)
+        lines.append(f"- The same over {planner}'s solution plus simplifyMax: median {_median(total):.2f} "
+                     f"(range {min(total):.2f}-{max(total):.2f}); "
+                     + (f"OMPL with simplification is still faster on {slower_total} of {len(both)}."
+                        if slower_total else "ours is faster on all of them."))
+        durations = [(r["ours"]["quality"]["duration"], _peer_quality(r[planner], "simplified")["duration"])
+                     for r in both]
+        dr = [a / b for a, b in durations if b > 0]
+        if dr:
+            lines.append(f"- Path duration after our timing ({vel:g} rad/s, {acc:g} rad/s^2), ours over OMPL's "
+                         f"simplified path: median {_median(dr):.2f} (range {min(dr):.2f}-{max(dr):.2f}).")
+    only_ours = [r["name"] for r in rows if r["ours"]["outcome"] == "feasible" and not r[planner]["solved"]
+                 and r[planner]["outcome"] != "not_run"]
+    only_peer = [r["name"] for r in rows if r[planner]["solved"] and r["ours"]["outcome"] != "feasible"]
+    if only_ours or only_peer:
+        lines.append(f"- Paths only we found: {len(only_ours)} scenes ({', '.join(only_ours) or 'none'}); "
+                     f"paths only {planner} found: {len(only_peer)} ({', '.join(only_peer) or 'none'}).")
+    infeasible = [r for r in rows if r["expect"] == "infeasible"]
+    if infeasible:
+        proved = [r for r in infeasible if r["ours"]["verdict"] == "correct"]
+        times = [_median(r["ours"]["cold"]) for r in proved]
+        lines.append(f"- Scenes known infeasible ({len(infeasible)}): we prove {len(proved)}"
+                     + (f", cold median {_median(times):.3f} s (max {max(times):.3f} s)" if times else "")
+                     + f"; {planner} cannot answer any of them and runs to its {limit:g} s limit.")
+    wrong = [r["name"] for r in rows if r["ours"]["verdict"] in ("wrong", "contradicts label")]
+    undecided = [r["name"] for r in rows if r["ours"]["verdict"] == "unanswered"]
+    if wrong:
+        lines.append(f"- WRONG answers from our planner: {', '.join(wrong)}.")
+    if undecided:
+        lines.append(f"- Our planner did not decide: {', '.join(undecided)}.")
+    mem = [m for m in run["memory"] if m.get("planner") == "ours" and "peak_mib" in m]
+    if mem:
+        lines.append("- Peak resident memory of one planning run (fresh process): "
+                     + ", ".join(f"{m['n']}R {m['peak_mib']:.0f} MiB" for m in mem) + ".")
+    return lines
+
+
+
+def _plots(out: Path, rows, planner, limit) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -57,150 +176,150 @@ def _plots(out: Path, rows, limit) -> list[str]:
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     family = [r for r in rows if r["name"].startswith("family_")]
-    written = []
+    if min(sum(r["expect"] == kind for r in family) for kind in ("feasible", "infeasible")) < 2:
+        return []  # a smoke run's few scenes make no curve
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for ax, kind in zip(axes, ("feasible", "infeasible")):
         part = sorted((r for r in family if r["expect"] == kind), key=lambda r: r["n"])
         ns = [r["n"] for r in part]
         ax.plot(ns, [_median(r["ours"]["cold"]) for r in part], "o-", label="ours, cold")
         ax.plot(ns, [_median(r["ours"]["warm"]) for r in part], "o--", label="ours, warm")
-        for peer, style in zip(PEERS, ("s-", "^-")):
-            # a run that timed out is plotted at the time limit (an upper bound it never beat)
-            ax.plot(ns, [_median(r[peer]["times"]) for r in part], style, label=f"OMPL {peer}")
-        grid = [r for r in part if r["grid"].get("times")]
-        ax.plot([r["n"] for r in grid], [r["grid"]["times"][0] for r in grid], "d-", label="T^n grid BFS")
+        # a run that timed out is plotted at the time limit (an upper bound it never beat)
+        ax.plot(ns, [_median(r[planner]["times"]) for r in part], "s-", label=f"OMPL {planner}, first solution")
+        ax.plot(ns, [_median([t + s for t, s in zip(r[planner]["times"], r[planner]["simplify"])])
+                     for r in part], "s:", label=f"OMPL {planner} + simplifyMax")
         ax.axhline(limit, color="grey", lw=0.8, ls=":")
+        ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("links n")
-        ax.set_title(f"{kind} family (OMPL time limit {limit:g} s, dotted)")
+        ax.set_title(f"{kind} family (time limit {limit:g} s, dotted)")
     axes[0].set_ylabel("time to answer (s)")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(figures / "bench_time_vs_n.png", dpi=110)
     plt.close(fig)
-    written.append("figures/bench_time_vs_n.png")
-
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    part = sorted((r for r in family if r["expect"] == "feasible"), key=lambda r: r["n"])
-    ns = [r["n"] for r in part]
-    ax.plot(ns, [r["ours"]["link_checks"] for r in part], "o-", label="ours (feasible family)")
-    ax.plot(ns, [_median(r["RRTConnect"]["link_checks"]) for r in part], "s-", label="OMPL RRTConnect")
-    ax.plot(ns, [r["n"] * (grid_n(rows) ** r["n"]) for r in part], "k:", label="full grid n N^n")
-    grid = [r for r in part if r["grid"].get("times")]
-    ax.plot([r["n"] for r in grid], [r["grid"]["link_checks"] for r in grid], "d", label="grid BFS (run)")
-    ax.set_yscale("log")
-    ax.set_xlabel("links n")
-    ax.set_ylabel("link collision checks")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(figures / "bench_checks_vs_n.png", dpi=110)
-    plt.close(fig)
-    written.append("figures/bench_checks_vs_n.png")
-    return written
+    return ["figures/bench_time_vs_n.png"]
 
 
-def grid_n(rows) -> int:
-    from run_benchmarks import GRID_N
-    return GRID_N
-
-
-def write(out: Path, rows, machine: str, elapsed: float, args) -> None:
-    limit = args.ompl_time
-    N = grid_n(rows)
+def write(out: Path, run, args, readme: Path | None = None) -> None:
+    rows, planner, limit = run["rows"], args.planners[0], args.ompl_time
+    peers = args.planners
+    vel, acc = run["timing"]
+    command = ".venv/bin/python test/benchmarks/run_benchmarks.py" + (" --quick" if run["quick"] else "")
     lines = [
         "# Benchmarks",
         "",
-        "Generated by `.venv/bin/python test/benchmarks/run_benchmarks.py` (this file, "
-        "`benchmarks.json` and `figures/bench_*.png` are rewritten by it; the paper figures in "
-        "`figures/` by `fibration-figures docs/figures`). Do not edit by hand.",
+        f"Generated by `{command}` (this file, `benchmarks.json` and `figures/bench_*.png` are "
+        "rewritten by it, and the headline in the README; the paper figures in `figures/` by "
+        "`fibration-figures docs/figures`). Do not edit by hand.",
         "",
-        f"- Machine: {machine}",
-        f"- Whole run: {elapsed:.0f} s. Our planner: time budget {args.budget:g} s, {args.runs} cold runs "
-        f"(new planner each), each followed by {args.runs} warm queries. OMPL: time limit "
-        f"{limit:g} s per run, {args.runs} runs on scenes not known infeasible, 1 run on scenes "
-        f"infeasible by construction (it can only time out). Grid: BFS on the full T^n grid with "
-        f"N = {N} per joint (the planner's fiber resolution), run for n <= 4.",
+        f"- Machine: {run['machine']}",
+        f"- Whole run: {run['seconds']:.0f} s. Our planner: time budget {args.budget:g} s, {args.runs} cold runs "
+        f"(a new planner each), each followed by one warm query (the same query again). OMPL: time limit "
+        f"{limit:g} s per run, {args.runs} runs on scenes not known infeasible, 1 run on scenes known "
+        f"infeasible (it can only time out there). Grid BFS on the full T^n grid (N = "
+        f"{run['grid_n']} per joint, the planner's fiber resolution) for n = 3 only.",
+        f"- The peer: {ompl_peer.CONFIGURATION.format(planner=planner)}. Loading the compiled predicate "
+        f"({run['numba_load_s']:.2f} s in this run) happens once before any timing.",
         "- Every trajectory, from every planner, was accepted by the independent checker "
-        "(`test/independent_checker.py`: exact geometry, continuous motion) before it counted; "
-        "`rejected` marks one it refused.",
-        "- Times are wall-clock seconds, median (min-max) over runs; `ratio` is our cold median "
-        "over OMPL RRTConnect's median from this same run (below 1: we are faster).",
+        "(`test/independent_checker.py`: exact geometry, continuous motion, plus joint limits) before it "
+        "counted; `rejected` marks one it refused. Our `infeasible` is `correct` only where the scene is "
+        "known infeasible, `unverified` where it is unlabelled.",
+        "- Times are wall-clock seconds, median (min-max) over runs. Ratios are our cold median over OMPL's "
+        "median from this same run (below 1: we are faster, above 1: OMPL is faster).",
+        "",
+        "## Headline",
+        "",
+    ] + headline(run, args) + [
+        "",
+        "## Per scene class",
+        "",
+        "Answered: a checked trajectory or a certificate. Correct: agrees with the scene's known answer "
+        "(a checked trajectory is always correct). On unlabelled scenes an `infeasible` is unverified.",
+        "",
+    ] + class_rows(rows, planner, limit) + [
         "",
         "## Outcomes and times",
         "",
-        "| scene | n | expected | ours | ours cold s | ours warm s | RRTConnect | RRTConnect s | "
-        "ratio | RRT | RRT s | grid BFS | grid s |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| scene | class | n | expected | ours | ours cold s | ours warm s | "
+        + " | ".join(f"{p} | {p} first solution s | + simplifyMax s | ratio first | ratio +simplify" for p in peers)
+        + " | grid BFS | grid s |",
+        "| --- " * (9 + 5 * len(peers)) + "|",
     ]
     for r in rows:
         g = r["grid"]
-        lines.append(
-            f"| {r['name']} | {r['n']} | {r['expect'] or '-'} | {_ours_outcome(r['ours'])} | "
-            f"{_t(r['ours']['cold'])} | {_t(r['ours']['warm'])} | {r['RRTConnect']['outcome']} | "
-            f"{_peer_time(r['RRTConnect'], limit)} | {_ratio(r)} | {r['RRT']['outcome']} | "
-            f"{_peer_time(r['RRT'], limit)} | {g['outcome']} | {_t(g.get('times', []))} |")
+        cells = []
+        for p in peers:
+            peer = r[p]
+            cells.append(f"{peer['outcome']} | {_peer_time(peer, limit)} | {_t(_total_times(peer)) if peer['solved'] else '-'} | "
+                         f"{_fmt(_ratio(r, p))} | {_fmt(_ratio(r, p, total=True))}")
+        lines.append(f"| {r['name']} | {r['class']} | {r['n']} | {r['expect'] or '-'} | {_ours_outcome(r['ours'])} | "
+                     f"{_t(r['ours']['cold'])} | {_t(r['ours']['warm'])} | " + " | ".join(cells)
+                     + f" | {g['outcome']} | {_t(g.get('times', []))} |")
     lines += [
         "",
-        "## Collision checks and path lengths",
+        "## Path quality",
         "",
-        f"Link collision checks: one link segment tested against the obstacles. The full grid needs "
-        f"n N^n of them (N = {N}); `grid run` is what the BFS baseline actually evaluated (link k "
-        f"is checked on the T^k grid only, N + ... + N^n). Path length: joint space (rad) / tip (m).",
+        f"Length: sum over the path's steps of the largest joint change (rad), i.e. its duration at "
+        f"1 rad/s. Duration: after the project's timing, `Trajectory.timed` with {vel:g} rad/s and "
+        f"{acc:g} rad/s^2 per joint (s). Clearance: the smallest clearance the independent checker "
+        "sampled along the motion (m; samples 2 mm of arm movement apart, so the true minimum is at most "
+        "1 mm lower). OMPL: medians over its solved runs, the first solution and after simplifyMax.",
         "",
-        "| scene | n | ours checks | RRTConnect checks | full grid n N^n | grid run | "
-        "grid / ours | ours path | RRTConnect path | grid path |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| scene | n | ours length | ours duration | ours clearance | "
+        + " | ".join(f"{p} first length | {p} first duration | {p} first clearance | "
+                     f"{p} simplified length | {p} simplified duration | {p} simplified clearance" for p in peers)
+        + " |",
+        "| --- " * (5 + 6 * len(peers)) + "|",
     ]
     for r in rows:
-        ours = r["ours"]["link_checks"]
-        full = r["n"] * N ** r["n"]
-        run = r["grid"].get("link_checks")
-        lines.append(
-            f"| {r['name']} | {r['n']} | {ours:,} | {int(_median(r['RRTConnect']['link_checks'])):,} | "
-            f"{full:.3g} | {f'{run:,}' if run else '-'} | {full / max(ours, 1):.3g} | "
-            f"{_lengths(r['ours'])} | {_lengths(r['RRTConnect'])} | {_lengths(r['grid'])} |")
-    feasible = [r for r in rows if _ratio(r) != "-"]
-    proofs = [r for r in rows if r["ours"]["outcome"] == "infeasible" and not r["RRTConnect"]["solved"]]
-    lines += ["", "## Headline", ""]
-    if feasible:
-        ratios = [float(_ratio(r)) for r in feasible]
-        lines.append(f"- Feasible scenes both solved every run ({len(feasible)}): our cold time / "
-                     f"RRTConnect time, median {statistics.median(ratios):.2f} "
-                     f"(range {min(ratios):.2f}-{max(ratios):.2f}).")
-    if proofs:
-        times = [_median(r["ours"]["cold"]) for r in proofs]
-        lines.append(f"- Infeasible scenes ({len(proofs)}): our proof, cold, median {statistics.median(times):.3f} s "
-                     f"(max {max(times):.3f} s); OMPL answered none of them (timeouts at {limit:g} s; "
-                     f"RRTConnect gives up at once where no goal state exists at all).")
-    n5 = [r for r in rows if r["n"] == 5 and r["ours"]["outcome"] == "feasible"]
-    if n5:
-        lines.append("- Collision checks at n = 5, full grid n N^n over ours: " + ", ".join(
-            f"{r['name']} {5 * N ** 5 / max(r['ours']['link_checks'], 1):.0f}x" for r in n5) + ".")
-    unsolved = [r["name"] for r in rows if r["ours"]["outcome"] not in ("feasible", "infeasible")]
-    if unsolved:
-        lines.append(f"- Our planner did not decide: {', '.join(unsolved)} (see the table).")
+        if r["ours"].get("quality") is None and not any(r[p]["solved"] for p in peers):
+            continue
+        lines.append(f"| {r['name']} | {r['n']} | {_quality_cells(r['ours'].get('quality'))} | "
+                     + " | ".join(f"{_quality_cells(_peer_quality(r[p], 'first'))} | "
+                                  f"{_quality_cells(_peer_quality(r[p], 'simplified'))}" for p in peers) + " |")
     lines += [
         "",
-        "## Plots",
+        "## Peak memory",
         "",
-    ] + [f"![{p}]({p})" for p in _plots(out, rows, limit)] + [
+        "One planning run in a fresh interpreter (`run_benchmarks.py --memory-probe`); peak resident set "
+        "(VmHWM) after the run, and before it (the interpreter with numpy, shapely, the planner "
+        "and, for OMPL, the bindings and numba loaded).",
+        "",
+        "| scene | n | planner | outcome | run s | before MiB | peak MiB |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for m in run["memory"]:
+        if "peak_mib" in m:
+            lines.append(f"| {m['scene']} | {m['n']} | {m['planner']} | {m['outcome']} | {m['seconds']:.2f} | "
+                         f"{m['before_mib']:.0f} | {m['peak_mib']:.0f} |")
+        else:
+            lines.append(f"| {m['scene']} | - | {m['planner']} | failed: {m.get('error', '')} | - | - | - |")
+    plots = _plots(out, rows, planner, limit)
+    lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots] + [
         "",
         "## How to read these numbers",
         "",
-        "- OMPL's planners run in C++ but call our validity checker in Python (numpy and shapely, "
-        "the same exact predicate as the independent checker) once per state: roughly 30-100 us per "
-        "state here, against about 1 us for a C++ checker. Its times are therefore inflated by "
-        "the binding; the link-check counts are not, and are the fairer comparison of work.",
-        "- OMPL's motion validator checks states spaced so no arm point moves more than "
-        f"{1000 * 0.005:g} mm between them; our planner verifies each motion continuously.",
-        f"- Both get the same time limit ({limit:g} s). OMPL's time is SimpleSetup.solve(), which "
-        "simplifies the path after the planner stops, so a solved run can end past the limit; "
-        "ours includes lifting, densifying and verifying the trajectory.",
-        "- OMPL PRM is not in the table: its solve() tests for a solution in a second thread, "
-        "which calls the Python validity checker while the binding's solve() holds the GIL, and "
-        "deadlocks. The PyPI bindings (2.0.1) have no multilevel planner (QRRT).",
-        "- The grid BFS answers `no_path` when it exhausts the start's grid component: that is "
-        "a statement about the grid, not a proof for the continuous problem.",
+        "- OMPL here is as fast as a Python user can make it: its planner and simplifier run in C++, "
+        "each state check is one compiled call (about 1-2 us with the binding's overhead), each motion "
+        "check one compiled call. The earlier committed run used a peer that called shapely from Python "
+        "for every state and checked motions state by state (about 50 us a state): that made OMPL look "
+        "5-10 times slower than it is, and is gone.",
+        f"- OMPL's motion checks sample states {1000 * ompl_peer.MOTION_STEP:g} mm of arm movement apart; they can "
+        "miss a graze, which the independent checker then rejects. Our planner verifies each motion "
+        "continuously.",
+        "- `first solution` is SimpleSetup.solve() until the first path; `+ simplifyMax` adds "
+        "PathSimplifier.simplifyMax on that path (MoveIt's default post-processing). Our time includes "
+        "building the stages, searching, densifying and verifying the trajectory.",
+        "- Infeasible scenes: OMPL has no way to say no; it runs to its time limit (or gives up at once "
+        "where no goal configuration exists at all). Our answer there is a certificate.",
+        "- OMPL PRM is not in the table: its solve() tests for a solution in a second thread, which calls "
+        "the Python validity checker while the binding's solve() holds the GIL, and deadlocks. The PyPI "
+        "bindings (2.0.1) have no multilevel planner (QRRT). Scenes with joint limits are not given to "
+        "OMPL (its SO(2) joints have none).",
+        "- Labels of the caged and cluttered classes: `test/benchmarks/scenes/labels.json` says what "
+        "proved each (a whole-torus conservative grid, test/torus_oracle.py, when present; otherwise "
+        "only a grid BFS path the checker accepts, and the rest stay unlabelled).",
         "",
         "## The OMPL problems in our format",
         "",
@@ -211,3 +330,15 @@ def write(out: Path, rows, machine: str, elapsed: float, args) -> None:
         "",
     ]
     (out / "benchmarks.md").write_text("\n".join(lines))
+    if readme is not None:
+        _update_readme(readme, headline(run, args), run)
+
+
+def _update_readme(readme: Path, lines, run) -> None:
+    text = readme.read_text()
+    if README_BEGIN not in text or README_END not in text:
+        raise SystemExit(f"{readme} lacks the {README_BEGIN} / {README_END} markers")
+    body = "\n".join([f"Headline of the committed run ({run['seconds']:.0f} s; numbers move between runs on a "
+                      "shared machine, the ratios are from one run):", "", *lines])
+    pattern = re.compile(re.escape(README_BEGIN) + ".*?" + re.escape(README_END), re.S)
+    readme.write_text(pattern.sub(lambda _: f"{README_BEGIN}\n{body}\n{README_END}", text))

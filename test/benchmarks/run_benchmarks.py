@@ -1,11 +1,13 @@
-"""Benchmark suite: our planner (cold, warm) vs OMPL (RRTConnect, RRT) vs a full T^n grid BFS.
+"""Benchmark suite: our planner (cold, warm) vs OMPL RRTConnect at its best, side by side in one run.
 
-    /work/venv/bin/python test/benchmarks/run_benchmarks.py        # writes docs/benchmarks.md
+    .venv/bin/python test/benchmarks/run_benchmarks.py           # full run, writes docs/ and README
+    .venv/bin/python test/benchmarks/run_benchmarks.py --quick   # smoke run, writes /tmp only
 
 Every answer is judged the same way: a trajectory from any planner counts only if the independent
-checker (test/independent_checker.py) accepts it; an infeasible answer from our planner counts
-only on a scene whose `expect` is infeasible (each scene's answer is true by construction or is
-the shared scenario's proved one). Times are wall-clock in this process, medians over runs.
+checker (test/independent_checker.py) accepts it; an "infeasible" counts as correct only on a scene
+whose `expect` is infeasible (true by construction, or proved: see each scene's description or
+proof), as wrong on a feasible one, and as unverified on an unlabelled one. Times are wall-clock
+in this process. Peak memory is measured in a fresh subprocess per run.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import platform
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -26,37 +29,58 @@ ROOT = HERE.parent.parent
 sys.path[:0] = [str(HERE), str(HERE.parent), str(ROOT)]
 
 import grid_baseline  # noqa: E402
-import ompl_peer  # noqa: E402
 import scenes  # noqa: E402
-from independent_checker import check_trajectory, joint_positions  # noqa: E402
+from independent_checker import check_trajectory  # noqa: E402
 
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
+from fibration_ros.result import Trajectory  # noqa: E402
 from fibration_ros.scene import load_scenario  # noqa: E402
 
-SHARED = ROOT.parent / "shared" / "scenarios"
+SHARED = ROOT.parent / "shared"
 GRID_N = Resolution().fiber_samples  # the planner's angular resolution on every fiber
+VELOCITY, ACCELERATION = 1.0, 2.0    # rad/s, rad/s^2 for every joint: the timing every path gets
+MEMORY_SCENES = ("family_05r_feasible", "family_20r_feasible", "family_100r_feasible")
+QUICK_SCENES = ("paper_3r", "paper_5r", "caged_base_5r", "family_05r_feasible",
+                "trapped_05r_feasible", "cluttered_03r_702")
+CLASSES = (("family_", "seeded family n = 3..100"), ("trapped_", "trapped arms"),
+           ("caged_", "caged last links"), ("cluttered_", "cluttered 3R/4R"),
+           ("ompl_", "OMPL's own problems"))
 
 
-def path_lengths(lengths, positions):
-    """Joint-space length (sum of Euclidean steps) and tip path length (densely interpolated)."""
-    steps = np.diff(positions, axis=0)
-    joint = float(np.linalg.norm(steps, axis=1).sum())
-    t = np.linspace(0, 1, 10, endpoint=False)
-    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(-1, positions.shape[1])
-    dense = np.vstack([dense, positions[-1:]])
-    tips = joint_positions(lengths, dense)[:, -1]
-    return joint, float(np.linalg.norm(np.diff(tips, axis=0), axis=1).sum())
+def scene_class(scenario) -> str:
+    source = str(scenario.source)
+    if "/shared/scenarios/" in source:
+        return "shared scenarios"
+    if "/shared/targets/" in source:
+        return "shared targets"
+    return next((label for prefix, label in CLASSES if scenario.name.startswith(prefix)), "other")
 
 
-def judged(scenario, positions, claimed: str) -> dict:
-    """The outcome after the independent checker: a trajectory must pass to count as feasible."""
-    entry = {"outcome": claimed}
-    if positions is not None:
-        report = check_trajectory(scenario.scene, scenario.query, positions)
-        if not report.ok:
-            return {"outcome": "rejected", "detail": report.detail}
-        entry["joint_length"], entry["tip_length"] = path_lengths(scenario.scene.arm.link_lengths, positions)
-    return entry
+def quality(scenario, positions) -> dict:
+    """Checker verdict and path quality: length (sum of the largest joint change per step, i.e. the
+    duration at 1 rad/s), duration after the project's timing, minimum sampled clearance."""
+    report = check_trajectory(scenario.scene, scenario.query, positions)
+    if not report.ok:
+        return {"accepted": False, "detail": report.detail}
+    arm = scenario.scene.arm
+    # the checker knows no joint limits; the limit box is convex, so checking the points suffices
+    outside = np.flatnonzero(((positions < arm.lower) | (positions > arm.upper)).any(axis=0))
+    if len(outside):
+        return {"accepted": False, "detail": f"joints {[arm.joint_names[i] for i in outside]} leave their limits"}
+    steps = np.abs(np.diff(positions, axis=0))
+    timed = Trajectory.timed(scenario.scene.arm.joint_names, positions, VELOCITY, ACCELERATION)
+    return {"accepted": True, "length": float(steps.max(axis=1).sum()) if len(steps) else 0.0,
+            "duration": float(timed.time_from_start[-1]), "clearance": float(report.min_clearance)}
+
+
+def verdict(expect: str | None, outcome: str) -> str:
+    if outcome == "feasible":  # already accepted by the checker
+        return "contradicts label" if expect == "infeasible" else "correct"
+    if outcome == "infeasible":
+        return {"infeasible": "correct", "feasible": "wrong"}.get(expect, "unverified")
+    if outcome == "rejected":
+        return "wrong"
+    return "unanswered"
 
 
 def run_ours(scenario, runs: int, budget: float) -> dict:
@@ -64,51 +88,101 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
     for _ in range(runs):
         began = time.perf_counter()
         planner = FibrationPlanner(scenario.scene)
-        result = planner.plan(scenario.query, time_budget=budget)
+        result = planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,
+                              max_joint_acceleration=ACCELERATION)
         cold.append(time.perf_counter() - began)
-        checks = result.stats.get("collision_checks", 0)
-        for _ in range(runs):
-            began = time.perf_counter()
-            planner.plan(scenario.query, time_budget=budget)
-            warm.append(time.perf_counter() - began)
-    positions = result.trajectory.positions if result.trajectory is not None else None
-    entry = judged(scenario, positions, result.status.value)
-    if entry["outcome"] == "infeasible" and scenario.expect != "infeasible":
-        entry = {"outcome": "wrong", "detail": "infeasible claimed on a feasible scene"}
-    entry.update(cold=cold, warm=warm, link_checks=checks)
+        began = time.perf_counter()
+        planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,
+                     max_joint_acceleration=ACCELERATION)
+        warm.append(time.perf_counter() - began)
+    entry = {"outcome": result.status.value, "cold": cold, "warm": warm,
+             "link_checks": result.stats.get("collision_checks", 0)}
+    if result.trajectory is not None:
+        entry["quality"] = quality(scenario, result.trajectory.positions)
+        if not entry["quality"]["accepted"]:
+            entry["outcome"] = "rejected"
     if result.certificate is not None:
         entry.update(stage=result.certificate.stage, reason=result.certificate.reason.value)
     elif result.status.value == "unknown":
         entry["reason"] = result.reason.value if result.reason else ""
+    entry["verdict"] = verdict(scenario.expect, entry["outcome"])
     return entry
 
 
 def run_ompl(scenario, planner: str, runs: int, limit: float, seed0: int) -> dict:
-    times, checks, outcomes, lengths = [], [], [], []
+    import ompl_peer
+    summary = {"runs": runs, "times": [], "simplify": [], "states": [], "outcomes": [],
+               "first": [], "simplified": []}
     for run in range(runs):
         peer = ompl_peer.plan(scenario.scene, scenario.query, planner, limit, seed0 + run)
-        entry = judged(scenario, peer.positions, peer.outcome)
-        times.append(peer.time_s)
-        checks.append(peer.link_checks)
-        outcomes.append(entry["outcome"])
-        if "joint_length" in entry:
-            lengths.append((entry["joint_length"], entry["tip_length"]))
-    solved = outcomes.count("feasible")
-    summary = {"outcome": f"{solved}/{runs} feasible" if solved else
-               ("timeout" if "timeout" in outcomes else outcomes[0]),
-               "solved": solved, "runs": runs, "times": times, "link_checks": checks,
-               "outcomes": outcomes}
-    if lengths:
-        summary["joint_length"] = statistics.median(v[0] for v in lengths)
-        summary["tip_length"] = statistics.median(v[1] for v in lengths)
+        outcome = peer.outcome
+        if peer.positions is not None:
+            first, simplified = quality(scenario, peer.positions), quality(scenario, peer.simplified)
+            summary["first"].append(first)
+            summary["simplified"].append(simplified)
+            outcome = "feasible" if first["accepted"] and simplified["accepted"] else "rejected"
+        summary["times"].append(peer.time_s)
+        summary["simplify"].append(peer.simplify_s)
+        summary["states"].append(peer.states_checked)
+        summary["outcomes"].append(outcome)
+        if outcome == "not_run":
+            summary["detail"] = peer.detail
+            break
+    outcomes = summary["outcomes"]
+    summary["solved"] = outcomes.count("feasible")
+    summary["outcome"] = (f"{summary['solved']}/{len(outcomes)} feasible" if summary["solved"] else
+                          "rejected" if "rejected" in outcomes else outcomes[0])
+    summary["verdict"] = ("wrong" if "rejected" in outcomes else
+                          verdict(scenario.expect, "feasible") if summary["solved"] else "unanswered")
     return summary
 
 
 def run_grid(scenario) -> dict:
     grid = grid_baseline.plan(scenario.scene, scenario.query, GRID_N)
-    entry = judged(scenario, grid.positions, grid.outcome)
-    entry.update(times=[grid.time_s], link_checks=grid.link_checks, cells=grid.cells, detail=grid.detail)
+    entry = {"outcome": grid.outcome, "times": [grid.time_s], "link_checks": grid.link_checks,
+             "cells": grid.cells, "detail": grid.detail}
+    if grid.positions is not None:
+        entry["quality"] = quality(scenario, grid.positions)
+        if not entry["quality"]["accepted"]:
+            entry["outcome"] = "rejected"
     return entry
+
+
+def peak_resident_mib() -> float:
+    # VmHWM, not ru_maxrss: Linux carries ru_maxrss over from the parent across fork and exec
+    status = Path("/proc/self/status").read_text()
+    return int(status.split("VmHWM:")[1].split()[0]) / 1024
+
+
+def memory_probe(path: str, planner: str, budget: float) -> dict:
+    """Run in a fresh interpreter: one planning run and this process's peak resident memory."""
+    scenario = load_scenario(path)
+    if planner != "ours":
+        import ompl_peer
+        ompl_peer.warm_up()
+    before = peak_resident_mib()
+    began = time.perf_counter()
+    if planner == "ours":
+        outcome = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=budget).status.value
+    else:
+        outcome = ompl_peer.plan(scenario.scene, scenario.query, planner, budget, 0).outcome
+    return {"scene": scenario.name, "n": scenario.scene.arm.n, "planner": planner, "outcome": outcome,
+            "seconds": time.perf_counter() - began, "before_mib": before,
+            "peak_mib": peak_resident_mib()}
+
+
+def measure_memory(names, planners, budget: float) -> list[dict]:
+    rows = []
+    for name in names:
+        path = scenes.SCENE_DIR / f"{name}.yaml"
+        for planner in planners:
+            done = subprocess.run([sys.executable, __file__, "--memory-probe", str(path), planner,
+                                   "--budget", str(budget)], capture_output=True, text=True, timeout=600)
+            line = next((x for x in done.stdout.splitlines() if x.startswith("{")), None)
+            rows.append(json.loads(line) if line else {"scene": name, "planner": planner,
+                                                       "error": done.stderr.strip()[-300:]})
+            print(f"memory {name} {planner}: {rows[-1].get('peak_mib', '?')} MiB", flush=True)
+    return rows
 
 
 def machine() -> str:
@@ -116,66 +190,87 @@ def machine() -> str:
                 if line.startswith("model name")), platform.processor())
     memory = next((line.split()[1] for line in Path("/proc/meminfo").read_text().splitlines()
                    if line.startswith("MemTotal")), "?")
-    import ompl
-    import shapely
-    try:
-        ompl_version = subprocess.run([sys.executable, "-m", "pip", "show", "ompl"], capture_output=True,
-                                      text=True).stdout.split("Version:")[1].split()[0]
-    except (IndexError, OSError):
-        ompl_version = getattr(ompl, "__version__", "?")
-    return (f"{cpu}, {os.cpu_count()} cores, {int(memory) // 1024} MiB RAM; Python "
-            f"{platform.python_version()}, numpy {np.__version__}, shapely {shapely.__version__}, "
-            f"ompl {ompl_version} (PyPI); {platform.platform()}")
+    from importlib.metadata import version
+    return (f"{cpu}, {os.cpu_count()} cores, {int(memory) // 1024} MiB RAM, load average "
+            f"{os.getloadavg()[0]:.1f} at the end; Python {platform.python_version()}, numpy "
+            f"{version('numpy')}, shapely {version('shapely')}, ompl {version('ompl')} and numba "
+            f"{version('numba')} (PyPI); {platform.platform()}")
 
 
-def fmt_times(times) -> str:
-    if not times:
-        return ""
-    return f"{statistics.median(times):.3f} ({min(times):.3f}-{max(times):.3f})"
+def _median(values) -> str:
+    return f"{statistics.median(values):.3f}" if values else "-"
+
+
+def scenario_files(quick: bool) -> list[Path]:
+    names = QUICK_SCENES if quick else None
+    shared = sorted((SHARED / "scenarios").glob("*.yaml")) + sorted((SHARED / "targets").glob("*.yaml"))
+    if quick:
+        shared = [f for f in shared if f.stem in names]
+    return shared + scenes.generate(names=names if quick else None)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "docs", help="docs directory to write")
-    parser.add_argument("--runs", type=int, default=3, help="runs per planner on feasible scenes")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="directory to write (default: docs/, or a temporary one with --quick)")
+    parser.add_argument("--runs", type=int, default=3, help="runs per planner on scenes not known infeasible")
     parser.add_argument("--ompl-time", type=float, default=4.0, help="OMPL time limit per run (s)")
     parser.add_argument("--budget", type=float, default=None,
                         help="our planner's time budget (s); default: the OMPL time limit, so both get the same")
+    parser.add_argument("--planners", nargs="+", default=["RRTConnect"], help="OMPL planners (RRTConnect, RRT)")
     parser.add_argument("--only", nargs="*", help="scenario names to run (default: all)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"smoke run: {len(QUICK_SCENES)} scenes, 1 run, 1 s limit, memory at 5R only, "
+                             "no figures, writes to a temporary directory unless --out is given")
+    parser.add_argument("--memory-probe", nargs=2, metavar=("SCENE", "PLANNER"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.quick:
+        args.runs, args.ompl_time = 1, min(args.ompl_time, 1.0)
     if args.budget is None:
         args.budget = args.ompl_time
+    if args.memory_probe:
+        print(json.dumps(memory_probe(*args.memory_probe, args.budget)))
+        return 0
+    if args.out is None:
+        args.out = Path(tempfile.mkdtemp(prefix="fibration_bench_")) if args.quick else ROOT / "docs"
     began = time.perf_counter()
+    import ompl_peer
+    compile_s = ompl_peer.warm_up()
     ompl_peer.ou.RNG.setSeed(12345)  # OMPL's global seed: the runs differ, the sequence repeats
 
-    files = sorted(SHARED.glob("*.yaml")) + scenes.generate()
-    scenarios = [load_scenario(f) for f in files]
+    scenarios = [load_scenario(f) for f in scenario_files(args.quick)]
     if args.only:
         scenarios = [s for s in scenarios if s.name in args.only]
     rows = []
     for scenario in scenarios:
         n = scenario.scene.arm.n
-        # A timeout is a timeout: on scenes infeasible by construction one OMPL run each shows it.
+        # A timeout is a timeout: on scenes known infeasible one OMPL run each shows it.
         runs = 1 if scenario.expect == "infeasible" else args.runs
-        row = {"name": scenario.name, "n": n, "expect": scenario.expect or "", "source": str(scenario.source)}
+        row = {"name": scenario.name, "n": n, "class": scene_class(scenario), "expect": scenario.expect or "",
+               "source": str(scenario.source)}
         row["ours"] = run_ours(scenario, args.runs, args.budget)
-        for planner in ompl_peer.PLANNERS:
+        for planner in args.planners:
             row[planner] = run_ompl(scenario, planner, runs, args.ompl_time, 1000 * len(rows))
-        row["grid"] = run_grid(scenario) if n <= 4 else {
-            "outcome": "not run", "cells": GRID_N ** n, "link_checks_needed": n * GRID_N ** n}
+        # the grid BFS only where it is cheap (n = 3: 0.1 s); 4R costs 10-20 s a scene
+        row["grid"] = run_grid(scenario) if n <= 3 else {"outcome": "not run", "cells": GRID_N ** n}
         rows.append(row)
-        print(f"{scenario.name:26s} n={n:2d} ours {row['ours']['outcome']:10s} "
-              f"cold {fmt_times(row['ours']['cold'])}  RRTConnect {row['RRTConnect']['outcome']} "
-              f"{fmt_times(row['RRTConnect']['times'])}  grid {row['grid']['outcome']}", flush=True)
+        peer = row[args.planners[0]]
+        print(f"{scenario.name:26s} n={n:3d} {row['expect'] or '?':10s} ours {row['ours']['outcome']:10s} "
+              f"cold {_median(row['ours']['cold'])}  {args.planners[0]} {peer['outcome']} "
+              f"{_median(peer['times'])} +simplify {_median(peer['simplify'])}", flush=True)
+    memory = measure_memory(MEMORY_SCENES[:1] if args.quick else MEMORY_SCENES,
+                            ["ours", args.planners[0]], args.budget)
     elapsed = time.perf_counter() - began
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "benchmarks.json").write_text(json.dumps(
-        {"machine": machine(), "seconds": elapsed, "args": {k: str(v) for k, v in vars(args).items()},
-         "rows": rows}, indent=1))
+    run = {"machine": machine(), "seconds": elapsed, "numba_load_s": compile_s, "quick": args.quick,
+           "grid_n": GRID_N, "timing": [VELOCITY, ACCELERATION],
+           "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows, "memory": memory}
+    (args.out / "benchmarks.json").write_text(json.dumps(run, indent=1))
     import report
-    report.write(args.out, rows, machine(), elapsed, args)
-    from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
-    plotting.main([str(args.out / "figures"), *map(str, sorted(SHARED.glob("*.yaml")))])
+    report.write(args.out, run, args, readme=None if args.quick else ROOT / "README.md")
+    if not args.quick:
+        from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
+        plotting.main([str(args.out / "figures"), *map(str, sorted((SHARED / "scenarios").glob("*.yaml")))])
     print(f"wrote {args.out / 'benchmarks.md'} in {elapsed:.0f} s")
     return 0
 

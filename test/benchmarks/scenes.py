@@ -1,7 +1,7 @@
 """Benchmark problems, written as scenario YAML files in test/benchmarks/scenes/.
 
-Two sources:
-- A generated family of n-link arms (n = 3 ... 20, total length 4 m) among seeded random circles
+Three sources:
+- A generated family of n-link arms (n = 3 ... 100, total length 4 m) among seeded random circles
   and convex polygons, each n with a feasible and an infeasible instance. Both answers are true by
   construction, not by trusting any planner:
   * feasible: obstacles are only accepted if the straight joint-space motion from the start to a
@@ -12,6 +12,7 @@ Two sources:
 - OMPL's planar-manipulator problems rebuilt in our format: the "corridor" and "constricted"
   worlds of demos/PlanarManipulator (PlanarManipulatorPolyWorld.h) and the "horn" of
   demos/KinematicChainBenchmark.cpp. Their differences from the originals are in MODEL_NOTES.
+- The hard classes of scene_classes.py: trapped arms, caged last links, cluttered 3R/4R scenes.
 
 Run as a script to (re)write the YAML files; the benchmark runner does that itself.
 """
@@ -32,11 +33,13 @@ from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, parse_scenar
 from independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
 SCENE_DIR = HERE / "scenes"
-FAMILY_SIZES = (3, 4, 5, 7, 10, 15, 20)
+FAMILY_SIZES = (3, 4, 5, 7, 10, 15, 20, 50, 100)
 TOTAL_LENGTH = 4.0
 # Clearance the generated feasible instances keep along their witness motion, so that a planner
 # working at a finite resolution has room (and the instance is not decided by a graze).
 WITNESS_CLEARANCE = 0.05
+CAGED_LINK_FROM = 20  # infeasible family instances with more links than this get a long link 1
+LONG_FIRST_LINK = 0.4
 
 MODEL_NOTES = {
     "corridor": "OMPL PlanarManipulator 'corridor': unit chain, base at (0, gap/2), world box "
@@ -134,14 +137,20 @@ def _scenario(name, description, expect, lengths, obstacles, start, goal) -> dic
             "goal_tolerance": 0.02}
 
 
-def infeasible_instance(n: int, seed: int, count: int = 6) -> dict:
-    """Link 1 caged in a sector by two posts; the goal is beyond reach from that sector."""
+def infeasible_instance(n: int, seed: int, count: int = 6, half: float = 0.35) -> dict:
+    """Link 1 caged in a sector by two posts; the goal is beyond reach from that sector.
+
+    ``half``: half-width of the sector link 1 is pinned to (rad)."""
     rng = np.random.default_rng(seed)
     lengths = _links(n, rng)
+    if n > CAGED_LINK_FROM:
+        # 4 m shared by 50 or 100 links leaves link 1 too short for its cage to keep the goal out
+        # of reach; give it LONG_FIRST_LINK and share the rest (n <= 20 keep their seeded arms).
+        lengths = [LONG_FIRST_LINK] + [round(v * (TOTAL_LENGTH - LONG_FIRST_LINK) / sum(lengths[1:]), 6)
+                                       for v in lengths[1:]]
     arm = Arm(tuple(lengths))
-    l1, rest = lengths[0], TOTAL_LENGTH - lengths[0]
+    l1, rest = lengths[0], sum(lengths[1:])
     middle = rng.uniform(-math.pi, math.pi)
-    half = 0.35  # half-width of the sector link 1 is pinned to
     post_r, post_radius = 0.6 * l1, 0.12 * l1
     posts = [{"circle": {"center": _round([[post_r * math.cos(middle + s * (half + 0.15)),
                                             post_r * math.sin(middle + s * (half + 0.15))]])[0],
@@ -239,14 +248,30 @@ def _ompl_scene(name, n, obstacles, goal, start, note) -> dict:
             "goal": _round([goal], 7)[0], "goal_tolerance": 0.01}
 
 
-def generate(directory: Path = SCENE_DIR) -> list[Path]:
-    directory.mkdir(parents=True, exist_ok=True)
-    problems = []
+def problems() -> dict:
+    """Every generated scene: name -> (builder, arguments), built only when asked for."""
+    import scene_classes
+    table = {}
     for n in FAMILY_SIZES:
-        problems += [feasible_instance(n, seed=100 + n), infeasible_instance(n, seed=200 + n)]
-    problems += [corridor(10), constricted(10), horn(10)]
+        table[f"family_{n:02d}r_feasible"] = (feasible_instance, (n, 100 + n))
+        table[f"family_{n:02d}r_infeasible"] = (infeasible_instance, (n, 200 + n))
+    table.update({"ompl_corridor_10": (corridor, (10,)), "ompl_constricted_10": (constricted, (10,)),
+                  "ompl_horn_10": (horn, (10,))})
+    table.update(scene_classes.problems())
+    return table
+
+
+def generate(directory: Path = SCENE_DIR, names=None) -> list[Path]:
+    """Write the generated scenes (all, or those in ``names``); unlabelled ones get labelled."""
+    import scene_classes
+    directory.mkdir(parents=True, exist_ok=True)
     paths = []
-    for problem in problems:
+    for name, (build, arguments) in problems().items():
+        if names is not None and name not in names:
+            continue
+        problem = build(*arguments)
+        if scene_classes.needs_label(problem):
+            problem = scene_classes.label(problem, directory / "labels.json")
         path = directory / f"{problem['name']}.yaml"
         _dump(path, problem)
         paths.append(path)
