@@ -115,7 +115,7 @@ class IKGoal(ob.GoalSampleableRegion):
             c_hi = (d * d + l * l - self.inner[k + 1] ** 2) / (2 * d * l)
             if c_lo > 1.0 + 1e-9 or c_hi < -1.0 - 1e-9:  # slack for goals at full reach
                 return None
-            low, high = math.acos(min(c_hi, 1.0)), math.acos(max(c_lo, -1.0))
+            low, high = math.acos(min(max(c_hi, -1.0), 1.0)), math.acos(min(max(c_lo, -1.0), 1.0))
             theta = phi + self.rng.choice([-1.0, 1.0]) * self.rng.uniform(low, high)
             point = point + l * np.array([math.cos(theta), math.sin(theta)])
             absolute.append(theta)

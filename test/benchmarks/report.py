@@ -217,7 +217,9 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         f"- Whole run: {run['seconds']:.0f} s. Our planner: time budget {args.budget:g} s, {args.runs} cold runs "
         f"(a new planner each), each followed by one warm query (the same query again). OMPL: time limit "
         f"{limit:g} s per run, {args.runs} runs on scenes not known infeasible, 1 run on scenes known "
-        f"infeasible (it can only time out there). Grid BFS on the full T^n grid (N = "
+        f"infeasible (it can only time out there) or where one run timed out on a scene not known feasible. Arms of "
+        f"more than 20 links: one run of each planner (one 100-link path takes the independent checker tens "
+        f"of seconds). Grid BFS on the full T^n grid (N = "
         f"{run['grid_n']} per joint, the planner's fiber resolution) for n = 3 only.",
         f"- The peer: {ompl_peer.CONFIGURATION.format(planner=planner)}. Loading the compiled predicate "
         f"({run['numba_load_s']:.2f} s in this run) happens once before any timing.",

@@ -39,6 +39,7 @@ from fibration_ros.scene import load_scenario  # noqa: E402
 SHARED = ROOT.parent / "shared"
 GRID_N = Resolution().fiber_samples  # the planner's angular resolution on every fiber
 VELOCITY, ACCELERATION = 1.0, 2.0    # rad/s, rad/s^2 for every joint: the timing every path gets
+MANY_LINKS = 20  # above this, one run per planner (see main)
 MEMORY_SCENES = ("family_05r_feasible", "family_20r_feasible", "family_100r_feasible")
 QUICK_SCENES = ("paper_3r", "paper_5r", "caged_base_5r", "family_05r_feasible",
                 "trapped_05r_feasible", "cluttered_03r_702")
@@ -91,6 +92,8 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
         result = planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,
                               max_joint_acceleration=ACCELERATION)
         cold.append(time.perf_counter() - began)
+        if result.status.value == "unknown":
+            break  # an unknown spent the whole budget; repeating it (or a warm query) repeats that
         began = time.perf_counter()
         planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,
                      max_joint_acceleration=ACCELERATION)
@@ -128,8 +131,11 @@ def run_ompl(scenario, planner: str, runs: int, limit: float, seed0: int) -> dic
         if outcome == "not_run":
             summary["detail"] = peer.detail
             break
+        if outcome in ("timeout", "gave_up") and scenario.expect != "feasible":
+            break  # where no path is known to exist, one run to the limit says what more would
     outcomes = summary["outcomes"]
     summary["solved"] = outcomes.count("feasible")
+    summary["runs"] = len(outcomes)
     summary["outcome"] = (f"{summary['solved']}/{len(outcomes)} feasible" if summary["solved"] else
                           "rejected" if "rejected" in outcomes else outcomes[0])
     summary["verdict"] = ("wrong" if "rejected" in outcomes else
@@ -244,11 +250,12 @@ def main(argv=None) -> int:
     rows = []
     for scenario in scenarios:
         n = scenario.scene.arm.n
-        # A timeout is a timeout: on scenes known infeasible one OMPL run each shows it.
-        runs = 1 if scenario.expect == "infeasible" else args.runs
+        # A timeout is a timeout: on scenes known infeasible one OMPL run each shows it. Long arms
+        # get one run each: the independent checker needs tens of seconds for one 100-link path.
+        runs = 1 if scenario.expect == "infeasible" or n > MANY_LINKS else args.runs
         row = {"name": scenario.name, "n": n, "class": scene_class(scenario), "expect": scenario.expect or "",
                "source": str(scenario.source)}
-        row["ours"] = run_ours(scenario, args.runs, args.budget)
+        row["ours"] = run_ours(scenario, 1 if n > MANY_LINKS else args.runs, args.budget)
         for planner in args.planners:
             row[planner] = run_ompl(scenario, planner, runs, args.ompl_time, 1000 * len(rows))
         # the grid BFS only where it is cheap (n = 3: 0.1 s); 4R costs 10-20 s a scene
@@ -267,7 +274,9 @@ def main(argv=None) -> int:
            "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows, "memory": memory}
     (args.out / "benchmarks.json").write_text(json.dumps(run, indent=1))
     import report
-    report.write(args.out, run, args, readme=None if args.quick else ROOT / "README.md")
+    # the README's headline follows only the committed docs/, never a smoke or scratch run
+    writes_docs = not args.quick and args.out.resolve() == (ROOT / "docs").resolve()
+    report.write(args.out, run, args, readme=ROOT / "README.md" if writes_docs else None)
     if not args.quick:
         from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
         plotting.main([str(args.out / "figures"), *map(str, sorted((SHARED / "scenarios").glob("*.yaml")))])

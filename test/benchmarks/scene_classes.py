@@ -14,7 +14,8 @@
   the tip of another random free configuration. Labelled by `label`.
 
 `label` decides a scene by a whole-torus conservative grid when test/torus_oracle.py is present
-(expected API: ``torus_oracle.label(scene, query) -> (expect | None, proof text)``). Without it,
+(``torus_oracle.decide(scenario, cells_per_joint) -> "feasible" | "infeasible" | None``, from the
+lift branch; ORACLE_CELLS per joint, fewer at 4R to keep N^4 cells in memory). Without it,
 the only proof available here is a path: the full-grid BFS baseline (grid_baseline.py, N = 64) is
 run and its path, if the independent checker accepts it, proves "feasible". A BFS that finds no
 path proves nothing about the continuous problem, so such a scene stays unlabelled (expect
@@ -35,6 +36,7 @@ from independent_checker import Clearance, check_trajectory, joint_positions
 TRAP_GAP = (0.015, 0.04)      # metres between a hugging circle and the start arm
 TRAP_CLEARANCE = 0.01         # what the witness motion keeps from every hugging circle
 LABEL_GRID = 64               # the BFS baseline's cells per joint when it labels a scene
+ORACLE_CELLS = {3: 160, 4: 40}  # torus oracle cells per joint: 4.1 M and 2.6 M cells
 
 
 def _scenes():
@@ -201,9 +203,12 @@ def label(data: dict, cache_path: Path) -> dict:
         stale = True  # an oracle arrived: try again what the grid could not prove
     if stale:
         scenario = parse_scenario(data, data["name"])
-        if torus_oracle is not None:
-            expect, proof = torus_oracle.label(scenario.scene, scenario.query)
-            by = "torus_oracle"
+        cells = ORACLE_CELLS.get(scenario.scene.arm.n)
+        if torus_oracle is not None and cells:
+            expect, by = torus_oracle.decide(scenario, cells), "torus_oracle"
+            proof = (f"whole-torus conservative grid, {cells} cells per joint" if expect else
+                     f"unlabelled: the whole-torus conservative grid ({cells} cells per joint) "
+                     f"decides neither way")
         else:
             expect, proof, by = _grid_label(scenario), None, "grid_baseline"
             proof = (f"full-grid BFS (N = {LABEL_GRID}) found a path the independent checker accepts"
