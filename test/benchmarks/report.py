@@ -83,7 +83,7 @@ def _peer_quality(peer, key):
 def class_rows(rows, planner, limit) -> list[str]:
     lines = [f"| class | scenes | expected f / i / unlabelled | ours answered | ours correct | ours unverified "
              f"| ours wrong | ours median cold s | {planner} answered | {planner} median s (first solution) "
-             f"| {planner} on infeasible scenes |",
+             f"| {planner} unanswered: scenes, how long it ran |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     classes = list(dict.fromkeys(r["class"] for r in rows))
     for name in classes:
@@ -94,16 +94,16 @@ def class_rows(rows, planner, limit) -> list[str]:
         peers = [r[planner] for r in part]
         peer_answered = sum(1 for p in peers if p["solved"])
         peer_times = [t for p in peers for t in _solved_times(p)]
-        infeasible = [r[planner] for r in part if r["expect"] == "infeasible"]
-        ran = [t for p in infeasible for t in p["times"]]
-        if not infeasible:
-            on_infeasible = "-"
-        elif any(p["solved"] for p in infeasible):
-            on_infeasible = "CLAIMED A PATH (see table)"
-        elif any(p["outcome"] == "not_run" for p in infeasible):
-            on_infeasible = "not run on some (joint limits)"
+        if any(r[planner]["solved"] for r in part if r["expect"] == "infeasible"):
+            on_infeasible = "CLAIMED A PATH ON AN INFEASIBLE SCENE (see the table)"
         else:
-            on_infeasible = f"no answer on {len(infeasible)}; ran {_t(ran)} s each (limit {limit:g})"
+            silent = [r for r in part if not r[planner]["solved"] and r[planner]["outcome"] != "not_run"]
+            known = sum(r["expect"] == "infeasible" for r in silent)
+            ran = [t for r in silent for t in r[planner]["times"]]
+            on_infeasible = (f"{len(silent)} ({known} known infeasible); ran {_t(ran)} s each (limit {limit:g})"
+                             if silent else "-")
+            if any(r[planner]["outcome"] == "not_run" for r in part):
+                on_infeasible += "; not run with joint limits"
         lines.append(
             f"| {name} | {len(part)} | {expect.count('feasible')} / {expect.count('infeasible')} / "
             f"{expect.count('')} | {len(answered)} | {sum(o['verdict'] == 'correct' for o in ours)} | "

@@ -15,7 +15,7 @@
 
 `label` decides a scene by a whole-torus conservative grid when test/torus_oracle.py is present
 (``torus_oracle.decide(scenario, cells_per_joint) -> "feasible" | "infeasible" | None``, from the
-lift branch; ORACLE_CELLS per joint, fewer at 4R to keep N^4 cells in memory). Without it,
+lift branch; ORACLE_CELLS per joint, 3R only). Without it (and at 4R),
 the only proof available here is a path: the full-grid BFS baseline (grid_baseline.py, N = 64) is
 run and its path, if the independent checker accepts it, proves "feasible". A BFS that finds no
 path proves nothing about the continuous problem, so such a scene stays unlabelled (expect
@@ -36,7 +36,9 @@ from independent_checker import Clearance, check_trajectory, joint_positions
 TRAP_GAP = (0.015, 0.04)      # metres between a hugging circle and the start arm
 TRAP_CLEARANCE = 0.01         # what the witness motion keeps from every hugging circle
 LABEL_GRID = 64               # the BFS baseline's cells per joint when it labels a scene
-ORACLE_CELLS = {3: 160, 4: 40}  # torus oracle cells per joint: 4.1 M and 2.6 M cells
+# torus oracle cells per joint (4.1 M cells at 3R); at 4R the N^4 cells that fit in memory (N = 40)
+# decided none of our 4R scenes, so 4R scenes are labelled by the grid BFS path alone
+ORACLE_CELLS = {3: 160}
 
 
 def _scenes():
@@ -198,13 +200,14 @@ def label(data: dict, cache_path: Path) -> dict:
         import torus_oracle
     except ImportError:
         torus_oracle = None
+    cells = ORACLE_CELLS.get(len(data["robot"]["link_lengths"]))
+    oracle = torus_oracle is not None and cells is not None
     stale = entry is None or entry["fingerprint"] != key
-    if not stale and entry["expect"] is None and torus_oracle is not None and entry["by"] != "torus_oracle":
+    if not stale and entry["expect"] is None and oracle and entry["by"] != "torus_oracle":
         stale = True  # an oracle arrived: try again what the grid could not prove
     if stale:
         scenario = parse_scenario(data, data["name"])
-        cells = ORACLE_CELLS.get(scenario.scene.arm.n)
-        if torus_oracle is not None and cells:
+        if oracle:
             expect, by = torus_oracle.decide(scenario, cells), "torus_oracle"
             proof = (f"whole-torus conservative grid, {cells} cells per joint" if expect else
                      f"unlabelled: the whole-torus conservative grid ({cells} cells per joint) "

@@ -1,6 +1,7 @@
 name: caged_03r_601
 description: 'Generated (seed 601): 3 links; links 1..2 hemmed in by circles near the start, the last link between two posts
   beside its pivot; the goal is the tip of a random free configuration at least 1 m from the start''s tip.'
+expect: infeasible
 robot:
   link_lengths: [1.507397, 1.068486, 1.424117]
 obstacles:
@@ -25,5 +26,4 @@ obstacles:
 start: [1.457943, 1.892403, 0.505076]
 goal: [-3.750801, -0.81947]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: whole-torus conservative grid, 160 cells per joint (test/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)

@@ -1,6 +1,7 @@
 name: cluttered_03r_701
 description: 'Generated (seed 701): 3 links among 12 random circles and convex polygons; random free start, the goal the tip
   of another random free configuration.'
+expect: infeasible
 robot:
   link_lengths: [1.348673, 1.363061, 1.288266]
 obstacles:
@@ -60,5 +61,4 @@ obstacles:
 start: [-1.676864, -0.955535, 0.224961]
 goal: [2.074677, 2.119526]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: whole-torus conservative grid, 160 cells per joint (test/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)
