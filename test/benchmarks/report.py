@@ -125,13 +125,14 @@ def headline(run, args) -> list[str]:
         first = [_ratio(r, planner) for r in both]
         total = [_ratio(r, planner, total=True) for r in both]
         faster = [r["name"] for r, x in zip(both, first) if x > 1]
-        lines.append(f"- Feasible scenes both solve every run ({len(both)}): our cold time over {planner}'s "
-                     f"first solution, median {_median(first):.2f} (range {min(first):.2f}-{max(first):.2f}); "
+        lines.append(f"- Feasible scenes both solve every run ({len(both)}): our cold time is a median "
+                     f"{_median(first):.2f} times {planner}'s first-solution time (range {min(first):.2f}-"
+                     f"{max(first):.2f}); "
                      + (f"OMPL's first solution is faster on {len(faster)} of {len(both)}."
                         if faster else "ours is faster on all of them."))
         slower_total = sum(x > 1 for x in total)
-        lines.append(f"- The same over {planner}'s solution plus simplifyMax: median {_median(total):.2f} "
-                     f"(range {min(total):.2f}-{max(total):.2f}); "
+        lines.append(f"- Against {planner}'s solution plus simplifyMax: a median {_median(total):.2f} times its "
+                     f"time (range {min(total):.2f}-{max(total):.2f}); "
                      + (f"OMPL with simplification is still faster on {slower_total} of {len(both)}."
                         if slower_total else "ours is faster on all of them."))
         durations = [(r["ours"]["quality"]["duration"], _peer_quality(r[planner], "simplified")["duration"])
@@ -341,6 +342,7 @@ def _update_readme(readme: Path, lines, run) -> None:
     if README_BEGIN not in text or README_END not in text:
         raise SystemExit(f"{readme} lacks the {README_BEGIN} / {README_END} markers")
     body = "\n".join([f"Headline of the committed run ({run['seconds']:.0f} s; numbers move between runs on a "
-                      "shared machine, the ratios are from one run):", "", *lines])
+                      "shared machine, the ratios are from one run; every table in "
+                      "[`docs/benchmarks.md`](docs/benchmarks.md)):", "", *lines])
     pattern = re.compile(re.escape(README_BEGIN) + ".*?" + re.escape(README_END), re.S)
     readme.write_text(pattern.sub(lambda _: f"{README_BEGIN}\n{body}\n{README_END}", text))
