@@ -272,15 +272,16 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         "| scene | n | ours length | ours duration | ours clearance | "
         + " | ".join(f"{p} first length | {p} first duration | {p} first clearance | "
                      f"{p} simplified length | {p} simplified duration | {p} simplified clearance" for p in peers)
-        + " |",
-        "| --- " * (5 + 6 * len(peers)) + "|",
+        + " | grid length | grid duration | grid clearance |",
+        "| --- " * (8 + 6 * len(peers)) + "|",
     ]
     for r in rows:
         if r["ours"].get("quality") is None and not any(r[p]["solved"] for p in peers):
             continue
         lines.append(f"| {r['name']} | {r['n']} | {_quality_cells(r['ours'].get('quality'))} | "
                      + " | ".join(f"{_quality_cells(_peer_quality(r[p], 'first'))} | "
-                                  f"{_quality_cells(_peer_quality(r[p], 'simplified'))}" for p in peers) + " |")
+                                  f"{_quality_cells(_peer_quality(r[p], 'simplified'))}" for p in peers)
+                     + f" | {_quality_cells(r['grid'].get('quality'))} |")
     lines += [
         "",
         "## Peak memory",
