@@ -80,9 +80,14 @@ def _peer_quality(peer, key):
     return {"accepted": True, **{m: _median(q[m] for q in accepted) for m in ("length", "duration", "clearance")}}
 
 
+def _class_time(ours, outcome: str) -> str:
+    times = [_median(o["cold"]) for o in ours if o["outcome"] == outcome]
+    return f"{_median(times):.3f}" if times else "-"
+
+
 def class_rows(rows, planner, limit) -> list[str]:
     lines = [f"| class | scenes | expected f / i / unlabelled | ours answered | ours correct | ours unverified "
-             f"| ours wrong | ours median cold s | {planner} answered | {planner} median s (first solution) "
+             f"| ours wrong | ours median cold s, feasible / infeasible | {planner} answered | {planner} median s (first solution) "
              f"| {planner} unanswered: scenes, how long it ran |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     classes = list(dict.fromkeys(r["class"] for r in rows))
@@ -109,7 +114,7 @@ def class_rows(rows, planner, limit) -> list[str]:
             f"{expect.count('')} | {len(answered)} | {sum(o['verdict'] == 'correct' for o in ours)} | "
             f"{sum(o['verdict'] == 'unverified' for o in ours)} | "
             f"{sum(o['verdict'] in ('wrong', 'contradicts label') for o in ours)} | "
-            f"{_fmt(_median(_median(o['cold']) for o in answered) if answered else None, 3)} | "
+            f"{_class_time(ours, 'feasible')} / {_class_time(ours, 'infeasible')} | "
             f"{peer_answered} of {len(part)} | {_fmt(_median(peer_times) if peer_times else None, 3)} | "
             f"{on_infeasible} |")
     return lines

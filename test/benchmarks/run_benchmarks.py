@@ -207,6 +207,12 @@ def _median(values) -> str:
     return f"{statistics.median(values):.3f}" if values else "-"
 
 
+def _readme(args) -> Path | None:
+    # the README's headline follows only the committed docs/, never a smoke or scratch run
+    writes_docs = not args.quick and args.out.resolve() == (ROOT / "docs").resolve()
+    return ROOT / "README.md" if writes_docs else None
+
+
 def scenario_files(quick: bool) -> list[Path]:
     names = QUICK_SCENES if quick else None
     shared = sorted((SHARED / "scenarios").glob("*.yaml")) + sorted((SHARED / "targets").glob("*.yaml"))
@@ -228,6 +234,9 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke run: {len(QUICK_SCENES)} scenes, 1 run, 1 s limit, memory at 5R only, "
                              "no figures, writes to a temporary directory unless --out is given")
+    parser.add_argument("--report", type=Path, metavar="JSON",
+                        help="only rewrite benchmarks.md (and, for docs/, the README headline) from a saved "
+                             "benchmarks.json of the same options, without planning")
     parser.add_argument("--memory-probe", nargs=2, metavar=("SCENE", "PLANNER"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.quick:
@@ -239,6 +248,10 @@ def main(argv=None) -> int:
         return 0
     if args.out is None:
         args.out = Path(tempfile.mkdtemp(prefix="fibration_bench_")) if args.quick else ROOT / "docs"
+    if args.report:
+        import report
+        report.write(args.out, json.loads(args.report.read_text()), args, readme=_readme(args))
+        return 0
     began = time.perf_counter()
     import ompl_peer
     compile_s = ompl_peer.warm_up()
@@ -274,9 +287,7 @@ def main(argv=None) -> int:
            "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows, "memory": memory}
     (args.out / "benchmarks.json").write_text(json.dumps(run, indent=1))
     import report
-    # the README's headline follows only the committed docs/, never a smoke or scratch run
-    writes_docs = not args.quick and args.out.resolve() == (ROOT / "docs").resolve()
-    report.write(args.out, run, args, readme=ROOT / "README.md" if writes_docs else None)
+    report.write(args.out, run, args, readme=_readme(args))
     if not args.quick:
         from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
         plotting.main([str(args.out / "figures"), *map(str, sorted((SHARED / "scenarios").glob("*.yaml")))])
