@@ -87,8 +87,8 @@ def _class_time(ours, outcome: str) -> str:
 
 def class_rows(rows, planner, limit) -> list[str]:
     lines = [f"| class | scenes | expected f / i / unlabelled | ours answered | ours correct | ours unverified "
-             f"| ours wrong | ours median cold s, feasible / infeasible | {planner} answered | {planner} median s (first solution) "
-             f"| {planner} unanswered: scenes, how long it ran |",
+             f"| ours wrong | ours median cold s, feasible / infeasible | {planner} answered "
+             f"| {planner} median s (first solution) | {planner} unanswered: scenes, how long it ran |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     classes = list(dict.fromkeys(r["class"] for r in rows))
     for name in classes:
@@ -259,7 +259,8 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         cells = []
         for p in peers:
             peer = r[p]
-            cells.append(f"{peer['outcome']} | {_peer_time(peer, limit)} | {_t(_total_times(peer)) if peer['solved'] else '-'} | "
+            total = _t(_total_times(peer)) if peer["solved"] else "-"
+            cells.append(f"{peer['outcome']} | {_peer_time(peer, limit)} | {total} | "
                          f"{_fmt(_ratio(r, p))} | {_fmt(_ratio(r, p, total=True))}")
         lines.append(f"| {r['name']} | {r['class']} | {r['n']} | {r['expect'] or '-'} | {_ours_outcome(r['ours'])} | "
                      f"{_t(r['ours']['cold'])} | {_t(r['ours']['warm'])} | " + " | ".join(cells)
