@@ -10,20 +10,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
 
-from .geometry import QUAD_SEGS
 from .result import Certificate, Reason
 from .scene import Query, Scene, obstacle_union
 from .workspace import StageWorkspace
 
 MARGIN = 1e-9
-_CHORD_FACTOR = math.cos(math.pi / (4 * QUAD_SEGS))
+_DISK_VERTICES = 64
 
 
-def _circumscribed_disk(center, radius: float):
-    """A polygon containing the closed disk (shapely's chords would cut inside it)."""
-    return Point(center).buffer(radius / _CHORD_FACTOR + MARGIN, quad_segs=QUAD_SEGS)
+def _circumscribed_disk(center, radius: float) -> Polygon:
+    """A regular polygon containing the closed disk: its edges lie cos(pi / N) of its vertex
+    radius from the centre, so vertices at (radius + margin) / cos(pi / N) put them outside."""
+    angle = np.arange(_DISK_VERTICES) * (2 * math.pi / _DISK_VERTICES)
+    vertex_radius = (radius + MARGIN) / math.cos(math.pi / _DISK_VERTICES)
+    return Polygon(np.asarray(center) + vertex_radius * np.stack([np.cos(angle), np.sin(angle)], axis=1))
 
 
 def check_reach(scene: Scene, query: Query) -> Certificate | None:
@@ -48,7 +50,8 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     """Goal inside an obstacle, or in a free region of the plane cut off from the base."""
     if not scene.obstacles:
         return None
-    # shapely's offset polygons lie inside the true grown obstacles: a sound under-approximation
+    # an inner approximation of the obstacles grown by the link radius (less a margin for the
+    # overlay's rounding): "goal inside" and "goal cut off" claimed from it hold for the true set
     grown = obstacle_union(scene.obstacles, max(0.0, scene.arm.link_radius - MARGIN))
     goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
     evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
@@ -58,6 +61,8 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
                            + (" grown by the link radius" if scene.arm.link_radius else ""))
     if grown.intersects(Point(0.0, 0.0)):
         return None  # the base is blocked: the start check reports that
+    # the free set is over-approximated (an outer reach disk minus an inner obstacle set), so
+    # the base's part of it contains every point the arm can truly sweep from the base
     reach = _circumscribed_disk((0.0, 0.0), scene.arm.total_length + query.goal_tolerance)
     free = reach.difference(grown)
     parts = getattr(free, "geoms", [free])
@@ -71,6 +76,7 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
 
 
 def check_start(scene: Scene, clearances: np.ndarray) -> Certificate | None:
+    # clearances are exact distances with contact counted as 0: 0 is a collision (closed obstacles)
     if (clearances > 0).all():
         return None
     link = int(np.argmin(clearances))

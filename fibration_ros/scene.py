@@ -13,6 +13,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
+from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
 # Coordinates beyond this are rejected: they are almost surely unit errors, and they would
@@ -304,7 +305,41 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
-    """Union of obstacles grown by ``grow`` (shapely chords lie inside the true offset)."""
-    shapes = [o.geometry(grow) if isinstance(o, Circle) else o.geometry().buffer(grow)
-              if grow > 0 else o.geometry() for o in obstacles]
+    """Union of the obstacles grown by ``grow`` >= 0, approximated from inside.
+
+    A polygon grown by g is the polygon, the rectangles of width g on the outer side of its edges
+    and the disks of radius g at its convex corners; each disk (and each circle obstacle) is
+    replaced by an inscribed regular polygon, slightly shrunk so that rounded vertices stay
+    inside. So every piece, and the union, lies in the true offset: an inner approximation, the
+    side certificates need (shapely's positive buffer is not one: it fills shallow pockets).
+    """
+    inset = 1.0 - 1e-12   # relative: vertices computed with cos/sin may sit an ulp outside
+    shapes = []
+    for obstacle in obstacles:
+        if isinstance(obstacle, Circle):
+            shapes.append(_inscribed_polygon(obstacle.center, (obstacle.radius + grow) * inset))
+            continue
+        polygon = orient(obstacle.geometry(), 1.0)
+        shapes.append(polygon)
+        if grow <= 0:
+            continue
+        for ring in [polygon.exterior, *polygon.interiors]:
+            xy = np.asarray(ring.coords)[:-1]
+            following = np.roll(xy, -1, axis=0)
+            direction = following - xy
+            length = np.hypot(direction[:, 0], direction[:, 1])
+            keep = length > 0
+            # exterior CCW, holes CW: the obstacle is on the left, outward is to the right
+            outward = np.stack([direction[keep, 1], -direction[keep, 0]], axis=1) / length[keep, None]
+            offset = grow * inset * outward
+            shapes.extend(shapely.polygons(np.stack([xy[keep], following[keep], following[keep] + offset,
+                                                     xy[keep] + offset], axis=1)))
+            into = xy - np.roll(xy, 1, axis=0)
+            convex = into[:, 0] * direction[:, 1] - into[:, 1] * direction[:, 0] > 0
+            shapes.extend(_inscribed_polygon(corner, grow * inset) for corner in xy[convex])
     return shapely.union_all(shapes) if shapes else Polygon()
+
+
+def _inscribed_polygon(center, radius: float, vertices: int = 64) -> Polygon:
+    angle = np.arange(vertices) * (2 * math.pi / vertices)
+    return Polygon(np.asarray(center) + radius * np.stack([np.cos(angle), np.sin(angle)], axis=1))
