@@ -17,13 +17,14 @@ polygon is shapely's negative buffer, checked exactly against the original (``_e
 lies inside the true erosion. Certificates only ever claim "blocked" for points inside obstacles,
 so an inner approximation is their safe side.
 
-Predicates treat touching and collinear cases as contact: an orientation sign too close to call
-in floating point counts as zero (Shewchuk's error bound), and a segment that meets no edge is
-inside a polygon iff an endpoint or its midpoint is.
+Predicates treat touching and collinear cases as contact and are exact for the given coordinates
+(orientation signs in floating point where Shewchuk's error bound allows, rational arithmetic
+otherwise); a segment that meets no edge is inside a polygon iff an endpoint or its midpoint is.
 """
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import shapely
@@ -42,7 +43,7 @@ _FILLET_CHORD_FACTOR = math.cos(0.75 * math.pi / (2 * QUAD_SEGS))
 # their arc ends are points within ~1e-15 m of the true contact, which this margin covers.
 GEOMETRIC_MARGIN = 1e-9
 # Shewchuk's bound on the rounding of a 2x2 orientation determinant (ccwerrboundA): a computed
-# value smaller than this times the sum of the products' magnitudes may have the wrong sign.
+# value larger than this times the sum of the products' magnitudes has the right sign.
 _ORIENTATION_ERROR = (3.0 + 16.0 * 2.0 ** -53) * 2.0 ** -53
 _EROSION_ATTEMPTS = 4
 TWO_PI = 2.0 * math.pi
@@ -67,27 +68,46 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
 
 
 def _orientation(px, py, qx, qy, rx, ry) -> np.ndarray:
-    """Sign of (p - r) x (q - r): +1 when p, q, r turn left, -1 right, 0 when collinear or too
-    close to call (then the caller treats the points as collinear: contact, the safe side)."""
+    """Exact sign of (p - r) x (q - r) for the given doubles: +1 when p, q, r turn left, -1
+    right, 0 collinear. Floating point decides where Shewchuk's error bound allows; the rare
+    near-degenerate cases are redone in exact rational arithmetic."""
+    px, py, qx, qy, rx, ry = np.broadcast_arrays(px, py, qx, qy, rx, ry)
     left = (px - rx) * (qy - ry)
     right = (py - ry) * (qx - rx)
     det = left - right
     bound = _ORIENTATION_ERROR * (np.abs(left) + np.abs(right))
-    return np.sign(det) * (np.abs(det) > bound)
+    sign = np.sign(det)
+    # bound 0: both products are exactly 0 (a factor is), so det = 0 is exact
+    unsure = np.nonzero((np.abs(det) <= bound) & (bound > 0))
+    if len(unsure[0]):
+        sign = sign.copy()
+        sign[unsure] = [_exact_orientation(*v) for v in zip(px[unsure].tolist(), py[unsure].tolist(),
+                                                             qx[unsure].tolist(), qy[unsure].tolist(),
+                                                             rx[unsure].tolist(), ry[unsure].tolist())]
+    return sign
+
+
+def _exact_orientation(px, py, qx, qy, rx, ry) -> int:
+    px, py, qx, qy, rx, ry = map(Fraction, (px, py, qx, qy, rx, ry))
+    det = (px - rx) * (qy - ry) - (py - ry) * (qx - rx)
+    return (det > 0) - (det < 0)
 
 
 def _segments_touch(ax, ay, bx, by, cx, cy, dx, dy) -> np.ndarray:
-    """Segments ab and cd share a point: crossing, touching at an end or overlapping collinearly
-    (near-degenerate cases count as touching, which under-states clearance: the safe side)."""
+    """Segments ab and cd share a point (crossing, touching, or overlapping collinearly): the
+    textbook test with exact signs, so it is exact for the given coordinates."""
     s1 = _orientation(cx, cy, dx, dy, ax, ay)
     s2 = _orientation(cx, cy, dx, dy, bx, by)
     s3 = _orientation(ax, ay, bx, by, cx, cy)
     s4 = _orientation(ax, ay, bx, by, dx, dy)
-    collinear = ((s1 == 0) & (s2 == 0)) | ((s3 == 0) & (s4 == 0))
-    # collinear segments meet iff their bounding boxes do
-    boxes_meet = ((np.maximum(np.minimum(ax, bx), np.minimum(cx, dx)) <= np.minimum(np.maximum(ax, bx), np.maximum(cx, dx)))
-                  & (np.maximum(np.minimum(ay, by), np.minimum(cy, dy)) <= np.minimum(np.maximum(ay, by), np.maximum(cy, dy))))
-    return np.where(collinear, boxes_meet, (s1 * s2 <= 0) & (s3 * s4 <= 0))
+
+    def in_box(px, py, qx, qy, rx, ry):   # a point on a segment's line is on it iff in its box
+        return ((np.minimum(qx, rx) <= px) & (px <= np.maximum(qx, rx))
+                & (np.minimum(qy, ry) <= py) & (py <= np.maximum(qy, ry)))
+
+    return (((s1 * s2 < 0) & (s3 * s4 < 0))
+            | ((s1 == 0) & in_box(ax, ay, cx, cy, dx, dy)) | ((s2 == 0) & in_box(bx, by, cx, cy, dx, dy))
+            | ((s3 == 0) & in_box(cx, cy, ax, ay, bx, by)) | ((s4 == 0) & in_box(dx, dy, ax, ay, bx, by)))
 
 
 def segment_segment_distance(a, b, c, d) -> np.ndarray:

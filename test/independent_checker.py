@@ -192,3 +192,75 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
     return CheckReport(True, f"{len(q)} points, {len(samples) + refinements} configurations "
                              f"checked, min clearance {min_seen:.4f} m, tip {miss:.4f} m from goal",
                        min_seen)
+
+
+# ---- oracles for proofs -------------------------------------------------------------------
+# The certificates claim facts about the closed obstacles (or the obstacles grown by the link
+# radius, or eroded by a cell's motion bound). These oracles measure the same facts from the
+# exact scene data: shapely distances on exact polygons and line segments (no offset polygons),
+# closed-form distances for circles.
+
+def _exact_polygons(scene_or_obstacles) -> list:
+    obstacles = getattr(scene_or_obstacles, "obstacles", scene_or_obstacles)
+    return [shapely.Polygon(o.shell, o.holes) for o in obstacles if isinstance(o, PolygonObstacle)]
+
+
+def _exact_circles(scene_or_obstacles) -> tuple[np.ndarray, np.ndarray]:
+    obstacles = getattr(scene_or_obstacles, "obstacles", scene_or_obstacles)
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    return (np.array([c.center for c in circles], dtype=float).reshape(-1, 2),
+            np.array([c.radius for c in circles], dtype=float))
+
+
+def segment_distances(scene_or_obstacles, a, b) -> np.ndarray:
+    """(S,) distance from each segment a[i]-b[i] to the closed obstacles (0 on contact)."""
+    a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
+    distance = np.full(len(a), np.inf)
+    centers, radii = _exact_circles(scene_or_obstacles)
+    if len(radii):
+        distance = np.minimum(distance, (_point_segment_distance(centers, a, b) - radii[None]).min(axis=1))
+    polygons = _exact_polygons(scene_or_obstacles)
+    if polygons:
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        distance = np.minimum(distance, np.min([shapely.distance(lines, p) for p in polygons], axis=0))
+    return np.maximum(distance, 0.0)
+
+
+def point_signed_distances(scene_or_obstacles, points) -> np.ndarray:
+    """(P,) distance to the polygon obstacles outside them, minus the depth (distance to the
+    boundary of their union) inside them. Polygons only: depth in a union of disks has no
+    closed form here, and the tests that need depth use polygons."""
+    if len(_exact_circles(scene_or_obstacles)[1]):
+        raise ValueError("signed distances are only measured for polygon obstacles")
+    union = shapely.union_all(_exact_polygons(scene_or_obstacles))
+    geometry = shapely.points(np.asarray(points, dtype=float).reshape(-1, 2))
+    inside = shapely.intersects(union, geometry)
+    return np.where(inside, -shapely.distance(union.boundary, geometry), shapely.distance(union, geometry))
+
+
+def deepest_along_bound(scene_or_obstacles, a, b, spacing: float) -> np.ndarray:
+    """(S,) an upper bound on the largest depth inside the obstacles reached by each segment:
+    depth is 1-Lipschitz, so samples ``spacing`` apart miss at most half a spacing."""
+    a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
+    count = int(np.ceil(np.linalg.norm(b - a, axis=1).max() / spacing)) + 1
+    t = np.linspace(0.0, 1.0, count)
+    points = a[:, None] + t[None, :, None] * (b - a)[:, None]
+    step = np.linalg.norm(b - a, axis=1) / (count - 1)
+    depth = -point_signed_distances(scene_or_obstacles, points.reshape(-1, 2)).reshape(len(a), count)
+    return depth.max(axis=1) + 0.5 * step
+
+
+def configuration_verdict(scene: Scene, q, rounding: float = 1e-12) -> str:
+    """"collides", "free", or "touching" (within ``rounding`` of contact, where the floating-point
+    coordinates decide and either answer is right). Thin links meet a polygon iff shapely's
+    intersects says so (exact orientation tests); otherwise the distances decide."""
+    joints = joint_positions(scene.arm.link_lengths, np.asarray(q, dtype=float))
+    a, b = joints[:-1], joints[1:]
+    clearance = float(segment_distances(scene, a, b).min()) - scene.arm.link_radius
+    if scene.arm.link_radius == 0 and _exact_polygons(scene):
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        if any(shapely.intersects(lines, p).any() for p in _exact_polygons(scene)):
+            return "collides"
+    if clearance < -rounding:
+        return "collides"
+    return "free" if clearance > rounding else "touching"
