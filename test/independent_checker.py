@@ -238,16 +238,29 @@ def point_signed_distances(scene_or_obstacles, points) -> np.ndarray:
     return np.where(inside, -shapely.distance(union.boundary, geometry), shapely.distance(union, geometry))
 
 
-def deepest_along_bound(scene_or_obstacles, a, b, spacing: float) -> np.ndarray:
-    """(S,) an upper bound on the largest depth inside the obstacles reached by each segment:
-    depth is 1-Lipschitz, so samples ``spacing`` apart miss at most half a spacing."""
+def reach_depth(scene_or_obstacles, a, b, depth: float, resolution: float = 1e-4) -> np.ndarray:
+    """(S,) bool: may segment a[i]-b[i] hold a point at least ``depth`` inside the polygon
+    obstacles? False is a proof that every point is shallower: depth is 1-Lipschitz, so an
+    interval of length h around a sample of depth x holds nothing deeper than x + h / 2
+    (branch and bound on the segment down to ``resolution`` * depth; True if still undecided)."""
     a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
-    count = int(np.ceil(np.linalg.norm(b - a, axis=1).max() / spacing)) + 1
-    t = np.linspace(0.0, 1.0, count)
-    points = a[:, None] + t[None, :, None] * (b - a)[:, None]
-    step = np.linalg.norm(b - a, axis=1) / (count - 1)
-    depth = -point_signed_distances(scene_or_obstacles, points.reshape(-1, 2)).reshape(len(a), count)
-    return depth.max(axis=1) + 0.5 * step
+    length = np.linalg.norm(b - a, axis=1)
+    answer = np.zeros(len(a), dtype=bool)
+    which, t0, t1 = np.arange(len(a)), np.zeros(len(a)), np.ones(len(a))
+    while len(which):
+        middle = 0.5 * (t0 + t1)
+        points = a[which] + middle[:, None] * (b[which] - a[which])
+        found = -point_signed_distances(scene_or_obstacles, points)
+        reach = 0.5 * (t1 - t0) * length[which]
+        answer[which[found >= depth]] = True
+        open_ = (found + reach >= depth) & ~answer[which]
+        fine = reach <= resolution * depth
+        answer[which[open_ & fine]] = True
+        keep = open_ & ~fine & ~answer[which]
+        which, t0, t1, middle = which[keep], t0[keep], t1[keep], middle[keep]
+        which = np.concatenate([which, which])
+        t0, t1 = np.concatenate([t0, middle]), np.concatenate([middle, t1])
+    return answer
 
 
 def configuration_verdict(scene: Scene, q, rounding: float = 1e-12) -> str:
