@@ -39,8 +39,9 @@ QUAD_SEGS = 8
 # corner. Only the first guess of the erosion distance uses this; ``_eroded`` checks the result.
 _FILLET_CHORD_FACTOR = math.cos(0.75 * math.pi / (2 * QUAD_SEGS))
 # blocked_orientations with arc_margin > 0 answers for obstacles offset by this much less and
-# links this much shorter (m). The arc formulas are ill-conditioned in angle near tangency but
-# their arc ends are points within ~1e-15 m of the true contact, which this margin covers.
+# links this much shorter (m): fewer blocked samples, the certificates' safe side. The arc
+# formulas are ill-conditioned in angle near tangency, but their arc ends are points within
+# ~1e-15 m of the true contact, which this margin covers.
 GEOMETRIC_MARGIN = 1e-9
 # Shewchuk's bound on the rounding of a 2x2 orientation determinant (ccwerrboundA): a computed
 # value larger than this times the sum of the products' magnitudes has the right sign.
@@ -134,6 +135,8 @@ def _eroded(polygon, depth: float) -> list:
         shape = polygon.buffer(-distance, quad_segs=QUAD_SEGS)
         if shape.is_empty:
             return []
+        # GEOS's linework distance rounds at ~1e-16 m (0 when near-touching): far below the
+        # GEOMETRIC_MARGIN the callers add to ``depth``
         shallowest = float(shapely.distance(shape.boundary, polygon.boundary))
         if shallowest >= depth and polygon.contains(shape):
             return [p for p in getattr(shape, "geoms", [shape]) if not p.is_empty]
@@ -197,6 +200,7 @@ class _PolygonSet:
         return distance
 
     def contains_points(self, points: np.ndarray) -> np.ndarray:
+        """Which points lie in some polygon grown by the radius (exact distance <= radius)."""
         inside = np.zeros(len(points), dtype=bool)
         for index, polygon in enumerate(self.polygons):
             if self.radius == 0:
