@@ -332,7 +332,9 @@ class ObstacleGeometry:
         owners, centres, halves = [], [], []
 
         if len(radii):
-            p, c = np.nonzero(np.ones((len(pivots), len(radii)), dtype=bool))
+            # pairs within reach, found densely (few circles); the arcs only for those
+            gap = np.linalg.norm(centers[None] - pivots[:, None], axis=-1) - radii[None]
+            p, c = np.nonzero(gap <= length)
             inside = _disk_arcs(pivots, p, centers[c], radii[c], length, owners, centres, halves)
             full[p[inside]] = True
         if len(shapes.polygons):
