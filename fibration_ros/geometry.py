@@ -72,19 +72,19 @@ def _orientation(px, py, qx, qy, rx, ry) -> np.ndarray:
     """Exact sign of (p - r) x (q - r) for the given doubles: +1 when p, q, r turn left, -1
     right, 0 collinear. Floating point decides where Shewchuk's error bound allows; the rare
     near-degenerate cases are redone in exact rational arithmetic."""
-    px, py, qx, qy, rx, ry = np.broadcast_arrays(px, py, qx, qy, rx, ry)
     left = (px - rx) * (qy - ry)
     right = (py - ry) * (qx - rx)
     det = left - right
     bound = _ORIENTATION_ERROR * (np.abs(left) + np.abs(right))
     sign = np.sign(det)
     # bound 0: both products are exactly 0 (a factor is), so det = 0 is exact
-    unsure = np.nonzero((np.abs(det) <= bound) & (bound > 0))
-    if len(unsure[0]):
-        sign = sign.copy()
-        sign[unsure] = [_exact_orientation(*v) for v in zip(px[unsure].tolist(), py[unsure].tolist(),
-                                                             qx[unsure].tolist(), qy[unsure].tolist(),
-                                                             rx[unsure].tolist(), ry[unsure].tolist())]
+    unsure = (np.abs(det) <= bound) & (bound > 0)
+    if unsure.any():
+        if np.ndim(sign) == 0:
+            return float(_exact_orientation(*(float(v) for v in (px, py, qx, qy, rx, ry))))
+        where = np.nonzero(unsure)
+        values = [np.broadcast_to(v, sign.shape)[where].tolist() for v in (px, py, qx, qy, rx, ry)]
+        sign[where] = [_exact_orientation(*v) for v in zip(*values)]
     return sign
 
 
