@@ -192,3 +192,88 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
     return CheckReport(True, f"{len(q)} points, {len(samples) + refinements} configurations "
                              f"checked, min clearance {min_seen:.4f} m, tip {miss:.4f} m from goal",
                        min_seen)
+
+
+# ---- oracles for proofs -------------------------------------------------------------------
+# The certificates claim facts about the closed obstacles (or the obstacles grown by the link
+# radius, or eroded by a cell's motion bound). These oracles measure the same facts from the
+# exact scene data: shapely distances on exact polygons and line segments (no offset polygons),
+# closed-form distances for circles.
+
+def _exact_polygons(scene_or_obstacles) -> list:
+    obstacles = getattr(scene_or_obstacles, "obstacles", scene_or_obstacles)
+    return [shapely.Polygon(o.shell, o.holes) for o in obstacles if isinstance(o, PolygonObstacle)]
+
+
+def _exact_circles(scene_or_obstacles) -> tuple[np.ndarray, np.ndarray]:
+    obstacles = getattr(scene_or_obstacles, "obstacles", scene_or_obstacles)
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    return (np.array([c.center for c in circles], dtype=float).reshape(-1, 2),
+            np.array([c.radius for c in circles], dtype=float))
+
+
+def segment_distances(scene_or_obstacles, a, b) -> np.ndarray:
+    """(S,) distance from each segment a[i]-b[i] to the closed obstacles (0 on contact)."""
+    a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
+    distance = np.full(len(a), np.inf)
+    centers, radii = _exact_circles(scene_or_obstacles)
+    if len(radii):
+        distance = np.minimum(distance, (_point_segment_distance(centers, a, b) - radii[None]).min(axis=1))
+    polygons = _exact_polygons(scene_or_obstacles)
+    if polygons:
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        distance = np.minimum(distance, np.min([shapely.distance(lines, p) for p in polygons], axis=0))
+    return np.maximum(distance, 0.0)
+
+
+def point_signed_distances(scene_or_obstacles, points) -> np.ndarray:
+    """(P,) distance to the polygon obstacles outside them, minus the depth (distance to the
+    boundary of their union) inside them. Polygons only: depth in a union of disks has no
+    closed form here, and the tests that need depth use polygons."""
+    if len(_exact_circles(scene_or_obstacles)[1]):
+        raise ValueError("signed distances are only measured for polygon obstacles")
+    union = shapely.union_all(_exact_polygons(scene_or_obstacles))
+    geometry = shapely.points(np.asarray(points, dtype=float).reshape(-1, 2))
+    inside = shapely.intersects(union, geometry)
+    return np.where(inside, -shapely.distance(union.boundary, geometry), shapely.distance(union, geometry))
+
+
+def reach_depth(scene_or_obstacles, a, b, depth: float, resolution: float = 1e-4) -> np.ndarray:
+    """(S,) bool: may segment a[i]-b[i] hold a point at least ``depth`` inside the polygon
+    obstacles? False is a proof that every point is shallower: depth is 1-Lipschitz, so an
+    interval of length h around a sample of depth x holds nothing deeper than x + h / 2
+    (branch and bound on the segment down to ``resolution`` * depth; True if still undecided)."""
+    a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
+    length = np.linalg.norm(b - a, axis=1)
+    answer = np.zeros(len(a), dtype=bool)
+    which, t0, t1 = np.arange(len(a)), np.zeros(len(a)), np.ones(len(a))
+    while len(which):
+        middle = 0.5 * (t0 + t1)
+        points = a[which] + middle[:, None] * (b[which] - a[which])
+        found = -point_signed_distances(scene_or_obstacles, points)
+        reach = 0.5 * (t1 - t0) * length[which]
+        answer[which[found >= depth]] = True
+        open_ = (found + reach >= depth) & ~answer[which]
+        fine = reach <= resolution * depth
+        answer[which[open_ & fine]] = True
+        keep = open_ & ~fine & ~answer[which]
+        which, t0, t1, middle = which[keep], t0[keep], t1[keep], middle[keep]
+        which = np.concatenate([which, which])
+        t0, t1 = np.concatenate([t0, middle]), np.concatenate([middle, t1])
+    return answer
+
+
+def configuration_verdict(scene: Scene, q, rounding: float = 1e-12) -> str:
+    """"collides", "free", or "touching" (within ``rounding`` of contact, where the floating-point
+    coordinates decide and either answer is right). Thin links meet a polygon iff shapely's
+    intersects says so (exact orientation tests); otherwise the distances decide."""
+    joints = joint_positions(scene.arm.link_lengths, np.asarray(q, dtype=float))
+    a, b = joints[:-1], joints[1:]
+    clearance = float(segment_distances(scene, a, b).min()) - scene.arm.link_radius
+    if scene.arm.link_radius == 0 and _exact_polygons(scene):
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        if any(shapely.intersects(lines, p).any() for p in _exact_polygons(scene)):
+            return "collides"
+    if clearance < -rounding:
+        return "collides"
+    return "free" if clearance > rounding else "touching"
