@@ -1,0 +1,161 @@
+"""Planning answers: run a snapshot through the planning process, publish what comes back (the
+trajectory, the status on ~/infeasibility, the markers), and re-check the last trajectory when
+the obstacles change. Everything here runs on the scheduler's worker thread."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from fibration_ros.conversions import (Outcome, outcome_from_result, outcome_status,
+                                       trajectory_to_msg)
+from fibration_ros.node_diagnostics import MarkerPublisher, hardware_id
+from fibration_ros.node_inputs import InputState, Snapshot
+from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
+                                            PlanningTimeout, VerifyJob, WorkspacesJob)
+from fibration_ros.result import Status
+from fibration_ros.scene import Query, Scene
+
+# The core answers on its own once its budget is spent; past this much more, the planning
+# process is stopped instead (it was building stages, which the budget does not bound).
+KILL_GRACE_S = 1.0
+
+
+@dataclass
+class LastPlan:
+    scene: Scene
+    positions: np.ndarray | None  # the published trajectory, None when there was none
+
+
+class Answers:
+    def __init__(self, node, state: InputState, core: PlanningProcess, trajectory_pub,
+                 infeasibility_pub, markers: MarkerPublisher):
+        self._node, self._state, self._core = node, state, core
+        self._trajectory_pub, self._infeasibility_pub = trajectory_pub, infeasibility_pub
+        self.markers = markers
+        self._last: LastPlan | None = None
+        self.last_outcome: Outcome | None = None
+        self.trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
+
+    def _core_timeout(self, snapshot: Snapshot) -> float:
+        return snapshot.settings.planning_timeout + KILL_GRACE_S
+
+    def _stage_workspaces(self, snapshot: Snapshot):
+        return self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                            snapshot.start), self._core_timeout(snapshot))
+
+    def refresh(self, changes: set[str], snapshot: Snapshot) -> None:
+        """After inputs settle: re-check the last trajectory, then replan or just prepare."""
+        try:
+            last = self._last
+            if last is not None and last.positions is not None and snapshot.scene != last.scene \
+                    and len(last.positions[0]) == snapshot.settings.arm.n:
+                verdict = self._core.run(VerifyJob(snapshot.scene, last.positions),
+                                         self._core_timeout(snapshot))
+                if not verdict.ok:
+                    self._invalidated(snapshot, verdict)
+            ready = snapshot.start is not None and snapshot.goal is not None
+            if snapshot.settings.auto_replan and ready:
+                self.plan(snapshot, superseded_drops=True)
+            elif snapshot.start is not None:
+                self.markers.publish(snapshot, self._stage_workspaces(snapshot))
+            else:
+                self.markers.publish(snapshot, ())
+        except Exception as error:  # noqa: BLE001 - the node must outlive a core failure
+            if not self._node.context.ok():
+                return  # shut down mid-computation: nobody is left to tell
+            self._node.get_logger().error(f"updating after {sorted(changes)} failed: {error}")
+
+    def _invalidated(self, snapshot: Snapshot, verdict) -> None:
+        segment = verdict.failed_segment
+        self.trajectory_invalid = (f"the last trajectory now collides (segment {segment}, "
+                                   f"clearance {verdict.min_clearance:.4f} m)")
+        outcome = Outcome.unknown("trajectory_invalidated",
+                                  self.trajectory_invalid + " after an obstacle update",
+                                  snapshot.goal, snapshot.settings.resolution,
+                                  {"failed_segment": segment,
+                                   "min_clearance": verdict.min_clearance})
+        self._report(outcome, snapshot)
+
+    def plan(self, snapshot: Snapshot, superseded_drops: bool = False) -> Outcome | None:
+        """Plan and report. An automatic replan whose inputs changed meanwhile is dropped:
+        the replan for the newer inputs is already scheduled, and a controller should not
+        start moving along a path to an old goal or around old obstacles."""
+        try:
+            outcome = self._plan(snapshot, superseded_drops)
+        except Exception as error:  # noqa: BLE001 - a core failure is an answer, not a crash
+            if not self._node.context.ok():
+                raise  # shut down mid-plan: its publications failed, nobody is left to tell
+            self._node.get_logger().error(f"planner failed: {error!r}")
+            outcome = Outcome.unknown("planner_error", f"the planner raised {error!r}",
+                                      snapshot.goal, snapshot.settings.resolution)
+        if outcome is not None:
+            self._report(outcome, snapshot)
+        return outcome
+
+    def _plan(self, snapshot: Snapshot, superseded_drops: bool) -> Outcome | None:
+        settings = snapshot.settings
+        resolution = settings.resolution
+        if snapshot.start is None:
+            names = ", ".join(settings.arm.joint_names)
+            refused = snapshot.joint_state_refused
+            why = f"; the latest was refused: {refused}" if refused else ""
+            return Outcome.unknown("no_joint_state", "no joint state has arrived yet on "
+                                   f"joint_states (needs {names}){why}", snapshot.goal,
+                                   resolution)
+        if snapshot.goal is None:
+            return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
+                                   "parameter", None, resolution)
+        query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
+        try:
+            result, workspaces, verdict = self._core.run(
+                PlanJob(snapshot.scene, resolution, query, settings.planning_timeout,
+                        settings.max_joint_velocity), self._core_timeout(snapshot))
+        except PlanningTimeout as timeout:
+            return Outcome.unknown(
+                "timeout", f"planning did not finish within planning_timeout "
+                f"({settings.planning_timeout:g} s); reached: {timeout.reached}; the planning "
+                "process was restarted", snapshot.goal, resolution,
+                {"reached": timeout.reached})
+        except PlanningFailure as failure:
+            return Outcome.unknown("planner_error", f"the planner failed: {failure}",
+                                   snapshot.goal, resolution)
+        if superseded_drops and snapshot.generation != self._state.generation:
+            self._node.get_logger().info("dropped an automatic replan: its inputs changed "
+                                         "meanwhile")
+            return None
+        positions = None
+        if result.status is Status.FEASIBLE:
+            trajectory = result.trajectory
+            if not verdict.ok:
+                outcome = Outcome.unknown("verification_failed", "the planner's trajectory "
+                                          f"fails verification at segment "
+                                          f"{verdict.failed_segment}; nothing was published",
+                                          snapshot.goal, resolution)
+            else:
+                positions = trajectory.positions
+                self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame))
+                outcome = outcome_from_result(result, snapshot.goal, resolution)
+        else:
+            outcome = outcome_from_result(result, snapshot.goal, resolution)
+        if positions is not None:
+            self._state.set_reference(positions)
+        self._last = LastPlan(snapshot.scene, positions)
+        self.trajectory_invalid = ""
+        self.markers.publish(snapshot, workspaces, positions)
+        return outcome
+
+    def _report(self, outcome: Outcome, snapshot: Snapshot) -> None:
+        # every answer says which inputs it is for
+        outcome = dataclasses.replace(outcome, evidence={**outcome.evidence,
+                                                         **snapshot.provenance()})
+        self.last_outcome = outcome
+        if outcome.status is not Status.FEASIBLE:
+            self._infeasibility_pub.publish(outcome_status(
+                outcome, f"{self._node.get_name()}: planning", hardware_id(snapshot)))
+        # rclpy fixes a log call site's severity on first use: one call per level
+        if outcome.status is Status.FEASIBLE:
+            self._node.get_logger().info(outcome.message)
+        else:
+            self._node.get_logger().warning(outcome.message)

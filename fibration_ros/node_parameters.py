@@ -1,0 +1,83 @@
+"""The node's parameters: what it declares (with descriptors and ranges), and reading them
+back as one dict for ``conversions.settings_from_parameters``."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.parameter import Parameter
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    default: object  # a value, or a Parameter.Type for parameters without a default
+    description: str
+    constraints: str = ""
+    floating_range: tuple[float, float] | None = None
+    integer_range: tuple[int, int] | None = None
+    read_only: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        descriptor = ParameterDescriptor(description=self.description,
+                                         additional_constraints=self.constraints,
+                                         read_only=self.read_only)
+        if self.floating_range:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=self.floating_range[0], to_value=self.floating_range[1], step=0.0)]
+        if self.integer_range:
+            descriptor.integer_range = [IntegerRange(
+                from_value=self.integer_range[0], to_value=self.integer_range[1], step=1)]
+        return descriptor
+
+
+PARAMETERS = (
+    Spec("link_lengths", [1.0, 1.0, 0.8, 0.6, 0.4], "link lengths (m), base link first",
+         "at least 2 entries, all > 0"),
+    Spec("joint_names", Parameter.Type.STRING_ARRAY,
+         "joint names as in joint_states and the trajectory (default joint1..jointN)",
+         "same length as link_lengths, distinct"),
+    Spec("link_radius", 0.0, "links are segments thickened by this radius (m)",
+         floating_range=(0.0, 1.0)),
+    Spec("base_frame", "base_link", "frame of the obstacles, the goal and the markers",
+         "non-empty"),
+    Spec("obstacles_file", "", "scenario-format YAML whose obstacles are static "
+         "(a path or package://fibration_ros/...); empty for none"),
+    Spec("goal", Parameter.Type.DOUBLE_ARRAY, "end-effector goal [x, y] (m) until ~/goal "
+         "sets another", "2 entries, or empty for none"),
+    Spec("goal_tolerance", 0.02, "the final tip must be within this of the goal (m)",
+         floating_range=(0.001, 1.0)),
+    Spec("base_grid", 256, "cells per side of the base stage's grid",
+         integer_range=(32, 2048)),
+    Spec("lattice_cell", 0.04, "workspace lattice cell size (m)",
+         floating_range=(0.005, 0.5)),
+    Spec("fiber_samples", 64, "samples per fiber", integer_range=(16, 1024)),
+    Spec("search_step", 0.05, "search step (m)", floating_range=(0.005, 0.5)),
+    Spec("auto_replan", False, "replan when the goal or obstacles change, or when the arm "
+         "leaves the last plan"),
+    Spec("max_joint_velocity", 1.0, "joint speed limit for timing the trajectory (rad/s)",
+         floating_range=(0.01, 100.0)),
+    Spec("obstacles_durability", "volatile", "durability of the ~/obstacles subscription",
+         "volatile or transient_local", read_only=True),
+    Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",
+         floating_range=(0.05, 600.0)),
+    Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
+         integer_range=(1, 100000)),
+)
+
+
+class StartupError(Exception):
+    """Start-up parameters that cannot work; main() prints it as one line."""
+
+
+def declare(node) -> None:
+    for spec in PARAMETERS:
+        node.declare_parameter(spec.name, spec.default, spec.descriptor())
+
+
+def current_values(node, overrides=()) -> dict:
+    """Every declared parameter's value (None = not set), with ``overrides`` applied."""
+    values = {spec.name: node.get_parameter_or(spec.name, None) for spec in PARAMETERS}
+    values = {name: (p.value if p is not None else None) for name, p in values.items()}
+    values.update({p.name: p.value for p in overrides})
+    return values
