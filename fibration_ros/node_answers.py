@@ -13,13 +13,18 @@ from fibration_ros.conversions import (Outcome, outcome_from_result, outcome_sta
 from fibration_ros.node_diagnostics import MarkerPublisher, hardware_id
 from fibration_ros.node_inputs import InputState, Snapshot
 from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
-                                            PlanningTimeout, VerifyJob, WorkspacesJob)
+                                            PlanningTimeout, Preempted, VerifyJob,
+                                            WorkspacesJob)
 from fibration_ros.result import Status
 from fibration_ros.scene import Query, Scene
 
 # The core answers on its own once its budget is spent; past this much more, the planning
 # process is stopped instead (it was building stages, which the budget does not bound).
 KILL_GRACE_S = 1.0
+# Stage workspaces built ahead of any request (for the markers, and so that the next request
+# finds them) may take longer than one plan's budget: a request that needs other stages stops
+# them at once, and one that needs these answers on time anyway (node_scheduler).
+BACKGROUND_STAGES_TIMEOUT_S = 120.0
 
 
 @dataclass
@@ -37,31 +42,33 @@ class Answers:
         self._last: LastPlan | None = None
         self.last_outcome: Outcome | None = None
         self.trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
+        self._planned_generation = -1  # the input generation of the latest finished plan
 
-    def _core_timeout(self, snapshot: Snapshot) -> float:
-        return snapshot.settings.planning_timeout + KILL_GRACE_S
-
-    def _stage_workspaces(self, snapshot: Snapshot):
-        return self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
-                                            snapshot.start), self._core_timeout(snapshot))
-
-    def refresh(self, changes: set[str], snapshot: Snapshot) -> None:
-        """After inputs settle: re-check the last trajectory, then replan or just prepare."""
+    def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:
+        """After inputs settle: re-check the last trajectory, then replan or just prepare.
+        ``stop`` (see PlanningProcess.run) lets a plan request interrupt this; Preempted then
+        goes to the scheduler, which runs this again later."""
+        timeout = snapshot.settings.planning_timeout + KILL_GRACE_S
         try:
             last = self._last
             if last is not None and last.positions is not None and snapshot.scene != last.scene \
                     and len(last.positions[0]) == snapshot.settings.arm.n:
-                verdict = self._core.run(VerifyJob(snapshot.scene, last.positions),
-                                         self._core_timeout(snapshot))
+                verdict = self._core.run(VerifyJob(snapshot.scene, last.positions), timeout,
+                                         stop)
                 if not verdict.ok:
                     self._invalidated(snapshot, verdict)
             ready = snapshot.start is not None and snapshot.goal is not None
             if snapshot.settings.auto_replan and ready:
-                self.plan(snapshot, superseded_drops=True)
+                if snapshot.generation != self._planned_generation:  # not answered already
+                    self.plan(snapshot, superseded_drops=True, stop=stop)
             elif snapshot.start is not None:
-                self.markers.publish(snapshot, self._stage_workspaces(snapshot))
+                self.markers.publish(snapshot, self._core.run(
+                    WorkspacesJob(snapshot.scene, snapshot.settings.resolution, snapshot.start),
+                    max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop))
             else:
                 self.markers.publish(snapshot, ())
+        except Preempted:
+            raise
         except Exception as error:  # noqa: BLE001 - the node must outlive a core failure
             if not self._node.context.ok():
                 return  # shut down mid-computation: nobody is left to tell
@@ -78,12 +85,16 @@ class Answers:
                                    "min_clearance": verdict.min_clearance})
         self._report(outcome, snapshot)
 
-    def plan(self, snapshot: Snapshot, superseded_drops: bool = False) -> Outcome | None:
-        """Plan and report. An automatic replan whose inputs changed meanwhile is dropped:
-        the replan for the newer inputs is already scheduled, and a controller should not
-        start moving along a path to an old goal or around old obstacles."""
+    def plan(self, snapshot: Snapshot, budget: float | None = None,
+             superseded_drops: bool = False, stop=None) -> Outcome | None:
+        """Plan within ``budget`` s (planning_timeout when None) and report. An automatic
+        replan whose inputs changed meanwhile is dropped: the replan for the newer inputs is
+        already scheduled, and a controller should not start moving along a path to an old
+        goal or around old obstacles."""
         try:
-            outcome = self._plan(snapshot, superseded_drops)
+            outcome = self._plan(snapshot, budget, superseded_drops, stop)
+        except Preempted:
+            raise
         except Exception as error:  # noqa: BLE001 - a core failure is an answer, not a crash
             if not self._node.context.ok():
                 raise  # shut down mid-plan: its publications failed, nobody is left to tell
@@ -94,8 +105,10 @@ class Answers:
             self._report(outcome, snapshot)
         return outcome
 
-    def _plan(self, snapshot: Snapshot, superseded_drops: bool) -> Outcome | None:
+    def _plan(self, snapshot: Snapshot, budget: float | None, superseded_drops: bool,
+              stop) -> Outcome | None:
         settings = snapshot.settings
+        budget = settings.planning_timeout if budget is None else budget
         resolution = settings.resolution
         if snapshot.start is None:
             names = ", ".join(settings.arm.joint_names)
@@ -110,17 +123,19 @@ class Answers:
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
         try:
             result, workspaces, verdict = self._core.run(
-                PlanJob(snapshot.scene, resolution, query, settings.planning_timeout,
-                        settings.max_joint_velocity), self._core_timeout(snapshot))
+                PlanJob(snapshot.scene, resolution, query, budget,
+                        settings.max_joint_velocity), budget + KILL_GRACE_S, stop)
+        except Preempted:
+            raise
         except PlanningTimeout as timeout:
-            return Outcome.unknown(
-                "timeout", f"planning did not finish within planning_timeout "
-                f"({settings.planning_timeout:g} s); reached: {timeout.reached}; the planning "
-                "process was restarted", snapshot.goal, resolution,
-                {"reached": timeout.reached})
+            waited = "" if budget >= settings.planning_timeout else \
+                f" ({budget:.2f} s of it left after waiting for other work)"
+            return self.timeout_outcome(snapshot, f"{timeout.reached}{waited}; the planning "
+                                        "process was restarted", timeout.reached)
         except PlanningFailure as failure:
             return Outcome.unknown("planner_error", f"the planner failed: {failure}",
                                    snapshot.goal, resolution)
+        self._planned_generation = snapshot.generation
         if superseded_drops and snapshot.generation != self._state.generation:
             self._node.get_logger().info("dropped an automatic replan: its inputs changed "
                                          "meanwhile")
@@ -144,6 +159,22 @@ class Answers:
         self._last = LastPlan(snapshot.scene, positions)
         self.trajectory_invalid = ""
         self.markers.publish(snapshot, workspaces, positions)
+        return outcome
+
+    @staticmethod
+    def timeout_outcome(snapshot: Snapshot, story: str, reached: str) -> Outcome:
+        return Outcome.unknown(
+            "timeout", f"planning did not finish within planning_timeout "
+            f"({snapshot.settings.planning_timeout:g} s); reached: {story}", snapshot.goal,
+            snapshot.settings.resolution, {"reached": reached})
+
+    def overdue(self, snapshot: Snapshot, reached: str) -> Outcome:
+        """The answer for a request whose planning_timeout ran out while the planning process
+        was still building the stage workspaces it needs (begun before it came)."""
+        outcome = self.timeout_outcome(
+            snapshot, f"{reached} (begun before this request; they go on being built, so a "
+            "later request can use them)", reached)
+        self._report(outcome, snapshot)
         return outcome
 
     def _report(self, outcome: Outcome, snapshot: Snapshot) -> None:

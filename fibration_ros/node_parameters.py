@@ -4,8 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import difflib
+from typing import Iterable
+
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
+
+from fibration_ros.conversions import MAX_OBSTACLES_FILE_BYTES, MAX_POLYGON_POINTS
 
 
 @dataclass(frozen=True)
@@ -63,11 +68,36 @@ PARAMETERS = (
          floating_range=(0.05, 600.0)),
     Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
          integer_range=(1, 100000)),
+    Spec("max_polygon_points", MAX_POLYGON_POINTS, "points per ~/obstacles polygon and per "
+         "obstacles_file ring at most; larger ones are refused", integer_range=(3, 100000)),
+    Spec("max_obstacles_file_bytes", MAX_OBSTACLES_FILE_BYTES, "obstacles_file is read only "
+         "if it is a regular file of at most this size (bytes)",
+         integer_range=(1024, 64 << 20)),
 )
+# declared by rclpy itself for every node
+BUILTIN = ("use_sim_time", "start_type_description_service")
 
 
 class StartupError(Exception):
-    """Start-up parameters that cannot work; main() prints it as one line."""
+    """Start-up parameters that cannot work; main() prints it as one line, with the name the
+    node was given."""
+
+    def __init__(self, message: str, node_name: str):
+        super().__init__(message)
+        self.node_name = node_name
+
+
+def unmatched(names: Iterable[str]) -> list[str]:
+    """One sentence per override that matches no declared parameter (rclpy would ignore it in
+    silence), with the closest declared name when one is close."""
+    declared = [spec.name for spec in PARAMETERS] + list(BUILTIN)
+    sentences = []
+    for name in sorted(set(names) - set(declared)):
+        close = difflib.get_close_matches(name, declared, n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        sentences.append(f"parameter '{name}' is not a parameter of this node{hint}; "
+                         "it is ignored")
+    return sentences
 
 
 def declare(node) -> None:

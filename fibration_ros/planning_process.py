@@ -10,6 +10,7 @@ process's GIL to its executor, which keeps the topics responsive while a plan ru
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import signal
 import threading
@@ -57,6 +58,14 @@ class VerifyJob:
     positions: object
 
 
+class Preempted(PlanningTimeout):
+    """The job was stopped early by its ``stop`` time (for a request that could not wait)."""
+
+
+# How often a running job looks at its stop time.
+_POLL_S = 0.02
+
+
 class PlanningProcess:
     """One child at a time. ``run`` and ``discard`` belong to one thread (the node's worker);
     ``close`` may come from any thread, and ends a job in progress at once."""
@@ -66,16 +75,17 @@ class PlanningProcess:
         self._closed = False
         self._process = None
         self._conn = None
+        self._ready = False
+        self._started_at = 0.0
+        self.reached = "idle"  # how far the latest job has got (read from other threads)
 
     @property
     def pid(self) -> int | None:
         process = self._process
         return process.pid if process is not None else None
 
-    def _ensure_started(self) -> None:
-        if self._process is not None and self._process.is_alive():
-            return
-        self.discard()
+    def _spawn(self) -> None:
+        """Start a child without waiting for it: it imports while the node does other work."""
         parent, child = _CONTEXT.Pipe()
         with self._lock:
             if self._closed:
@@ -83,28 +93,53 @@ class PlanningProcess:
             process = _CONTEXT.Process(target=_serve, args=(child,), name="fibration_planning",
                                        daemon=True)
             process.start()
-            self._process, self._conn = process, parent
+            self._process, self._conn, self._ready = process, parent, False
+            self._started_at = time.monotonic()
         child.close()
-        if not parent.poll(START_TIMEOUT_S) or parent.recv() != ("ready",):
-            self.discard()
-            raise PlanningFailure(f"the planning process did not start within "
-                                  f"{START_TIMEOUT_S:g} s")
 
-    def run(self, job, timeout: float):
-        """The job's answer, or PlanningTimeout after ``timeout`` s of work in the child."""
-        self._ensure_started()
-        deadline = time.monotonic() + timeout
-        reached = "the job had not started"
+    def _ensure_started(self, deadline: float) -> None:
+        if self._process is None or not self._process.is_alive():
+            self.discard()
+            self._spawn()
+        if self._ready:
+            return
+        # the start counts against the job's deadline: a request is never held up longer
+        give_up = min(deadline, self._started_at + START_TIMEOUT_S)
+        while not self._conn.poll(max(0.0, min(_POLL_S, give_up - time.monotonic()))):
+            if time.monotonic() >= give_up:
+                if give_up < self._started_at + START_TIMEOUT_S:
+                    raise PlanningTimeout(deadline - self._started_at,
+                                          "the planning process was still starting")
+                self.discard()
+                raise PlanningFailure(f"the planning process did not start within "
+                                      f"{START_TIMEOUT_S:g} s")
+        if self._conn.recv() != ("ready",):
+            self.discard()
+            raise PlanningFailure("the planning process did not start")
+        self._ready = True
+
+    def run(self, job, timeout: float, stop=None):
+        """The job's answer, or PlanningTimeout after ``timeout`` s (Preempted once the time
+        ``stop()`` returns, a time.monotonic() value read as the job runs, has come)."""
+        began = time.monotonic()
+        deadline = began + timeout
+        reached = self.reached = "the job had not started"
         try:
+            self._ensure_started(deadline if stop is None else min(deadline, stop()))
             self._conn.send(job)
             while True:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0 or not self._conn.poll(remaining):
-                    self.discard()  # the only way to interrupt the core: a fresh child
+                stop_at = deadline if stop is None else min(deadline, stop())
+                now = time.monotonic()
+                if now >= stop_at:
+                    self.discard(respawn=True)  # the only way to interrupt the core
+                    if stop_at < deadline:
+                        raise Preempted(now - began, reached)
                     raise PlanningTimeout(timeout, reached)
+                if not self._conn.poll(min(_POLL_S, stop_at - now)):
+                    continue
                 kind, value = self._conn.recv()
                 if kind == "progress":
-                    reached = value
+                    reached = self.reached = value
                 elif kind == "error":
                     raise PlanningFailure(value)
                 else:
@@ -120,14 +155,19 @@ class PlanningProcess:
             if self._process is not None:
                 self._process.kill()
 
-    def discard(self) -> None:
-        """Kill and reap the child, if any; the next job starts a fresh one."""
+    def discard(self, respawn: bool = False) -> None:
+        """Kill and reap the child, if any; ``respawn``: start the next one now, so that it is
+        ready sooner for the next job."""
         with self._lock:
             process, conn, self._process, self._conn = self._process, self._conn, None, None
+            self._ready = False
         if process is not None:
             process.kill()
             process.join()
             conn.close()
+        if respawn:
+            with contextlib.suppress(PlanningFailure):
+                self._spawn()
 
 
 def _serve(conn) -> None:
