@@ -111,7 +111,7 @@ class Scheduler:
         with self._condition:
             if not self._closed:
                 self._background.append(_Background(run, stages))
-                self._condition.notify()
+                self._condition.notify_all()  # the worker and the watcher wait on it
 
     def _work(self) -> None:
         while True:
