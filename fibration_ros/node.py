@@ -293,7 +293,7 @@ class FibrationPlannerNode(Node):
                 with self._calls_lock:
                     self._calls -= 1
         response.success = outcome.status is Status.FEASIBLE
-        response.message = (f"{outcome.message} [obstacles revision "
+        response.message = (f"{outcome.message}{snapshot.goal_note()} [obstacles revision "
                             f"{snapshot.obstacles_revision}, stamp {snapshot.obstacles_stamp}]")
         with self._response_lock:
             time.sleep(max(0.0, self._last_response + RESPONSE_GAP_S - time.monotonic()))

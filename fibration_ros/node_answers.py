@@ -182,9 +182,10 @@ class Answers:
         outcome = dataclasses.replace(outcome, evidence={**outcome.evidence,
                                                          **snapshot.provenance()})
         self.last_outcome = outcome
-        if outcome.status is not Status.FEASIBLE:
-            self._infeasibility_pub.publish(outcome_status(
-                outcome, f"{self._node.get_name()}: planning", hardware_id(snapshot)))
+        # every answer, feasible ones too (level OK): the latched message is the status now,
+        # never an old failure that a late subscriber would take for current
+        self._infeasibility_pub.publish(outcome_status(
+            outcome, f"{self._node.get_name()}: planning", hardware_id(snapshot)))
         # rclpy fixes a log call site's severity on first use: one call per level
         if outcome.status is Status.FEASIBLE:
             self._node.get_logger().info(outcome.message)

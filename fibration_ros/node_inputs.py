@@ -34,15 +34,27 @@ class Snapshot:
     obstacles_stamp: str
     generation: int  # of the inputs: a refresh job for an older one is superseded
     joint_state_refused: str = ""  # why the latest joint state was refused, if it was
+    goal_refused: str = ""  # why the latest ~/goal message was refused, if it was
 
     @property
     def scene(self) -> Scene:
         return Scene(self.settings.arm, self.settings.static_obstacles + self.dynamic)
 
     def provenance(self) -> dict:
+        extra = {"goal_refused": self.goal_refused} if self.goal_refused else {}
         return {"obstacles_revision": self.obstacles_revision,
                 "obstacles_stamp": self.obstacles_stamp,
-                "start": list(self.start) if self.start is not None else "none"}
+                "start": list(self.start) if self.start is not None else "none", **extra}
+
+    def goal_note(self) -> str:
+        """Which goal an answer is for, and whether a newer goal message was refused."""
+        if self.goal is None:
+            return ""
+        note = f"; planned for goal [{self.goal[0]:g}, {self.goal[1]:g}]"
+        if self.goal_refused:
+            note += (", the previous one: the newest ~/goal message was refused "
+                     f"({self.goal_refused})")
+        return note
 
 
 def densify(positions: np.ndarray, step: float = START_DEVIATION_RAD / 2) -> np.ndarray:
@@ -104,6 +116,7 @@ class InputState:
             self._settings = settings
             if goal_changed:
                 self._goal = settings.goal
+                self._input_problems.pop("goal", None)  # the parameter set a goal since
 
     def apply_obstacle(self, key: int, obstacle: Obstacle | None, stamp) -> str | None:
         """Add, replace or (obstacle None) remove one dynamic obstacle; the refusal, if any."""
@@ -188,7 +201,8 @@ class InputState:
         return Snapshot(self._settings, tuple(self._dynamic[k] for k in sorted(self._dynamic)),
                         self._start, self._goal, self._obstacles_revision,
                         self._obstacles_stamp, self._generation,
-                        self._input_problems.get("joint_states", ""))
+                        self._input_problems.get("joint_states", ""),
+                        self._input_problems.get("goal", ""))
 
     def snapshot(self, to_plan: bool = False) -> Snapshot:
         """A copy of the inputs; ``to_plan``: a plan from its start is about to be scheduled."""
