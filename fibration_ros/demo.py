@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import threading
 import time
 from pathlib import Path
@@ -40,7 +41,7 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
 
     arm = scenario.scene.arm
     reach = arm.total_length * 1.05
-    figure, (left, right) = plt.subplots(1, 2, figsize=(13, 6.5))
+    figure, (left, right) = plt.subplots(1, 2, figsize=(13, 7.8), layout="constrained")
     for axis in (left, right):
         for obstacle in scenario.scene.obstacles:
             if isinstance(obstacle, Circle):
@@ -53,6 +54,8 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
         axis.set_xlim(-reach, reach)
         axis.set_ylim(-reach, reach)
         axis.set_aspect("equal")
+        axis.set_xlabel("x [m]")
+        axis.set_ylabel("y [m]")
         axis.grid(alpha=0.3)
 
     # left: stage 2 (the tip of link 2, the 2R base) as the node's markers show it: the stage
@@ -69,9 +72,11 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
             mask = np.array([c == color for c in rgb])
             if mask.any():
                 left.scatter(*xy[mask].T, s=3, color=color, label=label, zorder=0)
-        left.set_title(f"{last.ns}: where the tip of link 2 may be, by det J sign")
+        stage = last.ns.split("_")[1]
+        left.set_title(f"stage {stage} ($R_{{{stage}R}}$): where the tip of link {stage} can "
+                       "be,\ncoloured by the sign of det J", fontsize=11)
     else:
-        left.set_title("no stage workspaces were published")
+        left.set_title("no stage workspaces were published", fontsize=11)
 
     # right: the trajectory the node published
     start = np.array(scenario.query.start)
@@ -85,13 +90,15 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
                    color="tab:green", lw=3, label="arm at the end")
         right.plot(*tip_path(arm.link_lengths, positions).T, color="tab:green", lw=1.5,
                    label="tip path")
-    right.set_title(result_message if len(result_message) < 80 else result_message[:77] + "...",
-                    fontsize=9)
-    left.legend(loc="lower left", fontsize=8)
-    right.legend(loc="lower left", fontsize=8)
-    figure.suptitle("fibration_planner on the paper's 5R arm (config/paper_5r.yaml)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    status = result_message.split(":", 1)[0]
+    right.set_title(f"the answer: {status}" + (", the published trajectory"
+                                               if trajectory is not None else ""), fontsize=11)
+    for axis in (left, right):  # below the plot, never over the data
+        axis.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8,
+                    frameon=False)
+    figure.suptitle("fibration_planner on the paper's 5R arm (config/paper_5r.yaml)\n"
+                    + textwrap.fill("~/plan: " + result_message, 150), fontsize=10)
+    figure.savefig(path, dpi=110, bbox_inches="tight", pad_inches=0.2)  # the legends below
     plt.close(figure)
 
 
@@ -203,7 +210,12 @@ def run(output: Path, timeout: float) -> int:
         elif infeasibility.event.wait(5.0):
             for kv in infeasibility.latest.values:
                 print(f"  {kv.key}: {kv.value}")
-        time.sleep(0.5)  # the markers of this plan follow its answer
+        # the markers of this plan (tens of thousands of cells) may arrive after its answer
+        wanted = "tip_path" if response.success else "stage_"
+        settle = time.monotonic() + 10.0
+        while time.monotonic() < settle and not (markers.latest and any(
+                m.ns.startswith(wanted) for m in markers.latest.markers)):
+            time.sleep(0.05)
         _draw(output, scenario, EXTRA_OBSTACLE, response.message, trajectory, markers.latest)
         print(f"wrote {output}")
         return 0 if response.success else 1

@@ -57,6 +57,8 @@ def _draw_scene(ax, scenario, goal=None, tolerance=None):
     ax.set_aspect("equal")
     ax.set_xlim(-reach * 1.08, reach * 1.08)
     ax.set_ylim(-reach * 1.08, reach * 1.08)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
 
 
 def _draw_arm(ax, scene, q, colour="k", alpha=1.0, width=2.0, label=None):
@@ -83,12 +85,22 @@ def _draw_stage(ax, stage, alpha=0.85):
     ax.imshow(image, origin="lower", extent=extent, interpolation="nearest", zorder=1)
 
 
-def _branch_legend(ax):
+def _stage_name(m: int) -> str:
+    return f"$R_{{{m}R}}$"
+
+
+def _branch_handles() -> list:
     from matplotlib.patches import Patch
 
     labels = {1: "det J > 0 only", -1: "det J < 0 only", 0: "both signs"}
-    handles = [Patch(color=BRANCH_COLOURS[v], label=labels[v]) for v in (1, -1, 0)]
-    ax.legend(handles=handles, loc="lower left", fontsize=7)
+    return [Patch(color=BRANCH_COLOURS[v], label=labels[v]) for v in (1, -1, 0)]
+
+
+def _legend_below(ax, handles=None) -> None:
+    """A legend under the axes, so it never covers the data."""
+    handles = (handles or []) + [h for h in ax.get_legend_handles_labels()[0]]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3,
+              fontsize=8, frameon=False)
 
 
 def _save(fig, path):
@@ -115,30 +127,35 @@ def plot_result(scenario, result, stages, path, snapshots: int = 7) -> None:
             _draw_arm(ax, scene, positions[index], colour=plt.cm.viridis(fraction), alpha=0.9,
                       label="start" if i == 0 else ("end" if i == snapshots - 1 else None))
         times = result.trajectory.time_from_start
-        title = f"{scenario.name}: feasible, {len(positions)} points, {times[-1]:.1f} s at 1 rad/s"
+        title = (f"{scenario.name}: feasible\n{len(positions)} points, {times[-1]:.1f} s at "
+                 "1 rad/s")
     else:
         _draw_arm(ax, scene, scenario.query.start, label="start")
         certificate = result.certificate
+        branches = None
         if certificate is not None and 1 <= certificate.stage <= len(stages):
             m = certificate.stage
             _draw_stage(ax, stages[m - 1])
-            _branch_legend(ax)
+            branches = _branch_handles()
             remaining = sum(scene.arm.link_lengths[m:])
             from matplotlib.patches import Circle as CirclePatch
 
             # The goal is out of stage reach: this disk, the positions of joint m+1 from which the
             # remaining links could reach the goal, misses the stage's reachable set.
             ax.add_patch(CirclePatch(scenario.query.goal, remaining + scenario.query.goal_tolerance,
-                                     fill=False, ec="darkorange", ls="--", lw=1.5, zorder=6))
-            title = (f"{scenario.name}: infeasible at stage {m} ({certificate.reason.value});\n"
-                     f"R_{m}R and the disk (dashed) joint {m + 1} would have to reach")
+                                     fill=False, ec="darkorange", ls="--", lw=1.5, zorder=6,
+                                     label=f"where joint {m + 1} would have to be"))
+            title = (f"{scenario.name}: infeasible at stage {m}\n({certificate.reason.value}): "
+                     f"{_stage_name(m)} misses the dashed disk")
         elif certificate is not None:
             title = f"{scenario.name}: infeasible before any stage ({certificate.reason.value})"
         else:
             title = f"{scenario.name}: {status} ({result.reason.value if result.reason else ''})"
+    if result.trajectory is not None:
+        branches = None
     _draw_scene(ax, scenario)
-    ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper right", fontsize=7)
+    ax.set_title(title, fontsize=10)
+    _legend_below(ax, branches)
     _save(fig, path)
     plt.close(fig)
 
@@ -150,8 +167,9 @@ def plot_detj(scenario, stages, path) -> None:
     _draw_stage(ax, stages[1])
     _draw_scene(ax, scenario)
     _draw_arm(ax, scenario.scene, scenario.query.start, label="arm at start")
-    _branch_legend(ax)
-    ax.set_title(f"{scenario.name}: R_2R (start's base component) by det J", fontsize=9)
+    ax.set_title(f"{scenario.name}: {_stage_name(2)} of the start's base component,\n"
+                 "coloured by the sign of det J", fontsize=10)
+    _legend_below(ax, _branch_handles())
     _save(fig, path)
     plt.close(fig)
 
@@ -160,14 +178,22 @@ def plot_incremental(scenario, stages, path) -> None:
     """R_2R, R_3R, ..., R_nR side by side (paper Fig. 4)."""
     plt = _pyplot()
     shown = stages[1:]
-    fig, axes = plt.subplots(1, len(shown), figsize=(3.6 * len(shown), 3.8))
-    for ax, stage in zip(np.atleast_1d(axes), shown):
+    fig, axes = plt.subplots(1, len(shown), figsize=(3.6 * len(shown), 4.4),
+                             layout="constrained")
+    for i, (ax, stage) in enumerate(zip(np.atleast_1d(axes), shown)):
         _draw_stage(ax, stage)
         _draw_scene(ax, scenario)
-        _draw_arm(ax, scenario.scene, scenario.query.start, width=1.2)
-        ax.set_title(f"R_{stage.stage}R: {stage.cell_count} cells", fontsize=9)
-        ax.tick_params(labelsize=7)
-    _branch_legend(np.atleast_1d(axes)[0])
+        _draw_arm(ax, scenario.scene, scenario.query.start, width=1.2, label="arm at start")
+        ax.set_title(f"{_stage_name(stage.stage)}: {stage.cell_count} cells", fontsize=10)
+        ax.tick_params(labelsize=8)
+        if i:
+            ax.set_ylabel("")
+    first = np.atleast_1d(axes)[0]
+    # one legend for all panels, under them
+    fig.legend(handles=_branch_handles() + first.get_legend_handles_labels()[0],
+               loc="outside lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(f"{scenario.name}: the stage workspaces, coloured by the sign of det J",
+                 fontsize=11)
     _save(fig, path)
     plt.close(fig)
 
