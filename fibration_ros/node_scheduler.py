@@ -6,9 +6,10 @@ re-checking the last trajectory, building stage workspaces for the markers, auto
 A request is answered within planning_timeout of its arrival plus the planning process's
 grace, whatever else is queued:
 - requests go before background work, and a request arriving while background work runs
-  stops it at once (stopped work runs again later) -- unless that work is building the very
-  stage workspaces the request needs: then it goes on, as the request would only start the
-  same work again;
+  stops it if it is still running PREEMPT_GRACE_S later (stopped work runs again afterwards,
+  unless newer work came meanwhile: only the newest background work runs) -- unless that work
+  is building the very stage workspaces the request needs: then it goes on, as the request
+  would only start the same work again;
 - a request still waiting when its planning_timeout has passed is answered then, by a watcher
   thread: ``unknown: timeout`` saying how far those stage workspaces got, or ``busy`` when it
   waited behind other requests;
@@ -35,6 +36,10 @@ MAX_WAITING_PLANS = 16
 # A request whose turn comes with less than this much of its planning_timeout left is
 # answered busy instead of starting a plan that could only time out.
 MIN_BUDGET_S = 0.05
+# Background work a request does not need may finish within this before the request stops
+# it: stopping means killing the planning process (its caches lost, a restart to pay), which
+# costs more than the usual short rebuild.
+PREEMPT_GRACE_S = 0.5
 
 
 def plan_key(snapshot: Snapshot) -> tuple:
@@ -103,7 +108,7 @@ class Scheduler:
             request = _Request(key, snapshot, now, now + snapshot.settings.planning_timeout)
             self._requests.append(request)
             if isinstance(running, _Background) and running.stages != stage_key(snapshot):
-                running.stop_at = now
+                running.stop_at = min(running.stop_at, now + PREEMPT_GRACE_S)
             self._condition.notify_all()
         return request.future
 
@@ -120,7 +125,13 @@ class Scheduler:
                     self._condition.wait()
                 if self._closed:
                     return
-                job = self._requests.popleft() if self._requests else self._background.popleft()
+                if self._requests:
+                    job = self._requests.popleft()
+                else:
+                    # only the newest background work: it is for the inputs as they are now,
+                    # and checks the last trajectory against the newest obstacles
+                    job = self._background.pop()
+                    self._background.clear()
                 self._running = job
             try:
                 if isinstance(job, _Request):
@@ -181,7 +192,8 @@ class Scheduler:
         except Preempted:
             with self._condition:
                 job.stop_at = math.inf
-                self._background.appendleft(job)  # after the requests that stopped it
+                if not self._background:  # else newer work replaces it
+                    self._background.append(job)  # after the requests that stopped it
 
     def close(self) -> None:
         """Stop: the planning process is killed, the worker ends, waiting requests are told."""

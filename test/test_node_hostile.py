@@ -18,6 +18,7 @@ from conftest import PlannerIO, Probe, installed_config
 from geometry_msgs.msg import Point32, PolygonInstanceStamped
 from rcl_interfaces.srv import SetParameters, SetParametersAtomically
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 JOINTS_5R = ["joint1", "joint2", "joint3", "joint4", "joint5"]
@@ -109,8 +110,13 @@ def test_package_paths_stay_inside_the_package(io, node, ros_install, scenarios)
 
 def test_fifty_concurrent_calls_are_all_answered_by_one_plan(io, domain_id):
     callers = Probe(domain_id)  # a lean node: the io's one also takes the markers
+    # Every response of a service reaches every client of it, which keeps its own: fifty
+    # clients in one process with the default depth of 10 can lose theirs when the process
+    # is slow (benchmarks/node_hostile.py measures that default); these keep 50.
+    deep = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     try:
-        clients = [callers.node.create_client(Trigger, io.name("plan")) for _ in range(50)]
+        clients = [callers.node.create_client(Trigger, io.name("plan"), qos_profile=deep)
+                   for _ in range(50)]
         for client in clients:
             assert client.wait_for_service(timeout_sec=20.0)
         time.sleep(1.0)

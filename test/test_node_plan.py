@@ -124,7 +124,8 @@ def test_obstacles_are_added_replaced_and_removed_by_id(io, paper):
     assert io.plan().success
 
     io.obstacle(8, on_goal)
-    wait_dynamic(io, lambda rings: len(rings) == 2)
+    # the inputs as they are now (older markers with two obstacles would match at once)
+    io.inputs(lambda v: v["dynamic_obstacles"] == "2")
     cleared = io.probe.call(Trigger, io.name("clear_obstacles"))
     assert cleared.success and "removed 2 dynamic" in cleared.message
     markers = wait_dynamic(io, lambda rings: not rings)
