@@ -22,6 +22,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fibration_ros.kinematics import joint_positions
+from fibration_ros.node_robot import Robot, robot_from_parameters
 from fibration_ros.planner import Resolution
 from fibration_ros.result import PlanResult, Status, Trajectory
 from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError, parse_obstacles,
@@ -41,7 +42,7 @@ class InputError(ValueError):
 class Settings:
     """The node's validated parameters: only ever replaced whole, by a set that passed."""
 
-    arm: Arm
+    robot: Robot  # the arm, its limits and joint offsets (node_robot)
     base_frame: str
     obstacles_file: str
     static_obstacles: tuple[Obstacle, ...]
@@ -49,10 +50,13 @@ class Settings:
     goal_tolerance: float
     resolution: Resolution
     auto_replan: bool
-    max_joint_velocity: float
     obstacles_durability: str
     planning_timeout: float
     max_obstacles: int
+
+    @property
+    def arm(self) -> Arm:
+        return self.robot.arm
 
 
 def resolve_path(path: str) -> Path:
@@ -108,8 +112,7 @@ def _number(value: Any, name: str) -> float:
 def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     """Validate a complete set of parameter values (None = not set) into ``Settings``."""
     try:
-        arm = Arm(tuple(values["link_lengths"] or ()), tuple(values["joint_names"] or ()),
-                  values["link_radius"])
+        robot = robot_from_parameters(values)
     except SceneError as error:
         raise InputError(str(error)) from None
     base_frame = str(values["base_frame"]).strip()
@@ -132,18 +135,17 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     max_obstacles = values["max_obstacles"]
     if isinstance(max_obstacles, bool) or not isinstance(max_obstacles, int) or max_obstacles < 1:
         raise InputError(f"max_obstacles must be a positive integer, got {max_obstacles!r}")
-    velocity = _number(values["max_joint_velocity"], "max_joint_velocity")
     timeout = _number(values["planning_timeout"], "planning_timeout")
-    if velocity <= 0.0 or timeout <= 0.0:
-        raise InputError("max_joint_velocity and planning_timeout must be positive")
+    if timeout <= 0.0:
+        raise InputError("planning_timeout must be positive")
     resolution = Resolution(base_grid=int(values["base_grid"]),
                             lattice_cell=_number(values["lattice_cell"], "lattice_cell"),
                             fiber_samples=int(values["fiber_samples"]),
                             search_step=_number(values["search_step"], "search_step"))
-    return Settings(arm=arm, base_frame=base_frame, obstacles_file=str(values["obstacles_file"]),
+    return Settings(robot=robot, base_frame=base_frame, obstacles_file=str(values["obstacles_file"]),
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"])),
                     goal=goal, goal_tolerance=tolerance, resolution=resolution,
-                    auto_replan=bool(values["auto_replan"]), max_joint_velocity=velocity,
+                    auto_replan=bool(values["auto_replan"]),
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles)
 
@@ -232,14 +234,24 @@ def _duration(seconds: float) -> Duration:
     return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
-def trajectory_to_msg(trajectory: Trajectory, frame_id: str) -> JointTrajectory:
-    """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'."""
+def trajectory_to_msg(trajectory: Trajectory, frame_id: str,
+                      joint_offsets: Sequence[float] | None = None) -> JointTrajectory:
+    """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'.
+    ``joint_offsets``: planner angle = controller angle + offset (a URDF's zero pose)."""
     msg = JointTrajectory()
     msg.header.frame_id = frame_id
     msg.joint_names = list(trajectory.joint_names)
-    for q, qd, t in zip(trajectory.positions, trajectory.velocities, trajectory.time_from_start):
+    positions = trajectory.positions
+    if joint_offsets is not None:
+        positions = positions - np.asarray(joint_offsets, dtype=float)
+    accelerations = trajectory.accelerations
+    if accelerations is None:
+        accelerations = [()] * len(positions)
+    for q, qd, qdd, t in zip(positions, trajectory.velocities, accelerations,
+                             trajectory.time_from_start):
         msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
                                                velocities=[float(v) for v in qd],
+                                               accelerations=[float(v) for v in qdd],
                                                time_from_start=_duration(float(t))))
     return msg
 

@@ -43,6 +43,7 @@ from fibration_ros.node_answers import KILL_GRACE_S, Answers
 from fibration_ros.node_diagnostics import MarkerPublisher, diagnostics_array
 from fibration_ros.node_inputs import InputState
 from fibration_ros.node_parameters import StartupError
+from fibration_ros.node_robot import DescriptionSubscription
 from fibration_ros.node_scheduler import Scheduler
 from fibration_ros.planning_process import PlanningProcess
 from fibration_ros.result import Status
@@ -96,6 +97,7 @@ class FibrationPlannerNode(Node):
                                  qos_profile_sensor_data, callback_group=self._inputs)
         self.create_subscription(PointStamped, "~/goal", self._on_goal, 10,
                                  callback_group=self._inputs)
+        DescriptionSubscription(self, self._reject, self._state.accept)
         self.create_service(Trigger, "~/plan", self._on_plan, callback_group=self._service_group)
         self.create_service(Trigger, "~/clear_obstacles", self._on_clear,
                             callback_group=self._inputs)
@@ -109,7 +111,8 @@ class FibrationPlannerNode(Node):
         # Stage workspaces for the static scene start building right away.
         self._mark_changed("settings")
         self.get_logger().info(
-            f"{settings.arm.n}R arm, {len(settings.static_obstacles)} static obstacles, "
+            f"{settings.arm.n}R arm from {settings.robot.source}, "
+            f"{len(settings.static_obstacles)} static obstacles, "
             f"goal {settings.goal}, {format_resolution(settings.resolution)}")
 
     # ------------------------------------------------------------------ parameters
@@ -120,11 +123,13 @@ class FibrationPlannerNode(Node):
                 node_parameters.current_values(self, parameters))
         except (InputError, ValueError) as error:
             self.get_logger().warning(f"rejected parameters: {error}")
+            self._state.reject("parameters", f"rejected parameters: {error}")
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
         settings, self._pending_validation = self._pending_validation, None
+        self._state.accept("parameters")
         goal_changed = any(p.name == "goal" for p in parameters)
         self._state.apply_settings(settings, goal_changed)
         self._mark_changed("goal" if goal_changed else "settings")
@@ -167,14 +172,15 @@ class FibrationPlannerNode(Node):
             self._mark_changed("goal")
 
     def _on_joint_state(self, msg: JointState) -> None:
-        names = self._state.settings.arm.joint_names
+        robot = self._state.settings.robot
+        names = robot.arm.joint_names
         try:
             start = start_from_joint_state(msg, names)
         except InputError as error:
             self._reject("joint_states", f"ignored joint state: {error}")
             return
         self._state.accept("joint_states")
-        if self._state.set_start(start, ignored_joints(msg, names)):
+        if self._state.set_start(robot.to_planner(start), ignored_joints(msg, names)):
             self._mark_changed("start")
 
     def _on_clear(self, request, response):

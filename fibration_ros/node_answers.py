@@ -108,10 +108,12 @@ class Answers:
             return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
                                    "parameter", None, resolution)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
+        robot = settings.robot
         try:
             result, workspaces, verdict = self._core.run(
                 PlanJob(snapshot.scene, resolution, query, settings.planning_timeout,
-                        settings.max_joint_velocity), self._core_timeout(snapshot))
+                        robot.velocity_limits, robot.max_joint_acceleration),
+                self._core_timeout(snapshot))
         except PlanningTimeout as timeout:
             return Outcome.unknown(
                 "timeout", f"planning did not finish within planning_timeout "
@@ -133,9 +135,15 @@ class Answers:
                                           f"fails verification at segment "
                                           f"{verdict.failed_segment}; nothing was published",
                                           snapshot.goal, resolution)
+            elif joints := robot.outside_limits(trajectory.positions):
+                outcome = Outcome.unknown("outside_joint_limits", "the planner's trajectory "
+                                          f"leaves the joint limits of {', '.join(joints)}; "
+                                          "nothing was published", snapshot.goal, resolution,
+                                          {"joints": joints})
             else:
                 positions = trajectory.positions
-                self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame))
+                self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame,
+                                                               robot.joint_offsets))
                 outcome = outcome_from_result(result, snapshot.goal, resolution)
         else:
             outcome = outcome_from_result(result, snapshot.goal, resolution)

@@ -66,6 +66,7 @@ def diagnostics_array(node_name: str, stamp, snapshot: Snapshot, problems: list[
             ("obstacles_revision", snapshot.obstacles_revision),
             ("obstacles_stamp", snapshot.obstacles_stamp),
             ("auto_replan", snapshot.settings.auto_replan),
+            ("arm", snapshot.settings.robot.source),
             ("problems", "; ".join(problems) or "none"),
             ("ignored_joints", ignored or "none"),
             ("refused_messages", refused or "none"),

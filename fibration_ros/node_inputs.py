@@ -99,7 +99,8 @@ class InputState:
 
     def apply_settings(self, settings: Settings, goal_changed: bool) -> None:
         with self._lock:
-            if settings.arm.joint_names != self._settings.arm.joint_names:
+            if (settings.arm.joint_names, settings.robot.joint_offsets) != \
+                    (self._settings.arm.joint_names, self._settings.robot.joint_offsets):
                 self._start = None  # the old joint state does not describe the new joints
             self._settings = settings
             if goal_changed:

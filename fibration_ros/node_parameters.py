@@ -37,6 +37,15 @@ PARAMETERS = (
     Spec("joint_names", Parameter.Type.STRING_ARRAY,
          "joint names as in joint_states and the trajectory (default joint1..jointN)",
          "same length as link_lengths, distinct"),
+    Spec("joint_limits_lower", Parameter.Type.DOUBLE_ARRAY, "lower joint limits (rad), -.inf "
+         "for a continuous joint (unset or empty: all continuous)",
+         "one per joint, below joint_limits_upper"),
+    Spec("joint_limits_upper", Parameter.Type.DOUBLE_ARRAY, "upper joint limits (rad), .inf "
+         "for a continuous joint", "one per joint"),
+    Spec("robot_description", "", "the robot's URDF (XML); when set, the chain from base_frame "
+         "to tip_frame defines the arm instead of link_lengths, joint_names and joint_limits_*; "
+         "the robot_description topic sets it too", "a planar chain of revolute/continuous joints"),
+    Spec("tip_frame", "", "the URDF link at the arm's tip (empty: the chain's only leaf)"),
     Spec("link_radius", 0.0, "links are segments thickened by this radius (m)",
          floating_range=(0.0, 1.0)),
     Spec("base_frame", "base_link", "frame of the obstacles, the goal and the markers",
@@ -55,8 +64,11 @@ PARAMETERS = (
     Spec("search_step", 0.05, "search step (m)", floating_range=(0.005, 0.5)),
     Spec("auto_replan", False, "replan when the goal or obstacles change, or when the arm "
          "leaves the last plan"),
-    Spec("max_joint_velocity", 1.0, "joint speed limit for timing the trajectory (rad/s)",
+    Spec("max_joint_velocity", 1.0, "joint speed limit for timing the trajectory (rad/s; with "
+         "robot_description, the smaller of this and the URDF's, per joint)",
          floating_range=(0.01, 100.0)),
+    Spec("max_joint_acceleration", 2.0, "joint acceleration limit for timing the trajectory "
+         "(rad/s^2)", floating_range=(0.01, 1000.0)),
     Spec("obstacles_durability", "volatile", "durability of the ~/obstacles subscription",
          "volatile or transient_local", read_only=True),
     Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",

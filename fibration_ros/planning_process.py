@@ -41,7 +41,8 @@ class PlanJob:
     resolution: object
     query: object
     time_budget: float
-    max_joint_velocity: float
+    max_joint_velocity: object      # rad/s, a number or one per joint
+    max_joint_acceleration: object = None  # rad/s^2, likewise; None: the timing's default
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,8 @@ def _serve(conn) -> None:
                 # planning_timeout covers the stages too: the search gets what is left
                 budget = max(1e-3, job.time_budget - (time.monotonic() - began))
                 result = planner.plan(job.query, time_budget=budget,
-                                      max_joint_velocity=job.max_joint_velocity)
+                                      max_joint_velocity=job.max_joint_velocity,
+                                      max_joint_acceleration=job.max_joint_acceleration)
                 verdict = None
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))

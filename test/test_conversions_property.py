@@ -142,7 +142,7 @@ def test_parameter_sets_become_settings_or_a_reason(changes):
         return
     assert all(math.isfinite(v) and v > 0 for v in result.arm.link_lengths)
     assert len(result.arm.joint_names) == len(result.arm.link_lengths)
-    assert result.planning_timeout > 0 and result.max_joint_velocity > 0
+    assert result.planning_timeout > 0 and min(result.robot.velocity_limits) > 0
     assert result.goal_tolerance > 0 and result.max_obstacles >= 1
     assert result.base_frame.strip() == result.base_frame and result.base_frame
     assert result.goal is None or all(math.isfinite(v) for v in result.goal)
