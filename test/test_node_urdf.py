@@ -48,15 +48,17 @@ def with_joint(urdf: str, joint: str, old: str, new: str) -> str:
     return urdf.replace(element, element.replace(old, new))
 
 
-def chain_urdf(names, lengths) -> str:
-    """A planar serial chain, base_link -> ... -> tip, revolute joints limited to +-2 rad."""
+def chain_urdf(names, lengths, yaws=None) -> str:
+    """A planar serial chain, base_link -> ... -> tip, revolute joints limited to +-2 rad;
+    ``yaws``: each joint's origin turned about z (the zero pose is then not straight)."""
     links = ['<link name="base_link"/>']
     parent = "base_link"
     offsets = [0.0] + list(lengths[:-1])
-    for k, (name, offset) in enumerate(zip(names, offsets)):
+    for k, (name, offset, yaw) in enumerate(zip(names, offsets, yaws or [0.0] * len(names))):
         child = f"link{k + 1}"
         links.append(f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
-                     f'<child link="{child}"/><origin xyz="{offset} 0 0"/><axis xyz="0 0 1"/>'
+                     f'<child link="{child}"/><origin xyz="{offset} 0 0" rpy="0 0 {yaw}"/>'
+                     '<axis xyz="0 0 1"/>'
                      '<limit lower="-2" upper="2" velocity="1" effort="1"/></joint>'
                      f'<link name="{child}"/>')
         parent = child
@@ -224,7 +226,8 @@ def test_a_non_planar_urdf_at_run_time_is_refused_and_the_arm_stays(runtime):
     good = chain_urdf(["a1", "a2", "a3"], [1.0, 1.0, 0.6])
     topic.publish(String(data=good))
     io.inputs(lambda v: "a1, a2, a3" in v["arm"])
-    off_plane = with_joint(good, "a2", '<origin xyz="1.0 0 0"/>', '<origin xyz="1.0 0 0.2"/>')
+    off_plane = with_joint(good, "a2", '<origin xyz="1.0 0 0" rpy="0 0 0.0"/>',
+                           '<origin xyz="1.0 0 0.2" rpy="0 0 0.0"/>')
     topic.publish(String(data=off_plane))
     values = io.inputs(lambda v: "joint 'a2': origin is off the plane" in v["problems"])
     assert "a1, a2, a3" in values["arm"]
@@ -275,3 +278,31 @@ def test_joint_limit_parameters_limit_the_trajectory(start_node, ros_install, pr
         result = set_parameter(io, name, value)
         assert not result.successful and reason in result.reason, result.reason
     assert list(get_parameter(io, "joint_limits_upper")) == [1.5, math.inf, 1.5]
+
+
+def test_joint_states_and_trajectories_use_the_urdfs_angles(runtime, probe):
+    """A URDF whose zero pose is bent: the planner's angles differ from the URDF's by the
+    joint offsets, and the node converts on the way in and out."""
+    io, topic, _ = runtime
+    names = ["bent1", "bent2", "bent3"]
+    lengths = [1.0, 0.8, 0.5]
+    urdf = chain_urdf(names, lengths, yaws=[0.0, 0.5, -0.3])
+    model = arm_from_urdf(urdf, "base_link")
+    assert model.joint_offsets.tolist() == pytest.approx([0.0, 0.5, -0.3])
+    topic.publish(String(data=urdf))
+    io.inputs(lambda v: "bent1, bent2, bent3" in v["arm"])
+    start = [0.3, 0.2, 0.4]             # URDF angles, as a robot driver publishes them
+    goal = joint_positions(lengths, model.to_planner([0.6, 0.0, 0.6]))[-1]
+    assert set_parameter(io, "goal", [float(v) for v in goal]).successful
+    bent = PlannerIO(probe, names, node="/runtime_planner")
+    bent.start = start
+    bent.inputs(lambda v: v["start"] != "none")
+    mark = bent.trajectories.mark()
+    response = bent.plan()
+    assert response.success, response.message
+    positions = trajectory_positions(bent.trajectories.wait_for(after=mark))
+    assert positions[0] == pytest.approx(start)         # published in the URDF's angles
+    assert np.all(positions >= -2.0 - 1e-9) and np.all(positions <= 2.0 + 1e-9)
+    tip = joint_positions(lengths, model.to_planner(positions[-1]))[-1]
+    assert math.dist(tip, goal) <= 0.02
+    bent.start = None
