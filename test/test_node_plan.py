@@ -38,7 +38,9 @@ def assert_verified(msg, scene: Scene, query: Query, max_velocity: float = 1.0):
     np.testing.assert_allclose(positions[0], query.start, atol=1e-12)
     assert np.all(np.array(msg.points[-1].velocities) == 0.0)
     speeds = np.abs(np.diff(positions, axis=0)) / np.diff(times)[:, None]
-    assert speeds.max() <= max_velocity * (1 + 1e-6)
+    # the timing keeps every verified point beside its 20 ms samples, so two points may be
+    # microseconds apart, and time_from_start is rounded to 1 ns: allow that much per interval
+    assert np.all(speeds <= max_velocity * (1 + 1e-6 + 2e-9 / np.diff(times)[:, None]))
     report = check_trajectory(scene, query, positions)
     assert report.ok, report.detail
 
