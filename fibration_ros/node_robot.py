@@ -36,7 +36,9 @@ class Robot:
     arm: Arm                                # lengths, names and limits in planner angles
     velocity_limits: tuple[float, ...]      # rad/s per joint, finite
     max_joint_acceleration: float           # rad/s^2, every joint
-    joint_offsets: tuple[float, ...]        # planner angle = joint_states angle + offset
+    # planner angle = joint_states angle + offset (UrdfArm.to_planner); trajectories go out
+    # with the offsets taken off (conversions.trajectory_to_msg)
+    joint_offsets: tuple[float, ...]
     source: str                             # where the arm comes from, for /diagnostics
 
     def to_planner(self, q) -> tuple[float, ...]:
@@ -50,10 +52,6 @@ class Robot:
         arm = self.arm
         beyond = (positions < arm.lower - LIMIT_ROUNDING) | (positions > arm.upper + LIMIT_ROUNDING)
         return [name for name, out in zip(arm.joint_names, beyond.any(axis=0)) if out]
-
-    def to_joints(self, positions: np.ndarray) -> np.ndarray:
-        """The planner's angles (T, n) -> positions for the controller (velocities need none)."""
-        return np.asarray(positions, dtype=float) - np.asarray(self.joint_offsets)
 
 
 def _positive(value: Any, name: str) -> float:

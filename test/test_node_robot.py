@@ -64,7 +64,7 @@ def test_a_urdf_defines_the_arm_with_the_smaller_velocity_limits():
 
 def test_a_non_planar_urdf_is_refused_naming_the_joint():
     prismatic = URDF.replace('<joint name="joint2" type="revolute">',
-                          '<joint name="joint2" type="prismatic">')
+                             '<joint name="joint2" type="prismatic">')
     with pytest.raises(SceneError, match=r"robot_description: joint 'joint2' is prismatic"):
         robot_from_parameters(dict(PARAMETERS, robot_description=prismatic))
     with pytest.raises(InputError, match=r"tip_frame 'hand' is not a link"):
