@@ -29,6 +29,9 @@ DESCRIPTION_TOPIC = "robot_description"  # relative, as robot_state_publisher pu
 # rad: the timing interpolates between verified points, and a point next to one at a limit may
 # pass it by float rounding, far below what any controller checks
 LIMIT_ROUNDING = 1e-9
+# characters: a whole robot's expanded URDF is some hundred kB; anything far larger is refused
+# before the parser spends seconds on it (the topic is open to any publisher)
+MAX_DESCRIPTION_CHARS = 4 << 20
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,9 @@ def robot_from_parameters(values: Mapping[str, Any]) -> Robot:
     if not description.strip():
         return Robot(arm, (velocity,) * arm.n, acceleration, (0.0,) * arm.n,
                      f"parameters ({arm.n} joints)")
+    if len(description) > MAX_DESCRIPTION_CHARS:
+        raise SceneError(f"robot_description has {len(description)} characters, more than "
+                         f"{MAX_DESCRIPTION_CHARS} (a URDF, not meshes)")
     from fibration_ros.urdf_arm import arm_from_urdf
 
     tip = (values.get("tip_frame") or "").strip() or None

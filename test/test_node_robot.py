@@ -67,6 +67,8 @@ def test_a_non_planar_urdf_is_refused_naming_the_joint():
                              '<joint name="joint2" type="prismatic">')
     with pytest.raises(SceneError, match=r"robot_description: joint 'joint2' is prismatic"):
         robot_from_parameters(dict(PARAMETERS, robot_description=prismatic))
+    with pytest.raises(SceneError, match=r"more than 4194304"):
+        robot_from_parameters(dict(PARAMETERS, robot_description=URDF + " " * (4 << 20)))
     with pytest.raises(InputError, match=r"tip_frame 'hand' is not a link"):
         settings_from_parameters(dict(PARAMETERS, robot_description=URDF, tip_frame="hand"))
 
