@@ -142,7 +142,8 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                             lattice_cell=_number(values["lattice_cell"], "lattice_cell"),
                             fiber_samples=int(values["fiber_samples"]),
                             search_step=_number(values["search_step"], "search_step"))
-    return Settings(robot=robot, base_frame=base_frame, obstacles_file=str(values["obstacles_file"]),
+    return Settings(robot=robot, base_frame=base_frame,
+                    obstacles_file=str(values["obstacles_file"]),
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"])),
                     goal=goal, goal_tolerance=tolerance, resolution=resolution,
                     auto_replan=bool(values["auto_replan"]),

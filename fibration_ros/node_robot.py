@@ -147,5 +147,6 @@ class DescriptionSubscription:
         if result.successful:
             self._accept(DESCRIPTION_TOPIC)
         else:
-            self._reject(DESCRIPTION_TOPIC, f"ignored {self._node.resolve_topic_name(DESCRIPTION_TOPIC)}"
-                         f": {result.reason}; the arm stays as it was")
+            topic = self._node.resolve_topic_name(DESCRIPTION_TOPIC)
+            self._reject(DESCRIPTION_TOPIC,
+                         f"ignored {topic}: {result.reason}; the arm stays as it was")

@@ -10,6 +10,7 @@ import math
 import re
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,7 +38,7 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 
 
 def urdf_text(ros_install) -> str:
-    return (ros_install.prefix / "share" / "fibration_ros" / "config" / "planar_5r.urdf").read_text()
+    return Path(installed_config(ros_install, "planar_5r.urdf")).read_text()
 
 
 def with_joint(urdf: str, joint: str, old: str, new: str) -> str:
