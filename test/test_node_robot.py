@@ -93,3 +93,12 @@ def test_trajectory_messages_are_in_the_urdfs_angles_with_accelerations():
     assert accelerations.shape == (len(msg.points), 5)
     assert np.abs(accelerations).max() == pytest.approx(2.5 * (1 - 1e-9), rel=1e-6)
     assert not any(msg.points[0].velocities) and not any(msg.points[-1].velocities)
+
+
+def test_trajectories_beyond_the_limits_are_found_by_joint():
+    robot = robot_from_parameters(dict(PARAMETERS, joint_limits_lower=[-1.0, -math.inf, -0.5],
+                                       joint_limits_upper=[1.0, math.inf, 0.5]))
+    inside = np.array([[-1.0, 7.0, 0.5], [1.0, -9.0, -0.5]])
+    assert robot.outside_limits(inside) == []
+    assert robot.outside_limits(inside + [0.0, 0.0, 1e-6]) == ["joint3"]
+    assert robot.outside_limits(np.array([[-1.1, 0.0, 0.6]])) == ["joint1", "joint3"]
