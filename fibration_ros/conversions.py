@@ -26,6 +26,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fibration_ros.kinematics import joint_positions
+from fibration_ros.node_robot import Robot, robot_from_parameters
 from fibration_ros.planner import Resolution
 from fibration_ros.result import PlanResult, Status, Trajectory
 from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError, parse_obstacles,
@@ -50,7 +51,7 @@ class InputError(ValueError):
 class Settings:
     """The node's validated parameters: only ever replaced whole, by a set that passed."""
 
-    arm: Arm
+    robot: Robot  # the arm, its limits and joint offsets (node_robot)
     base_frame: str
     obstacles_file: str
     static_obstacles: tuple[Obstacle, ...]
@@ -58,12 +59,15 @@ class Settings:
     goal_tolerance: float
     resolution: Resolution
     auto_replan: bool
-    max_joint_velocity: float
     obstacles_durability: str
     planning_timeout: float
     max_obstacles: int
     max_polygon_points: int = MAX_POLYGON_POINTS
     max_obstacles_file_bytes: int = MAX_OBSTACLES_FILE_BYTES
+
+    @property
+    def arm(self) -> Arm:
+        return self.robot.arm
 
 
 class ObstaclesFileError(InputError):
@@ -203,8 +207,7 @@ def _number(value: Any, name: str) -> float:
 def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     """Validate a complete set of parameter values (None = not set) into ``Settings``."""
     try:
-        arm = Arm(tuple(values["link_lengths"] or ()), tuple(values["joint_names"] or ()),
-                  values["link_radius"])
+        robot = robot_from_parameters(values)
     except SceneError as error:
         raise InputError(str(error)) from None
     base_frame = str(values["base_frame"]).strip()
@@ -229,19 +232,19 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                                "max_polygon_points")
     max_bytes = _positive_int(values.get("max_obstacles_file_bytes", MAX_OBSTACLES_FILE_BYTES),
                               "max_obstacles_file_bytes")
-    velocity = _number(values["max_joint_velocity"], "max_joint_velocity")
     timeout = _number(values["planning_timeout"], "planning_timeout")
-    if velocity <= 0.0 or timeout <= 0.0:
-        raise InputError("max_joint_velocity and planning_timeout must be positive")
+    if timeout <= 0.0:
+        raise InputError("planning_timeout must be positive")
     resolution = Resolution(base_grid=int(values["base_grid"]),
                             lattice_cell=_number(values["lattice_cell"], "lattice_cell"),
                             fiber_samples=int(values["fiber_samples"]),
                             search_step=_number(values["search_step"], "search_step"))
-    return Settings(arm=arm, base_frame=base_frame, obstacles_file=str(values["obstacles_file"]),
+    return Settings(robot=robot, base_frame=base_frame,
+                    obstacles_file=str(values["obstacles_file"]),
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"]),
                                                            max_bytes, max_points),
                     goal=goal, goal_tolerance=tolerance, resolution=resolution,
-                    auto_replan=bool(values["auto_replan"]), max_joint_velocity=velocity,
+                    auto_replan=bool(values["auto_replan"]),
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles, max_polygon_points=max_points,
                     max_obstacles_file_bytes=max_bytes)
@@ -385,14 +388,24 @@ def _duration(seconds: float) -> Duration:
     return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
-def trajectory_to_msg(trajectory: Trajectory, frame_id: str) -> JointTrajectory:
-    """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'."""
+def trajectory_to_msg(trajectory: Trajectory, frame_id: str,
+                      joint_offsets: Sequence[float] | None = None) -> JointTrajectory:
+    """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'.
+    ``joint_offsets``: planner angle = controller angle + offset (a URDF's zero pose)."""
     msg = JointTrajectory()
     msg.header.frame_id = frame_id
     msg.joint_names = list(trajectory.joint_names)
-    for q, qd, t in zip(trajectory.positions, trajectory.velocities, trajectory.time_from_start):
+    positions = trajectory.positions
+    if joint_offsets is not None:
+        positions = positions - np.asarray(joint_offsets, dtype=float)
+    accelerations = trajectory.accelerations
+    if accelerations is None:
+        accelerations = [()] * len(positions)
+    for q, qd, qdd, t in zip(positions, trajectory.velocities, accelerations,
+                             trajectory.time_from_start):
         msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
                                                velocities=[float(v) for v in qd],
+                                               accelerations=[float(v) for v in qdd],
                                                time_from_start=_duration(float(t))))
     return msg
 

@@ -121,10 +121,12 @@ class Answers:
             return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
                                    "parameter", None, resolution)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
+        robot = settings.robot
         try:
             result, workspaces, verdict = self._core.run(
                 PlanJob(snapshot.scene, resolution, query, budget,
-                        settings.max_joint_velocity), budget + KILL_GRACE_S, stop)
+                        robot.velocity_limits, robot.max_joint_acceleration),
+                budget + KILL_GRACE_S, stop)
         except Preempted:
             raise
         except PlanningTimeout as timeout:
@@ -148,9 +150,15 @@ class Answers:
                                           f"fails verification at segment "
                                           f"{verdict.failed_segment}; nothing was published",
                                           snapshot.goal, resolution)
+            elif joints := robot.outside_limits(trajectory.positions):
+                outcome = Outcome.unknown("outside_joint_limits", "the planner's trajectory "
+                                          f"leaves the joint limits of {', '.join(joints)}; "
+                                          "nothing was published", snapshot.goal, resolution,
+                                          {"joints": joints})
             else:
                 positions = trajectory.positions
-                self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame))
+                self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame,
+                                                               robot.joint_offsets))
                 outcome = outcome_from_result(result, snapshot.goal, resolution)
         else:
             outcome = outcome_from_result(result, snapshot.goal, resolution)
