@@ -22,7 +22,8 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .geometry import TWO_PI, ObstacleGeometry
+from .geometry import TWO_PI
+from .incremental import BlockedRows
 from .scene import Scene, SceneError
 from .workspace import Lattice, Representatives, StageWorkspace
 
@@ -95,7 +96,8 @@ def _axis(limit, grid: int) -> tuple[int, float, bool]:
     return cells, lower - 0.5 * (cells * step - (upper - lower)), False
 
 
-def build_occupancy(scene: Scene, grid: int) -> BaseOccupancy:
+def build_occupancy(scene: Scene, grid: int, caches: dict | None = None) -> BaseOccupancy:
+    """``caches``: BlockedRows kept across obstacle changes (incremental), filled on first use."""
     arm = scene.arm
     l1, l2 = arm.link_lengths[:2]
     radius = arm.link_radius
@@ -104,17 +106,17 @@ def build_occupancy(scene: Scene, grid: int) -> BaseOccupancy:
     centers1 = origin1 + (np.arange(rows) + 0.5) * 2 * h
     # Link 1 inside a cell: fixed pivot, orientation within h of the centre -> moves <= l1 h.
     # Orientation samples phi_k = origin1 + h + k 2h (mod 2 pi) are the q1 centres (k = i mod N).
-    link1 = ObstacleGeometry(scene.obstacles, radius - l1 * h)
-    by_orientation1 = link1.blocked_orientations(np.zeros((1, 2)), l1, grid, phase=origin1 + h,
-                                                 arc_margin=ARC_MARGIN)[0]
+    link1 = _blocked_rows(caches, ("base_link1", grid), np.zeros((1, 2)), l1, grid, radius - l1 * h,
+                          phase=origin1 + h, arc_margin=ARC_MARGIN)
+    by_orientation1 = link1.rows(scene.obstacles, np.zeros(1, dtype=np.int64))[0]
     blocked1 = by_orientation1[np.arange(rows) % grid]
     # Link 2: pivot within l1 h of its centre position, orientation q1 + q2 within 2h.
-    link2 = ObstacleGeometry(scene.obstacles, radius - (l1 * h + 2 * l2 * h))
     pivots = l1 * np.stack([np.cos(centers1), np.sin(centers1)], axis=1)
     # q1_i + q2_j = origin1 + origin2 + (i + j + 1) 2h: sample phi_k = origin1 + origin2 + k 2h,
     # read k = i + j + 1 (mod N: the orientation of link 2 is an angle even when q1, q2 are not).
-    by_orientation = link2.blocked_orientations(pivots, l2, grid, phase=origin1 + origin2,
-                                                arc_margin=ARC_MARGIN)
+    link2 = _blocked_rows(caches, ("base_link2", grid), pivots, l2, grid, radius - (l1 * h + 2 * l2 * h),
+                          phase=origin1 + origin2, arc_margin=ARC_MARGIN)
+    by_orientation = link2.rows(scene.obstacles, np.arange(rows))
     i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
     blocked2 = by_orientation[i, (i + j + 1) % grid]
     free = ~(blocked1[:, None] | blocked2)
@@ -123,6 +125,15 @@ def build_occupancy(scene: Scene, grid: int) -> BaseOccupancy:
                          limits=tuple(None if wrap else limit for wrap, limit in
                                       zip((wrap1, wrap2), arm.joint_limits[:2])),
                          joint_names=arm.joint_names[:2])
+
+
+def _blocked_rows(caches: dict | None, key, pivots, length, samples, grow, **options) -> BlockedRows:
+    """The cache's BlockedRows for ``key`` (a fresh one, not kept, without a cache)."""
+    if caches is None:
+        return BlockedRows(pivots, length, samples, grow, **options)
+    if key not in caches:
+        caches[key] = BlockedRows(pivots, length, samples, grow, **options)
+    return caches[key]
 
 
 def toroidal_components(free: np.ndarray, wraps: tuple[bool, bool] = (True, True)) -> np.ndarray:

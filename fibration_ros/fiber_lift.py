@@ -45,7 +45,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .base_stage import ARC_MARGIN
-from .geometry import TWO_PI, ObstacleGeometry
+from .geometry import TWO_PI
+from .incremental import BlockedRows, lattice_pivots
 from .scene import Scene
 from .workspace import Representatives, StageWorkspace
 
@@ -86,9 +87,10 @@ def fiber_components(kept: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
 
 
 def lift(scene: Scene, previous: StageWorkspace, samples: int,
-         start_pair: tuple[tuple[int, int], int]) -> tuple[StageWorkspace, LiftStats]:
+         start_pair: tuple[tuple[int, int], int], caches: dict | None = None) -> tuple[StageWorkspace, LiftStats]:
     """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
-    ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it."""
+    ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
+    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes."""
     m = previous.stage
     length = scene.arm.link_lengths[m]
     lattice = previous.lattice
@@ -97,8 +99,8 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     pivot_radius = lattice.cell / math.sqrt(2.0)
     half_width = math.pi / samples
     uncertainty = pivot_radius + length * half_width
-    obstacles = ObstacleGeometry(scene.obstacles, scene.arm.link_radius - uncertainty)
-    free = ~obstacles.blocked_orientations(pivots, length, samples, arc_margin=ARC_MARGIN)
+    free = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
+        scene.obstacles, rows * lattice.size + cols)
 
     # the product restricted to the pivots' bounding box (early stages cover little of the lattice)
     size = lattice.size
@@ -152,6 +154,17 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
                       "free_pairs": free_pairs, "start_pair_kept": bool(start_label)}
     stats = LiftStats(len(pivots), samples, free_pairs, len(pivots) * samples)
     return stage, stats
+
+
+def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, grow: float) -> BlockedRows:
+    """Link m+1's rows over every cell centre of the lattice (a fresh cache without ``caches``)."""
+    key = ("lift", lattice, samples, length, grow)
+    if caches is None or key not in caches:
+        rows = BlockedRows(lattice_pivots(lattice), length, samples, grow, arc_margin=ARC_MARGIN)
+        if caches is None:
+            return rows
+        caches[key] = rows
+    return caches[key]
 
 
 def _representatives(previous: StageWorkspace, rows, cols, kept_by_bin, phi, shift_rows, shift_cols,

@@ -19,7 +19,7 @@ import numpy as np
 from . import certificates
 from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
-from .scene import Query, Scene, SceneError
+from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
 from .search_checker import SearchChecker
 from .kinematics import tip_position
@@ -108,6 +108,33 @@ class FibrationPlanner:
         # the search heuristic's distance fields, per goal (they depend on nothing else)
         self._heuristics: dict = {}
         self._resolutions_built: set[Resolution] = set()
+
+    # ---- obstacle changes -------------------------------------------------------------------
+    def update_obstacles(self, obstacles) -> dict:
+        """Plan among ``obstacles`` from now on (the arm and resolution stay).
+
+        Waits for a running plan (the planner's lock), so a plan sees one obstacle set from its
+        start to its end. The stages keep their blocked fibers per pivot, updated only within
+        reach of the obstacles added, moved or removed; every set built from them and every
+        cache of obstacle distances (checkers, heuristics) is rebuilt for the new set. Returns
+        what the change touched ({} when nothing changed).
+        """
+        obstacles = tuple(obstacles)
+        if not all(isinstance(o, (Circle, PolygonObstacle)) for o in obstacles):
+            raise SceneError("update_obstacles takes Circle and PolygonObstacle obstacles (see scene.parse_obstacles)")
+        scene = Scene(self.scene.arm, obstacles)
+        with self._lock:
+            if scene == self.scene:
+                return {}
+            touched = self.stages.update_obstacles(scene)
+            self.scene = scene
+            checks = self.link_checks
+            self.validity = ArmChecker(scene)
+            self.validity.link_checks = checks   # the counter stays monotonic across updates
+            self._search_checkers.clear()
+            self._heuristics.clear()
+            self._resolutions_built.clear()   # no stage of the new set is built yet
+            return touched
 
     # ---- stage workspaces -------------------------------------------------------------------
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:

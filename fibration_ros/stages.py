@@ -22,7 +22,8 @@ import numpy as np
 from .base_stage import BaseOccupancy, build_base_stage, build_occupancy
 from .fiber_lift import lift, orientation_bin
 from .kinematics import absolute_angles, joint_positions
-from .scene import Scene
+from .incremental import BlockedRows, obstacle_changes
+from .scene import Scene, SceneError
 from .workspace import Lattice, StageWorkspace
 
 
@@ -38,8 +39,8 @@ class _Node:
 class StageChain:
     """R_1R .. R_nR for one start, built lazily so a query can stop early."""
 
-    def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start):
-        self.scene, self.samples = scene, samples
+    def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start, caches: dict):
+        self.scene, self.samples, self._caches = scene, samples, caches
         self._r1 = r1
         self._path = [base]   # the base node (R_2R), then one lifted node per stage
         start = np.asarray(start, dtype=float)
@@ -82,7 +83,7 @@ class StageChain:
         while self.built < m:
             node = self._path[-1]
             began = time.perf_counter()
-            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage))
+            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches)
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}"] = seconds
             work["stage_link_checks"] += stats.link_checks
@@ -94,12 +95,27 @@ class StageChain:
 
 
 class StageCache:
-    """Base occupancies per grid and trees of stages per (resolution, start base component)."""
+    """Base occupancies per grid and trees of stages per (resolution, start base component), and
+    the blocked fibers per pivot they are built from (``blocked``, kept across obstacle changes)."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.occupancy: dict[int, BaseOccupancy] = {}
         self.bases: dict[tuple, tuple[StageWorkspace, _Node]] = {}
+        self.blocked: dict[tuple, BlockedRows] = {}
+
+    def update_obstacles(self, scene: Scene) -> dict:
+        """Move to ``scene`` (same arm, other obstacles): the blocked rows within reach of a changed
+        obstacle are updated, everything built from them (occupancies, components, stages) is
+        dropped and rebuilt from the rows on the next query. Returns what the change touched."""
+        if scene.arm != self.scene.arm:
+            raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
+        added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
+        touched = sum(rows.update(added, removed) for rows in self.blocked.values())
+        self.scene = scene
+        self.occupancy.clear()
+        self.bases.clear()
+        return {"added": len(added), "removed": len(removed), "rows_touched": touched}
 
     def lattice(self, resolution) -> Lattice:
         return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
@@ -109,7 +125,8 @@ class StageCache:
         began = time.perf_counter()
         occupancy = self.occupancy.get(resolution.base_grid)
         if occupancy is None:
-            occupancy = self.occupancy[resolution.base_grid] = build_occupancy(self.scene, resolution.base_grid)
+            occupancy = self.occupancy[resolution.base_grid] = build_occupancy(self.scene, resolution.base_grid,
+                                                                               self.blocked)
             work["stage_link_checks"] += occupancy.link_checks
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
@@ -124,4 +141,4 @@ class StageCache:
             self.bases[key] = (base.r1, _Node(base.r2, seconds))
             work["time_s"]["base_stage"] = seconds
         r1, root = self.bases[key]
-        return StageChain(self.scene, r1, root, resolution.fiber_samples, start)
+        return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked)
