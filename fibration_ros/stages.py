@@ -14,6 +14,7 @@ a query asks, so a query can stop as soon as a stage proves it infeasible.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -22,7 +23,7 @@ import numpy as np
 from .base_stage import BaseOccupancy, build_base_stage, build_occupancy
 from .fiber_lift import lift, orientation_bin
 from .kinematics import absolute_angles, joint_positions
-from .incremental import BlockedRows, obstacle_changes
+from .incremental import BlockedRows, bounding_disk, obstacle_changes
 from .scene import Scene, SceneError
 from .workspace import Lattice, StageWorkspace
 
@@ -105,17 +106,72 @@ class StageCache:
         self.blocked: dict[tuple, BlockedRows] = {}
 
     def update_obstacles(self, scene: Scene) -> dict:
-        """Move to ``scene`` (same arm, other obstacles): the blocked rows within reach of a changed
-        obstacle are updated, everything built from them (occupancies, components, stages) is
-        dropped and rebuilt from the rows on the next query. Returns what the change touched."""
+        """Move to ``scene`` (same arm, other obstacles). The blocked rows within reach of a changed
+        obstacle are updated; a stage is kept when no changed obstacle can reach it (its link from
+        any of its pivots, or its cells through the clip) and the stage it lifts is kept, the
+        rest is dropped and lifted again from the rows on the next query. Returns what the
+        change touched."""
         if scene.arm != self.scene.arm:
             raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
         added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
         touched = sum(rows.update(added, removed) for rows in self.blocked.values())
         self.scene = scene
-        self.occupancy.clear()
-        self.bases.clear()
-        return {"added": len(added), "removed": len(removed), "rows_touched": touched}
+        disks = [bounding_disk(o) for o in added + removed]
+        kept = {"bases_kept": 0, "stages_kept": 0, "stages_dropped": 0}
+        for grid, occupancy in list(self.occupancy.items()):
+            rebuilt = build_occupancy(scene, grid, self.blocked)   # from the updated rows: cheap
+            same = np.array_equal(rebuilt.free, occupancy.free)
+            for key in [key for key in self.bases if key[0].base_grid == grid]:
+                r1, root = self.bases[key]
+                if same and not self._base_reached(disks, root.stage.lattice, grid):
+                    kept["bases_kept"] += 1
+                    self._prune(root, disks, kept)
+                else:
+                    del self.bases[key]
+                    kept["stages_dropped"] += 1 + self._count(root)
+            if not same:
+                self.occupancy[grid] = rebuilt   # the same grid: labels (and so the keys) are kept
+        return {"added": len(added), "removed": len(removed), "rows_touched": touched, **kept}
+
+    def _base_reached(self, disks, lattice: Lattice, grid: int) -> bool:
+        """Can a changed obstacle (grown by the link radius, as the clip grows it) meet a cell R_1R
+        or R_2R may mark before their clip? Those cells' centres lie within l1 + l2 + the tips'
+        uncertainty h (l1 + 2 l2) + (1/sqrt2 + sqrt2) cells of the base (``build_base_stage``'s
+        marks); 2 h (l1 + l2) + 3 cells bounds that from above."""
+        arm = self.scene.arm
+        reach = sum(arm.link_lengths[:2]) * (1 + 2 * math.pi / grid) + 3 * lattice.cell
+        return any(float(np.linalg.norm(centre)) - radius - arm.link_radius <= reach for centre, radius in disks)
+
+    def _prune(self, node: _Node, disks, kept: dict) -> None:
+        """Keep the lifts of ``node`` no changed obstacle can reach, recursively; drop the rest.
+
+        A lift of stage m depends on the obstacles through link m+1's rows at stage m's pivots
+        (an obstacle matters within the link's length of a pivot) and through the clip of its
+        cells, whose centres lie within length + uncertainty + 3 cells of a pivot: an obstacle
+        (grown by the link radius) beyond that from every pivot leaves the lift as it was."""
+        if not node.lifts:
+            return
+        arm = self.scene.arm
+        stage = node.stage
+        length = arm.link_lengths[stage.stage]
+        cell = stage.lattice.cell
+        samples = node.lifts[0].stage.fiber_samples or 1
+        reach = length + cell / math.sqrt(2.0) + length * math.pi / samples + 3 * cell + arm.link_radius
+        pivots = stage.centers
+        reached = len(pivots) > 0 and any(
+            float(np.linalg.norm(pivots - centre, axis=1).min()) - radius <= reach for centre, radius in disks)
+        if reached:
+            kept["stages_dropped"] += self._count(node)
+            node.lifts.clear()
+            return
+        for child in node.lifts:
+            kept["stages_kept"] += 1
+            self._prune(child, disks, kept)
+
+    @staticmethod
+    def _count(node: _Node) -> int:
+        """How many lifts hang below ``node``."""
+        return sum(1 + StageCache._count(child) for child in node.lifts)
 
     def lattice(self, resolution) -> Lattice:
         return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)

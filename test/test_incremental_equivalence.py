@@ -15,7 +15,11 @@ COARSE = Resolution(base_grid=64, lattice_cell=0.08, fiber_samples=32)
 
 
 def random_obstacle(rng, reach: float, name: str):
-    centre = rng.uniform(-reach, reach, size=2)
+    """Inside the reach, or half the time near its rim (where only the outer links reach it and
+    the inner stages are kept)."""
+    angle, distance = rng.uniform(0, 2 * np.pi), reach * (rng.uniform(0, 1) if rng.random() < 0.5 else
+                                                          rng.uniform(0.9, 1.1))
+    centre = distance * np.array([np.cos(angle), np.sin(angle)])
     size = rng.uniform(0.05, 0.35)
     if rng.random() < 0.5:
         return circle_obstacle(centre, size, name)
@@ -71,10 +75,10 @@ def assert_same(incremental: list, scratch: list, step: int) -> None:
 
 
 @pytest.mark.parametrize("path, seed, steps", [
-    (f"{SCENARIOS}/paper_3r.yaml", 1, 14),
+    (f"{SCENARIOS}/paper_3r.yaml", 6, 14),
     (f"{SCENARIOS}/paper_3r.yaml", 2, 14),
     ("config/paper_5r_scenario.yaml", 3, 10),
-    (f"{SCENARIOS}/slot_thick_5r.yaml", 4, 6),
+    (f"{SCENARIOS}/slot_thick_5r.yaml", 4, 8),
 ])
 def test_incremental_updates_equal_a_rebuild(path, seed, steps):
     scenario = load_scenario(path)
@@ -89,7 +93,7 @@ def test_incremental_updates_equal_a_rebuild(path, seed, steps):
     obstacles = list(scene.obstacles)
     planner = FibrationPlanner(scene, COARSE)
     snapshot(planner, starts, queries, COARSE)   # fill the caches before the first change
-    kinds = []
+    kinds, kept = [], 0
     for step in range(steps):
         kind = rng.choice(["add", "move", "remove"]) if obstacles else "add"
         if kind in ("move", "remove"):
@@ -97,7 +101,7 @@ def test_incremental_updates_equal_a_rebuild(path, seed, steps):
             removed = obstacles.pop(index)
         if kind in ("add", "move"):
             for _ in range(50):
-                candidate = random_obstacle(rng, 0.9 * arm.total_length, f"o{step}")
+                candidate = random_obstacle(rng, arm.total_length, f"o{step}")
                 if free_of(scene, candidate, starts):
                     break
             else:
@@ -110,21 +114,25 @@ def test_incremental_updates_equal_a_rebuild(path, seed, steps):
         touched = planner.update_obstacles(obstacles)
         assert planner.scene.obstacles == tuple(obstacles)
         assert touched == {} or touched["added"] + touched["removed"] >= 1
+        kept += touched.get("stages_kept", 0) + touched.get("bases_kept", 0)
         scratch = FibrationPlanner(Scene(arm, tuple(obstacles)), COARSE)
         assert_same(snapshot(planner, starts, queries, COARSE), snapshot(scratch, starts, queries, COARSE), step)
     assert {"add", "remove"} <= set(kinds) or steps < 3
+    assert kept > 0   # some update kept stages: the reuse was exercised, not only the rebuild
 
 
-def test_no_change_keeps_everything():
-    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+def test_the_same_set_keeps_every_stage_and_a_far_change_keeps_the_unreached_ones():
+    scenario = load_scenario("config/paper_5r_scenario.yaml")
     planner = FibrationPlanner(scenario.scene, COARSE)
-    planner.stage_workspaces(scenario.query.start, COARSE)
-    occupancy = planner.stages.occupancy[COARSE.base_grid]
-    assert planner.update_obstacles(reversed(scenario.scene.obstacles)) != {} or len(scenario.scene.obstacles) < 2
-    planner.stage_workspaces(scenario.query.start, COARSE)
+    before = planner.stage_workspaces(scenario.query.start, COARSE)
     assert planner.update_obstacles(planner.scene.obstacles) == {}
-    # the same set in the same order: the built occupancy object itself stays
-    kept = planner.stages.occupancy[COARSE.base_grid]
-    assert planner.update_obstacles(list(planner.scene.obstacles)) == {}
-    assert planner.stages.occupancy[COARSE.base_grid] is kept
-    assert occupancy is not kept or len(scenario.scene.obstacles) < 2
+    # another order is the same set: nothing is touched, every stage object stays
+    touched = planner.update_obstacles(reversed(planner.scene.obstacles))
+    assert touched["added"] == touched["removed"] == touched["rows_touched"] == touched["stages_dropped"] == 0
+    assert all(a is b for a, b in zip(before, planner.stage_workspaces(scenario.query.start, COARSE)))
+    # beyond links 1-3's reach (2.8 m) but within the arm's (3.8 m): R_1R..R_3R stay, the rest is lifted again
+    far = circle_obstacle((0.0, -3.5), 0.1, "far")
+    touched = planner.update_obstacles(planner.scene.obstacles + (far,))
+    after = planner.stage_workspaces(scenario.query.start, COARSE)
+    assert [a is b for a, b in zip(before, after)] == [True, True, True, False, False]
+    assert touched["stages_kept"] == 1 and touched["stages_dropped"] == 2
