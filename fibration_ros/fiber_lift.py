@@ -46,7 +46,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .base_stage import ARC_MARGIN
 from .geometry import TWO_PI
-from .incremental import BlockedRows, lattice_pivots
+from .incremental import BlockedRows
 from .scene import Scene
 from .workspace import Representatives, StageWorkspace
 
@@ -160,7 +160,7 @@ def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, gro
     """Link m+1's rows over every cell centre of the lattice (a fresh cache without ``caches``)."""
     key = ("lift", lattice, samples, length, grow)
     if caches is None or key not in caches:
-        rows = BlockedRows(lattice_pivots(lattice), length, samples, grow, arc_margin=ARC_MARGIN)
+        rows = BlockedRows(lattice, length, samples, grow, arc_margin=ARC_MARGIN)
         if caches is None:
             return rows
         caches[key] = rows

@@ -18,13 +18,13 @@ exactly what a rebuild would compute, so the stage sets built from the cache equ
 """
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 import numpy as np
 
 from .geometry import ObstacleGeometry
 from .scene import Circle, Obstacle
+from .workspace import Lattice
 
 # the reach test compares float distances: a row this close to the bound counts as affected
 REACH_MARGIN = 1e-6
@@ -48,22 +48,33 @@ def bounding_disk(obstacle: Obstacle) -> tuple[np.ndarray, float]:
 class BlockedRows:
     """Blocked orientations of one link from a fixed set of candidate pivots, computed on demand.
 
-    ``pivots`` (N, 2) are every pivot this cache may be asked about (lattice cell centres, or the
-    elbow positions of the base grid); rows are bit-packed, ``known`` says which are current.
+    ``pivots`` are every pivot this cache may be asked about: an (N, 2) array (the elbow positions
+    of the base grid) or a Lattice (its cell centres, flat index row * size + col, computed when
+    needed: a fine lattice has millions). Rows are bit-packed, ``known`` says which are current.
     ``blocked_orientations`` keyword arguments (``phase``, ``arc_margin``) are fixed per cache.
     """
 
-    def __init__(self, pivots: np.ndarray, length: float, samples: int, grow: float, **options):
-        self.pivots = np.asarray(pivots, dtype=float).reshape(-1, 2)
+    def __init__(self, pivots, length: float, samples: int, grow: float, **options):
+        if isinstance(pivots, Lattice):
+            self._lattice, count = pivots, pivots.size * pivots.size
+        else:
+            self._lattice, self._points = None, np.asarray(pivots, dtype=float).reshape(-1, 2)
+            count = len(self._points)
         self.length, self.samples, self.grow, self.options = length, samples, grow, options
-        self.known = np.zeros(len(self.pivots), dtype=bool)
-        self._packed = np.zeros((len(self.pivots), (samples + 7) // 8), dtype=np.uint8)
+        self.known = np.zeros(count, dtype=bool)
+        self._packed = np.zeros((count, (samples + 7) // 8), dtype=np.uint8)
         self.computed_rows = 0   # rows computed against the obstacles so far (a work counter)
+
+    def pivots(self, index: np.ndarray) -> np.ndarray:
+        if self._lattice is None:
+            return self._points[index]
+        rows, cols = np.divmod(index, self._lattice.size)
+        return self._lattice.centers(rows, cols)
 
     def _compute(self, obstacles, index: np.ndarray) -> np.ndarray:
         self.computed_rows += len(index)
         geometry = ObstacleGeometry(tuple(obstacles), self.grow)
-        return geometry.blocked_orientations(self.pivots[index], self.length, self.samples, **self.options)
+        return geometry.blocked_orientations(self.pivots(index), self.length, self.samples, **self.options)
 
     def rows(self, obstacles, index: np.ndarray) -> np.ndarray:
         """(len(index), K) bool: the rows of pivots ``index`` against ``obstacles`` (the scene's
@@ -81,7 +92,7 @@ class BlockedRows:
         centre, radius = bounding_disk(obstacle)
         reach = self.length + radius + max(self.grow, 0.0) + REACH_MARGIN
         known = np.nonzero(self.known)[0]
-        distance = np.linalg.norm(self.pivots[known] - centre, axis=1)
+        distance = np.linalg.norm(self.pivots(known) - centre, axis=1)
         return known[distance <= reach]
 
     def update(self, added, removed) -> int:
@@ -102,15 +113,3 @@ class BlockedRows:
                 self._packed[index] = np.packbits(old | new, axis=1)
             touched += len(index)
         return touched
-
-
-def lattice_pivots(lattice) -> np.ndarray:
-    """Every cell centre of a lattice, row-major (flat index row * size + col)."""
-    size = lattice.size
-    rows, cols = np.divmod(np.arange(size * size), size)
-    return lattice.centers(rows, cols)
-
-
-def cell_reach_disk(lattice) -> float:
-    """How far a point of a lattice cell lies from its centre."""
-    return lattice.cell / math.sqrt(2.0)
