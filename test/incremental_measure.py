@@ -3,8 +3,9 @@ places far from the path; each round times ``update_obstacles`` + ``plan`` on a 
 against a new planner + ``plan``, and prints the medians and worst cases (not a test: timings
 depend on the machine's load).
 
-    PYTHONPATH=. .venv/bin/python test/incremental_measure.py [--rounds 10] [--stages]
+    PYTHONPATH=. .venv/bin/python test/incremental_measure.py [--rounds 10] [--stages] [--cutting]
 
+``--cutting`` moves it between two places on the path instead (each update needs a detour).
 ``--stages`` also builds every stage before planning (``stage_workspaces``), as the node's
 planning process does for each job.
 """
@@ -12,6 +13,9 @@ import argparse
 import statistics
 import time
 
+import numpy as np
+
+from fibration_ros.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.scene import Scene, circle_obstacle, load_scenario
 
@@ -24,12 +28,21 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--rounds", type=int, default=10)
     parser.add_argument("--stages", action="store_true")
+    parser.add_argument("--cutting", action="store_true",
+                        help="move the circle between two places ON the first path (a detour is needed)")
     args = parser.parse_args()
     scenario = load_scenario(SCENARIO)
     static, query = scenario.scene.obstacles, scenario.query
+    places, radius = PLACES, 0.1
+    if args.cutting:
+        # the third joint of the static scene's answer at 40 % and 60 % of its path
+        path = FibrationPlanner(scenario.scene).plan(query).trajectory.positions
+        lengths = np.asarray(scenario.scene.arm.link_lengths)
+        places = [tuple(joint_positions(lengths, path[int(f * (len(path) - 1))][None])[0, 3]) for f in (0.4, 0.6)]
+        radius = 0.08
 
     def obstacles(round_):
-        return static + (circle_obstacle(PLACES[round_ % 2], 0.1, "moving"),)
+        return static + (circle_obstacle(places[round_ % 2], radius, "moving"),)
 
     parts = {"update": [], "stages": [], "plan": []}
 
@@ -61,7 +74,9 @@ def main() -> None:
         result = answer(fresh)
         scratch.append(time.perf_counter() - began)
         statuses.add(result.status.value)
-    print(f"paper_5r, one circle r=0.1 moving between {PLACES[0]} and {PLACES[1]}, {args.rounds} rounds"
+    where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in places)
+    print(f"paper_5r, one circle r={radius} moving between {where}{' (on the path)' if args.cutting else ''}, "
+          f"{args.rounds} rounds"
           f"{', stages built first' if args.stages else ''}; answers: {sorted(statuses)}")
     print(f"update_obstacles + plan: median {statistics.median(incremental) * 1e3:.1f} ms, "
           f"worst {max(incremental) * 1e3:.1f} ms")
