@@ -2,6 +2,8 @@
 planner updated with ``update_obstacles`` holds exactly the sets a new planner builds from scratch
 -- base free grids and components, every stage's masks, fiber components and representatives,
 and the certificates the stages give -- bit for bit."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -74,15 +76,21 @@ def assert_same(incremental: list, scratch: list, step: int) -> None:
             assert a == b, f"step {step}: {a} vs {b}"
 
 
-@pytest.mark.parametrize("path, seed, steps", [
-    (f"{SCENARIOS}/paper_3r.yaml", 6, 14),
-    (f"{SCENARIOS}/paper_3r.yaml", 2, 14),
-    ("config/paper_5r_scenario.yaml", 3, 10),
-    (f"{SCENARIOS}/slot_thick_5r.yaml", 4, 8),
+# limited joints 1-3 (interval axes in the base grid) and thick links on the 5R arm
+LIMITED = {"joint_limits": ((-2.0, 2.5), (-2.2, 2.2), (-2.5, 2.5), None, None), "link_radius": 0.03}
+
+
+@pytest.mark.parametrize("path, seed, steps, arm_changes", [
+    (f"{SCENARIOS}/paper_3r.yaml", 6, 14, {}),
+    (f"{SCENARIOS}/paper_3r.yaml", 2, 14, {}),
+    ("config/paper_5r_scenario.yaml", 3, 10, {}),
+    ("config/paper_5r_scenario.yaml", 7, 8, LIMITED),
+    (f"{SCENARIOS}/slot_thick_5r.yaml", 4, 8, {}),
 ])
-def test_incremental_updates_equal_a_rebuild(path, seed, steps):
+def test_incremental_updates_equal_a_rebuild(path, seed, steps, arm_changes):
     scenario = load_scenario(path)
-    scene, arm = scenario.scene, scenario.scene.arm
+    arm = dataclasses.replace(scenario.scene.arm, **arm_changes)
+    scene = Scene(arm, scenario.scene.obstacles)
     rng = np.random.default_rng(seed)
     start = np.asarray(scenario.query.start, dtype=float)
     # a second start elsewhere: its chain fills other pivot rows of the caches
