@@ -105,7 +105,7 @@ class FibrationPlanner:
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
         self.stages = StageCache(scene)
-        # the search heuristic's distance fields, per goal (they depend on nothing else)
+        # the search heuristic's distance fields, per goal (for these obstacles: updates clear them)
         self._heuristics: dict = {}
         self._resolutions_built: set[Resolution] = set()
 
@@ -126,7 +126,13 @@ class FibrationPlanner:
         with self._lock:
             if scene == self.scene:
                 return {}
-            touched = self.stages.update_obstacles(scene)
+            try:
+                touched = self.stages.update_obstacles(scene)
+            except BaseException:
+                # half-updated caches would be stale for both sets: drop them, stay on the old set
+                self.stages = StageCache(self.scene)
+                self._resolutions_built.clear()
+                raise
             self.scene = scene
             checks = self.link_checks
             self.validity = ArmChecker(scene)

@@ -8,7 +8,7 @@ import pytest
 from fibration_ros.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.result import Status
-from fibration_ros.scene import Scene, circle_obstacle, load_scenario
+from fibration_ros.scene import Scene, SceneError, circle_obstacle, load_scenario
 from independent_checker import Clearance, check_trajectory
 
 SCENARIOS = "../shared/scenarios"
@@ -75,3 +75,14 @@ def test_a_proof_does_not_survive_removing_its_obstacle(path):
     again = planner.plan(query, time_budget=3.0)
     assert again.status is Status.INFEASIBLE
     assert again.certificate.reason == proved.certificate.reason
+
+
+def test_bad_obstacles_are_refused_and_the_planner_stays_on_its_set():
+    scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
+    planner = FibrationPlanner(scenario.scene)
+    with pytest.raises(SceneError):
+        planner.update_obstacles([{"circle": {"center": [1, 1], "radius": 0.1}}])
+    assert planner.scene == scenario.scene
+    result = planner.plan(scenario.query, time_budget=3.0)
+    assert result.status is Status.FEASIBLE
+    assert check_trajectory(scenario.scene, scenario.query, result.trajectory.positions)
