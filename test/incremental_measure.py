@@ -45,33 +45,35 @@ def main() -> None:
         return static + (circle_obstacle(places[round_ % 2], radius, "moving"),)
 
     parts = {"update": [], "stages": [], "plan": []}
+    fresh_parts = {"new planner": [], "stages": [], "plan": []}
 
-    def answer(planner, record=False):
+    def answer(planner, record):
         began = time.perf_counter()
         if args.stages:
             planner.stage_workspaces(query.start)
         built = time.perf_counter()
         result = planner.plan(query, time_budget=2.0)
-        if record:
-            parts["stages"].append(built - began)
-            parts["plan"].append(time.perf_counter() - built)
+        if record is not None:
+            record["stages"].append(built - began)
+            record["plan"].append(time.perf_counter() - built)
         return result
 
     warm = FibrationPlanner(Scene(scenario.scene.arm, obstacles(1)))
-    answer(warm)
+    answer(warm, None)
     incremental, scratch, statuses, touched = [], [], set(), []
     for round_ in range(args.rounds):
         began = time.perf_counter()
         change = warm.update_obstacles(obstacles(round_))
         parts["update"].append(time.perf_counter() - began)
         touched.append(change)
-        result = answer(warm, record=True)
+        result = answer(warm, parts)
         incremental.append(time.perf_counter() - began)
         statuses.add(result.status.value)
 
         began = time.perf_counter()
         fresh = FibrationPlanner(Scene(scenario.scene.arm, obstacles(round_)))
-        result = answer(fresh)
+        fresh_parts["new planner"].append(time.perf_counter() - began)
+        result = answer(fresh, fresh_parts)
         scratch.append(time.perf_counter() - began)
         statuses.add(result.status.value)
     where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in places)
@@ -86,6 +88,8 @@ def main() -> None:
                                                  for key in touched[0]))
     print(f"new planner + plan:      median {statistics.median(scratch) * 1e3:.1f} ms, "
           f"worst {max(scratch) * 1e3:.1f} ms")
+    print("  of which (medians): " + ", ".join(f"{name} {statistics.median(values) * 1e3:.1f} ms"
+                                               for name, values in fresh_parts.items() if values and any(values)))
 
 
 if __name__ == "__main__":
