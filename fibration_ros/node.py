@@ -62,7 +62,9 @@ from fibration_ros.planning_process import PlanningProcess
 from fibration_ros.result import Status
 
 NODE_NAME = "fibration_planner"
-# A burst of obstacle messages (one per obstacle) should cost one replan, not one each.
+# A change after this long a quiet spell is acted on at once; changes that follow it closer
+# than this are coalesced, and acted on once they pause this long: a burst of obstacle messages
+# (one per obstacle) costs the first change's work and one more, not one each.
 DEBOUNCE_S = 0.2
 DIAGNOSTICS_PERIOD_S = 1.0
 # Requests DDS keeps for ~/plan before the node takes them (it takes them at once, as it
@@ -129,6 +131,8 @@ class FibrationPlannerNode(Node):
         self._last_response = 0.0
         self._calls_lock = threading.Lock()
         self._calls = 0  # ~/plan callers waiting now
+        self._change_lock = threading.Lock()
+        self._last_change = -DEBOUNCE_S  # time.monotonic() of the latest input change
         self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
 
         self._inputs = MutuallyExclusiveCallbackGroup()
@@ -215,8 +219,16 @@ class FibrationPlannerNode(Node):
             self.get_logger().warning(problem + suffix)
 
     def _mark_changed(self, what: str) -> None:
+        """Leading edge at once, the rest of a burst once it pauses (trailing debounce)."""
         self._state.mark_changed(what)
-        self._debounce.reset()
+        now = time.monotonic()
+        with self._change_lock:
+            quiet = now - self._last_change >= DEBOUNCE_S
+            self._last_change = now
+            if not quiet:
+                self._debounce.reset()
+        if quiet:
+            self._on_settled()
 
     def _on_obstacle_bytes(self, data: bytes) -> None:
         limit = self._state.settings.max_polygon_points
@@ -312,8 +324,12 @@ class FibrationPlannerNode(Node):
                                snapshot.settings.resolution)
 
     def _on_settled(self) -> None:
+        """Schedule the work for the inputs as they are now (cheap: a snapshot and a queue
+        entry; the scheduler's worker does the rest)."""
         self._debounce.cancel()
         changes, auto = self._state.take_changes()
+        if not changes:
+            return  # a leading edge took them already
         snapshot = self._state.snapshot(to_plan=auto)
         # work that only builds stages may go on for a request that needs the same ones
         stages = None if auto else stage_key(snapshot)

@@ -11,7 +11,7 @@ import numpy as np
 from fibration_ros.conversions import (Outcome, outcome_from_result, outcome_status,
                                        trajectory_to_msg)
 from fibration_ros.node_diagnostics import MarkerPublisher, hardware_id
-from fibration_ros.node_inputs import InputState, Snapshot
+from fibration_ros.node_inputs import InputState, Snapshot, remaining_path
 from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
                                             PlanningTimeout, Preempted, VerifyJob,
                                             WorkspacesJob)
@@ -29,8 +29,10 @@ BACKGROUND_STAGES_TIMEOUT_S = 120.0
 
 @dataclass
 class LastPlan:
-    scene: Scene
+    scene: Scene  # the obstacle set the trajectory is known to be valid for
     positions: np.ndarray | None  # the published trajectory, None when there was none
+    goal: tuple[float, float] | None = None
+    settings: object = None  # the Settings it was planned with
 
 
 class Answers:
@@ -50,15 +52,14 @@ class Answers:
         goes to the scheduler, which runs this again later."""
         timeout = snapshot.settings.planning_timeout + KILL_GRACE_S
         try:
-            last = self._last
-            if last is not None and last.positions is not None and snapshot.scene != last.scene \
-                    and len(last.positions[0]) == snapshot.settings.arm.n:
-                verdict = self._core.run(VerifyJob(snapshot.scene, last.positions), timeout,
-                                         stop)
-                if not verdict.ok:
-                    self._invalidated(snapshot, verdict)
             ready = snapshot.start is not None and snapshot.goal is not None
-            if snapshot.settings.auto_replan and ready:
+            if self._recheck(changes, snapshot, timeout, stop):
+                # kept: nothing to replan; the markers follow (the stage workspaces for the
+                # new set, which also leaves the planner warm for it)
+                self.markers.publish(snapshot, self._core.run(
+                    WorkspacesJob(snapshot.scene, snapshot.settings.resolution, snapshot.start),
+                    max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop), self._last.positions)
+            elif snapshot.settings.auto_replan and ready:
                 if snapshot.generation != self._planned_generation:  # not answered already
                     self.plan(snapshot, superseded_drops=True, stop=stop)
             elif snapshot.start is not None:
@@ -74,10 +75,47 @@ class Answers:
                 return  # shut down mid-computation: nobody is left to tell
             self._node.get_logger().error(f"updating after {sorted(changes)} failed: {error}")
 
-    def _invalidated(self, snapshot: Snapshot, verdict) -> None:
+    def _recheck(self, changes: set[str], snapshot: Snapshot, timeout: float, stop) -> bool:
+        """Re-verify the last trajectory against the new obstacles (exactly, under continuous
+        motion, in the planning process): the part left from where the arm is, or all of it
+        when the arm is not on it. Warns when it collides; True when it is kept: valid, the arm
+        on it, and only obstacles changed since it was planned (auto_replan, same goal)."""
+        last = self._last
+        if last is None or last.positions is None or snapshot.scene == last.scene \
+                or len(last.positions[0]) != snapshot.settings.arm.n:
+            return False
+        rest = None if snapshot.start is None else remaining_path(last.positions,
+                                                                  snapshot.start)
+        verdict = self._core.run(VerifyJob(snapshot.scene, last.positions if rest is None
+                                           else rest), timeout, stop)
+        if not verdict.ok:
+            self._invalidated(snapshot, verdict, rest is not None)
+            return False
+        keep = (rest is not None and changes <= {"obstacles"} and snapshot.settings.auto_replan
+                and snapshot.goal == last.goal and snapshot.settings == last.settings)
+        if not keep:
+            return False
+        self._last = dataclasses.replace(last, scene=snapshot.scene)
+        # scheduling this check pointed the arm's reference at its start; it follows the
+        # kept trajectory again (joint states along it are not a reason to replan)
+        self._state.set_reference(last.positions)
+        self._planned_generation = snapshot.generation  # answered: no replan for it
+        self.trajectory_invalid = ""
+        revision = snapshot.obstacles_revision
+        self._report(Outcome(
+            Status.FEASIBLE, "trajectory_kept", f"feasible: the last trajectory is kept: its "
+            f"rest from where the arm is was re-verified against obstacles revision {revision} "
+            "(no new trajectory, so the controller is not restarted)", snapshot.goal,
+            snapshot.settings.resolution,
+            evidence={"trajectory": "kept", "verified_for_revision": revision,
+                      "verified_from": list(map(float, rest[0]))}), snapshot)
+        return True
+
+    def _invalidated(self, snapshot: Snapshot, verdict, from_arm: bool) -> None:
         segment = verdict.failed_segment
-        self.trajectory_invalid = (f"the last trajectory now collides (segment {segment}, "
-                                   f"clearance {verdict.min_clearance:.4f} m)")
+        part = " (its rest from where the arm is)" if from_arm else ""
+        self.trajectory_invalid = (f"the last trajectory now collides{part} (segment "
+                                   f"{segment}, clearance {verdict.min_clearance:.4f} m)")
         outcome = Outcome.unknown("trajectory_invalidated",
                                   self.trajectory_invalid + " after an obstacle update",
                                   snapshot.goal, snapshot.settings.resolution,
@@ -164,7 +202,7 @@ class Answers:
             outcome = outcome_from_result(result, snapshot.goal, resolution)
         if positions is not None:
             self._state.set_reference(positions)
-        self._last = LastPlan(snapshot.scene, positions)
+        self._last = LastPlan(snapshot.scene, positions, snapshot.goal, settings)
         self.trajectory_invalid = ""
         self.markers.publish(snapshot, workspaces, positions)
         return outcome

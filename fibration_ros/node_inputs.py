@@ -72,6 +72,34 @@ def deviation(dense: np.ndarray, q: tuple[float, ...]) -> float:
     return float(np.abs(wrapped).max(axis=1).min())
 
 
+def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD):
+    """What is left of a trajectory for an arm at q: q, the trajectory's earliest point within
+    ``tolerance`` of q (max-joint, angles modulo 2 pi), and the waypoints after it; None when
+    no point of it is that close (the arm is not on it, so nothing is left to keep).
+    The earliest close point, not the closest: should the trajectory pass near q twice, the
+    path from the first pass on contains the rest from wherever the arm really is, so
+    checking it is the safe side."""
+    positions = np.asarray(positions, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if len(positions) == 1:
+        offsets, segments = np.zeros(1), np.zeros(1, dtype=int)
+    else:
+        steps = np.abs(np.diff(positions, axis=0)).max(axis=1)
+        counts = np.maximum(1, np.ceil(steps / (tolerance / 2)).astype(int))
+        segments = np.repeat(np.arange(len(counts)), counts)
+        offsets = np.concatenate([np.arange(c) / c for c in counts])
+        segments, offsets = np.append(segments, len(counts) - 1), np.append(offsets, 1.0)
+    ends = np.minimum(segments + 1, len(positions) - 1)
+    samples = positions[segments] + offsets[:, None] * (positions[ends] - positions[segments])
+    wrapped = (q - samples + np.pi) % (2 * np.pi) - np.pi
+    near = np.flatnonzero(np.abs(wrapped).max(axis=1) <= tolerance)
+    if not near.size:
+        return None
+    first = near[0]
+    here = samples[first] + wrapped[first]  # q, as the angle next to the trajectory
+    return np.vstack([here, samples[first], positions[segments[first] + 1:]])
+
+
 def stamp_text(stamp) -> str:
     return f"{stamp.sec}.{stamp.nanosec:09d}"
 

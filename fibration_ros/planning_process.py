@@ -182,8 +182,15 @@ def _serve(conn) -> None:
 
     def planner_for(scene, resolution):
         nonlocal planner, key
-        if key != (scene, resolution):
-            planner, key = FibrationPlanner(scene, resolution), (scene, resolution)
+        if key == (scene, resolution):
+            return planner
+        if planner is not None and key[0].arm == scene.arm and key[1] == resolution:
+            # only the obstacles changed: the core recomputes what the change reaches, not
+            # every stage (a SceneError leaves the planner on its old set, and the key with it)
+            planner.update_obstacles(scene.obstacles)
+        else:
+            planner = FibrationPlanner(scene, resolution)
+        key = (scene, resolution)
         return planner
 
     def workspaces(scene, resolution, start):

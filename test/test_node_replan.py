@@ -1,0 +1,135 @@
+"""Topic-driven replanning over real DDS (issue 14), 5R default config with auto_replan: an
+obstacle moved far from the path keeps the published trajectory (said on ~/infeasibility, no new
+trajectory), one moved across it gives the warning and a detour, a flood coalesces, and memory
+stays flat over 1000 obstacle updates."""
+from __future__ import annotations
+
+import time
+
+import pytest
+from conftest import (PlannerIO, diagnostic_values, installed_config, planning_process_pid,
+                      rss_kib, square, trajectory_positions)
+from diagnostic_msgs.msg import DiagnosticStatus
+from independent_checker import check_trajectory
+from test_node_autoreplan import blocker_on
+
+from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle
+
+JOINTS = ["joint1", "joint2", "joint3", "joint4", "joint5"]
+MOVING = 7  # the obstacle id moved about
+# candidate places for a small square within the arm's reach; the test uses those the
+# independent checker finds clear of the trajectory it got
+CANDIDATES = [(2.6, 2.2), (2.4, 2.5), (-2.5, 2.3), (-2.3, 2.6), (2.8, -1.8), (3.0, -1.5)]
+HALF = 0.08
+
+
+@pytest.fixture(scope="module")
+def paper(scenarios):
+    return load_scenario(scenarios / "paper_5r.yaml")
+
+
+@pytest.fixture(scope="module")
+def node(start_node, ros_install):
+    return start_node(installed_config(ros_install, "paper_5r.yaml"), auto_replan=True,
+                      planning_timeout=20.0)
+
+
+@pytest.fixture(scope="module")
+def io(node, probe, paper):
+    io = PlannerIO(probe, JOINTS)
+    mark = io.trajectories.mark()
+    io.start = list(paper.query.start)
+    io.trajectories.wait_for(after=mark, timeout=60)
+    return io
+
+
+def scene_with(paper, *boxes) -> Scene:
+    return Scene(paper.scene.arm, paper.scene.obstacles
+                 + tuple(polygon_obstacle(b) for b in boxes))
+
+
+# obstacle id -> the polygon the tests left there (the node's dynamic set)
+PLACED: dict = {}
+
+
+def far_places(io, paper) -> list[tuple[float, float]]:
+    positions = trajectory_positions(io.trajectories.messages[-1])
+    clear = [p for p in CANDIDATES if check_trajectory(
+        scene_with(paper, square(*p, 2 * HALF)), paper.query, positions).ok]
+    assert len(clear) >= 2, "no two places clear of the trajectory"
+    return clear[:2]
+
+
+def revision(io) -> int:
+    return int(io.inputs(lambda v: True)["obstacles_revision"])
+
+
+def kept_for(io, after: int, rev: int, timeout: float = 30.0):
+    return io.infeasibility.wait_for(
+        lambda s: diagnostic_values(s).get("trajectory") == "kept"
+        and diagnostic_values(s).get("verified_for_revision") == str(rev), timeout, after)
+
+
+def test_far_obstacle_moves_keep_the_trajectory(io, paper):
+    places = far_places(io, paper)
+    traj_mark = io.trajectories.mark()
+    for k in range(4):
+        diag_mark = io.infeasibility.mark()
+        io.obstacle(MOVING, square(*places[k % 2], HALF))
+        rev = int(io.inputs(lambda v, k=k: v["dynamic_obstacles"] == "1"
+                            and int(v["obstacles_revision"]) >= k + 1)["obstacles_revision"])
+        status = kept_for(io, diag_mark, rev)
+        values = diagnostic_values(status)
+        assert status.level == DiagnosticStatus.OK, status.message
+        assert values["status"] == "feasible" and values["obstacles_revision"] == str(rev)
+        assert "kept" in status.message
+        PLACED[MOVING] = square(*places[k % 2], HALF)
+        time.sleep(0.6)  # the next move after a quiet spell, as a moving obstacle would
+    time.sleep(1.0)  # a replan would have come by now
+    assert io.trajectories.mark() == traj_mark, "a kept trajectory must not be republished"
+
+
+def test_a_cutting_obstacle_warns_and_gives_a_detour(io, paper):
+    old = trajectory_positions(io.trajectories.messages[-1])
+    query = Query(tuple(io.start), paper.query.goal, paper.query.goal_tolerance)
+    box = blocker_on(old, scene_with(paper, *PLACED.values()), query)
+    traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
+    io.obstacle(1, box)
+    warning = io.infeasibility.wait_for(
+        lambda s: s.level == DiagnosticStatus.WARN, timeout=30, after=diag_mark)
+    assert diagnostic_values(warning)["reason"] == "trajectory_invalidated", warning.message
+    assert "now collides" in warning.message
+    new = io.trajectories.wait_for(after=traj_mark, timeout=30)
+    # against the node's obstacle set now: the far square where it was left, and the box
+    report = check_trajectory(scene_with(paper, *PLACED.values(), box), query,
+                              trajectory_positions(new))
+    assert report.ok, report.detail
+    PLACED[1] = box
+
+
+def test_a_flood_coalesces_and_memory_stays_flat(io, paper, node):
+    """1000 updates of the far square, in bursts of 10 at flood rate, each burst's answer
+    awaited: the planning process sees two obstacle sets per burst (its first change and its
+    last), the node all 1000."""
+    places = far_places(io, paper)
+    planner_pid = planning_process_pid(node.process.pid)
+    before = rss_kib(node.process.pid), rss_kib(planner_pid)
+    traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
+    first = revision(io)
+    for burst in range(100):
+        mark = io.infeasibility.mark()
+        for k in range(10):
+            # shifted by at most 0.05 m: still inside the margin far_places checked
+            io.obstacle(MOVING, square(places[k % 2][0] + 0.0005 * burst, places[k % 2][1],
+                                       HALF))
+            time.sleep(1 / 300)
+        kept_for(io, mark, first + 10 * (burst + 1), timeout=60)
+    after = rss_kib(node.process.pid), rss_kib(planner_pid)
+    answers = io.infeasibility.mark() - diag_mark
+    print(f"\n1000 obstacle updates: {answers} answers on ~/infeasibility; resident memory "
+          f"node {before[0] / 1024:.1f} -> {after[0] / 1024:.1f} MiB, planning process "
+          f"{before[1] / 1024:.1f} -> {after[1] / 1024:.1f} MiB")
+    assert io.trajectories.mark() == traj_mark, "far moves must keep the trajectory"
+    assert answers <= 2 * 100 + 5, "a burst should cost two answers at most, not one each"
+    assert planning_process_pid(node.process.pid) == planner_pid, "the planner was restarted"
+    assert after[0] - before[0] < 30 * 1024 and after[1] - before[1] < 30 * 1024
