@@ -54,11 +54,11 @@ class Answers:
         try:
             ready = snapshot.start is not None and snapshot.goal is not None
             if self._recheck(changes, snapshot, timeout, stop):
-                # kept: nothing to replan; the markers follow (the stage workspaces for the
-                # new set, which also leaves the planner warm for it)
-                self.markers.publish(snapshot, self._core.run(
-                    WorkspacesJob(snapshot.scene, snapshot.settings.resolution, snapshot.start),
-                    max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop), self._last.positions)
+                # kept: nothing to replan. The markers show the new obstacles and the kept
+                # trajectory, without stage workspaces: those of the old set would be wrong,
+                # and building the new ones (often longer than an obstacle's next move) would
+                # hold up the answer to that move. The next plan brings them back.
+                self.markers.publish(snapshot, (), self._last.positions)
             elif snapshot.settings.auto_replan and ready:
                 if snapshot.generation != self._planned_generation:  # not answered already
                     self.plan(snapshot, superseded_drops=True, stop=stop)
