@@ -1,0 +1,182 @@
+"""Topic-driven replanning latency over real DDS (issue 14's targets), with a client node.
+
+Starts the venv's ``fibration_node`` on config/paper_5r.yaml with auto_replan, in a domain of its
+own, and prints:
+- a small square moved every --period s between two places far from the trajectory (both
+  checked clear of it by the independent checker), --moves times: from each obstacle message to
+  the node's answer for it (the kept-trajectory status naming that obstacle revision, or a new
+  trajectory), median and worst;
+- a square dropped across the current trajectory (a place where a detour exists, asked of the
+  core in-process first), --cuts times: from the message to the warning and to the new
+  trajectory, which the independent checker must accept against the node's obstacle set.
+
+    .venv/bin/python test/benchmarks/node_replan.py [--moves 20] [--cuts 5] [--period 0.5]
+
+Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "test"))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+from conftest import PlannerIO, Probe, diagnostic_values, square, trajectory_positions  # noqa: E402
+from independent_checker import check_trajectory  # noqa: E402
+from test_node_autoreplan import blocker_on  # noqa: E402
+
+from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
+
+JOINTS = [f"joint{i}" for i in range(1, 6)]
+MOVING, CUTTING = 7, 1
+HALF = 0.08
+CANDIDATES = [(2.6, 2.2), (2.4, 2.5), (-2.5, 2.3), (-2.3, 2.6), (2.8, -1.8), (3.0, -1.5)]
+
+
+class Arrivals:
+    """Messages of one subscription with their arrival times (time.monotonic)."""
+
+    def __init__(self, probe: Probe, msg_type, topic: str, qos):
+        self.items: list = []
+        self._condition = threading.Condition()
+        probe.node.create_subscription(msg_type, topic, self._take, qos)
+
+    def _take(self, msg) -> None:
+        with self._condition:
+            self.items.append((time.monotonic(), msg))
+            self._condition.notify_all()
+
+    def first(self, predicate, since: float, timeout: float = 30.0):
+        """(arrival, msg) of the first message after ``since`` satisfying predicate."""
+        deadline = time.monotonic() + timeout
+        with self._condition:
+            while True:
+                for arrival, msg in self.items:
+                    if arrival >= since and predicate(msg):
+                        return arrival, msg
+                if time.monotonic() >= deadline:
+                    return None, None
+                self._condition.wait(deadline - time.monotonic())
+
+
+def scene_with(scenario, boxes) -> Scene:
+    return Scene(scenario.scene.arm, scenario.scene.obstacles
+                 + tuple(polygon_obstacle(b) for b in boxes))
+
+
+def summary(values: list[float]) -> str:
+    if not values:
+        return "no answers"
+    return (f"median {statistics.median(values) * 1000:.0f} ms, worst {max(values) * 1000:.0f} ms "
+            f"over {len(values)}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--moves", type=int, default=20)
+    parser.add_argument("--cuts", type=int, default=5)
+    parser.add_argument("--period", type=float, default=0.5, help="s between far moves")
+    options = parser.parse_args()
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from domain_coordinator import domain_id as reserve
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from trajectory_msgs.msg import JointTrajectory
+
+    scenario = load_scenario(REPO.parent / "shared" / "scenarios" / "paper_5r.yaml")
+    with reserve() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
+        log = open("/tmp/node_replan.log", "w")
+        executable = Path(sys.executable).parent / "fibration_node"
+        node = subprocess.Popen([str(executable), "--ros-args", "--params-file",
+                                 str(REPO / "config" / "paper_5r.yaml"),
+                                 "-p", "auto_replan:=true", "-p", "planning_timeout:=5.0"],
+                                env=env, stdout=log, stderr=subprocess.STDOUT)
+        probe = Probe(domain)
+        try:
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            statuses = Arrivals(probe, DiagnosticStatus, "/fibration_planner/infeasibility",
+                                latched)
+            trajectories = Arrivals(probe, JointTrajectory, "/fibration_planner/trajectory", 10)
+            io = PlannerIO(probe, JOINTS)
+            began = time.monotonic()
+            io.start = list(scenario.query.start)
+            arrival, first = trajectories.first(lambda m: True, began, timeout=120)
+            if first is None:
+                print("no first trajectory within 120 s")
+                return 1
+            print(f"first trajectory (cold start, auto_replan): {arrival - began:.2f} s")
+            current = trajectory_positions(first)
+            places = [p for p in CANDIDATES if check_trajectory(
+                scene_with(scenario, [square(*p, 2 * HALF)]), scenario.query, current).ok][:2]
+            time.sleep(1.0)
+
+            revision, far, kinds = 0, [], {"kept": 0, "new trajectory": 0}
+            for k in range(options.moves):
+                sent = time.monotonic()
+                io.obstacle(MOVING, square(*places[k % 2], HALF))
+                revision += 1
+                kept_at, _ = statuses.first(
+                    lambda s, r=revision: diagnostic_values(s).get("verified_for_revision")
+                    == str(r), sent, timeout=10)
+                new_at, _ = trajectories.first(lambda m: True, sent, timeout=0.0)
+                answers = [(t, kind) for t, kind in ((kept_at, "kept"),
+                                                     (new_at, "new trajectory")) if t]
+                if answers:
+                    at, kind = min(answers)
+                    far.append(at - sent)
+                    kinds[kind] += 1
+                time.sleep(max(0.0, sent + options.period - time.monotonic()))
+            placed = {MOVING: square(*places[(options.moves - 1) % 2], HALF)}
+            print(f"far obstacle moved every {options.period:g} s: message -> answer "
+                  f"{summary(far)} ({kinds}; {options.moves - len(far)} unanswered)")
+
+            warned, detoured, rejected = [], [], 0
+            for _ in range(options.cuts):
+                _, last = trajectories.items[-1]
+                current = trajectory_positions(last)
+                query = Query(tuple(io.start), scenario.query.goal, scenario.query.goal_tolerance)
+                box = blocker_on(current, scene_with(scenario, placed.values()), query)
+                time.sleep(0.5)  # a quiet spell before the change, as in the far case
+                sent = time.monotonic()
+                io.obstacle(CUTTING, box)
+                revision += 1
+                warn_at, _ = statuses.first(lambda s: s.level == DiagnosticStatus.WARN, sent)
+                new_at, new = trajectories.first(lambda m: True, sent)
+                if warn_at:
+                    warned.append(warn_at - sent)
+                placed[CUTTING] = box
+                if new is not None:
+                    report = check_trajectory(scene_with(scenario, placed.values()), query,
+                                              trajectory_positions(new))
+                    rejected += not report.ok
+                    detoured.append(new_at - sent)
+                # remove it again: the detour stays valid, so that is a kept answer
+                time.sleep(0.5)
+                sent = time.monotonic()
+                io.obstacle(CUTTING, [])
+                revision += 1
+                del placed[CUTTING]
+                statuses.first(lambda s, r=revision: diagnostic_values(s).get(
+                    "obstacles_revision") == str(r), sent, timeout=30)
+            print(f"cutting obstacle: message -> warning {summary(warned)}; message -> new "
+                  f"trajectory {summary(detoured)} ({rejected} rejected by the independent "
+                  "checker)")
+        finally:
+            probe.close()
+            node.send_signal(signal.SIGINT)
+            node.wait(timeout=15)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
