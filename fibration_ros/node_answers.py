@@ -4,6 +4,7 @@ the obstacles change. Everything here runs on the scheduler's worker thread."""
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,7 @@ class Answers:
         self.last_outcome: Outcome | None = None
         self.trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
         self._planned_generation = -1  # the input generation of the latest finished plan
+        self._markers_due = None  # (snapshot, positions) of an answer whose markers are due
 
     def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:
         """After inputs settle: re-check the last trajectory, then replan or just prepare.
@@ -81,8 +83,13 @@ class Answers:
         when the arm is not on it. Warns when it collides; True when it is kept: valid, the arm
         on it, and only obstacles changed since it was planned (auto_replan, same goal)."""
         last = self._last
-        if last is None or last.positions is None or snapshot.scene == last.scene \
+        if last is None or last.positions is None \
                 or len(last.positions[0]) != snapshot.settings.arm.n:
+            return False
+        # an obstacle change back to the set last checked still needs its answer (kept, not a
+        # replan); the arm may have moved along since, so the rest is checked again
+        if snapshot.scene == last.scene and not (snapshot.settings.auto_replan
+                                                 and "obstacles" in changes):
             return False
         rest = None if snapshot.start is None else remaining_path(last.positions,
                                                                   snapshot.start)
@@ -129,6 +136,8 @@ class Answers:
         replan whose inputs changed meanwhile is dropped: the replan for the newer inputs is
         already scheduled, and a controller should not start moving along a path to an old
         goal or around old obstacles."""
+        began = time.monotonic()
+        self._markers_due = None
         try:
             outcome = self._plan(snapshot, budget, superseded_drops, stop)
         except Preempted:
@@ -141,7 +150,27 @@ class Answers:
                                       snapshot.goal, snapshot.settings.resolution)
         if outcome is not None:
             self._report(outcome, snapshot)
+        if self._markers_due is not None:
+            # the plan's time and grace bound the markers' stage workspaces too: a ~/plan
+            # caller waits for them, and is answered within planning_timeout + grace
+            left = (snapshot.settings.planning_timeout if budget is None else budget) \
+                + KILL_GRACE_S - (time.monotonic() - began)
+            self._publish_markers(*self._markers_due, max(0.05, left), stop)
         return outcome
+
+    def _publish_markers(self, snapshot: Snapshot, positions, timeout: float, stop) -> None:
+        """The markers of an answer already given: its stage workspaces, or none if they
+        cannot be had in time (the answer stands either way)."""
+        self._markers_due = None
+        try:
+            built = self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                                 snapshot.start), timeout, stop)
+        except (PlanningTimeout, PlanningFailure) as error:
+            if not self._node.context.ok():
+                return
+            self._node.get_logger().warning(f"markers without stage workspaces: {error}")
+            built = ()
+        self.markers.publish(snapshot, built, positions)
 
     def _plan(self, snapshot: Snapshot, budget: float | None, superseded_drops: bool,
               stop) -> Outcome | None:
@@ -161,7 +190,7 @@ class Answers:
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
         robot = settings.robot
         try:
-            result, workspaces, verdict = self._core.run(
+            result, verdict = self._core.run(
                 PlanJob(snapshot.scene, resolution, query, budget,
                         robot.velocity_limits, robot.max_joint_acceleration),
                 budget + KILL_GRACE_S, stop)
@@ -204,7 +233,7 @@ class Answers:
             self._state.set_reference(positions)
         self._last = LastPlan(snapshot.scene, positions, snapshot.goal, settings)
         self.trajectory_invalid = ""
-        self.markers.publish(snapshot, workspaces, positions)
+        self._markers_due = (snapshot, positions)
         return outcome
 
     @staticmethod

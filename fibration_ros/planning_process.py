@@ -208,18 +208,20 @@ def _serve(conn) -> None:
             return  # the node is gone
         try:
             if isinstance(job, PlanJob):
-                began = time.monotonic()
-                built = workspaces(job.scene, job.resolution, job.query.start)
-                # planning_timeout covers the stages too: the search gets what is left
-                budget = max(1e-3, job.time_budget - (time.monotonic() - began))
-                result = planner.plan(job.query, time_budget=budget,
-                                      max_joint_velocity=job.max_joint_velocity,
-                                      max_joint_acceleration=job.max_joint_acceleration)
+                # the plan first: it builds only the stages it needs (an easy detour needs
+                # few), and the stage workspaces for the markers come in a job of their own
+                # once the answer is out
+                conn.send(("progress", "planning (the stage workspaces as the search needs "
+                           "them)"))
+                result = planner_for(job.scene, job.resolution).plan(
+                    job.query, time_budget=job.time_budget,
+                    max_joint_velocity=job.max_joint_velocity,
+                    max_joint_acceleration=job.max_joint_acceleration)
                 verdict = None
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))
                     verdict = verify_trajectory(job.scene, result.trajectory.positions)
-                answer = (result, built, verdict)
+                answer = (result, verdict)
             elif isinstance(job, WorkspacesJob):
                 answer = workspaces(job.scene, job.resolution, job.start)
             else:

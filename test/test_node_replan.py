@@ -1,16 +1,19 @@
 """Topic-driven replanning over real DDS (issue 14), 5R default config with auto_replan: an
 obstacle moved far from the path keeps the published trajectory (said on ~/infeasibility, no new
 trajectory), one moved across it gives the warning and a detour, a flood coalesces, and memory
-stays flat over 1000 obstacle updates."""
+stays flat over 1000 obstacle updates (and 300 more through the planner's incremental update)."""
 from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
-from conftest import (PlannerIO, diagnostic_values, installed_config, planning_process_pid,
-                      rss_kib, square, trajectory_positions)
+from conftest import (PlannerIO, diagnostic_values, dynamic_rings, installed_config,
+                      planning_process_pid, rss_kib, square, trajectory_positions)
 from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 from test_node_autoreplan import blocker_on
 
 from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle
@@ -131,5 +134,34 @@ def test_a_flood_coalesces_and_memory_stays_flat(io, paper, node):
           f"{before[1] / 1024:.1f} -> {after[1] / 1024:.1f} MiB")
     assert io.trajectories.mark() == traj_mark, "far moves must keep the trajectory"
     assert answers <= 2 * 100 + 5, "a burst should cost two answers at most, not one each"
+    assert planning_process_pid(node.process.pid) == planner_pid, "the planner was restarted"
+    assert after[0] - before[0] < 30 * 1024 and after[1] - before[1] < 30 * 1024
+
+
+def test_the_planners_incremental_updates_keep_memory_flat(io, paper, node):
+    """Without auto_replan each settled obstacle set goes to the planner itself (its stage
+    workspaces are rebuilt for ~/markers through update_obstacles): 300 more updates in bursts of
+    10, each burst's markers awaited, the planning process's memory printed after a warm-up."""
+    request = SetParameters.Request(
+        parameters=[Parameter("auto_replan", value=False).to_parameter_msg()])
+    (result,) = io.probe.call(SetParameters, io.name("set_parameters"), request).results
+    assert result.successful, result.reason
+    places = far_places(io, paper)
+    planner_pid = planning_process_pid(node.process.pid)
+    before = None
+    for burst in range(33):
+        if burst == 3:  # warmed up: the stages and the planner's caches exist
+            before = rss_kib(node.process.pid), rss_kib(planner_pid)
+        for k in range(10):
+            last = square(places[k % 2][0], places[k % 2][1] + 0.0005 * burst, HALF)
+            io.obstacle(MOVING, last)
+            time.sleep(1 / 300)
+        io.markers.wait_for(lambda m, last=last: any(
+            np.allclose(ring[:4], last) for ring in dynamic_rings(m)), timeout=60,
+            after=max(0, io.markers.mark() - 1))
+    after = rss_kib(node.process.pid), rss_kib(planner_pid)
+    print(f"\n300 obstacle updates through the planner: resident memory node "
+          f"{before[0] / 1024:.1f} -> {after[0] / 1024:.1f} MiB, planning process "
+          f"{before[1] / 1024:.1f} -> {after[1] / 1024:.1f} MiB")
     assert planning_process_pid(node.process.pid) == planner_pid, "the planner was restarted"
     assert after[0] - before[0] < 30 * 1024 and after[1] - before[1] < 30 * 1024
