@@ -211,8 +211,8 @@ def _serve(conn) -> None:
                 # the plan first: it builds only the stages it needs (an easy detour needs
                 # few), and the stage workspaces for the markers come in a job of their own
                 # once the answer is out
-                conn.send(("progress", "planning (the stage workspaces as the search needs "
-                           "them)"))
+                conn.send(("progress", "building the stage workspaces the search needs, "
+                           "and searching"))
                 result = planner_for(job.scene, job.resolution).plan(
                     job.query, time_budget=job.time_budget,
                     max_joint_velocity=job.max_joint_velocity,

@@ -140,12 +140,16 @@ def main() -> int:
             print(f"far obstacle moved every {options.period:g} s: message -> answer "
                   f"{summary(far)} ({kinds}; {options.moves - len(far)} unanswered)")
 
-            warned, detoured, rejected = [], [], 0
+            warned, detoured, rejected, no_place = [], [], 0, 0
             for _ in range(options.cuts):
                 _, last = trajectories.items[-1]
                 current = trajectory_positions(last)
                 query = Query(tuple(io.start), scenario.query.goal, scenario.query.goal_tolerance)
-                box = blocker_on(current, scene_with(scenario, placed.values()), query)
+                try:
+                    box = blocker_on(current, scene_with(scenario, placed.values()), query)
+                except AssertionError:  # no place on this path leaves a detour
+                    no_place += 1
+                    continue
                 time.sleep(0.5)  # a quiet spell before the change, as in the far case
                 sent = time.monotonic()
                 io.obstacle(CUTTING, box)
@@ -170,7 +174,7 @@ def main() -> int:
                     "obstacles_revision") == str(r), sent, timeout=30)
             print(f"cutting obstacle: message -> warning {summary(warned)}; message -> new "
                   f"trajectory {summary(detoured)} ({rejected} rejected by the independent "
-                  "checker)")
+                  f"checker; {no_place} paths without a place for one)")
         finally:
             probe.close()
             node.send_signal(signal.SIGINT)
