@@ -91,8 +91,8 @@ class Answers:
         if snapshot.scene == last.scene and not (snapshot.settings.auto_replan
                                                  and "obstacles" in changes):
             return False
-        rest = None if snapshot.start is None else remaining_path(last.positions,
-                                                                  snapshot.start)
+        rest = None if snapshot.start is None else remaining_path(
+            last.positions, snapshot.start, joint_limits=snapshot.settings.arm.joint_limits)
         verdict = self._core.run(VerifyJob(snapshot.scene, last.positions if rest is None
                                            else rest), timeout, stop)
         if not verdict.ok:

@@ -72,10 +72,13 @@ def deviation(dense: np.ndarray, q: tuple[float, ...]) -> float:
     return float(np.abs(wrapped).max(axis=1).min())
 
 
-def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD):
+def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD,
+                   joint_limits=()):
     """What is left of a trajectory for an arm at q: q, the trajectory's earliest point within
-    ``tolerance`` of q (max-joint, angles modulo 2 pi), and the waypoints after it; None when
-    no point of it is that close (the arm is not on it, so nothing is left to keep).
+    ``tolerance`` of q (max-joint; continuous joints modulo 2 pi, limited ones, with an entry
+    in ``joint_limits``, as they are: a turn away is not on the trajectory for them), and the
+    waypoints after it; None when no point of it is that close (the arm is not on it, so
+    nothing is left to keep).
     The earliest close point, not the closest: should the trajectory pass near q twice, the
     path from the first pass on contains the rest from wherever the arm really is, so
     checking it is the safe side."""
@@ -91,7 +94,10 @@ def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_
         segments, offsets = np.append(segments, len(counts) - 1), np.append(offsets, 1.0)
     ends = np.minimum(segments + 1, len(positions) - 1)
     samples = positions[segments] + offsets[:, None] * (positions[ends] - positions[segments])
-    wrapped = (q - samples + np.pi) % (2 * np.pi) - np.pi
+    wrapped = q - samples
+    continuous = np.array([i >= len(joint_limits) or joint_limits[i] is None
+                           for i in range(len(q))], dtype=bool)
+    wrapped[:, continuous] = (wrapped[:, continuous] + np.pi) % (2 * np.pi) - np.pi
     near = np.flatnonzero(np.abs(wrapped).max(axis=1) <= tolerance)
     if not near.size:
         return None
