@@ -1,0 +1,115 @@
+"""Random scenes refereed by the limit-aware grid oracle; each planner also answers a second
+query (another start, another goal) after the first, so cached stages serve a start that may lie
+in another component.
+
+.venv/bin/python test/adversarial/run_random.py --count 40 --budget 1.0
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+import harness  # noqa: E402
+from fibration_ros.planner import FibrationPlanner  # noqa: E402
+from fibration_ros.scene import Query, Scenario  # noqa: E402
+
+CELLS = {2: 600, 3: 96}
+
+
+def classes():
+    return {
+        "random_2r_limits": lambda s: harness.random_scene(s, 2, limits="most"),
+        "random_3r": lambda s: harness.random_scene(s, 3),
+        "random_3r_base": lambda s: harness.random_scene(s, 3, near_base=True),
+        "random_3r_limits": lambda s: harness.random_scene(s, 3, limits="most"),
+        "random_2r_base": lambda s: harness.random_scene(s, 2, near_base=True, obstacles=(4, 12)),
+    }
+
+
+def second_query(scenario, seed):
+    """Another start (free, inside the limits) and goal on the same scene, or None."""
+    rng = np.random.default_rng(10_000 + seed)
+    arm = scenario.scene.arm
+    for _ in range(50):
+        start = np.where(arm.limited, rng.uniform(np.where(arm.limited, arm.lower, -np.pi),
+                                                  np.where(arm.limited, arm.upper, np.pi)),
+                         rng.uniform(-np.pi, np.pi, arm.n))
+        made = Scenario(scenario.name + "_B", scenario.scene,
+                        Query(tuple(map(float, start)), tuple(map(float, rng.uniform(-1, 1, 2) * arm.total_length * 0.8)),
+                              scenario.query.goal_tolerance))
+        obs = harness._Obstacles(scenario.scene.obstacles, arm.link_radius)
+        p = harness.joint_positions(arm.link_lengths, start)
+        if obs.clearance_and_depth(p[:-1, 0], p[:-1, 1], p[1:, 0], p[1:, 1])[0].min() > 1e-3:
+            return made
+    return None
+
+
+def referee(scenario, result, counts, out, tag):
+    status = result.status.value
+    counts[f"{tag}{status}"] += 1
+    wrong = None
+    if status == "feasible":
+        wrong = harness.check_feasible(scenario, result)
+    elif status == "infeasible" and result.certificate.reason.value not in ("start_outside_limits",):
+        counts["oracle_refutations_tried"] += 1
+        wrong = harness.stage0_refutation(scenario, result.certificate)
+        verdict = harness.box_oracle(scenario, CELLS[scenario.scene.arm.n])
+        counts[f"oracle_{verdict}"] += 1
+        if verdict == "feasible" and not wrong:
+            wrong = f"infeasible ({result.certificate.reason.value}, stage {result.certificate.stage}) " \
+                    f"but the grid oracle finds a path of certainly free cells"
+    if wrong:
+        counts["WRONG"] += 1
+        print(f"WRONG {scenario.name}: {wrong}", flush=True)
+        (out / f"{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario, wrong))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--count", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0)
+    parser.add_argument("--budget", type=float, default=1.0)
+    parser.add_argument("--only", default="")
+    args = parser.parse_args(argv)
+    out = HERE / "found"
+    out.mkdir(exist_ok=True)
+    summary = {}
+    for name, make in classes().items():
+        if args.only and args.only not in name:
+            continue
+        counts = collections.Counter()
+        began = time.perf_counter()
+        seed = args.first
+        while counts["cases"] < args.count:
+            scenario = make(seed)
+            seed += 1
+            if scenario is None:
+                continue
+            counts["cases"] += 1
+            try:
+                planner = FibrationPlanner(scenario.scene)
+                referee(scenario, planner.plan(scenario.query, time_budget=args.budget), counts, out, "")
+                other = second_query(scenario, seed)
+                if other is not None:
+                    counts["cache_cases"] += 1
+                    referee(other, planner.plan(other.query, time_budget=args.budget), counts, out, "cached_")
+            except Exception:
+                counts["crash"] += 1
+                print(f"CRASH {scenario.name}\n{traceback.format_exc()}", flush=True)
+                (out / f"crash_{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario))
+        counts["seconds"] = round(time.perf_counter() - began, 1)
+        summary[name] = dict(counts)
+        print(name, dict(counts), flush=True)
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+"""Witness motions against the stage sets: every configuration of a collision-free motion from
+the start must lie in the start's stage sets (R_mR and the lifts' fiber components), the
+invariant every stage certificate rests on. Also the same on a planner that first served
+another start (the stage cache).
+
+.venv/bin/python test/adversarial/run_stages.py --count 40
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+import harness  # noqa: E402
+from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
+
+COARSE = Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16, search_step=0.1, orientation_bins=16)
+
+
+def classes():
+    return {
+        "stages_3r_tight": lambda s: harness.witness_scene(s, 3, radius=0.1, obstacles=30, gap=(1e-4, 1e-3), turn=2.5, pieces=3),
+        "stages_5r_limits": lambda s: harness.witness_scene(s, 5, obstacles=30, limits="most", gap=(1e-4, 1e-3), turn=2.0, pieces=3),
+        "stages_8r": lambda s: harness.witness_scene(s, 8, obstacles=30, gap=(1e-4, 1e-3), turn=1.5, pieces=3),
+        "stages_4r_thick": lambda s: harness.witness_scene(s, 4, radius=0.1, obstacles=30, gap=(1e-4, 1e-3), turn=2.5, pieces=4),
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--count", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0)
+    parser.add_argument("--only", default="")
+    args = parser.parse_args(argv)
+    out = HERE / "found"
+    out.mkdir(exist_ok=True)
+    summary = {}
+    for name, make in classes().items():
+        if args.only and args.only not in name:
+            continue
+        counts = collections.Counter()
+        began = time.perf_counter()
+        seed = args.first
+        while counts["cases"] < args.count:
+            made = make(seed)
+            seed += 1
+            if made is None:
+                continue
+            scenario, motion = made
+            counts["cases"] += 1
+            for resolution, tag in ((COARSE, "coarse"), (Resolution(), "default")):
+                planner = FibrationPlanner(scenario.scene, resolution)
+                # the cache: first the motion's END as a start (another component, maybe), then the start
+                planner.stage_workspaces(motion[-1])
+                planner.stage_workspaces(motion[len(motion) // 2])
+                stages = planner.stage_workspaces(scenario.query.start)
+                wrong = harness.stage_violation(stages, scenario.scene.arm.link_lengths, motion)
+                counts[f"{tag}_checked"] += 1
+                if wrong:
+                    counts["WRONG"] += 1
+                    print(f"WRONG {scenario.name} [{tag}]: {wrong}", flush=True)
+                    (out / f"{scenario.name}_{tag}.yaml").write_text(harness.scenario_yaml(scenario, wrong))
+                    np.save(out / f"{scenario.name}_witness.npy", motion)
+        counts["seconds"] = round(time.perf_counter() - began, 1)
+        summary[name] = dict(counts)
+        print(name, dict(counts), flush=True)
+    return summary
+
+
+if __name__ == "__main__":
+    main()
