@@ -183,13 +183,19 @@ def _star(rng, centre, size, notched: bool):
 
 
 def witness_scene(seed: int, n: int, *, radius=None, limits: str = "none", polygons: float = 0.5,
-                  obstacles: int = 8, gap=(1e-4, 3e-2), turn: float = 1.5, pieces: int = 2):
+                  obstacles: int = 8, gap=(1e-4, 3e-2), turn: float = 1.5, pieces: int = 2,
+                  snapped: bool = False):
     """(scenario, witness positions) or None. The witness is a feasible motion by construction
     (its last tip is the goal) and is re-checked by the independent checker."""
     rng = np.random.default_rng(seed)
     lengths = rng.uniform(0.4, 1.0, n) * (3.0 / n)
     radius = float(rng.choice([0.0, 0.02, 0.05, 0.1])) if radius is None else radius
     start = rng.uniform(-math.pi, math.pi, n)
+    if snapped:
+        # tips on lattice lines (lengths multiples of 0.04, the default cell and a multiple of the
+        # coarse ones' halves) and every link on a fiber-bin edge (angles multiples of pi / 2)
+        lengths = np.maximum(1, np.round(lengths / 0.04)) * 0.04
+        start = rng.integers(-2, 2, n) * (math.pi / 2)
     waypoints = [start]
     for _ in range(pieces):
         waypoints.append(waypoints[-1] + rng.uniform(-turn, turn, n))

@@ -20,7 +20,7 @@ sys.path.insert(0, str(HERE))
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 
-COARSE = Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16, search_step=0.1, orientation_bins=16)
+COARSE = Resolution(base_grid=64, lattice_cell=0.08, fiber_samples=16, search_step=0.1, orientation_bins=16)
 
 
 def classes():
@@ -28,6 +28,8 @@ def classes():
         "stages_3r_tight": lambda s: harness.witness_scene(s, 3, radius=0.1, obstacles=30, gap=(1e-4, 1e-3), turn=2.5, pieces=3),
         "stages_5r_limits": lambda s: harness.witness_scene(s, 5, obstacles=30, limits="most", gap=(1e-4, 1e-3), turn=2.0, pieces=3),
         "stages_8r": lambda s: harness.witness_scene(s, 8, obstacles=30, gap=(1e-4, 1e-3), turn=1.5, pieces=3),
+        "stages_3r_snapped": lambda s: harness.witness_scene(s, 3, radius=0.05, obstacles=30, gap=(1e-4, 1e-3), turn=2.0, pieces=3, snapped=True),
+        "stages_6r_snapped_limits": lambda s: harness.witness_scene(s, 6, obstacles=30, gap=(1e-4, 1e-3), limits="most", turn=1.5, pieces=3, snapped=True),
         "stages_4r_thick": lambda s: harness.witness_scene(s, 4, radius=0.1, obstacles=30, gap=(1e-4, 1e-3), turn=2.5, pieces=4),
     }
 
