@@ -102,11 +102,14 @@ class _Obstacles:
         return clearance, depth
 
 
-def _torus_components(mask: np.ndarray) -> np.ndarray:
-    """Face-connected components of a boolean array, every axis wrapping (0 = not in mask)."""
+def face_components(mask: np.ndarray, wraps=None) -> np.ndarray:
+    """Face-connected components of a boolean array (0 = not in mask); the axes whose ``wraps``
+    entry is true wrap around (default: every axis, the torus)."""
+    wraps = [True] * mask.ndim if wraps is None else wraps
     labels, count = ndimage.label(mask, structure=ndimage.generate_binary_structure(mask.ndim, 1))
-    pairs = [np.stack([np.take(labels, 0, axis=a).ravel(), np.take(labels, -1, axis=a).ravel()], axis=1)
-             for a in range(mask.ndim)]
+    pairs = [np.zeros((0, 2), dtype=labels.dtype)]
+    pairs += [np.stack([np.take(labels, 0, axis=a).ravel(), np.take(labels, -1, axis=a).ravel()], axis=1)
+              for a in range(mask.ndim) if wraps[a]]
     pairs = np.concatenate(pairs)
     pairs = pairs[(pairs[:, 0] > 0) & (pairs[:, 1] > 0)]
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count + 1, count + 1))
@@ -154,13 +157,13 @@ def decide(scenario, cells_per_joint: int = 160) -> str | None:
     start = tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start)
     tolerance = query.goal_tolerance
     if free[start]:
-        free_components = _torus_components(free)
+        free_components = face_components(free)
         reaching = free & (goal_distance < tolerance - MARGIN)
         if (free_components[reaching] == free_components[start]).any():
             return "feasible"
     if blocked[start]:
         return None   # the start is checked free elsewhere; a blocked cell here is rounding
-    components = _torus_components(~blocked)
+    components = face_components(~blocked)
     may_reach = ~blocked & (goal_distance <= tolerance + tip_bound + MARGIN)
     if not (components[may_reach] == components[start]).any():
         return "infeasible"

@@ -22,16 +22,13 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
-from torus_oracle import _Obstacles  # noqa: E402  (the oracle's own exact clearance and depth)
+from torus_oracle import _Obstacles, face_components  # noqa: E402  (the oracle's own geometry and labelling)
 
 MARGIN = 1e-9
 
@@ -95,21 +92,6 @@ def _axes(arm: Arm, cells: int):
     return axes
 
 
-def _components(mask: np.ndarray, wraps) -> np.ndarray:
-    labels, count = ndimage.label(mask, structure=ndimage.generate_binary_structure(mask.ndim, 1))
-    pairs = [np.zeros((0, 2), dtype=labels.dtype)]
-    for a, wrap in enumerate(wraps):
-        if wrap:
-            pairs.append(np.stack([np.take(labels, 0, axis=a).ravel(), np.take(labels, -1, axis=a).ravel()], axis=1))
-    pairs = np.concatenate(pairs)
-    pairs = pairs[(pairs[:, 0] > 0) & (pairs[:, 1] > 0)]
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count + 1, count + 1))
-    _, merged = connected_components(graph, directed=False)
-    root = merged + 1
-    root[0] = 0
-    return root[labels]
-
-
 def box_oracle(scenario: Scenario, cells: int = 64) -> str | None:
     """"feasible" / "infeasible" / None over the joint box (circles for continuous joints,
     intervals for limited ones); the torus oracle's rules with per-joint half widths."""
@@ -144,12 +126,12 @@ def box_oracle(scenario: Scenario, cells: int = 64) -> str | None:
     start = tuple(start)
     wraps = [a[2] for a in axes]
     if free[start]:
-        comps = _components(free, wraps)
+        comps = face_components(free, wraps)
         if (comps[free & (goal_distance < query.goal_tolerance - MARGIN)] == comps[start]).any():
             return "feasible"
     if blocked[start]:
         return None
-    comps = _components(~blocked, wraps)
+    comps = face_components(~blocked, wraps)
     may = ~blocked & (goal_distance <= query.goal_tolerance + tip_bound + MARGIN)
     return None if (comps[may] == comps[start]).any() else "infeasible"
 
