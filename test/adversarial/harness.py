@@ -641,3 +641,66 @@ def stage0_refutation(scenario, certificate, samples: int = 4000, seed: int = 0)
         if clear.max() > 1e-12:
             return f"a tip position {points[clear.argmax()].tolist()} in the tolerance disk has clearance {clear.max():.3g}"
     return None
+
+
+# ---- the sweep driver the run*.py scripts share ----------------------------------------------
+def sweep_arguments(argv=None, budget: bool = True, coarse: bool = False):
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--count", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0)
+    if budget:
+        parser.add_argument("--budget", type=float, default=1.0)
+    parser.add_argument("--only", default="")
+    if coarse:
+        parser.add_argument("--coarse", action="store_true")
+    return parser.parse_args(argv)
+
+
+def record_wrong(out: Path, name: str, wrong: str, counts, scenario: Scenario, witness=None) -> None:
+    """Count, print and save a wrong answer (its scene as YAML, the witness motion beside it)."""
+    counts["WRONG"] += 1
+    print(f"WRONG {name}: {wrong}", flush=True)
+    (out / f"{name}.yaml").write_text(scenario_yaml(scenario, wrong))
+    if witness is not None:
+        np.save(out / f"{scenario.name}_witness.npy", witness)
+
+
+def sweep(classes: dict, args, case, catch_crashes: bool = True) -> dict:
+    """Per class, ``args.count`` cases from consecutive seeds (a generator may return None to
+    skip a seed); ``case(made, counts, out, next_seed)`` referees one. Prints and returns the
+    counts; with ``catch_crashes`` a case that raises is counted and its scene saved."""
+    import collections
+    import time
+    import traceback
+
+    out = Path(__file__).resolve().parent / "found"
+    out.mkdir(exist_ok=True)
+    summary = {}
+    for name, make in classes.items():
+        if args.only and args.only not in name:
+            continue
+        counts = collections.Counter()
+        began = time.perf_counter()
+        seed = args.first
+        while counts["cases"] < args.count:
+            made = make(seed)
+            seed += 1
+            if made is None:
+                continue
+            counts["cases"] += 1
+            if not catch_crashes:
+                case(made, counts, out, seed)
+                continue
+            try:
+                case(made, counts, out, seed)
+            except Exception:
+                scenario = made[0] if isinstance(made, tuple) else made
+                counts["crash"] += 1
+                print(f"CRASH {scenario.name}\n{traceback.format_exc()}", flush=True)
+                (out / f"crash_{scenario.name}.yaml").write_text(scenario_yaml(scenario))
+        counts["seconds"] = round(time.perf_counter() - began, 1)
+        summary[name] = dict(counts)
+        print(name, dict(counts), flush=True)
+    return summary

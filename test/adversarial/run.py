@@ -4,14 +4,8 @@
 """
 from __future__ import annotations
 
-import argparse
-import collections
 import sys
-import time
-import traceback
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -41,55 +35,25 @@ def classes():
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--count", type=int, default=20)
-    parser.add_argument("--first", type=int, default=0)
-    parser.add_argument("--budget", type=float, default=1.0)
-    parser.add_argument("--only", default="")
-    parser.add_argument("--coarse", action="store_true")
-    args = parser.parse_args(argv)
-    out = HERE / "found"
-    out.mkdir(exist_ok=True)
-    summary = {}
-    for name, make in classes().items():
-        if args.only and args.only not in name:
-            continue
-        counts = collections.Counter()
-        began = time.perf_counter()
-        seed = args.first
-        while counts["cases"] < args.count:
-            made = make(seed)
-            seed += 1
-            if made is None:
-                continue
-            scenario, witness = made
-            counts["cases"] += 1
-            try:
-                planner = FibrationPlanner(scenario.scene, COARSE) if args.coarse else FibrationPlanner(scenario.scene)
-                result = planner.plan(scenario.query, time_budget=args.budget)
-            except Exception:
-                counts["crash"] += 1
-                print(f"CRASH {scenario.name}\n{traceback.format_exc()}", flush=True)
-                (out / f"crash_{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario))
-                continue
-            status = result.status.value
-            counts[status] += 1
-            wrong = None
-            if status == "feasible":
-                wrong = harness.check_feasible(scenario, result)
-            elif status == "infeasible":
-                counts["refuted_by_witness_attempts"] += 1
-                wrong = f"infeasible ({result.certificate.reason.value}, stage {result.certificate.stage}) " \
-                        f"but the witness motion of {len(witness)} points passes the independent checker"
-            if wrong:
-                counts["WRONG"] += 1
-                print(f"WRONG {scenario.name}: {wrong}", flush=True)
-                (out / f"{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario, wrong))
-                np.save(out / f"{scenario.name}_witness.npy", witness)
-        counts["seconds"] = round(time.perf_counter() - began, 1)
-        summary[name] = dict(counts)
-        print(name, dict(counts), flush=True)
-    return summary
+    args = harness.sweep_arguments(argv, coarse=True)
+
+    def case(made, counts, out, seed):
+        scenario, witness = made
+        planner = FibrationPlanner(scenario.scene, COARSE) if args.coarse else FibrationPlanner(scenario.scene)
+        result = planner.plan(scenario.query, time_budget=args.budget)
+        status = result.status.value
+        counts[status] += 1
+        wrong = None
+        if status == "feasible":
+            wrong = harness.check_feasible(scenario, result)
+        elif status == "infeasible":
+            counts["refuted_by_witness_attempts"] += 1
+            wrong = f"infeasible ({result.certificate.reason.value}, stage {result.certificate.stage}) " \
+                    f"but the witness motion of {len(witness)} points passes the independent checker"
+        if wrong:
+            harness.record_wrong(out, scenario.name, wrong, counts, scenario, witness)
+
+    return harness.sweep(classes(), args, case)
 
 
 if __name__ == "__main__":

@@ -6,11 +6,7 @@ in another component.
 """
 from __future__ import annotations
 
-import argparse
-import collections
 import sys
-import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -67,48 +63,21 @@ def referee(scenario, result, counts, out, tag):
             wrong = f"infeasible ({result.certificate.reason.value}, stage {result.certificate.stage}) " \
                     f"but the grid oracle finds a path of certainly free cells"
     if wrong:
-        counts["WRONG"] += 1
-        print(f"WRONG {scenario.name}: {wrong}", flush=True)
-        (out / f"{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario, wrong))
+        harness.record_wrong(out, scenario.name, wrong, counts, scenario)
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--count", type=int, default=20)
-    parser.add_argument("--first", type=int, default=0)
-    parser.add_argument("--budget", type=float, default=1.0)
-    parser.add_argument("--only", default="")
-    args = parser.parse_args(argv)
-    out = HERE / "found"
-    out.mkdir(exist_ok=True)
-    summary = {}
-    for name, make in classes().items():
-        if args.only and args.only not in name:
-            continue
-        counts = collections.Counter()
-        began = time.perf_counter()
-        seed = args.first
-        while counts["cases"] < args.count:
-            scenario = make(seed)
-            seed += 1
-            if scenario is None:
-                continue
-            counts["cases"] += 1
-            try:
-                planner = FibrationPlanner(scenario.scene)
-                referee(scenario, planner.plan(scenario.query, time_budget=args.budget), counts, out, "")
-                other = second_query(scenario, seed)
-                if other is not None:
-                    counts["cache_cases"] += 1
-                    referee(other, planner.plan(other.query, time_budget=args.budget), counts, out, "cached_")
-            except Exception:
-                counts["crash"] += 1
-                print(f"CRASH {scenario.name}\n{traceback.format_exc()}", flush=True)
-                (out / f"crash_{scenario.name}.yaml").write_text(harness.scenario_yaml(scenario))
-        counts["seconds"] = round(time.perf_counter() - began, 1)
-        summary[name] = dict(counts)
-        print(name, dict(counts), flush=True)
-    return summary
+    args = harness.sweep_arguments(argv)
+
+    def case(scenario, counts, out, seed):
+        planner = FibrationPlanner(scenario.scene)
+        referee(scenario, planner.plan(scenario.query, time_budget=args.budget), counts, out, "")
+        other = second_query(scenario, seed)
+        if other is not None:
+            counts["cache_cases"] += 1
+            referee(other, planner.plan(other.query, time_budget=args.budget), counts, out, "cached_")
+
+    return harness.sweep(classes(), args, case)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 """Adversarial sweep (run_refute): usage .venv/bin/python test/adversarial/run_refute.py ARGS (see sys.argv below); prints counts and every violation."""
-import sys,time; sys.path.insert(0, __import__('os').path.dirname(__file__))
+import sys; sys.path.insert(0, __import__('os').path.dirname(__file__))
 import harness, run_random
 from fibration_ros.planner import FibrationPlanner
 seeds=[]; s=0; cases=0

@@ -7,13 +7,8 @@ another start (the stage cache).
 """
 from __future__ import annotations
 
-import argparse
-import collections
 import sys
-import time
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -35,44 +30,22 @@ def classes():
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--count", type=int, default=20)
-    parser.add_argument("--first", type=int, default=0)
-    parser.add_argument("--only", default="")
-    args = parser.parse_args(argv)
-    out = HERE / "found"
-    out.mkdir(exist_ok=True)
-    summary = {}
-    for name, make in classes().items():
-        if args.only and args.only not in name:
-            continue
-        counts = collections.Counter()
-        began = time.perf_counter()
-        seed = args.first
-        while counts["cases"] < args.count:
-            made = make(seed)
-            seed += 1
-            if made is None:
-                continue
-            scenario, motion = made
-            counts["cases"] += 1
-            for resolution, tag in ((COARSE, "coarse"), (Resolution(), "default")):
-                planner = FibrationPlanner(scenario.scene, resolution)
-                # the cache: first the motion's END as a start (another component, maybe), then the start
-                planner.stage_workspaces(motion[-1])
-                planner.stage_workspaces(motion[len(motion) // 2])
-                stages = planner.stage_workspaces(scenario.query.start)
-                wrong = harness.stage_violation(stages, scenario.scene.arm.link_lengths, motion)
-                counts[f"{tag}_checked"] += 1
-                if wrong:
-                    counts["WRONG"] += 1
-                    print(f"WRONG {scenario.name} [{tag}]: {wrong}", flush=True)
-                    (out / f"{scenario.name}_{tag}.yaml").write_text(harness.scenario_yaml(scenario, wrong))
-                    np.save(out / f"{scenario.name}_witness.npy", motion)
-        counts["seconds"] = round(time.perf_counter() - began, 1)
-        summary[name] = dict(counts)
-        print(name, dict(counts), flush=True)
-    return summary
+    args = harness.sweep_arguments(argv, budget=False)
+
+    def case(made, counts, out, seed):
+        scenario, motion = made
+        for resolution, tag in ((COARSE, "coarse"), (Resolution(), "default")):
+            planner = FibrationPlanner(scenario.scene, resolution)
+            # the cache: first the motion's END as a start (another component, maybe), then the start
+            planner.stage_workspaces(motion[-1])
+            planner.stage_workspaces(motion[len(motion) // 2])
+            stages = planner.stage_workspaces(scenario.query.start)
+            wrong = harness.stage_violation(stages, scenario.scene.arm.link_lengths, motion)
+            counts[f"{tag}_checked"] += 1
+            if wrong:
+                harness.record_wrong(out, f"{scenario.name}_{tag}", wrong, counts, scenario, motion)
+
+    return harness.sweep(classes(), args, case, catch_crashes=False)
 
 
 if __name__ == "__main__":
