@@ -19,6 +19,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO.parent / "shared" / "scenarios"
+JOINTS_5R = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
 
@@ -245,6 +246,14 @@ def paper(scenarios):
     from fibration_ros.scene import load_scenario
 
     return load_scenario(scenarios / "paper_3r.yaml")
+
+
+@pytest.fixture(scope="module")
+def paper5(scenarios):
+    """The paper's 5R scene, for the modules whose node runs the default 5R config."""
+    from fibration_ros.scene import load_scenario
+
+    return load_scenario(scenarios / "paper_5r.yaml")
 
 
 @pytest.fixture(scope="module")

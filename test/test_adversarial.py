@@ -12,7 +12,6 @@ must hold no free configuration.
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))

@@ -6,7 +6,8 @@ import time
 import numpy as np
 import pytest
 import shapely
-from conftest import PlannerIO, diagnostic_values, installed_config, square, trajectory_positions
+from conftest import (JOINTS_5R, PlannerIO, diagnostic_values, installed_config, square,
+                      trajectory_positions)
 from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 
@@ -14,15 +15,9 @@ from fibration_ros.conversions import tip_path
 from fibration_ros.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.result import Status
-from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle
+from fibration_ros.scene import Query, Scene, polygon_obstacle
 
-JOINTS = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 NEW_GOAL = (-1.8, -1.9)
-
-
-@pytest.fixture(scope="module")
-def paper(scenarios):
-    return load_scenario(scenarios / "paper_5r.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +25,7 @@ def io(start_node, ros_install, probe):
     # a generous budget: the test is about when plans happen, not how fast they are
     start_node(installed_config(ros_install, "paper_5r.yaml"), auto_replan=True,
                planning_timeout=20.0)
-    return PlannerIO(probe, JOINTS)
+    return PlannerIO(probe, JOINTS_5R)
 
 
 def blocker_on(path_positions, scene: Scene, query: Query, half: float = 0.05):
@@ -54,16 +49,16 @@ def blocker_on(path_positions, scene: Scene, query: Query, half: float = 0.05):
     raise AssertionError("no place for a blocking obstacle on the tip path")
 
 
-def test_first_joint_state_plans_without_being_asked(io, paper):
+def test_first_joint_state_plans_without_being_asked(io, paper5):
     mark = io.trajectories.mark()
-    io.start = list(paper.query.start)
+    io.start = list(paper5.query.start)
     msg = io.trajectories.wait_for(after=mark, timeout=30)
-    report = check_trajectory(paper.scene, paper.query, trajectory_positions(msg))
+    report = check_trajectory(paper5.scene, paper5.query, trajectory_positions(msg))
     assert report.ok, report.detail
 
 
-def test_moving_the_arm_off_the_plan_replans_from_where_it_is(io, paper):
-    moved = list(paper.query.start)
+def test_moving_the_arm_off_the_plan_replans_from_where_it_is(io, paper5):
+    moved = list(paper5.query.start)
     moved[0] += 0.4
     mark = io.trajectories.mark()
     io.start = moved
@@ -71,20 +66,20 @@ def test_moving_the_arm_off_the_plan_replans_from_where_it_is(io, paper):
     np.testing.assert_allclose(trajectory_positions(msg)[0], moved, atol=1e-12)
 
 
-def test_a_new_goal_replans(io, paper):
+def test_a_new_goal_replans(io, paper5):
     mark = io.trajectories.mark()
     io.set_goal(*NEW_GOAL)
     msg = io.trajectories.wait_for(after=mark, timeout=30)
     positions = trajectory_positions(msg)
-    tip = joint_positions(paper.scene.arm.link_lengths, positions[-1])[-1]
-    assert np.hypot(*(tip - NEW_GOAL)) <= paper.query.goal_tolerance
+    tip = joint_positions(paper5.scene.arm.link_lengths, positions[-1])[-1]
+    assert np.hypot(*(tip - NEW_GOAL)) <= paper5.query.goal_tolerance
     np.testing.assert_allclose(positions[0], io.start, atol=1e-12)
 
 
-def test_a_burst_of_obstacles_invalidates_the_trajectory_and_gives_one_replan(io, paper):
+def test_a_burst_of_obstacles_invalidates_the_trajectory_and_gives_one_replan(io, paper5):
     old = trajectory_positions(io.trajectories.messages[-1])  # the plan now in force
     query = Query(tuple(io.start), NEW_GOAL)  # where the tests before left it
-    box = blocker_on(old, paper.scene, query)
+    box = blocker_on(old, paper5.scene, query)
     harmless = [square(5.0 + 0.5 * i, 5.0, 0.1) for i in range(4)]
     traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
     io.obstacle(1, box)
@@ -96,7 +91,7 @@ def test_a_burst_of_obstacles_invalidates_the_trajectory_and_gives_one_replan(io
     assert diagnostic_values(warning)["reason"] == "trajectory_invalidated"
     new = io.trajectories.wait_for(after=traj_mark, timeout=30)
     obstacles = tuple(polygon_obstacle(p) for p in [box] + harmless)
-    scene = Scene(paper.scene.arm, paper.scene.obstacles + obstacles)
+    scene = Scene(paper5.scene.arm, paper5.scene.obstacles + obstacles)
     report = check_trajectory(scene, query, trajectory_positions(new))
     assert report.ok, report.detail
     time.sleep(1.5)  # a second replan would have come by now

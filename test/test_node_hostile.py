@@ -14,23 +14,15 @@ import time
 
 import numpy as np
 import pytest
-from conftest import PlannerIO, Probe, installed_config
+from conftest import JOINTS_5R, PlannerIO, Probe, installed_config
 from geometry_msgs.msg import Point32, PolygonInstanceStamped
 from rcl_interfaces.srv import SetParameters, SetParametersAtomically
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-JOINTS_5R = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 # the node's own grace beyond planning_timeout is 1 s; the rest is for a loaded test machine
 MARGIN_S = 3.0
-
-
-@pytest.fixture(scope="module")
-def paper5(scenarios):
-    from fibration_ros.scene import load_scenario
-
-    return load_scenario(scenarios / "paper_5r.yaml")
 
 
 @pytest.fixture(scope="module")

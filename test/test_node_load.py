@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import (PlannerIO, diagnostic_values, dynamic_rings, installed_config,
+from conftest import (JOINTS_5R, PlannerIO, diagnostic_values, dynamic_rings, installed_config,
                       planning_process_pid, rss_kib, square, trajectory_positions)
 from independent_checker import check_trajectory
 from rcl_interfaces.srv import SetParametersAtomically
@@ -16,17 +16,11 @@ from rclpy.parameter import Parameter
 
 from fibration_ros.scene import Scene, load_scenario, polygon_obstacle
 
-JOINTS_5R = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 JOINTS_3R = ["joint1", "joint2", "joint3"]
 ANSWER_SET = re.compile(r"\[obstacles revision (\d+), stamp (\d+)\.(\d{9})\]$")
 # stages this fine take minutes to build: far beyond any planning_timeout used here
 FINE = {"base_grid": 2048, "lattice_cell": 0.005, "fiber_samples": 1024}
 COARSE = {"base_grid": 256, "lattice_cell": 0.04, "fiber_samples": 64}
-
-
-@pytest.fixture(scope="module")
-def paper5(scenarios):
-    return load_scenario(scenarios / "paper_5r.yaml")
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import (PlannerIO, diagnostic_values, dynamic_rings, installed_config,
+from conftest import (JOINTS_5R, PlannerIO, diagnostic_values, dynamic_rings, installed_config,
                       planning_process_pid, rss_kib, square, trajectory_positions)
 from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
@@ -16,19 +16,13 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from test_node_autoreplan import blocker_on
 
-from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle
+from fibration_ros.scene import Query, Scene, polygon_obstacle
 
-JOINTS = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 MOVING = 7  # the obstacle id moved about
 # candidate places for a small square within the arm's reach; the test uses those the
 # independent checker finds clear of the trajectory it got
 CANDIDATES = [(2.6, 2.2), (2.4, 2.5), (-2.5, 2.3), (-2.3, 2.6), (2.8, -1.8), (3.0, -1.5)]
 HALF = 0.08
-
-
-@pytest.fixture(scope="module")
-def paper(scenarios):
-    return load_scenario(scenarios / "paper_5r.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -38,16 +32,16 @@ def node(start_node, ros_install):
 
 
 @pytest.fixture(scope="module")
-def io(node, probe, paper):
-    io = PlannerIO(probe, JOINTS)
+def io(node, probe, paper5):
+    io = PlannerIO(probe, JOINTS_5R)
     mark = io.trajectories.mark()
-    io.start = list(paper.query.start)
+    io.start = list(paper5.query.start)
     io.trajectories.wait_for(after=mark, timeout=60)
     return io
 
 
-def scene_with(paper, *boxes) -> Scene:
-    return Scene(paper.scene.arm, paper.scene.obstacles
+def scene_with(paper5, *boxes) -> Scene:
+    return Scene(paper5.scene.arm, paper5.scene.obstacles
                  + tuple(polygon_obstacle(b) for b in boxes))
 
 
@@ -55,10 +49,10 @@ def scene_with(paper, *boxes) -> Scene:
 PLACED: dict = {}
 
 
-def far_places(io, paper) -> list[tuple[float, float]]:
+def far_places(io, paper5) -> list[tuple[float, float]]:
     positions = trajectory_positions(io.trajectories.messages[-1])
     clear = [p for p in CANDIDATES if check_trajectory(
-        scene_with(paper, square(*p, 2 * HALF)), paper.query, positions).ok]
+        scene_with(paper5, square(*p, 2 * HALF)), paper5.query, positions).ok]
     assert len(clear) >= 2, "no two places clear of the trajectory"
     return clear[:2]
 
@@ -73,8 +67,8 @@ def kept_for(io, after: int, rev: int, timeout: float = 30.0):
         and diagnostic_values(s).get("verified_for_revision") == str(rev), timeout, after)
 
 
-def test_far_obstacle_moves_keep_the_trajectory(io, paper):
-    places = far_places(io, paper)
+def test_far_obstacle_moves_keep_the_trajectory(io, paper5):
+    places = far_places(io, paper5)
     traj_mark = io.trajectories.mark()
     for k in range(4):
         diag_mark = io.infeasibility.mark()
@@ -92,10 +86,10 @@ def test_far_obstacle_moves_keep_the_trajectory(io, paper):
     assert io.trajectories.mark() == traj_mark, "a kept trajectory must not be republished"
 
 
-def test_a_cutting_obstacle_warns_and_gives_a_detour(io, paper):
+def test_a_cutting_obstacle_warns_and_gives_a_detour(io, paper5):
     old = trajectory_positions(io.trajectories.messages[-1])
-    query = Query(tuple(io.start), paper.query.goal, paper.query.goal_tolerance)
-    box = blocker_on(old, scene_with(paper, *PLACED.values()), query)
+    query = Query(tuple(io.start), paper5.query.goal, paper5.query.goal_tolerance)
+    box = blocker_on(old, scene_with(paper5, *PLACED.values()), query)
     traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
     io.obstacle(1, box)
     warning = io.infeasibility.wait_for(
@@ -104,17 +98,17 @@ def test_a_cutting_obstacle_warns_and_gives_a_detour(io, paper):
     assert "now collides" in warning.message
     new = io.trajectories.wait_for(after=traj_mark, timeout=30)
     # against the node's obstacle set now: the far square where it was left, and the box
-    report = check_trajectory(scene_with(paper, *PLACED.values(), box), query,
+    report = check_trajectory(scene_with(paper5, *PLACED.values(), box), query,
                               trajectory_positions(new))
     assert report.ok, report.detail
     PLACED[1] = box
 
 
-def test_a_flood_coalesces_and_memory_stays_flat(io, paper, node):
+def test_a_flood_coalesces_and_memory_stays_flat(io, paper5, node):
     """1000 updates of the far square, in bursts of 10 at flood rate, each burst's answer
     awaited: the planning process sees two obstacle sets per burst (its first change and its
     last), the node all 1000."""
-    places = far_places(io, paper)
+    places = far_places(io, paper5)
     planner_pid = planning_process_pid(node.process.pid)
     before = rss_kib(node.process.pid), rss_kib(planner_pid)
     traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
@@ -138,7 +132,7 @@ def test_a_flood_coalesces_and_memory_stays_flat(io, paper, node):
     assert after[0] - before[0] < 30 * 1024 and after[1] - before[1] < 30 * 1024
 
 
-def test_the_planners_incremental_updates_keep_memory_flat(io, paper, node):
+def test_the_planners_incremental_updates_keep_memory_flat(io, paper5, node):
     """Without auto_replan each settled obstacle set goes to the planner itself (its stage
     workspaces are rebuilt for ~/markers through update_obstacles): 300 more updates in bursts of
     10, each burst's markers awaited, the planning process's memory printed after a warm-up."""
@@ -146,7 +140,7 @@ def test_the_planners_incremental_updates_keep_memory_flat(io, paper, node):
         parameters=[Parameter("auto_replan", value=False).to_parameter_msg()])
     (result,) = io.probe.call(SetParameters, io.name("set_parameters"), request).results
     assert result.successful, result.reason
-    places = far_places(io, paper)
+    places = far_places(io, paper5)
     planner_pid = planning_process_pid(node.process.pid)
     before = None
     for burst in range(33):
