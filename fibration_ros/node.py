@@ -228,7 +228,7 @@ class FibrationPlannerNode(Node):
             if not quiet:
                 self._debounce.reset()
         if quiet:
-            self._on_settled()
+            self._schedule_changes()
 
     def _on_obstacle_bytes(self, data: bytes) -> None:
         limit = self._state.settings.max_polygon_points
@@ -324,9 +324,15 @@ class FibrationPlannerNode(Node):
                                snapshot.settings.resolution)
 
     def _on_settled(self) -> None:
+        """The debounce timer: a burst has paused. Only the timer's own callback cancels it:
+        cancelling it from another callback races the executor taking it, and rclpy then
+        raises "timer is canceled" out of spin(), which ends the node."""
+        self._debounce.cancel()
+        self._schedule_changes()
+
+    def _schedule_changes(self) -> None:
         """Schedule the work for the inputs as they are now (cheap: a snapshot and a queue
         entry; the scheduler's worker does the rest)."""
-        self._debounce.cancel()
         changes, auto = self._state.take_changes()
         if not changes:
             return  # a leading edge took them already
