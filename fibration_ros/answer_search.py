@@ -39,6 +39,18 @@ GOAL_HINT_CELLS = 64
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
+# shortcutting may take this share of the time spent finding the path (at least the minimum)
+SHORTCUT_SHARE = 0.25
+SHORTCUT_MIN_SECONDS = 0.01
+# a second search for a shorter path gets this share of the time the first answer took
+ALTERNATIVE_SHARE = 1.0
+# ... and at most this long (s): where the first search was slow, a second one is rarely quick
+ALTERNATIVE_MAX_SECONDS = 0.05
+
+
+def path_length(path) -> float:
+    """Sum over motions of the largest joint change."""
+    return float(np.abs(np.diff(np.asarray(path), axis=0)).max(axis=1).sum()) if len(path) > 1 else 0.0
 
 
 class AnswerSearch:
@@ -203,7 +215,25 @@ class AnswerSearch:
         self.seconds["grow"] += time.perf_counter() - began
         return path
 
-    # ---- a shorter ending ------------------------------------------------------------------------
+    # ---- a shorter answer ------------------------------------------------------------------------
+    def polish(self, path: list[np.ndarray], search_seconds: float, deadline: float) -> list[np.ndarray]:
+        """The shortest of the found path and one alternative search's path (given as long as
+        the first search took), each retargeted and shortcut; every motion stays certified."""
+        candidates = [path]
+        if len(path) > 2:
+            other = self.alternative(min(deadline, time.monotonic() + min(
+                ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
+            candidates += [other] if other is not None else []
+        shortest = None
+        for candidate in candidates:
+            candidate = self.retarget(candidate)
+            if len(candidate) > 2:
+                candidate = self.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
+                    SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
+            if shortest is None or path_length(candidate) < path_length(shortest):
+                shortest = candidate
+        return shortest
+
     def retarget(self, path: list[np.ndarray], candidates: int = 32) -> list[np.ndarray]:
         """End the path at whichever known goal configuration makes it shortest: from each
         waypoint, a straight motion onto each goal configuration (the path so far plus that

@@ -43,13 +43,6 @@ SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
 # a finer chain is built for a proof (the search already had a third of the time): smaller slices
 REFINED_SLICE_PER_LIFT = 0.2
-# shortcutting may take this share of the time spent finding the path (at least the minimum)
-SHORTCUT_SHARE = 0.25
-SHORTCUT_MIN_SECONDS = 0.01
-# a second search for a shorter path gets this share of the time the first answer took
-ALTERNATIVE_SHARE = 1.0
-# ... and at most this long (s): where the first search was slow, a second one is rarely quick
-ALTERNATIVE_MAX_SECONDS = 0.05
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
 
@@ -86,11 +79,6 @@ class Resolution:
                           clamp("fiber_samples", self.fiber_samples * 2),
                           clamp("search_step", self.search_step / 2),
                           clamp("orientation_bins", self.orientation_bins * 2))
-
-
-def path_length(path) -> float:
-    """Sum over motions of the largest joint change."""
-    return float(np.abs(np.diff(np.asarray(path), axis=0)).max(axis=1).sum()) if len(path) > 1 else 0.0
 
 
 class FibrationPlanner:
@@ -232,21 +220,7 @@ class FibrationPlanner:
             """The verified trajectory of a found path, or None (noted) when it fails verification."""
             search_seconds = time.perf_counter() - began
             shortcut_began = time.perf_counter()
-            candidates = [path]
-            if len(path) > 2:
-                # as long again as the first search took, another search may find a shorter class
-                other = search.alternative(min(deadline, time.monotonic() + min(
-                    ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
-                candidates += [other] if other is not None else []
-            shortest = None
-            for candidate in candidates:
-                candidate = search.retarget(candidate)
-                if len(candidate) > 2:
-                    candidate = search.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
-                        SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
-                if shortest is None or path_length(candidate) < path_length(shortest):
-                    shortest = candidate
-            path = shortest
+            path = search.polish(path, search_seconds, deadline)
             timings["shortcut"] = time.perf_counter() - shortcut_began
             stats["search"] = search.summary()
             result = self._trajectory(path, query, timing, max_joint_step, timings)
