@@ -7,6 +7,11 @@ batched damped Newton from fresh seeds -- the start and small perturbations of i
 representatives near the goal (hints), random points of the limit box in both det J branches,
 and null-space walks from the goal configurations found so far (moves along the manifold) --
 and returns the collision-free, in-limits configurations not close to earlier ones.
+
+The first draw also solves from the start with its first k joints held (k = 1 .. n-1): those
+links do not move at all, so a start whose base links sit in a slot a hair wider than they are
+(clearance 1e-7) still gets the goal configurations that turn only the distal joints. A free
+Newton step would move every joint a little and push those links into the slot's walls.
 """
 from __future__ import annotations
 
@@ -39,10 +44,15 @@ class GoalSampler:
         up = int((np.sin(self.found[:, 1]) >= 0).sum())
         return {"elbow_up": up, "elbow_down": len(self.found) - up}
 
-    def _seeds(self, count: int, hints: np.ndarray | None) -> np.ndarray:
+    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(seeds, held): held[i, j] keeps joint j of seed i where it is during the Newton."""
         n = len(self.lengths)
         parts = [np.zeros((0, n)) if hints is None else np.asarray(hints, dtype=float).reshape(-1, n)]
+        held = np.zeros((0, n), dtype=bool)
         if self.draws == 0:
+            # the start with its first k joints held, k = 1 .. n-1 (first rows: see ``_newton``)
+            held = np.arange(n)[None, :] < np.arange(1, n)[:, None]
+            parts.insert(0, np.repeat(self.start[None], len(held), axis=0))
             parts.append(self.start[None])
             parts.append(self.start + self.rng.normal(0.0, 0.5, (count // 2, n)))
         elif len(self.found):
@@ -56,15 +66,16 @@ class GoalSampler:
         # both det J branches of the 2R base get seeds
         random[1::2, 1] = -random[1::2, 1]
         parts.append(self.space.clip(random))
-        return np.vstack(parts)
+        seeds = np.vstack(parts)
+        return seeds, np.vstack([held, np.zeros((len(seeds) - len(held), n), dtype=bool)])
 
     def draw(self, count: int = 64, hints: np.ndarray | None = None, limit: int | None = None) -> np.ndarray:
         """New goal configurations (the nearest copies to the start, inside the limits), the
         ones whose arm lies closest to the start's first; at most ``limit``."""
-        q = self._seeds(count, hints)
+        q, held = self._seeds(count, hints)
         self.draws += 1
         self.seeds_tried += len(q)
-        q = self._newton(q)
+        q = self._newton(q, held)
         if not len(q):
             return q
         q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
@@ -86,12 +97,15 @@ class GoalSampler:
         self.found = np.vstack([self.found, q])
         return q
 
-    def _newton(self, q: np.ndarray) -> np.ndarray:
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
-        tolerance). Only unconverged rows iterate; limited joints are kept in their box. The
-        tip and its 2 x n Jacobian come from one cumulative sum of the absolute angles (the
-        general kinematics functions cost 3x more here, and this runs 40 times per draw)."""
+        tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
+        it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
+        come from one cumulative sum of the absolute angles (the general kinematics functions
+        cost 3x more here, and this runs 40 times per draw)."""
         lengths = self.lengths
+        q = self._nearest_in_limits(q)
+        free = ~held
         done = np.zeros(len(q), dtype=bool)
         damping = 0.01 ** 2
         for _ in range(NEWTON_ITERATIONS):
@@ -108,8 +122,8 @@ class GoalSampler:
             if not len(live):
                 break
             # column i of J: the sum over k >= i of l_k (-sin phi_k, cos phi_k)
-            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1]
-            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1]
+            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1] * free[live]
+            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1] * free[live]
             a = (jx * jx).sum(axis=1) + damping
             b = (jx * jy).sum(axis=1)
             c = (jy * jy).sum(axis=1) + damping
@@ -119,11 +133,24 @@ class GoalSampler:
             v = (a * error_y - b * error_x) / determinant
             step = jx * u[:, None] + jy * v[:, None]
             step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
-            moved = q[live] + step
-            if self.space.any_limited:
-                moved = self.space.clip(self.space.into_limits(moved)[0])
-            q[live] = moved
+            # q is inside the box and a step is at most 0.3 rad, so the plain clip is the
+            # nearest limit (a 2 pi shift first would send a step past the lower limit to the
+            # upper one)
+            q[live] = self.space.clip(q[live] + step)
         return q[done]
+
+    def _nearest_in_limits(self, q: np.ndarray) -> np.ndarray:
+        """Each limited angle's copy inside its limits, or else the limit nearest round the
+        circle: the copy within pi of the limits' middle, clipped (past the upper limit on that
+        copy is nearer to it than to the lower one)."""
+        if not self.space.any_limited:
+            return np.array(q, dtype=float)
+        space = self.space
+        q = space.into_limits(q)[0]
+        middle = 0.5 * (space.lower + space.upper)
+        centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
+        outside = space.limited & ((q < space.lower) | (q > space.upper))
+        return space.clip(np.where(outside, centred, q))
 
 
 def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
