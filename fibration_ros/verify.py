@@ -5,6 +5,13 @@ the straight motion q(t) = qa + t (qb - qa) a point of link k moves at most D_k 
 it was at time s (``link_displacement_bounds``). So an interval [t0, t1] is certified when, for
 every link, c_k(t0) + c_k(t1) > D_k (t1 - t0); otherwise it is bisected. All motions are
 certified together, one vectorized batch of clearance evaluations per bisection round.
+
+A motion leaving a configuration in near contact (clearance c = 1e-7, a start in a hair-wide
+slot) is certified only by intervals about c / D_k long next to that end, far below the floor
+that bounds the work elsewhere. Clearance grows with the distance moved away, so the intervals
+may grow in proportion to their distance from the end: near an end the floor shrinks with that
+distance (down to ``MIN_END_INTERVAL``), a few intervals per halving of the distance. Only when
+the bisection gives up changes; the certificate per interval is the same.
 """
 from __future__ import annotations
 
@@ -19,6 +26,13 @@ from .scene import Scene
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
+# ... except within MIN_INTERVAL / NEAR_END_SHARE of an end, where the floor is NEAR_END_SHARE
+# times the distance to that end, and at least MIN_END_INTERVAL: an end with clearance c and a
+# motion whose clearance grows at more than about NEAR_END_SHARE / 2 of its bound D is certified
+# for c down to about D * MIN_END_INTERVAL; at most ~2 / NEAR_END_SHARE more intervals per
+# halving of the distance to the end.
+NEAR_END_SHARE = 1.0 / 8
+MIN_END_INTERVAL = 2.0 ** -44
 
 
 class ArmChecker:
@@ -67,7 +81,8 @@ class ArmChecker:
             motion, t0, t1, c0, c1 = motion[pending], t0[pending], t1[pending], c0[pending], c1[pending]
             if not len(motion):
                 break
-            too_short = (t1 - t0) < MIN_INTERVAL
+            floor = np.minimum(MIN_INTERVAL, NEAR_END_SHARE * np.minimum(t0, 1.0 - t1))
+            too_short = (t1 - t0) < np.maximum(floor, MIN_END_INTERVAL)
             ok[motion[too_short]] = False
             mid = 0.5 * (t0 + t1)
             q_mid = qa[motion] + mid[:, None] * (qb[motion] - qa[motion])
