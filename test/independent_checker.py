@@ -15,11 +15,15 @@ The motion test is dense interpolation with exact geometry plus conservative adv
 pass is a proof rather than a sample. Moving joint i by dq moves every point beyond it by at most
 |dq| * R_i, where R_i is the chain length from joint i to the tip; along a straight joint-space
 step every arm point therefore moves at most D = sum_i |dq_i| R_i. Samples are placed so that
-consecutive ones are at most ``max_point_step`` apart in that bound. Clearance (distance from the
-thickened links to the closed obstacles) is 1-Lipschitz in the arm's displacement, so the motion
-between two samples with clearances c_a, c_b that are d apart is free whenever c_a + c_b > d. Pairs
-that fail this are bisected until they pass, a sample collides, or the gap falls below
-``min_point_step`` (a graze that close counts as contact: obstacles are closed sets).
+consecutive ones are at most ``max_point_step`` apart in that bound. Each link's clearance
+(distance from the thickened link to the closed obstacles) is 1-Lipschitz in that link's
+displacement, and a point of link k moves at most D_k = sum_{i<=k} |dq_i| R_ik, R_ik the chain
+length from joint i to the end of link k; so the motion between two samples is free whenever,
+for every link, c_a + c_b > d_k, the link's clearances at the samples and its bound between
+them (a link that does not move keeps its clearance, however small: a base link in a hair-wide
+slot while the distal joints turn). Pairs that fail this are bisected until they pass, a sample
+collides, or the gap falls below ``min_point_step`` (a graze that close counts as contact:
+obstacles are closed sets).
 """
 from __future__ import annotations
 
@@ -82,12 +86,16 @@ class Clearance:
 
     def of(self, configurations: np.ndarray, chunk: int = 4096) -> np.ndarray:
         """(K, n) configurations -> (K,) clearances."""
-        out = np.empty(len(configurations))
+        return self.of_links(configurations, chunk).min(axis=1)
+
+    def of_links(self, configurations: np.ndarray, chunk: int = 4096) -> np.ndarray:
+        """(K, n) configurations -> (K, n) clearance of each link."""
+        out = np.empty(np.shape(configurations))
         for begin in range(0, len(configurations), chunk):
-            out[begin:begin + chunk] = self._of(configurations[begin:begin + chunk])
+            out[begin:begin + chunk] = self._of_links(configurations[begin:begin + chunk])
         return out
 
-    def _of(self, configurations: np.ndarray) -> np.ndarray:
+    def _of_links(self, configurations: np.ndarray) -> np.ndarray:
         k, n = configurations.shape
         joints = joint_positions(self.lengths, configurations)
         a = joints[:, :-1].reshape(-1, 2)
@@ -102,7 +110,7 @@ class Clearance:
             # measures to the hole's boundary for a segment inside a hole: exactly the contract.
             to_polygons = shapely.distance(segments[:, None], self.polygons[None, :])
             distance = np.minimum(distance, to_polygons.min(axis=1))
-        return distance.reshape(k, n).min(axis=1) - self.radius
+        return distance.reshape(k, n) - self.radius
 
 
 def _fail(detail: str, clearance: float = -math.inf) -> CheckReport:
@@ -141,9 +149,13 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
         if value <= 0.0:
             return _fail(f"the only configuration collides: clearance {value:.4g} m", value)
         return CheckReport(True, f"single point, clearance {value:.4f} m", value)
-    # R_i: chain length from joint i to the tip, the lever arm bounding how far joint i moves points.
-    reach = np.cumsum(np.asarray(arm.link_lengths)[::-1])[::-1]
+    # R_i: chain length from joint i to the tip, the lever arm bounding how far joint i moves points;
+    # R_ik: from joint i to the end of link k (0 for i > k), the same bound for link k's points.
+    lengths = np.asarray(arm.link_lengths, dtype=float)
+    reach = np.cumsum(lengths[::-1])[::-1]
+    link_reach = np.triu(np.cumsum(np.triu(np.tile(lengths, (arm.n, 1))), axis=1))
     sweep = np.abs(steps) @ reach
+    link_sweep = np.abs(steps) @ link_reach
     counts = np.ceil(sweep / max_point_step).astype(int)
     if samples_per_rad > 0:
         counts = np.maximum(counts, np.ceil(np.abs(steps).max(axis=1) * samples_per_rad).astype(int))
@@ -154,41 +166,46 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
     offsets = np.arange(len(segment) - 1) - np.repeat(np.cumsum(counts) - counts, counts)
     local = np.concatenate([offsets / np.repeat(counts, counts), [1.0]])
     samples = q[segment] + local[:, None] * steps[segment]
-    values = clearance.of(samples)
+    values = clearance.of_links(samples)
     min_seen = float(values.min())
     if min_seen <= 0.0:
-        at = int(values.argmin())
+        at = int(values.min(axis=1).argmin())
         return _fail(f"collision at step {segment[at]} (t = {local[at]:.4f}): clearance "
                      f"{min_seen:.4g} m, configuration {np.round(samples[at], 4).tolist()}", min_seen)
 
     # Conservative advancement: intervals between neighbouring samples of the same step.
     left_q, right_q = samples[:-1], samples[1:]
     left_c, right_c = values[:-1], values[1:]
-    gap = sweep[segment[:-1]] / counts[segment[:-1]]
+    gap = link_sweep[segment[:-1]] / counts[segment[:-1], None]     # (pairs, links)
     which = segment[:-1]
-    pending = left_c + right_c <= gap
+    uncovered = left_c + right_c <= gap
+    pending = uncovered.any(axis=1)
     refinements = 0
     while np.any(pending):
         left_q, right_q = left_q[pending], right_q[pending]
         left_c, right_c, gap, which = left_c[pending], right_c[pending], gap[pending], which[pending]
-        if gap.min() < min_point_step:
-            at = int(gap.argmin())
-            return _fail(f"motion grazes an obstacle in step {which[at]}: clearances "
-                         f"{left_c[at]:.3g} and {right_c[at]:.3g} m do not cover a "
-                         f"{gap[at]:.3g} m move", min_seen)
+        # the move an uncovered link makes across the pair; the pair fails when one is this short
+        move = np.where(uncovered[pending], gap, np.inf).min(axis=1)
+        if move.min() < min_point_step:
+            at = int(move.argmin())
+            link = int(np.argmin(np.where(uncovered[pending][at], gap[at], np.inf)))
+            return _fail(f"motion grazes an obstacle in step {which[at]}: link {link + 1}'s clearances "
+                         f"{left_c[at, link]:.3g} and {right_c[at, link]:.3g} m do not cover a "
+                         f"{gap[at, link]:.3g} m move", min_seen)
         middle_q = 0.5 * (left_q + right_q)
-        middle_c = clearance.of(middle_q)
+        middle_c = clearance.of_links(middle_q)
         refinements += len(middle_c)
         min_seen = min(min_seen, float(middle_c.min()))
         if middle_c.min() <= 0.0:
-            at = int(middle_c.argmin())
-            return _fail(f"collision in step {which[at]}: clearance {middle_c[at]:.4g} m at "
+            at = int(middle_c.min(axis=1).argmin())
+            return _fail(f"collision in step {which[at]}: clearance {middle_c[at].min():.4g} m at "
                          f"configuration {np.round(middle_q[at], 4).tolist()}", min_seen)
         left_q, right_q = np.concatenate([left_q, middle_q]), np.concatenate([middle_q, right_q])
         left_c, right_c = np.concatenate([left_c, middle_c]), np.concatenate([middle_c, right_c])
         gap = np.concatenate([gap, gap]) * 0.5
         which = np.concatenate([which, which])
-        pending = left_c + right_c <= gap
+        uncovered = left_c + right_c <= gap
+        pending = uncovered.any(axis=1)
     return CheckReport(True, f"{len(q)} points, {len(samples) + refinements} configurations "
                              f"checked, min clearance {min_seen:.4f} m, tip {miss:.4f} m from goal",
                        min_seen)
