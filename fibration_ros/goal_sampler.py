@@ -147,7 +147,7 @@ class GoalSampler:
             return np.array(q, dtype=float)
         space = self.space
         q = space.into_limits(q)[0]
-        middle = 0.5 * (space.lower + space.upper)
+        middle = 0.5 * (np.where(space.limited, space.lower, 0.0) + np.where(space.limited, space.upper, 0.0))
         centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
         outside = space.limited & ((q < space.lower) | (q > space.upper))
         return space.clip(np.where(outside, centred, q))

@@ -1,0 +1,195 @@
+"""Starts in near contact (clearance 1e-9 .. 1e-4) or on a joint limit: free, so never proved
+infeasible when a path exists, and solved where a path obviously exists.
+
+A start with clearance exactly 0 is a collision (obstacles are closed); one with clearance 1e-7
+is free, and the motions leaving it must be certifiable (verify's bisection refines next to a
+motion's ends) and goal configurations must exist that keep its near-contact links still (the
+goal sampler holds the start's first joints). The referees are independent of the planner: the
+independent checker (per-link conservative advancement, with a floor far below the start's
+clearance), the joint-limit box, the witness motion a scene is built around, and the grid oracle
+for proofs.
+"""
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "adversarial"))
+import harness  # noqa: E402
+from independent_checker import check_trajectory, joint_positions, segment_distances  # noqa: E402
+from fibration_ros.planner import FibrationPlanner  # noqa: E402
+from fibration_ros.result import Status  # noqa: E402
+from fibration_ros.scene import Circle, Scenario, Scene, load_scenario  # noqa: E402
+
+REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
+GAPS = [1e-9, 1e-7, 1e-5, 1e-4]
+# the referee's bisection floor (m): far below the smallest start clearance, so a motion leaving
+# it can be certified (the default 1e-7 would call a correct path leaving a 1e-9 start a graze)
+REFEREE_FLOOR = 1e-13
+
+
+def _referee(scenario: Scenario, result) -> str | None:
+    """None when a feasible answer's published points are a free, in-limits path to the goal."""
+    q = np.asarray(result.trajectory.positions, dtype=float)
+    report = check_trajectory(scenario.scene, scenario.query, q, min_point_step=REFEREE_FLOOR)
+    if not report.ok:
+        return report.detail
+    arm = scenario.scene.arm
+    if np.any(q < arm.lower - 1e-12) or np.any(q > arm.upper + 1e-12):
+        return "a point leaves the joint limits"
+    return None
+
+
+def _start_clearance(scene: Scene, start) -> float:
+    points = joint_positions(scene.arm.link_lengths, np.asarray(start, dtype=float))
+    return float(segment_distances(scene, points[:-1], points[1:]).min()) - scene.arm.link_radius
+
+
+def _contact_post(scenario: Scenario, motion: np.ndarray, gap: float, rng) -> Circle | None:
+    """A disk ``gap`` from one link of the start, behind the way that link leaves along the
+    witness motion (so the motion stays free), or None when no link leaves squarely enough."""
+    lengths = np.asarray(scenario.scene.arm.link_lengths)
+    radius = scenario.scene.arm.link_radius
+    here, after = joint_positions(lengths, motion[0]), joint_positions(lengths, motion[min(3, len(motion) - 1)])
+    for k in rng.permutation(len(lengths)):
+        s = rng.uniform(0.3, 0.9)
+        point = here[k] + s * (here[k + 1] - here[k])
+        velocity = after[k] + s * (after[k + 1] - after[k]) - point
+        along = (here[k + 1] - here[k]) / lengths[k]
+        normal = np.array([-along[1], along[0]])
+        leaving = float(normal @ velocity)
+        if abs(leaving) < 0.3 * np.linalg.norm(velocity):
+            continue
+        size = rng.uniform(0.05, 0.2)
+        centre = point - math.copysign(1.0, leaving) * normal * (size + radius + gap)
+        return Circle(tuple(map(float, centre)), float(size), "contact_post")
+    return None
+
+
+def near_contact_scene(seed: int, n: int, gap: float, limits: str = "none"):
+    """(scenario with the start ``gap`` from a post, the same with the post 1e-3 farther back,
+    the witness motion), or None. The witness (built by the harness, re-checked here with the
+    post) is free, so the scene is feasible and "infeasible" is a wrong proof."""
+    rng = np.random.default_rng(seed)
+    made = harness.witness_scene(seed, n, limits=limits, obstacles=6, gap=(1e-2, 3e-2), pieces=1, turn=1.2)
+    if made is None:
+        return None
+    base, motion = made
+    post = _contact_post(base, motion, gap, rng)
+    if post is None:
+        return None
+    scenes = []
+    for push in (0.0, 1e-3):
+        centre = np.asarray(post.center)
+        # the post moves straight back from its nearest link point: the clearance grows by push
+        direction = centre - _nearest_point(base.scene, motion[0], centre)
+        moved = Circle(tuple(map(float, centre + push * direction / np.linalg.norm(direction))), post.radius,
+                       post.name)
+        scene = Scene(base.scene.arm, base.scene.obstacles + (moved,))
+        scenes.append(Scenario(f"{base.name}_contact_{gap:g}_{push:g}", scene, base.query, expect="feasible"))
+    clearance = _start_clearance(scenes[0].scene, base.query.start)
+    if not 0 < clearance <= gap * (1 + 1e-6) or clearance < 0.5 * gap:
+        return None     # another link came closer to the post than the one it was put beside
+    if not check_trajectory(scenes[0].scene, base.query, motion, min_point_step=REFEREE_FLOOR):
+        return None
+    return scenes[0], scenes[1], motion
+
+
+def _nearest_point(scene: Scene, q, centre):
+    points = joint_positions(scene.arm.link_lengths, np.asarray(q, dtype=float))
+    a, b = points[:-1], points[1:]
+    t = np.clip(((centre - a) * (b - a)).sum(axis=1) / ((b - a) ** 2).sum(axis=1), 0.0, 1.0)
+    nearest = a + t[:, None] * (b - a)
+    return nearest[np.argmin(np.linalg.norm(nearest - centre, axis=1))]
+
+
+def _scenes(n: int, gap: float, limits: str, count: int, first_seed: int):
+    found, seed = [], first_seed
+    while len(found) < count:
+        made = near_contact_scene(seed, n, gap, limits)
+        if made is not None:
+            found.append(made)
+        seed += 1
+    return found
+
+
+@pytest.mark.parametrize("name", REPRODUCERS)
+def test_reproducers_are_solved_and_independently_verified(name):
+    scenario = load_scenario(HERE / "adversarial" / f"{name}.yaml")
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=2.0)
+    assert result.status is Status.FEASIBLE, result.message
+    assert harness.check_feasible(scenario, result) is None
+
+
+def test_a_start_in_contact_is_a_collision():
+    """Clearance exactly 0 stays a collision: the thick link laid flush against the slot wall."""
+    scenario = load_scenario(HERE / "adversarial" / "thick_link_hair_gap_2r.yaml")
+    scene = scenario.scene
+    wall = scene.obstacles[0]
+    flush = wall.__class__(tuple((x, 0.05 if y < 0.1 else y) for x, y in wall.shell), wall.holes, wall.name)
+    touching = Scene(scene.arm, (flush,) + scene.obstacles[1:])
+    assert _start_clearance(touching, scenario.query.start) == 0.0
+    result = FibrationPlanner(touching).plan(scenario.query, time_budget=0.5)
+    assert result.status is Status.INFEASIBLE and result.certificate.reason.value == "start_in_collision"
+
+
+@pytest.mark.parametrize("gap", GAPS)
+@pytest.mark.parametrize("n, limits", [(2, "none"), (3, "most"), (4, "none"), (5, "most")],
+                         ids=["2r", "3r_limits", "4r", "5r_limits"])
+def test_near_contact_starts_are_answered_like_the_start_moved_away(n, limits, gap):
+    """Never wrong, and solved whenever the same scene with the post 1e-3 farther is solved."""
+    for near, far, motion in _scenes(n, gap, limits, 2, first_seed=100 * n + int(-math.log10(gap))):
+        assert check_trajectory(near.scene, near.query, motion, min_point_step=REFEREE_FLOOR)
+        answers = {}
+        for case in (near, far):
+            result = FibrationPlanner(case.scene).plan(case.query, time_budget=1.0)
+            assert result.status is not Status.INFEASIBLE, (result.certificate, harness.scenario_yaml(case))
+            if result.status is Status.FEASIBLE:
+                assert _referee(case, result) is None, harness.scenario_yaml(case)
+            answers[case is near] = result.status
+        if answers[False] is Status.FEASIBLE:
+            assert answers[True] is Status.FEASIBLE, harness.scenario_yaml(near)
+
+
+def _random_near_contact(seed: int, n: int, gap: float):
+    """A random scene (no witness) with a post ``gap`` from the start arm, or None."""
+    scenario = harness.random_scene(seed, n)
+    if scenario is None:
+        return None
+    rng = np.random.default_rng(seed)
+    lengths = np.asarray(scenario.scene.arm.link_lengths)
+    points = joint_positions(lengths, np.asarray(scenario.query.start))
+    k = int(rng.integers(n))
+    along = (points[k + 1] - points[k]) / lengths[k]
+    side = rng.choice([-1.0, 1.0])
+    size = rng.uniform(0.05, 0.2)
+    centre = points[k] + rng.uniform(0.3, 0.9) * lengths[k] * along + side * np.array([-along[1], along[0]]) * (
+        size + scenario.scene.arm.link_radius + gap)
+    scene = Scene(scenario.scene.arm, scenario.scene.obstacles + (Circle(tuple(map(float, centre)), float(size)),))
+    clearance = _start_clearance(scene, scenario.query.start)
+    if not 0.5 * gap <= clearance <= gap * (1 + 1e-6):
+        return None
+    return Scenario(f"{scenario.name}_contact_{gap:g}", scene, scenario.query)
+
+
+@pytest.mark.parametrize("gap", [1e-9, 1e-6])
+@pytest.mark.parametrize("n", [2, 3])
+def test_random_near_contact_answers_survive_the_referees(n, gap):
+    """No witness here: a feasible answer is checked point by point and motion by motion, a
+    proof must agree with the grid oracle over the whole configuration space."""
+    checked, seed = 0, 10 * n
+    while checked < 3:
+        scenario = _random_near_contact(seed, n, gap)
+        seed += 1
+        if scenario is None:
+            continue
+        checked += 1
+        result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=1.0)
+        if result.status is Status.FEASIBLE:
+            assert _referee(scenario, result) is None, harness.scenario_yaml(scenario)
+        elif result.status is Status.INFEASIBLE:
+            verdict = harness.box_oracle(scenario, 160 if n == 2 else 64)
+            assert verdict == "infeasible", (result.certificate, harness.scenario_yaml(scenario))
