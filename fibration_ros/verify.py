@@ -10,8 +10,9 @@ A motion leaving a configuration in near contact (clearance c = 1e-7, a start in
 slot) is certified only by intervals about c / D_k long next to that end, far below the floor
 that bounds the work elsewhere. Clearance grows with the distance moved away, so the intervals
 may grow in proportion to their distance from the end: near an end the floor shrinks with that
-distance (down to ``MIN_END_INTERVAL``), a few intervals per halving of the distance. Only when
-the bisection gives up changes; the certificate per interval is the same.
+distance, a few intervals per halving of the distance, until the links move less than
+``MIN_SWEEP`` metres across the interval. Only when the bisection gives up changes; the
+certificate per interval is the same.
 """
 from __future__ import annotations
 
@@ -27,12 +28,14 @@ from .scene import Scene
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
 # ... except within MIN_INTERVAL / NEAR_END_SHARE of an end, where the floor is NEAR_END_SHARE
-# times the distance to that end, and at least MIN_END_INTERVAL: an end with clearance c and a
-# motion whose clearance grows at more than about NEAR_END_SHARE / 2 of its bound D is certified
-# for c down to about D * MIN_END_INTERVAL; at most ~2 / NEAR_END_SHARE more intervals per
-# halving of the distance to the end.
+# times the distance to that end: an end with clearance c and a motion whose clearance grows at
+# more than about NEAR_END_SHARE / 2 of its bound is certified for c down to about MIN_SWEEP;
+# at most ~2 / NEAR_END_SHARE more intervals per halving of the distance to the end.
 NEAR_END_SHARE = 1.0 / 8
-MIN_END_INTERVAL = 2.0 ** -44
+# (m) nor is an interval across which no link moves this far: clearances that small are not
+# resolved (the motion counts as unverified); the independent checker's floor is below it, so
+# it can certify every motion certified here
+MIN_SWEEP = 1e-12
 
 
 class ArmChecker:
@@ -82,7 +85,8 @@ class ArmChecker:
             if not len(motion):
                 break
             floor = np.minimum(MIN_INTERVAL, NEAR_END_SHARE * np.minimum(t0, 1.0 - t1))
-            too_short = (t1 - t0) < np.maximum(floor, MIN_END_INTERVAL)
+            sweep = bounds[motion].max(axis=1) * (t1 - t0)
+            too_short = ((t1 - t0) < floor) | (sweep < MIN_SWEEP)
             ok[motion[too_short]] = False
             mid = 0.5 * (t0 + t1)
             q_mid = qa[motion] + mid[:, None] * (qb[motion] - qa[motion])

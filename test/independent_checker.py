@@ -23,7 +23,8 @@ for every link, c_a + c_b > d_k, the link's clearances at the samples and its bo
 them (a link that does not move keeps its clearance, however small: a base link in a hair-wide
 slot while the distal joints turn). Pairs that fail this are bisected until they pass, a sample
 collides, or the gap falls below ``min_point_step`` (a graze that close counts as contact:
-obstacles are closed sets).
+obstacles are closed sets; the default, 1e-13 m, is below the planner's own floor, so a motion
+leaving a start 1e-9 from an obstacle can be certified).
 """
 from __future__ import annotations
 
@@ -118,7 +119,7 @@ def _fail(detail: str, clearance: float = -math.inf) -> CheckReport:
 
 
 def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: float = 0.0,
-                     max_point_step: float = 0.002, min_point_step: float = 1e-7) -> CheckReport:
+                     max_point_step: float = 0.002, min_point_step: float = 1e-13) -> CheckReport:
     """Check a joint-space polyline against the scenario contract; see the module docstring.
 
     ``samples_per_rad`` optionally adds a floor on the sampling density in plain joint space

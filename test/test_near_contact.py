@@ -26,21 +26,6 @@ from fibration_ros.scene import Circle, Scenario, Scene, load_scenario  # noqa: 
 
 REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
 GAPS = [1e-9, 1e-7, 1e-5, 1e-4]
-# the referee's bisection floor (m): far below the smallest start clearance, so a motion leaving
-# it can be certified (the default 1e-7 would call a correct path leaving a 1e-9 start a graze)
-REFEREE_FLOOR = 1e-13
-
-
-def _referee(scenario: Scenario, result) -> str | None:
-    """None when a feasible answer's published points are a free, in-limits path to the goal."""
-    q = np.asarray(result.trajectory.positions, dtype=float)
-    report = check_trajectory(scenario.scene, scenario.query, q, min_point_step=REFEREE_FLOOR)
-    if not report.ok:
-        return report.detail
-    arm = scenario.scene.arm
-    if np.any(q < arm.lower - 1e-12) or np.any(q > arm.upper + 1e-12):
-        return "a point leaves the joint limits"
-    return None
 
 
 def _start_clearance(scene: Scene, start) -> float:
@@ -93,7 +78,7 @@ def near_contact_scene(seed: int, n: int, gap: float, limits: str = "none"):
     clearance = _start_clearance(scenes[0].scene, base.query.start)
     if not 0 < clearance <= gap * (1 + 1e-6) or clearance < 0.5 * gap:
         return None     # another link came closer to the post than the one it was put beside
-    if not check_trajectory(scenes[0].scene, base.query, motion, min_point_step=REFEREE_FLOOR):
+    if not check_trajectory(scenes[0].scene, base.query, motion):
         return None
     return scenes[0], scenes[1], motion
 
@@ -142,13 +127,13 @@ def test_a_start_in_contact_is_a_collision():
 def test_near_contact_starts_are_answered_like_the_start_moved_away(n, limits, gap):
     """Never wrong, and solved whenever the same scene with the post 1e-3 farther is solved."""
     for near, far, motion in _scenes(n, gap, limits, 2, first_seed=100 * n + int(-math.log10(gap))):
-        assert check_trajectory(near.scene, near.query, motion, min_point_step=REFEREE_FLOOR)
+        assert check_trajectory(near.scene, near.query, motion)
         answers = {}
         for case in (near, far):
             result = FibrationPlanner(case.scene).plan(case.query, time_budget=1.0)
             assert result.status is not Status.INFEASIBLE, (result.certificate, harness.scenario_yaml(case))
             if result.status is Status.FEASIBLE:
-                assert _referee(case, result) is None, harness.scenario_yaml(case)
+                assert harness.check_feasible(case, result) is None, harness.scenario_yaml(case)
             answers[case is near] = result.status
         if answers[False] is Status.FEASIBLE:
             assert answers[True] is Status.FEASIBLE, harness.scenario_yaml(near)
@@ -189,7 +174,7 @@ def test_random_near_contact_answers_survive_the_referees(n, gap):
         checked += 1
         result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=1.0)
         if result.status is Status.FEASIBLE:
-            assert _referee(scenario, result) is None, harness.scenario_yaml(scenario)
+            assert harness.check_feasible(scenario, result) is None, harness.scenario_yaml(scenario)
         elif result.status is Status.INFEASIBLE:
             verdict = harness.box_oracle(scenario, 160 if n == 2 else 64)
             assert verdict == "infeasible", (result.certificate, harness.scenario_yaml(scenario))
