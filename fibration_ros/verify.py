@@ -33,8 +33,8 @@ MIN_INTERVAL = 1.0 / 4096
 # at most ~2 / NEAR_END_SHARE more intervals per halving of the distance to the end.
 NEAR_END_SHARE = 1.0 / 8
 # (m) nor is an interval across which no link moves this far: clearances that small are not
-# resolved (the motion counts as unverified); the independent checker's floor is below it, so
-# it can certify every motion certified here
+# resolved (the motion counts as unverified). The independent checker's floor (1e-13 m) lies
+# below it, so the referee does not call a motion certified here a graze.
 MIN_SWEEP = 1e-12
 
 
