@@ -26,6 +26,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fibration_ros.kinematics import joint_positions
+from fibration_ros.node_input_checks import InputError, check_frame, finite_number
 from fibration_ros.node_robot import Robot, robot_from_parameters
 from fibration_ros.planner import Resolution
 from fibration_ros.result import PlanResult, Status, Trajectory
@@ -39,10 +40,6 @@ MAX_OBSTACLES_FILE_BYTES = 1 << 20
 MAX_POLYGON_POINTS = 4096
 # A file read that takes longer is given up (a hung network file system, say).
 READ_TIMEOUT_S = 2.0
-
-
-class InputError(ValueError):
-    """A message or parameter the node cannot use; the text says which field and why."""
 
 
 # --------------------------------------------------------------------------- parameters
@@ -198,12 +195,6 @@ def load_static_obstacles(path: str, max_bytes: int = MAX_OBSTACLES_FILE_BYTES,
         raise refuse(str(error)) from None
 
 
-def _number(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     """Validate a complete set of parameter values (None = not set) into ``Settings``."""
     try:
@@ -220,7 +211,7 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
         if len(goal) != 2:
             raise InputError(f"goal must be [x, y], got {list(goal)}")
         goal = check_goal(goal[0], goal[1], "goal")
-    tolerance = _number(values["goal_tolerance"], "goal_tolerance")
+    tolerance = finite_number(values["goal_tolerance"], "goal_tolerance")
     if tolerance <= 0.0:
         raise InputError(f"goal_tolerance must be positive, got {tolerance}")
     durability = values["obstacles_durability"]
@@ -232,13 +223,13 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                                "max_polygon_points")
     max_bytes = _positive_int(values.get("max_obstacles_file_bytes", MAX_OBSTACLES_FILE_BYTES),
                               "max_obstacles_file_bytes")
-    timeout = _number(values["planning_timeout"], "planning_timeout")
+    timeout = finite_number(values["planning_timeout"], "planning_timeout")
     if timeout <= 0.0:
         raise InputError("planning_timeout must be positive")
     resolution = Resolution(base_grid=int(values["base_grid"]),
-                            lattice_cell=_number(values["lattice_cell"], "lattice_cell"),
+                            lattice_cell=finite_number(values["lattice_cell"], "lattice_cell"),
                             fiber_samples=int(values["fiber_samples"]),
-                            search_step=_number(values["search_step"], "search_step"))
+                            search_step=finite_number(values["search_step"], "search_step"))
     return Settings(robot=robot, base_frame=base_frame,
                     obstacles_file=str(values["obstacles_file"]),
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"]),
@@ -263,15 +254,8 @@ def format_resolution(resolution: Resolution) -> str:
 
 # --------------------------------------------------------------------------- inputs
 
-def check_frame(frame_id: str, base_frame: str, what: str) -> None:
-    """Inputs must be in the arm's base frame; an empty frame is taken to mean it."""
-    if frame_id and frame_id != base_frame:
-        raise InputError(f"{what} is in frame '{frame_id}' but the planner works in "
-                         f"'{base_frame}' (no transforms are applied)")
-
-
 def check_goal(x: Any, y: Any, what: str) -> tuple[float, float]:
-    point = (_number(x, f"{what} x"), _number(y, f"{what} y"))
+    point = (finite_number(x, f"{what} x"), finite_number(y, f"{what} y"))
     if max(abs(point[0]), abs(point[1])) > MAX_COORDINATE:
         raise InputError(f"{what} has a coordinate beyond {MAX_COORDINATE:g} m: {point}")
     return point
