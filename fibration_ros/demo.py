@@ -35,8 +35,8 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
-    from fibration_ros.conversions import tip_path
     from fibration_ros.kinematics import joint_positions
+    from fibration_ros.node_markers import tip_path
     from fibration_ros.scene import Circle
 
     arm = scenario.scene.arm

@@ -11,8 +11,8 @@ from conftest import (JOINTS_5R, PlannerIO, diagnostic_values, installed_config,
 from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 
-from fibration_ros.conversions import tip_path
 from fibration_ros.kinematics import joint_positions
+from fibration_ros.node_markers import tip_path
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.result import Status
 from fibration_ros.scene import Query, Scene, polygon_obstacle
