@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from fibration_ros.conversions import Outcome, format_resolution, key_values, outcome_status
 from fibration_ros.node_inputs import Snapshot
 from fibration_ros.node_markers import markers_msg
+from fibration_ros.node_outcome import Outcome, format_resolution, key_values, outcome_status
 
 
 class MarkerPublisher:
