@@ -17,13 +17,10 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Duration
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from fibration_ros.node_input_checks import InputError, check_frame, finite_number
 from fibration_ros.node_robot import Robot, robot_from_parameters
 from fibration_ros.planner import Resolution
-from fibration_ros.result import Trajectory
 from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError, parse_obstacles,
                                  polygon_obstacle)
 
@@ -352,33 +349,3 @@ def ignored_joints(msg, joint_names: Sequence[str]) -> list[str]:
     """Joints of an accepted joint state that the arm does not have (other robots' joints)."""
     ours = set(joint_names)
     return [name for name in msg.name if name not in ours]
-
-
-# --------------------------------------------------------------------------- outputs
-
-def _duration(seconds: float) -> Duration:
-    nanoseconds = int(round(seconds * 1e9))
-    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
-def trajectory_to_msg(trajectory: Trajectory, frame_id: str,
-                      joint_offsets: Sequence[float] | None = None) -> JointTrajectory:
-    """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'.
-    ``joint_offsets``: planner angle = controller angle + offset (a URDF's zero pose)."""
-    msg = JointTrajectory()
-    msg.header.frame_id = frame_id
-    msg.joint_names = list(trajectory.joint_names)
-    positions = trajectory.positions
-    if joint_offsets is not None:
-        positions = positions - np.asarray(joint_offsets, dtype=float)
-    accelerations = trajectory.accelerations
-    if accelerations is None:
-        accelerations = [()] * len(positions)
-    for q, qd, qdd, t in zip(positions, trajectory.velocities, accelerations,
-                             trajectory.time_from_start):
-        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
-                                               velocities=[float(v) for v in qd],
-                                               accelerations=[float(v) for v in qdd],
-                                               time_from_start=_duration(float(t))))
-    return msg
-

@@ -9,10 +9,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fibration_ros.conversions import trajectory_to_msg
 from fibration_ros.node_diagnostics import MarkerPublisher, hardware_id
 from fibration_ros.node_inputs import InputState, Snapshot, remaining_path
 from fibration_ros.node_outcome import Outcome, outcome_from_result, outcome_status
+from fibration_ros.node_trajectory_message import trajectory_to_msg
 from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
                                             PlanningTimeout, Preempted, VerifyJob,
                                             WorkspacesJob)
