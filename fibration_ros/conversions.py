@@ -7,30 +7,22 @@ node logs, reports in its diagnostics and returns to the caller.
 from __future__ import annotations
 
 import math
-import os
-import stat
 import struct
-import sys
-import threading
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from fibration_ros.node_input_checks import InputError, check_frame, finite_number
+from fibration_ros.node_obstacles_file import MAX_OBSTACLES_FILE_BYTES, load_static_obstacles
 from fibration_ros.node_robot import Robot, robot_from_parameters
 from fibration_ros.planner import Resolution
-from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError, parse_obstacles,
-                                 polygon_obstacle)
+from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError, polygon_obstacle)
 
 DURABILITIES = ("volatile", "transient_local")
-PACKAGE_URI = "package://"
-# Defaults of the parameters that bound what a client can make the node read or check.
-MAX_OBSTACLES_FILE_BYTES = 1 << 20
+# Default of the parameter max_polygon_points, which bounds what a client can make the node
+# check.
 MAX_POLYGON_POINTS = 4096
-# A file read that takes longer is given up (a hung network file system, say).
-READ_TIMEOUT_S = 2.0
 
 
 # --------------------------------------------------------------------------- parameters
@@ -56,134 +48,6 @@ class Settings:
     @property
     def arm(self) -> Arm:
         return self.robot.arm
-
-
-class ObstaclesFileError(InputError):
-    """obstacles_file cannot be used. ``str()`` is the full reason, for whoever started the node
-    (its command line, its console); ``public`` reads the same for every file that cannot be
-    used, whether it exists or not, so that a client on the network learns nothing about the
-    machine's files from a refusal."""
-
-    def __init__(self, path: str, detail: str, max_bytes: int):
-        super().__init__(f"obstacles_file {path}: {detail}")
-        self.public = (f"obstacles_file {path}: cannot read a scenario file there (a regular "
-                       f"file of at most {max_bytes} bytes, YAML with an 'obstacles' list, "
-                       "package:// paths inside their package); the node's console says why")
-
-
-def _package_share(package: str) -> Path | None:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory(package))
-    except (LookupError, OSError, ValueError):
-        # Outside a colcon workspace: a pip install puts setup.py's data_files in the prefix's
-        # share/, and an editable install's source checkout is laid out like share/<package>.
-        candidates = [Path(sys.prefix) / "share" / package]
-        if package == "fibration_ros":
-            candidates.append(Path(__file__).resolve().parents[1])
-        return next((c for c in candidates if (c / "package.xml").is_file()), None)
-
-
-def resolve_path(path: str) -> Path:
-    """A file path, or ``package://<package>/<relative path>`` in the package's share folder.
-
-    A package path stays inside that folder: ``..`` is refused before any file is looked at,
-    and the resolved path (symlinks followed) must still lie inside, so a link cannot lead out."""
-    if not path.startswith(PACKAGE_URI):
-        return Path(path).expanduser()
-    package, _, relative = path[len(PACKAGE_URI):].partition("/")
-    parts = Path(relative).parts
-    if not package or not relative or Path(relative).is_absolute() or ".." in parts:
-        raise InputError(f"cannot resolve {path}: a package path is package://<package>/"
-                         "<path inside its share directory>, without '..'")
-    share = _package_share(package)
-    if share is None:
-        raise InputError(f"cannot resolve {path}: package '{package}' is neither in the "
-                         f"ament index (AMENT_PREFIX_PATH) nor installed under {sys.prefix}")
-    root = share.resolve()
-    file = (root / relative).resolve()
-    if not file.is_relative_to(root):
-        raise InputError(f"cannot resolve {path}: it leads out of {root} (a symbolic link)")
-    return file
-
-
-def read_bounded(file: Path, max_bytes: int, timeout: float = READ_TIMEOUT_S) -> bytes:
-    """At most ``max_bytes`` of a regular file, or OSError/ValueError saying why not.
-
-    Opened non-blocking and checked with fstat before any read, so a FIFO, a device such as
-    /dev/zero or a directory is refused at once; the read itself runs in a helper thread, so a
-    file system that hangs costs the caller ``timeout`` seconds, not forever."""
-    def read() -> bytes:
-        fd = os.open(file, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-        try:
-            info = os.fstat(fd)
-            if not stat.S_ISREG(info.st_mode):
-                raise ValueError("not a regular file")
-            if info.st_size > max_bytes:
-                raise ValueError(f"larger than {max_bytes} bytes")
-            with os.fdopen(os.dup(fd), "rb") as stream:
-                data = stream.read(max_bytes + 1)
-        finally:
-            os.close(fd)
-        if len(data) > max_bytes:  # it grew after fstat
-            raise ValueError(f"larger than {max_bytes} bytes")
-        return data
-
-    result: dict[str, Any] = {}
-
-    def run() -> None:
-        try:
-            result["data"] = read()
-        except (OSError, ValueError) as error:
-            result["error"] = error
-
-    reader = threading.Thread(target=run, name="obstacles_file_read", daemon=True)
-    reader.start()
-    reader.join(timeout)
-    if reader.is_alive():
-        raise ValueError(f"reading took longer than {timeout:g} s")
-    if "error" in result:
-        raise result["error"]
-    return result["data"]
-
-
-def load_static_obstacles(path: str, max_bytes: int = MAX_OBSTACLES_FILE_BYTES,
-                          max_points: int = MAX_POLYGON_POINTS) -> tuple[Obstacle, ...]:
-    """The ``obstacles:`` list of a scenario-format YAML file ('' means none)."""
-    if not path:
-        return ()
-    import yaml
-
-    def refuse(detail: str) -> ObstaclesFileError:
-        return ObstaclesFileError(path, detail, max_bytes)
-
-    try:
-        file = resolve_path(path)
-    except InputError as error:
-        raise refuse(str(error)) from None
-    try:
-        text = read_bounded(file, max_bytes)
-    except OSError as error:
-        raise refuse(f"cannot read {file}: {error.strerror or error}") from None
-    except ValueError as error:
-        raise refuse(f"cannot read {file}: {error}") from None
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml: a 1 MiB file in ms
-    try:
-        data = yaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
-    except yaml.YAMLError as error:
-        raise refuse(f"is not valid YAML: {str(error).splitlines()[0]}") from None
-    if not isinstance(data, dict) or not isinstance(data.get("obstacles"), list):
-        raise refuse("has no 'obstacles' list (scenario format)")
-    for entry in data["obstacles"]:
-        rings = [entry.get("polygon")] + list(entry.get("holes") or []) \
-            if isinstance(entry, dict) else []
-        if any(isinstance(r, list) and len(r) > max_points for r in rings):
-            raise refuse(f"obstacle {entry.get('name', '?')!r} has more than "
-                         f"max_polygon_points ({max_points}) points")
-    try:
-        return parse_obstacles(data["obstacles"])
-    except SceneError as error:
-        raise refuse(str(error)) from None
 
 
 def settings_from_parameters(values: Mapping[str, Any]) -> Settings:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fibration_ros.conversions import resolve_path
+from fibration_ros.package_paths import resolve_path
 
 CONFIG = "package://fibration_ros/config/paper_5r.yaml"
 SCENARIO = "package://fibration_ros/config/paper_5r_scenario.yaml"
