@@ -48,13 +48,13 @@ from visualization_msgs.msg import MarkerArray
 
 from fibration_ros import node_parameters
 from fibration_ros.conversions import (Settings, goal_from_point, ignored_joints,
-                                       obstacle_from_polygon, polygon_size,
-                                       settings_from_parameters, start_from_joint_state,
-                                       too_many_points)
+                                       settings_from_parameters, start_from_joint_state)
 from fibration_ros.node_answers import KILL_GRACE_S, Answers
 from fibration_ros.node_diagnostics import MarkerPublisher, diagnostics_array
 from fibration_ros.node_input_checks import InputError
 from fibration_ros.node_inputs import InputState
+from fibration_ros.node_obstacle_messages import (obstacle_from_polygon, polygon_size,
+                                                  too_many_points)
 from fibration_ros.node_obstacles_file import ObstaclesFileError
 from fibration_ros.node_outcome import Outcome, format_resolution
 from fibration_ros.node_parameters import StartupError

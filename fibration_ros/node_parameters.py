@@ -10,7 +10,7 @@ from typing import Iterable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from fibration_ros.conversions import MAX_POLYGON_POINTS
+from fibration_ros.node_obstacle_messages import MAX_POLYGON_POINTS
 from fibration_ros.node_obstacles_file import MAX_OBSTACLES_FILE_BYTES
 
 
