@@ -47,8 +47,6 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fibration_ros import node_parameters
-from fibration_ros.conversions import (Settings, goal_from_point, ignored_joints,
-                                       settings_from_parameters, start_from_joint_state)
 from fibration_ros.node_answers import KILL_GRACE_S, Answers
 from fibration_ros.node_diagnostics import MarkerPublisher, diagnostics_array
 from fibration_ros.node_input_checks import InputError
@@ -60,6 +58,9 @@ from fibration_ros.node_outcome import Outcome, format_resolution
 from fibration_ros.node_parameters import StartupError
 from fibration_ros.node_robot import DescriptionSubscription
 from fibration_ros.node_scheduler import Scheduler, stage_key
+from fibration_ros.node_settings import Settings, settings_from_parameters
+from fibration_ros.node_start_and_goal import (goal_from_point, ignored_joints,
+                                               start_from_joint_state)
 from fibration_ros.planning_process import PlanningProcess
 from fibration_ros.result import Status
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fibration_ros.conversions import Settings
+from fibration_ros.node_settings import Settings
 from fibration_ros.scene import Obstacle, Scene
 
 # How far (rad, any joint) the measured start may be from the planned path before the last

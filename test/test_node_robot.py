@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibration_ros.conversions import settings_from_parameters
 from fibration_ros.node_input_checks import InputError
 from fibration_ros.node_robot import robot_from_parameters
+from fibration_ros.node_settings import settings_from_parameters
 from fibration_ros.node_trajectory_message import trajectory_to_msg
 from fibration_ros.result import Trajectory
 from fibration_ros.scene import SceneError

@@ -1,27 +1,23 @@
-"""ROS messages <-> planning core, and validation of everything the node is given.
+"""The node's parameters, validated as one set into ``Settings``.
 
-No node state lives here: each function takes what it needs and returns a core object or a
-message, or raises ``InputError`` (or the core's ``SceneError``) with a one-line reason that the
-node logs, reports in its diagnostics and returns to the caller.
+A set that cannot be used raises ``InputError`` (``ObstaclesFileError`` for obstacles_file) with
+a one-line reason. The parameters' declarations, defaults and ranges are in ``node_parameters``.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
-
-from fibration_ros.node_input_checks import InputError, check_frame, finite_number
+from fibration_ros.node_input_checks import InputError, finite_number
 from fibration_ros.node_obstacle_messages import MAX_POLYGON_POINTS
 from fibration_ros.node_obstacles_file import MAX_OBSTACLES_FILE_BYTES, load_static_obstacles
 from fibration_ros.node_robot import Robot, robot_from_parameters
+from fibration_ros.node_start_and_goal import check_goal
 from fibration_ros.planner import Resolution
-from fibration_ros.scene import (MAX_COORDINATE, Arm, Obstacle, SceneError)
+from fibration_ros.scene import Arm, Obstacle, SceneError
 
 DURABILITIES = ("volatile", "transient_local")
 
-
-# --------------------------------------------------------------------------- parameters
 
 @dataclass(frozen=True)
 class Settings:
@@ -96,55 +92,3 @@ def _positive_int(value: Any, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise InputError(f"{name} must be a positive integer, got {value!r}")
     return value
-
-
-# --------------------------------------------------------------------------- inputs
-
-def check_goal(x: Any, y: Any, what: str) -> tuple[float, float]:
-    point = (finite_number(x, f"{what} x"), finite_number(y, f"{what} y"))
-    if max(abs(point[0]), abs(point[1])) > MAX_COORDINATE:
-        raise InputError(f"{what} has a coordinate beyond {MAX_COORDINATE:g} m: {point}")
-    return point
-
-
-def goal_from_point(msg, base_frame: str) -> tuple[float, float]:
-    """geometry_msgs/PointStamped -> planar goal (z is ignored: the arm is planar)."""
-    check_frame(msg.header.frame_id, base_frame, "goal")
-    return check_goal(msg.point.x, msg.point.y, "goal")
-
-
-def start_from_joint_state(msg, joint_names: Sequence[str]) -> tuple[float, ...]:
-    """sensor_msgs/JointState -> start configuration, matched by name (extra joints ignored).
-
-    The message's own rule is that every array has one entry per name, or is empty: a message
-    that breaks it pairs names and values in a way its sender did not mean, so it is refused
-    whole, even when only velocity or effort is off."""
-    if not msg.name:
-        raise InputError("joint_states message is empty (no joint names)")
-    if len(msg.position) != len(msg.name):
-        raise InputError(f"joint_states has {len(msg.name)} names but "
-                         f"{len(msg.position)} positions")
-    for field_name in ("velocity", "effort"):
-        values = getattr(msg, field_name)
-        if len(values) and len(values) != len(msg.name):
-            raise InputError(f"joint_states has {len(msg.name)} names but {len(values)} "
-                             f"{field_name} entries")
-    index: dict[str, int] = {}
-    for i, name in enumerate(msg.name):
-        if name in index:
-            raise InputError(f"joint_states names joint '{name}' twice")
-        index[name] = i
-    missing = [name for name in joint_names if name not in index]
-    if missing:
-        raise InputError(f"joint_states lacks joints {missing} (it has {list(msg.name)})")
-    start = tuple(float(msg.position[index[name]]) for name in joint_names)
-    if not all(math.isfinite(v) for v in start):
-        raise InputError(f"joint_states has non-finite positions for {list(joint_names)}: "
-                         f"{list(start)}")
-    return start
-
-
-def ignored_joints(msg, joint_names: Sequence[str]) -> list[str]:
-    """Joints of an accepted joint state that the arm does not have (other robots' joints)."""
-    ours = set(joint_names)
-    return [name for name in msg.name if name not in ours]
