@@ -35,12 +35,12 @@ class ObstaclesFileError(InputError):
                        "package:// paths inside their package); the node's console says why")
 
 
-def read_bounded(file: Path, max_bytes: int, timeout: float = READ_TIMEOUT_S) -> bytes:
+def read_bounded(file: Path, max_bytes: int) -> bytes:
     """At most ``max_bytes`` of a regular file, or OSError/ValueError saying why not.
 
     Opened non-blocking and checked with fstat before any read, so a FIFO, a device such as
     /dev/zero or a directory is refused at once; the read itself runs in a helper thread, so a
-    file system that hangs costs the caller ``timeout`` seconds, not forever."""
+    file system that hangs costs the caller READ_TIMEOUT_S seconds, not forever."""
     def read() -> bytes:
         fd = os.open(file, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
         try:
@@ -67,9 +67,9 @@ def read_bounded(file: Path, max_bytes: int, timeout: float = READ_TIMEOUT_S) ->
 
     reader = threading.Thread(target=run, name="obstacles_file_read", daemon=True)
     reader.start()
-    reader.join(timeout)
+    reader.join(READ_TIMEOUT_S)
     if reader.is_alive():
-        raise ValueError(f"reading took longer than {timeout:g} s")
+        raise ValueError(f"reading took longer than {READ_TIMEOUT_S:g} s")
     if "error" in result:
         raise result["error"]
     return result["data"]

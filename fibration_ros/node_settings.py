@@ -34,8 +34,8 @@ class Settings:
     obstacles_durability: str
     planning_timeout: float
     max_obstacles: int
-    max_polygon_points: int = MAX_POLYGON_POINTS
-    max_obstacles_file_bytes: int = MAX_OBSTACLES_FILE_BYTES
+    max_polygon_points: int
+    max_obstacles_file_bytes: int
 
     @property
     def arm(self) -> Arm:
