@@ -11,7 +11,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 from fibration_ros.kinematics import joint_positions
 from fibration_ros.scene import Arm, Obstacle
 
-
 _OBSTACLE_STATIC = ColorRGBA(r=0.8, g=0.1, b=0.1, a=1.0)
 _OBSTACLE_DYNAMIC = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
 _ARM = ColorRGBA(r=0.1, g=0.3, b=0.9, a=1.0)
@@ -50,7 +49,8 @@ def tip_path(link_lengths: Sequence[float], positions: np.ndarray, per_step: int
         return joint_positions(link_lengths, positions)[..., -1, :]
     t = np.linspace(0.0, 1.0, per_step, endpoint=False)
     steps = np.diff(positions, axis=0)
-    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(-1, positions.shape[1])
+    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(
+        -1, positions.shape[1])
     dense = np.vstack([dense, positions[-1:]])
     return joint_positions(link_lengths, dense)[:, -1, :]
 

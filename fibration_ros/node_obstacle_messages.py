@@ -33,8 +33,8 @@ def obstacle_from_polygon(msg, base_frame: str, max_points: int = MAX_POLYGON_PO
         raise InputError(too_many_points(key, len(points), max_points))
     xy = np.array([(p.x, p.y) for p in points], dtype=float)
     if not np.isfinite(xy).all():
-        raise InputError(f"obstacle 'id {key}' point {int(np.flatnonzero(~np.isfinite(xy).all(1))[0])} "
-                         "must be finite")
+        first = int(np.flatnonzero(~np.isfinite(xy).all(1))[0])
+        raise InputError(f"obstacle 'id {key}' point {first} must be finite")
     if np.abs(xy).max() > MAX_COORDINATE:
         raise InputError(f"obstacle 'id {key}' has a coordinate beyond {MAX_COORDINATE:g}")
     try:
