@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fibration_ros.conversions import resolve_path
+from fibration_ros.package_paths import resolve_path
 
 CONFIG = "package://fibration_ros/config/paper_5r.yaml"
 SCENARIO = "package://fibration_ros/config/paper_5r_scenario.yaml"
@@ -35,8 +35,8 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
-    from fibration_ros.conversions import tip_path
     from fibration_ros.kinematics import joint_positions
+    from fibration_ros.node_markers import tip_path
     from fibration_ros.scene import Circle
 
     arm = scenario.scene.arm

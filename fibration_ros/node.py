@@ -47,17 +47,20 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fibration_ros import node_parameters
-from fibration_ros.conversions import (InputError, ObstaclesFileError, Outcome, Settings,
-                                       format_resolution, goal_from_point, ignored_joints,
-                                       obstacle_from_polygon, polygon_size,
-                                       settings_from_parameters, start_from_joint_state,
-                                       too_many_points)
 from fibration_ros.node_answers import KILL_GRACE_S, Answers
 from fibration_ros.node_diagnostics import MarkerPublisher, diagnostics_array
+from fibration_ros.node_input_checks import InputError
 from fibration_ros.node_inputs import InputState
+from fibration_ros.node_obstacle_messages import (obstacle_from_polygon, polygon_size,
+                                                  too_many_points)
+from fibration_ros.node_obstacles_file import ObstaclesFileError
+from fibration_ros.node_outcome import Outcome, format_resolution
 from fibration_ros.node_parameters import StartupError
 from fibration_ros.node_robot import DescriptionSubscription
 from fibration_ros.node_scheduler import Scheduler, stage_key
+from fibration_ros.node_settings import Settings, settings_from_parameters
+from fibration_ros.node_start_and_goal import (goal_from_point, ignored_joints,
+                                               start_from_joint_state)
 from fibration_ros.planning_process import PlanningProcess
 from fibration_ros.result import Status
 

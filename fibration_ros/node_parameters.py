@@ -1,5 +1,5 @@
 """The node's parameters: what it declares (with descriptors and ranges), and reading them
-back as one dict for ``conversions.settings_from_parameters``."""
+back as one dict for ``node_settings.settings_from_parameters``."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -10,7 +10,8 @@ from typing import Iterable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from fibration_ros.conversions import MAX_OBSTACLES_FILE_BYTES, MAX_POLYGON_POINTS
+from fibration_ros.node_obstacle_messages import MAX_POLYGON_POINTS
+from fibration_ros.node_obstacles_file import MAX_OBSTACLES_FILE_BYTES
 
 
 @dataclass(frozen=True)
