@@ -96,6 +96,43 @@ def _axis(limit, grid: int) -> tuple[int, float, bool]:
     return cells, lower - 0.5 * (cells * step - (upper - lower)), False
 
 
+def link1_blocked(scene: Scene, grid: int, caches: dict | None = None) -> np.ndarray:
+    """(cells of the q1 axis,) bool: link 1 collides everywhere in the closed q1 cell.
+
+    Link 1 inside a cell: fixed pivot, orientation within h of the centre -> moves <= l1 h.
+    Orientation samples phi_k = origin1 + h + k 2h (mod 2 pi) are the q1 centres (k = i mod N).
+    """
+    arm = scene.arm
+    h = math.pi / grid
+    rows, origin1, _ = _axis(arm.joint_limits[0], grid)
+    link1 = _blocked_rows(caches, ("base_link1", grid), np.zeros((1, 2)), arm.link_lengths[0], grid,
+                          arm.link_radius - arm.link_lengths[0] * h, phase=origin1 + h, arc_margin=ARC_MARGIN)
+    return link1.rows(scene.obstacles, np.zeros(1, dtype=np.int64))[0][np.arange(rows) % grid]
+
+
+def link1_arc(scene: Scene, grid: int, q1: float, caches: dict | None = None) -> np.ndarray | None:
+    """Centres of the q1 cells of the start's arc of link 1 alone: the cells connected to the
+    start's cell through cells where link 1 is not certainly blocked (wrapping on a continuous
+    joint). Links 2.. only remove configurations, so the start's base component lies over these
+    cells: their elbow disks contain R_1R, at the cost of one link's row. None when the start's
+    own cell counts as blocked (rounding: claim nothing)."""
+    limit = scene.arm.joint_limits[0]
+    rows, origin1, wrap1 = _axis(limit, grid)
+    free = ~link1_blocked(scene, grid, caches)
+    step = TWO_PI / grid
+    if wrap1:
+        start = int(((q1 - origin1) % TWO_PI) // step) % grid
+    else:
+        start = int(np.clip((q1 - origin1) // step, 0, rows - 1))
+    if not free[start]:
+        return None
+    labels, _ = ndimage.label(free)
+    arc = labels == labels[start]
+    if wrap1 and free[0] and free[-1] and (arc[0] or arc[-1]):
+        arc |= (labels == labels[0]) | (labels == labels[-1])   # the run across the q1 = +-pi seam
+    return origin1 + (np.nonzero(arc)[0] + 0.5) * step
+
+
 def build_occupancy(scene: Scene, grid: int, caches: dict | None = None) -> BaseOccupancy:
     """``caches``: BlockedRows kept across obstacle changes (incremental), filled on first use."""
     arm = scene.arm
@@ -104,12 +141,7 @@ def build_occupancy(scene: Scene, grid: int, caches: dict | None = None) -> Base
     h = math.pi / grid
     (rows, origin1, wrap1), (cols, origin2, wrap2) = (_axis(limit, grid) for limit in arm.joint_limits[:2])
     centers1 = origin1 + (np.arange(rows) + 0.5) * 2 * h
-    # Link 1 inside a cell: fixed pivot, orientation within h of the centre -> moves <= l1 h.
-    # Orientation samples phi_k = origin1 + h + k 2h (mod 2 pi) are the q1 centres (k = i mod N).
-    link1 = _blocked_rows(caches, ("base_link1", grid), np.zeros((1, 2)), l1, grid, radius - l1 * h,
-                          phase=origin1 + h, arc_margin=ARC_MARGIN)
-    by_orientation1 = link1.rows(scene.obstacles, np.zeros(1, dtype=np.int64))[0]
-    blocked1 = by_orientation1[np.arange(rows) % grid]
+    blocked1 = link1_blocked(scene, grid, caches)
     # Link 2: pivot within l1 h of its centre position, orientation q1 + q2 within 2h.
     pivots = l1 * np.stack([np.cos(centers1), np.sin(centers1)], axis=1)
     # q1_i + q2_j = origin1 + origin2 + (i + j + 1) 2h: sample phi_k = origin1 + origin2 + k 2h,
@@ -117,8 +149,8 @@ def build_occupancy(scene: Scene, grid: int, caches: dict | None = None) -> Base
     link2 = _blocked_rows(caches, ("base_link2", grid), pivots, l2, grid, radius - (l1 * h + 2 * l2 * h),
                           phase=origin1 + origin2, arc_margin=ARC_MARGIN)
     by_orientation = link2.rows(scene.obstacles, np.arange(rows))
-    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
-    blocked2 = by_orientation[i, (i + j + 1) % grid]
+    orientation = (np.arange(rows)[:, None] + np.arange(cols)[None, :] + 1) % grid
+    blocked2 = np.take_along_axis(by_orientation, orientation, axis=1)
     free = ~(blocked1[:, None] | blocked2)
     return BaseOccupancy(grid, free, toroidal_components(free, (wrap1, wrap2)),
                          link_checks=grid + rows * grid, origins=(origin1, origin2), wraps=(wrap1, wrap2),
@@ -175,26 +207,53 @@ class BaseStage:
         return len(self.cells)
 
 
-def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[int, int],
-                     lattice: Lattice) -> BaseStage | None:
+@dataclass
+class ComponentSamples:
+    """The start's base component as disks: R_1R lies in the disks (elbows, l1 h) of its q1
+    cells, R_2R in the disks (tips, h (l1 + 2 l2)) of its cells (build_base_stage marks them)."""
+
+    cells: np.ndarray        # (M, 2) grid indices of the component
+    q1_cells: np.ndarray     # (M1,) its q1 cells
+    elbows: np.ndarray       # (M1, 2) elbow at each q1 cell's centre
+    tips: np.ndarray         # (M, 2) tip of link 2 at each cell's centre
+    elbow_uncertainty: float
+    tip_uncertainty: float
+
+
+def component_samples(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[int, int]) -> ComponentSamples | None:
     """None when the start's cell is blocked (then every configuration in it collides)."""
     component = int(occupancy.components[start_cell])
     if component == 0:
         return None
     l1, l2 = scene.arm.link_lengths[:2]
     h = occupancy.half_width
-    cells = np.argwhere(occupancy.components == component)
+    member = occupancy.components == component
+    cells = np.argwhere(member)
     centers1, centers2 = occupancy.centers(0), occupancy.centers(1)
     q1, q2 = centers1[cells[:, 0]], centers2[cells[:, 1]]
-    elbow = np.stack([np.cos(q1), np.sin(q1)], axis=1) * l1
-    tip = elbow + l2 * np.stack([np.cos(q1 + q2), np.sin(q1 + q2)], axis=1)
+    tips = l1 * np.stack([np.cos(q1), np.sin(q1)], axis=1) + l2 * np.stack([np.cos(q1 + q2), np.sin(q1 + q2)], axis=1)
+    # each closed cell's arc of elbows is within l1 h of its centre's elbow; the tip moves by
+    # <= h (l1 + l2) with q1 and <= h l2 with q2
+    q1_cells = np.nonzero(member.any(axis=1))[0]
+    elbows = l1 * np.stack([np.cos(centers1[q1_cells]), np.sin(centers1[q1_cells])], axis=1)
+    return ComponentSamples(cells, q1_cells, elbows, tips, l1 * h, h * (l1 + 2 * l2))
+
+
+def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[int, int],
+                     lattice: Lattice) -> BaseStage | None:
+    """None when the start's cell is blocked (then every configuration in it collides)."""
+    samples = component_samples(scene, occupancy, start_cell)
+    if samples is None:
+        return None
+    component = int(occupancy.components[start_cell])
+    h = occupancy.half_width
+    cells, tip = samples.cells, samples.tips
+    centers1, centers2 = occupancy.centers(0), occupancy.centers(1)
+    q2 = centers2[cells[:, 1]]
 
     # R_1R: the elbow over the component's q1 cells, which lie in the limit box: with joint 1
-    # limited this is the arc the limits allow (each closed cell's arc is within l1 h of its
-    # centre's elbow position, so the disks cover the arc).
-    q1_cells = np.unique(cells[:, 0])
-    elbow_positions = l1 * np.stack([np.cos(centers1[q1_cells]), np.sin(centers1[q1_cells])], axis=1)
-    r1_mask = lattice.mark(elbow_positions, l1 * h)
+    # limited this is the arc the limits allow.
+    r1_mask = lattice.mark(samples.elbows, samples.elbow_uncertainty)
     r1 = StageWorkspace(1, lattice, r1_mask, r1_mask.copy()).clip(scene)
 
     # det J = l1 l2 sin(q2) can be >= 0 in the closed cell [low, high] iff it meets [0, pi] + 2 pi k,
@@ -204,7 +263,7 @@ def build_base_stage(scene: Scene, occupancy: BaseOccupancy, start_cell: tuple[i
     phase = np.mod(low, TWO_PI)
     up = (phase <= math.pi + 1e-12) | (phase + width >= TWO_PI - 1e-12)
     down = (phase >= math.pi - 1e-12) | (phase + width >= math.pi - 1e-12) | (phase <= 1e-12)
-    uncertainty = h * (l1 + 2 * l2)  # q1 moves the tip by <= h (l1 + l2), q2 by <= h l2
+    uncertainty = samples.tip_uncertainty
     parent = np.full(lattice.size * lattice.size, -1, dtype=np.int64)
     landing = np.clip(lattice.index(tip), 0, lattice.size - 1)
     parent[landing[:, 0] * lattice.size + landing[:, 1]] = cells[:, 0] * occupancy.shape[1] + cells[:, 1]

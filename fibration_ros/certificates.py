@@ -108,3 +108,23 @@ def check_stage(scene: Scene, query: Query, stage: StageWorkspace, resolution: d
                         **resolution},
                        f"stage {stage.stage}: the goal is {distance:.3f} m from {what}{source}, "
                        f"farther than the remaining reach {remaining:.3f} m")
+
+
+def check_stage_disks(scene: Scene, query: Query, stage: int, points: np.ndarray, uncertainty: float,
+                      evidence: dict, source: str) -> Certificate | None:
+    """The stage rule for a set given as disks (points, uncertainty) that hold every possible
+    tip of link ``stage``: no lattice between the samples and the proof, so it costs what the
+    samples cost (the base stage's proofs before its workspaces exist). ``source`` says in
+    words what the disks cover."""
+    if not len(points):
+        return None   # nothing holds the start: only rounding can say so, claim nothing
+    remaining = float(sum(scene.arm.link_lengths[stage:]))
+    distance = max(0.0, float(np.linalg.norm(points - np.asarray(query.goal), axis=1).min()) - uncertainty)
+    if distance - query.goal_tolerance <= remaining + MARGIN * (1 + remaining):
+        return None
+    return Certificate(stage, Reason.GOAL_OUT_OF_STAGE_REACH,
+                       {"goal_distance_to_stage_set": distance, "remaining_reach": remaining,
+                        "goal_tolerance": query.goal_tolerance, "stage_samples": len(points),
+                        "stage_uncertainty": uncertainty, **evidence},
+                       f"stage {stage}: the goal is {distance:.3f} m from every possible position of "
+                       f"joint {stage + 1} ({source}), farther than the remaining reach {remaining:.3f} m")

@@ -125,27 +125,27 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
     # The tip from a cell centre lands in the cell shifted by round(offset / cell) (exactly: the
     # centre sits half a cell from the cell's corner), so projecting is K shifted ORs of masks.
+    # They run on the window of the pivots' box grown by the link (early stages, and chains
+    # restricted to a coarser one, cover little of the lattice).
     shift_rows = np.floor(0.5 + length * np.cos(phi) / lattice.cell).astype(int)
     shift_cols = np.floor(0.5 + length * np.sin(phi) / lattice.cell).astype(int)
     pad = int(math.ceil(length / lattice.cell)) + 1
-    kept_by_bin = np.zeros((samples, size, size), dtype=bool)
-    kept_by_bin[:, rows, cols] = kept.T
+    box = (slice(low_row, high_row + 1), slice(low_col, high_col + 1))
+    kept_by_bin = np.zeros((samples,) + volume.shape[:2], dtype=bool)
+    kept_by_bin[:, rows - low_row, cols - low_col] = kept.T
+    window = (low_row - pad, low_col - pad)   # lattice cell of the landing window's first cell
 
     def project(branch_mask: np.ndarray) -> np.ndarray:
-        landed = np.zeros((size + 2 * pad, size + 2 * pad), dtype=bool)
+        height, width = kept_by_bin.shape[1:]
+        landed = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
+        branch = branch_mask[box]
         for k in range(samples):
             r, c = pad + shift_rows[k], pad + shift_cols[k]
-            landed[r:r + size, c:c + size] |= kept_by_bin[k] & branch_mask
-        # A sample may land beyond the lattice (its centre is not a true position); fold the pad
-        # onto the border cells, as Lattice.mark clips indices, so no uncertainty disk is lost.
-        landed[pad] |= landed[:pad].any(axis=0)
-        landed[pad + size - 1] |= landed[pad + size:].any(axis=0)
-        landed[:, pad] |= landed[:, :pad].any(axis=1)
-        landed[:, pad + size - 1] |= landed[:, pad + size:].any(axis=1)
-        return lattice.mark_cells(landed[pad:pad + size, pad:pad + size], uncertainty)
+            landed[r:r + height, c:c + width] |= kept_by_bin[k] & branch
+        return lattice.mark_window(landed, window, uncertainty)
 
     stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
-                           _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad),
+                           _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad, box),
                            certifiable=certifiable).clip(scene)
     stage.set_fiber_component((rows, cols, kept) if start_label else None)
     free_pairs = int(np.count_nonzero(free))
@@ -168,18 +168,27 @@ def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, gro
 
 
 def _representatives(previous: StageWorkspace, rows, cols, kept_by_bin, phi, shift_rows, shift_cols,
-                     pad) -> Representatives:
-    """Each landing cell keeps the (pivot cell, orientation) of one kept pair that lands in it."""
+                     pad, box) -> Representatives:
+    """Each landing cell keeps the (pivot cell, orientation) of one kept pair that lands in it
+    (on the landing window of the pivots' ``box``, like the projection)."""
     size = previous.lattice.size
-    pivot = np.full((size, size), -1, dtype=np.int64)
-    pivot[rows, cols] = rows * size + cols
-    parent = np.full((size + 2 * pad, size + 2 * pad), -1, dtype=np.int64)
+    height, width = kept_by_bin.shape[1:]
+    top, left = box[0].start - pad, box[1].start - pad
+    pivot = np.full((height, width), -1, dtype=np.int64)
+    pivot[rows - box[0].start, cols - box[1].start] = rows * size + cols
+    parent = np.full((height + 2 * pad, width + 2 * pad), -1, dtype=np.int64)
     orientation = np.zeros(parent.shape)
     for k in range(len(phi)):
         r, c = pad + shift_rows[k], pad + shift_cols[k]
         here = kept_by_bin[k]
-        parent[r:r + size, c:c + size][here] = pivot[here]
-        orientation[r:r + size, c:c + size][here] = phi[k]
+        parent[r:r + height, c:c + width][here] = pivot[here]
+        orientation[r:r + height, c:c + width][here] = phi[k]
     # samples landing beyond the lattice have no cell to represent
-    inner = (slice(pad, pad + size), slice(pad, pad + size))
-    return Representatives(parent[inner].copy(), orientation[inner].copy(), previous, None)
+    inner_rows = slice(max(0, -top), min(parent.shape[0], size - top))
+    inner_cols = slice(max(0, -left), min(parent.shape[1], size - left))
+    full_parent = np.full((size, size), -1, dtype=np.int64)
+    full_orientation = np.zeros((size, size))
+    placed = (slice(top + inner_rows.start, top + inner_rows.stop), slice(left + inner_cols.start, left + inner_cols.stop))
+    full_parent[placed] = parent[inner_rows, inner_cols]
+    full_orientation[placed] = orientation[inner_rows, inner_cols]
+    return Representatives(full_parent, full_orientation, previous, None)

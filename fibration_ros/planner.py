@@ -45,6 +45,16 @@ MIN_SLICE_SECONDS = 0.003
 REFINED_SLICE_PER_LIFT = 0.2
 # a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
 REFINEMENT_COST = 8.0
+# The base stage's proofs go before the first goal draw when its occupancy is predicted to cost
+# at most this share of the draw (measured on 2 cores: the occupancy takes about 0.4 us per
+# grid cell, 25 ms at 256^2 with a few obstacles, twice that with 16 more; the first draw of
+# 96 seeds about 20 ms plus 1.3 ms per link, with its direct motions). So 5R-20R queries keep
+# the draw first and a 100R one builds the occupancy first.
+BASE_SECONDS_PER_CELL = 4e-7
+BASE_OBSTACLES_PER_DOUBLING = 16
+DRAW_SECONDS = 0.02
+DRAW_SECONDS_PER_LINK = 0.0013
+BASE_FIRST_SHARE = 0.5
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -79,6 +89,253 @@ class Resolution:
                           clamp("fiber_samples", self.fiber_samples * 2),
                           clamp("search_step", self.search_step / 2),
                           clamp("orientation_bins", self.orientation_bins * 2))
+
+
+class _QueryRun:
+    """One query, worked in the order of what an answer costs (``run``): the stage-0 proofs and
+    link 1's arc, one straight motion onto a goal configuration, the base stage's proofs, a
+    short bidirectional search, then the lifts (the proof attempt) each followed by a search
+    slice, so whichever answer is cheaper arrives first; once a chain is complete its sets guide
+    the search, and finer chains follow while the budget allows. Every step returns the answer
+    it found or None."""
+
+    def __init__(self, planner: "FibrationPlanner", query: Query, time_budget: float, timing, max_joint_step):
+        self.planner, self.scene, self.query = planner, planner.scene, query
+        self.time_budget, self.timing, self.max_joint_step = time_budget, timing, max_joint_step
+        self.began = time.perf_counter()
+        self.deadline = time.monotonic() + time_budget
+        self.timings: dict[str, float] = {}
+        self.checks_before = planner.link_checks
+        self.stats: dict = {"time_s": self.timings, "stage_link_checks": 0, "resolution": asdict(planner.resolution)}
+        self.start = np.asarray(query.start, dtype=float)
+        self.tried: list[dict] = []
+        self.search: AnswerSearch | None = None
+        self.base_checked = False   # the base stage's proofs were tried (on cached stages)
+        self.first_slice = True     # the first slice after R_2R is still to come
+
+    def run(self) -> PlanResult:
+        return (self.trivial_proofs() or self.cheap_searches() or self.stage_attempts()
+                or self.unknown())
+
+    # ---- outcomes --------------------------------------------------------------------------
+    def finish(self, result: PlanResult) -> PlanResult:
+        self.timings["total"] = time.perf_counter() - self.began
+        planner = self.planner
+        self.stats["collision_checks"] = self.stats["stage_link_checks"] + planner.link_checks - self.checks_before
+        n, samples = self.scene.arm.n, planner.resolution.fiber_samples
+        self.stats["full_grid_link_checks"] = n * float(samples) ** n
+        result.stats = self.stats
+        return result
+
+    def infeasible(self, certificate: Certificate | None) -> PlanResult | None:
+        if certificate is None:
+            return None
+        return self.finish(PlanResult(Status.INFEASIBLE, self.scene.arm.joint_names, certificate=certificate,
+                                      message=f"infeasible: {certificate.explanation} "
+                                              f"[stage {certificate.stage}, {certificate.reason.value}]"))
+
+    def answer(self, path) -> PlanResult | None:
+        """The verified trajectory of a found path (None, noted, when it fails verification)."""
+        if path is None:
+            return None
+        search_seconds = time.perf_counter() - self.began
+        shortcut_began = time.perf_counter()
+        path = self.search.polish(path, search_seconds, self.deadline)
+        self.timings["shortcut"] = time.perf_counter() - shortcut_began
+        self.stats["search"] = self.search.summary()
+        result = self.planner._trajectory(path, self.query, self.timing, self.max_joint_step, self.timings)
+        if result is None:
+            self.tried.append({**asdict(self.planner.resolution), "outcome": "path failed final verification"})
+            return None
+        return self.finish(result)
+
+    def grow(self, seconds: float) -> PlanResult | None:
+        """A bidirectional search slice of ``seconds`` (never past the deadline)."""
+        return self.answer(self.search.grow(min(self.deadline, time.monotonic() + seconds)))
+
+    # ---- the cheap proofs ------------------------------------------------------------------
+    def trivial_proofs(self) -> PlanResult | None:
+        """Stage 0 (reach, start, limits, goal region), link 1's arc, and the stages this
+        planner has cached already."""
+        planner, scene, query = self.planner, self.scene, self.query
+        start_clearance = planner.validity.link_clearances(self.start)[0]
+        certificate = (certificates.check_reach(scene, query)
+                       or certificates.check_start(scene, start_clearance)
+                       or planner._check_start_limits(self.start)
+                       or certificates.check_goal_region(scene, query)
+                       or self._link1_proof())
+        self.timings["trivial_checks"] = time.perf_counter() - self.began
+        if certificate:
+            return self.infeasible(certificate)
+        if planner.resolution in planner._resolutions_built:
+            # this planner built stages before: the ones already cached prove for free
+            chain = planner.stages.chain(planner.resolution, self.start, self.stats)
+            self.base_checked = chain is not None
+            for m in range(1, (chain.built if chain else 0) + 1):
+                result = self.infeasible(certificates.check_stage(scene, query, chain.get(m, self.stats),
+                                                                  asdict(planner.resolution)))
+                if result:
+                    return result
+        checker = planner._search_checker(float(start_clearance.min()))
+        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
+                                   heuristics=planner._heuristics)
+        return None
+
+    def _link1_proof(self) -> Certificate | None:
+        """R_1R from link 1 alone: one link's row of the base grid, about a millisecond, and it
+        proves every query whose link 1 is pinned (the base stage's component lies over it)."""
+        grid = self.planner.resolution.base_grid
+        centres = self.planner.stages.link1_arc(grid, float(self.start[0]))
+        if centres is None:
+            return None
+        l1 = self.scene.arm.link_lengths[0]
+        elbows = l1 * np.stack([np.cos(centres), np.sin(centres)], axis=1)
+        return certificates.check_stage_disks(
+            self.scene, self.query, 1, elbows, l1 * math.pi / grid,
+            {"stage_link1_arc_cells": len(centres), **asdict(self.planner.resolution)},
+            f"link 1 alone turns through {len(centres)} of {grid} cells of q1 from the start")
+
+    def base_proofs(self) -> PlanResult | None:
+        """R_1R and R_2R from the base component's cells as disks: the base stage's proofs at
+        the cost of its occupancy, before any workspace lattice is marked."""
+        if self.base_checked:
+            return None
+        self.base_checked = True
+        began = time.perf_counter()
+        samples = self.planner.stages.base_samples(self.planner.resolution.base_grid, self.start, self.stats)
+        self.timings["base_occupancy"] = time.perf_counter() - began
+        if samples is None:
+            return None
+        evidence = {"stage_component_cells": len(samples.cells), **asdict(self.planner.resolution)}
+        return self.infeasible(
+            certificates.check_stage_disks(self.scene, self.query, 1, samples.elbows, samples.elbow_uncertainty,
+                                           evidence, "the elbows of the start's base component")
+            or certificates.check_stage_disks(self.scene, self.query, 2, samples.tips, samples.tip_uncertainty,
+                                              evidence, "the tips of link 2 over the start's base component"))
+
+    def _base_proofs_first(self) -> bool:
+        """Is the occupancy cheap next to the first goal draw? Then its proofs go first: a
+        feasible query pays at most half its draw for them, an infeasible one saves the draw,
+        the direct motions and the first slice (see BASE_SECONDS_PER_CELL)."""
+        grid = self.planner.resolution.base_grid
+        if grid in self.planner.stages.occupancy:
+            return True   # built already: its proofs cost a labelling
+        occupancy = BASE_SECONDS_PER_CELL * grid ** 2 * (1 + len(self.scene.obstacles) / BASE_OBSTACLES_PER_DOUBLING)
+        draw = DRAW_SECONDS + DRAW_SECONDS_PER_LINK * self.scene.arm.n
+        return occupancy <= BASE_FIRST_SHARE * draw
+
+    # ---- the cheap searches ----------------------------------------------------------------
+    def cheap_searches(self) -> PlanResult | None:
+        """One straight motion onto a goal configuration, the base stage's proofs (before the
+        motion when they cost little next to it), then a few ms of bidirectional search before
+        any lattice stage: many queries need no more."""
+        first = self._base_proofs_first()
+        return ((first and self.base_proofs()) or self.answer(self.search.direct())
+                or (not first and self.base_proofs())
+                or self.grow(min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget)))
+
+    # ---- the stage attempts ----------------------------------------------------------------
+    def stage_attempts(self) -> PlanResult | None:
+        """The chain at the planner's resolution, then finer ones while they fit the budget."""
+        resolution = self.planner.resolution
+        for attempt in range(self.planner.max_refinements + 1):
+            result, refine = self.stage_attempt(resolution, attempt)
+            if result or not refine or time.monotonic() >= self.deadline:
+                return result
+            resolution = resolution.refined()
+        return None
+
+    def stage_attempt(self, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
+        """One chain: its proofs with search slices between the lifts, then the searches it
+        guides. Returns (answer, whether a finer chain should follow); notes the outcome."""
+        planner, scene, query, stats = self.planner, self.scene, self.query, self.stats
+        stage_began = time.perf_counter()
+        chain = planner.stages.chain(resolution, self.start, stats)
+        planner._resolutions_built.add(resolution)
+        self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
+        if chain is None:
+            # the exact check said the start is free, yet its whole cell counts as blocked:
+            # only possible through rounding, so claim nothing
+            self.tried.append({**asdict(resolution), "outcome": "start cell blocked"})
+            return None, False
+        for m in range(1, scene.arm.n + 1):
+            lifting = chain.built < m
+            # a lift is the unit of stage work that can be skipped when the budget is gone
+            if lifting and time.monotonic() > self.deadline:
+                stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+                self.tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
+                                                                    f"R_{chain.built}R of R_{scene.arm.n}R"})
+                return None, False
+            stage_began = time.perf_counter()
+            stage = chain.get(m, stats)
+            lift_seconds = time.perf_counter() - stage_began
+            certificate = certificates.check_stage(scene, query, stage, asdict(resolution))
+            self.timings["stages"] += time.perf_counter() - stage_began
+            result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, attempt)
+            if result:
+                return result, False
+        stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+        return self.guided_searches(chain, resolution, attempt)
+
+    def _slice_after(self, m: int, lifting: bool, lift_seconds: float, attempt: int) -> PlanResult | None:
+        """The search slice that follows stage m's proof attempt."""
+        if m == 2 and self.first_slice:
+            # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
+            # before the first search slice
+            self.first_slice = False
+            return self.grow(min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget))
+        if lifting and m > 2:
+            share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
+            return self.grow(max(MIN_SLICE_SECONDS, share * lift_seconds))
+        return None
+
+    def guided_searches(self, chain, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
+        """The complete chain guides the search: goal seeds from its sets, then the A* inside
+        the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
+        through the sets' margins alone: when a stage sample comes near the goal, the search
+        keeps all the time; otherwise finer stages follow when they (about REFINEMENT_COST
+        times this chain) fit in half the remaining time."""
+        n, search, stats = self.scene.arm.n, self.search, self.stats
+        tips, pivots = chain.get(n, stats), chain.get(n - 1, stats)
+        result = self.answer(search.guide(tips, pivots))
+        if result:
+            return result, False
+        remaining = self.deadline - time.monotonic()
+        refine = (attempt < self.planner.max_refinements and not self.planner._goal_sampled(search, tips, self.query)
+                  and REFINEMENT_COST * chain.build_seconds < remaining / 2)
+        a_star_seconds = min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
+        result = self.answer(search.reduced(resolution, a_star_seconds, self.deadline, pivots))
+        if result:
+            return result, False
+        search_seconds = remaining / 3 if refine else self.deadline - time.monotonic()
+        result = self.grow(search_seconds)
+        if result:
+            return result, False
+        self.tried.append({**asdict(resolution), "outcome": "no verified path in the time given"})
+        return None, refine
+
+    # ---- neither ---------------------------------------------------------------------------
+    def unknown(self) -> PlanResult:
+        """The rest of the budget to the search (unless the stages ran out of it), then
+        ``unknown`` with what each resolution tried and how far the search came."""
+        if time.monotonic() < self.deadline and not (self.tried and self.tried[-1]["outcome"].startswith("time ran out")):
+            # nothing left to refine: the search keeps the rest of the budget
+            result = self.answer(self.search.grow(self.deadline))
+            if result:
+                return result
+        summary = self.search.summary()
+        self.stats["search"] = summary
+        timed_out = time.monotonic() >= self.deadline - 1e-3
+        reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
+        stages = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, fiber {t['fiber_samples']}, "
+                           f"step {t['search_step']:g} m: {t['outcome']}" for t in self.tried)
+        undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
+                     f"nodes, {summary['goal_configurations']} goal configurations "
+                     f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "
+                     f"the start side's tip came within {summary['closest_tip_distance']:.3f} m of the goal")
+        return self.finish(PlanResult(Status.UNKNOWN, self.scene.arm.joint_names, unknown_reason=reason,
+                                      tried=self.tried,
+                                      message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
 
 
 class FibrationPlanner:
@@ -170,163 +427,7 @@ class FibrationPlanner:
             return self._plan(query, time_budget, timing, max_joint_step)
 
     def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
-        """Work in the order of what an answer costs: the stage-0 proofs, one straight motion
-        onto a goal configuration, the base stage's proofs, a short bidirectional search, then
-        the lifts (the proof attempt) each followed by a search slice, so whichever answer is
-        cheaper arrives first; once a chain is complete its sets guide the search, and finer
-        chains follow while the budget allows."""
-        began = time.perf_counter()
-        deadline = time.monotonic() + time_budget
-        timings: dict[str, float] = {}
-        checks_before = self.link_checks
-        names = self.scene.arm.joint_names
-        stats: dict = {"time_s": timings, "stage_link_checks": 0, "resolution": asdict(self.resolution)}
-
-        def finish(result: PlanResult) -> PlanResult:
-            timings["total"] = time.perf_counter() - began
-            stats["collision_checks"] = stats["stage_link_checks"] + self.link_checks - checks_before
-            n, samples = self.scene.arm.n, self.resolution.fiber_samples
-            stats["full_grid_link_checks"] = n * float(samples) ** n
-            result.stats = stats
-            return result
-
-        def infeasible(certificate: Certificate) -> PlanResult:
-            return finish(PlanResult(Status.INFEASIBLE, names, certificate=certificate,
-                                     message=f"infeasible: {certificate.explanation} "
-                                             f"[stage {certificate.stage}, {certificate.reason.value}]"))
-
-        start = np.asarray(query.start, dtype=float)
-        start_clearance = self.validity.link_clearances(start)[0]
-        certificate = certificates.check_reach(self.scene, query)
-        certificate = certificate or certificates.check_start(self.scene, start_clearance)
-        certificate = certificate or self._check_start_limits(start)
-        certificate = certificate or certificates.check_goal_region(self.scene, query)
-        timings["trivial_checks"] = time.perf_counter() - began
-        if certificate:
-            return infeasible(certificate)
-
-        if self.resolution in self._resolutions_built:
-            # this planner built stages before: the ones already cached prove for free
-            chain = self.stages.chain(self.resolution, start, stats)
-            for m in range(1, (chain.built if chain else 0) + 1):
-                certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(self.resolution))
-                if certificate:
-                    return infeasible(certificate)
-        checker = self._search_checker(float(start_clearance.min()))
-        search = AnswerSearch(checker, query.goal, query.goal_tolerance, start, heuristics=self._heuristics)
-        tried: list[dict] = []
-
-        def answer(path) -> PlanResult | None:
-            """The verified trajectory of a found path, or None (noted) when it fails verification."""
-            search_seconds = time.perf_counter() - began
-            shortcut_began = time.perf_counter()
-            path = search.polish(path, search_seconds, deadline)
-            timings["shortcut"] = time.perf_counter() - shortcut_began
-            stats["search"] = search.summary()
-            result = self._trajectory(path, query, timing, max_joint_step, timings)
-            if result is None:
-                tried.append({**asdict(self.resolution), "outcome": "path failed final verification"})
-            return result
-
-        def sliced(path_or_none):
-            return None if path_or_none is None else answer(path_or_none)
-
-        result = sliced(search.direct())
-        if result:
-            return finish(result)
-        # a few ms of bidirectional search before any stage: many queries need no more
-        result = sliced(search.grow(time.monotonic() + min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)))
-        if result:
-            return finish(result)
-
-        resolution = self.resolution
-        first_slice = True
-        for attempt in range(self.max_refinements + 1):
-            stage_began = time.perf_counter()
-            chain = self.stages.chain(resolution, start, stats)
-            self._resolutions_built.add(resolution)
-            timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
-            if chain is None:
-                # the exact check said the start is free, yet its whole cell counts as blocked:
-                # only possible through rounding, so claim nothing
-                tried.append({**asdict(resolution), "outcome": "start cell blocked"})
-                break
-            out_of_time = False
-            for m in range(1, self.scene.arm.n + 1):
-                lifting = chain.built < m
-                # a lift is the unit of stage work that can be skipped when the budget is gone
-                if lifting and time.monotonic() > deadline:
-                    out_of_time = True
-                    break
-                stage_began = time.perf_counter()
-                stage = chain.get(m, stats)
-                lift_seconds = time.perf_counter() - stage_began
-                certificate = certificates.check_stage(self.scene, query, stage, asdict(resolution))
-                timings["stages"] += time.perf_counter() - stage_began
-                if certificate:
-                    return infeasible(certificate)
-                if m == 2 and first_slice:
-                    # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
-                    # before the first search slice
-                    first_slice = False
-                    slice_seconds = min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)
-                elif lifting and m > 2:
-                    share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
-                    slice_seconds = max(MIN_SLICE_SECONDS, share * lift_seconds)
-                else:
-                    continue
-                result = sliced(search.grow(min(deadline, time.monotonic() + slice_seconds)))
-                if result:
-                    return finish(result)
-            stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-            if out_of_time:
-                tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
-                                                               f"R_{chain.built}R of R_{self.scene.arm.n}R"})
-                break
-
-            # The complete chain guides the search: goal seeds from its sets, then the A* inside
-            # the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
-            # through the sets' margins alone: when a stage sample comes near the goal, the
-            # search keeps all the time; otherwise finer stages follow when they (about
-            # REFINEMENT_COST times this chain) fit in half the remaining time.
-            tips = chain.get(self.scene.arm.n, stats)
-            pivots = chain.get(self.scene.arm.n - 1, stats)
-            result = sliced(search.guide(tips, pivots))
-            if result:
-                return finish(result)
-            remaining = deadline - time.monotonic()
-            refine = (attempt < self.max_refinements and not self._goal_sampled(search, tips, query)
-                      and REFINEMENT_COST * chain.build_seconds < remaining / 2)
-            a_star_seconds = min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
-            result = sliced(search.reduced(resolution, a_star_seconds, deadline, pivots))
-            if result:
-                return finish(result)
-            search_deadline = time.monotonic() + remaining / 3 if refine else deadline
-            result = sliced(search.grow(min(deadline, search_deadline)))
-            if result:
-                return finish(result)
-            tried.append({**asdict(resolution), "outcome": "no verified path in the time given"})
-            if not refine or time.monotonic() >= deadline:
-                break
-            resolution = resolution.refined()
-
-        if time.monotonic() < deadline and not tried[-1]["outcome"].startswith("time ran out"):
-            # nothing left to refine: the search keeps the rest of the budget
-            result = sliced(search.grow(deadline))
-            if result:
-                return finish(result)
-        summary = search.summary()
-        stats["search"] = summary
-        timed_out = time.monotonic() >= deadline - 1e-3
-        reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
-        stages = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, fiber {t['fiber_samples']}, "
-                           f"step {t['search_step']:g} m: {t['outcome']}" for t in tried)
-        undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
-                     f"nodes, {summary['goal_configurations']} goal configurations "
-                     f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "
-                     f"the start side's tip came within {summary['closest_tip_distance']:.3f} m of the goal")
-        return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
-                                 message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
+        return _QueryRun(self, query, time_budget, timing, max_joint_step).run()
 
     def _check_start_limits(self, start: np.ndarray) -> Certificate | None:
         outside = self.scene.arm.outside_limits(start)

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .base_stage import BaseOccupancy, build_base_stage, build_occupancy
+from .base_stage import (BaseOccupancy, ComponentSamples, build_base_stage, build_occupancy, component_samples,
+                         link1_arc)
 from .fiber_lift import lift, orientation_bin
 from .kinematics import absolute_angles, joint_positions
 from .incremental import BlockedRows, bounding_disk, obstacle_changes
@@ -176,14 +177,28 @@ class StageCache:
     def lattice(self, resolution) -> Lattice:
         return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
 
+    def base_occupancy(self, grid: int, work: dict) -> BaseOccupancy:
+        """The base grid's occupancy (built on first use; its link checks go into ``work``)."""
+        occupancy = self.occupancy.get(grid)
+        if occupancy is None:
+            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked)
+            work["stage_link_checks"] += occupancy.link_checks
+        return occupancy
+
+    def link1_arc(self, grid: int, q1: float) -> np.ndarray | None:
+        """The q1 centres of the start's arc of link 1 alone (base_stage.link1_arc), from the
+        row the occupancy of ``grid`` is built from (so it costs nothing twice)."""
+        return link1_arc(self.scene, grid, q1, self.blocked)
+
+    def base_samples(self, grid: int, start, work: dict) -> ComponentSamples | None:
+        """The start's base component as disks (no workspace lattice); None when its cell is blocked."""
+        occupancy = self.base_occupancy(grid, work)
+        return component_samples(self.scene, occupancy, occupancy.cell_of(start[0], start[1]))
+
     def chain(self, resolution, start, work: dict) -> StageChain | None:
         """The chain of the start's components; None when the start's base cell is blocked."""
         began = time.perf_counter()
-        occupancy = self.occupancy.get(resolution.base_grid)
-        if occupancy is None:
-            occupancy = self.occupancy[resolution.base_grid] = build_occupancy(self.scene, resolution.base_grid,
-                                                                               self.blocked)
-            work["stage_link_checks"] += occupancy.link_checks
+        occupancy = self.base_occupancy(resolution.base_grid, work)
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
         if not component:

@@ -14,7 +14,7 @@ import numpy as np
 from scipy import ndimage
 
 from .geometry import ObstacleGeometry
-from .scene import Scene
+from .scene import Circle, Scene
 
 
 @dataclass(frozen=True)
@@ -34,11 +34,17 @@ class Lattice:
                          (cols + 0.5) * self.cell - self.half_extent], axis=-1)
 
     def annulus(self, inner: float, outer: float) -> np.ndarray:
-        """Cells that meet the closed annulus inner <= |x| <= outer (with a rounding margin)."""
+        """Cells that meet the closed annulus inner <= |x| <= outer (with a rounding margin);
+        read-only (cached: every stage of a chain clips with one)."""
+        return _annulus(self, inner, outer)
+
+    def _annulus(self, inner: float, outer: float) -> np.ndarray:
         axis = (np.arange(self.size) + 0.5) * self.cell - self.half_extent
         distance = np.hypot(axis[:, None], axis[None, :])
         half_diagonal = self.cell / math.sqrt(2.0) + 1e-9
-        return (distance - half_diagonal <= outer) & (distance + half_diagonal >= inner)
+        mask = (distance - half_diagonal <= outer) & (distance + half_diagonal >= inner)
+        mask.flags.writeable = False
+        return mask
 
     def mark(self, points: np.ndarray, uncertainty: float) -> np.ndarray:
         """Mask of cells that meet some disk(point, uncertainty)."""
@@ -47,6 +53,36 @@ class Lattice:
             index = np.clip(self.index(points), 0, self.size - 1)
             mask[index[:, 0], index[:, 1]] = True
         return self.mark_cells(mask, uncertainty)
+
+    def mark_window(self, landed: np.ndarray, window: tuple[int, int], uncertainty: float) -> np.ndarray:
+        """``mark_cells`` of a mask given on a window whose first cell is lattice cell ``window``
+        (it may overhang the lattice): cells beyond the lattice fold onto its border cells, as
+        ``mark`` clips indices, so no uncertainty disk is lost; the dilation runs on the window
+        grown by its reach only."""
+        size = self.size
+        top, left = window
+        landed = landed.copy()
+        first_row, end_row = max(0, -top), min(landed.shape[0], size - top)
+        first_col, end_col = max(0, -left), min(landed.shape[1], size - left)
+        if first_row > 0:
+            landed[first_row] |= landed[:first_row].any(axis=0)
+        if end_row < landed.shape[0]:
+            landed[end_row - 1] |= landed[end_row:].any(axis=0)
+        if first_col > 0:
+            landed[:, first_col] |= landed[:, :first_col].any(axis=1)
+        if end_col < landed.shape[1]:
+            landed[:, end_col - 1] |= landed[:, end_col:].any(axis=1)
+        inside = landed[first_row:end_row, first_col:end_col]
+        row, col = top + first_row, left + first_col   # lattice cell of inside[0, 0]
+        reach = int(math.floor(uncertainty / self.cell + math.sqrt(2.0)))
+        low_row, low_col = max(0, row - reach), max(0, col - reach)
+        high_row = min(size, row + inside.shape[0] + reach)
+        high_col = min(size, col + inside.shape[1] + reach)
+        grown = np.zeros((high_row - low_row, high_col - low_col), dtype=bool)
+        grown[row - low_row:row - low_row + inside.shape[0], col - low_col:col - low_col + inside.shape[1]] = inside
+        mask = np.zeros((size, size), dtype=bool)
+        mask[low_row:high_row, low_col:high_col] = self.mark_cells(grown, uncertainty)
+        return mask
 
     def mark_cells(self, containing: np.ndarray, uncertainty: float) -> np.ndarray:
         """Cells meeting disk(x, e) for some x in a ``containing`` cell.
@@ -61,15 +97,40 @@ class Lattice:
         return ndimage.binary_dilation(containing, structure=footprint)
 
 
+@lru_cache(maxsize=64)
+def _annulus(lattice: Lattice, inner: float, outer: float) -> np.ndarray:
+    return lattice._annulus(inner, outer)
+
+
 @lru_cache(maxsize=8)
 def _outside_obstacles(lattice: Lattice, scene: Scene) -> np.ndarray:
     """Cells not wholly inside an obstacle grown by the link radius: a cell is dropped only when
-    its centre lies in the grown obstacle eroded by the half-diagonal (and a rounding margin)."""
-    inside = ObstacleGeometry(scene.obstacles, scene.arm.link_radius - lattice.cell / math.sqrt(2.0) - 1e-9)
-    axis = (np.arange(lattice.size) + 0.5) * lattice.cell - lattice.half_extent
-    xs, ys = np.meshgrid(axis, axis, indexing="ij")
-    centers = np.stack([xs.ravel(), ys.ravel()], axis=1)
-    return ~inside.points_inside(centers).reshape(lattice.size, lattice.size)
+    its centre lies in the grown obstacle eroded by the half-diagonal (and a rounding margin).
+
+    Only the centres inside some obstacle's bounding box (grown likewise) can be inside, so only
+    they are tested (a cell left untested is kept: the side that keeps every set a superset).
+    """
+    grow = scene.arm.link_radius - lattice.cell / math.sqrt(2.0) - 1e-9
+    outside = np.ones((lattice.size, lattice.size), dtype=bool)
+    candidates = np.zeros_like(outside)
+    for low, high in (_bounding_box(o) for o in scene.obstacles):
+        first = np.clip(lattice.index(np.asarray(low) - max(grow, 0.0)), 0, lattice.size)
+        last = np.clip(lattice.index(np.asarray(high) + max(grow, 0.0)) + 1, 0, lattice.size)
+        candidates[first[0]:last[0], first[1]:last[1]] = True
+    rows, cols = np.nonzero(candidates)
+    if len(rows):
+        inside = ObstacleGeometry(scene.obstacles, grow)
+        outside[rows, cols] = ~inside.points_inside(lattice.centers(rows, cols))
+    return outside
+
+
+def _bounding_box(obstacle) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(lower corner, upper corner) of an obstacle's axis-aligned bounding box."""
+    if isinstance(obstacle, Circle):
+        (x, y), r = obstacle.center, obstacle.radius
+        return (x - r, y - r), (x + r, y + r)
+    x0, y0, x1, y1 = obstacle.geometry().bounds
+    return (x0, y0), (x1, y1)
 
 
 @dataclass
@@ -146,8 +207,8 @@ class StageWorkspace:
         max(0, 2 max l - sum l) <= |x| <= sum l (over links 1..m), or wholly inside an obstacle
         (grown by the link radius: the tip is a point of the arm)."""
         lengths = scene.arm.link_lengths[:self.stage]
-        allowed = self.lattice.annulus(max(0.0, 2 * max(lengths) - sum(lengths)), sum(lengths))
-        allowed &= _outside_obstacles(self.lattice, scene)
+        allowed = (self.lattice.annulus(max(0.0, 2 * max(lengths) - sum(lengths)), sum(lengths))
+                   & _outside_obstacles(self.lattice, scene))
         self.elbow_up &= allowed
         self.elbow_down &= allowed
         return self
