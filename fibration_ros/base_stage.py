@@ -23,7 +23,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .geometry import TWO_PI
-from .incremental import BlockedRows
+from .incremental import REACH_MARGIN, BlockedRows, bounding_disk
 from .scene import Scene, SceneError
 from .workspace import Lattice, Representatives, StageWorkspace
 
@@ -105,9 +105,19 @@ def link1_blocked(scene: Scene, grid: int, caches: dict | None = None) -> np.nda
     arm = scene.arm
     h = math.pi / grid
     rows, origin1, _ = _axis(arm.joint_limits[0], grid)
-    link1 = _blocked_rows(caches, ("base_link1", grid), np.zeros((1, 2)), arm.link_lengths[0], grid,
-                          arm.link_radius - arm.link_lengths[0] * h, phase=origin1 + h, arc_margin=ARC_MARGIN)
-    return link1.rows(scene.obstacles, np.zeros(1, dtype=np.int64))[0][np.arange(rows) % grid]
+    length, grow = arm.link_lengths[0], arm.link_radius - arm.link_lengths[0] * h
+    link1 = _blocked_rows(caches, ("base_link1", grid), np.zeros((1, 2)), length, grid, grow,
+                          phase=origin1 + h, arc_margin=ARC_MARGIN)
+    # only obstacles within the link's reach can block it (the row is the same without the
+    # others, and compiling far polygons' offsets is most of the cost)
+    near = tuple(o for o in scene.obstacles if _within(o, length + max(grow, 0.0)))
+    return link1.rows(near, np.zeros(1, dtype=np.int64))[0][np.arange(rows) % grid]
+
+
+def _within(obstacle, reach: float) -> bool:
+    """Can the obstacle come within ``reach`` of the base (by its bounding disk)?"""
+    centre, radius = bounding_disk(obstacle)
+    return float(np.linalg.norm(centre)) - radius <= reach + REACH_MARGIN
 
 
 def link1_arc(scene: Scene, grid: int, q1: float, caches: dict | None = None) -> np.ndarray | None:

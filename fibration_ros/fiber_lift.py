@@ -29,6 +29,23 @@ face-connected component of the pair the start lies in. The projection of that c
 by the positional uncertainty of a pair's tips, therefore holds every closed cell around a
 reachable tip of link m+1: the invariant for stage m+1.
 
+Refinement (a chain one level finer, restricted to the coarser chain of the same start). Its
+cells halve the coarser cells (the lattices nest: both extend two of their own cells beyond the
+reach, so their borders differ by whole fine cells) and its bins split the coarser bins. Such a
+lift keeps a fine pair only when (a) step 1 keeps it at the fine resolution and (b) its parent
+pair (parent cell, parent bin) is in the coarser lift's component; its R_(m+1)R is then cut to
+the cells whose parent cell the coarser R_(m+1)R holds. Both cuts keep the invariant: take the
+path (p(t), phi(t)) above. By the coarser level's argument every closed coarse pair around a point
+of it is in the coarser component; a closed fine pair around that point lies in the closed coarse
+pair of its parent cell and parent bin, which therefore holds the point and is in the coarser
+component, so (b) keeps every fine pair around the path and (a) keeps them as before. The path
+stays in the fine component of the start's fine pair, whose projection holds every closed fine
+cell around a reachable tip; such a cell's parent holds the tip too, so the cut by the coarser
+R_(m+1)R (which holds every closed coarse cell around it) drops none of them. So a refined set
+only ever drops what the coarser one allowed and what is certainly blocked at the finer
+resolution, and the work of a refined lift stays inside the coarser component
+(``allowed_children``, ``StageWorkspace.within``; base_stage's R_1R and R_2R are cut alike).
+
 The start pair's own cell and bin hold the start configuration, which is free (checked exactly
 before any stage), so they are kept unless rounding says otherwise. When they are not, the lift
 claims nothing: the stage is marked not ``certifiable`` (and so is every stage lifted from it) and
@@ -87,23 +104,32 @@ def fiber_components(kept: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
 
 
 def lift(scene: Scene, previous: StageWorkspace, samples: int,
-         start_pair: tuple[tuple[int, int], int], caches: dict | None = None) -> tuple[StageWorkspace, LiftStats]:
+         start_pair: tuple[tuple[int, int], int], caches: dict | None = None,
+         within: StageWorkspace | None = None) -> tuple[StageWorkspace, LiftStats]:
     """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
     ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
-    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes."""
+    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes.
+    ``within``: R_(m+1)R of the same start one level coarser (a refinement): only the children
+    of its fiber component's pairs are lifted (see ``allowed_children``)."""
     m = previous.stage
     length = scene.arm.link_lengths[m]
     lattice = previous.lattice
     rows, cols = np.nonzero(previous.mask)
+    allowed = None
+    if within is not None and within.has_fiber_component:
+        allowed = allowed_children(lattice, rows, cols, samples, within)
+        pivoting = allowed.any(axis=1)   # a pivot with no allowed pair has nothing to lift
+        rows, cols, allowed = rows[pivoting], cols[pivoting], allowed[pivoting]
     pivots = lattice.centers(rows, cols)
     pivot_radius = lattice.cell / math.sqrt(2.0)
     half_width = math.pi / samples
     uncertainty = pivot_radius + length * half_width
     free = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
         scene.obstacles, rows * lattice.size + cols)
+    if allowed is not None:
+        free &= allowed
 
     # the product restricted to the pivots' bounding box (early stages cover little of the lattice)
-    size = lattice.size
     low_row, low_col = (int(rows.min()), int(cols.min())) if len(rows) else (0, 0)
     high_row, high_col = (int(rows.max()), int(cols.max())) if len(rows) else (-1, -1)
     volume = np.zeros((high_row - low_row + 1, high_col - low_col + 1, samples), dtype=bool)
@@ -152,8 +178,27 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     stage.evidence = {"components": int(count), "component_cells": int(np.count_nonzero(kept.any(axis=1))),
                       "component_pairs": free_pairs if kept is free else int(np.count_nonzero(kept)),
                       "free_pairs": free_pairs, "start_pair_kept": bool(start_label)}
+    if within is not None:
+        stage.within(within)
     stats = LiftStats(len(pivots), samples, free_pairs, len(pivots) * samples)
     return stage, stats
+
+
+def allowed_children(lattice, rows, cols, samples: int, coarser: StageWorkspace) -> np.ndarray:
+    """(P, K) bool: is the pair (pivot cell (rows, cols), bin k) a child of a pair of the
+    ``coarser`` lift's fiber component (the pivot cell's parent cell, the bin's parent bin)?
+
+    Why dropping the other pairs is sound: every closed coarse pair around a point of a
+    reachable path is in the coarse component (the argument above, one level coarser), and every
+    closed fine pair around that point lies in the closed coarse pair of its parent cell and
+    parent bin, which holds the point: so the fine pairs around the path are all allowed, and
+    the refined component still holds every reachable pair."""
+    component = coarser.fiber_component
+    parent_rows, parent_cols = lattice.parent_cells(coarser.lattice, rows, cols)
+    centres = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
+    coarse_bins = component.shape[2]
+    parent_bins = np.floor((centres + math.pi) / (TWO_PI / coarse_bins)).astype(int) % coarse_bins
+    return component[parent_rows, parent_cols][:, parent_bins]
 
 
 def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, grow: float) -> BlockedRows:

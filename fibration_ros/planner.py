@@ -43,18 +43,16 @@ SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
 # a finer chain is built for a proof (the search already had a third of the time): smaller slices
 REFINED_SLICE_PER_LIFT = 0.2
-# a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
-REFINEMENT_COST = 8.0
-# The base stage's proofs go before the first goal draw when its occupancy is predicted to cost
-# at most this share of the draw (measured on 2 cores: the occupancy takes about 0.4 us per
-# grid cell, 25 ms at 256^2 with a few obstacles, twice that with 16 more; the first draw of
-# 96 seeds about 20 ms plus 1.3 ms per link, with its direct motions). So 5R-20R queries keep
-# the draw first and a 100R one builds the occupancy first.
-BASE_SECONDS_PER_CELL = 4e-7
-BASE_OBSTACLES_PER_DOUBLING = 16
-DRAW_SECONDS = 0.02
-DRAW_SECONDS_PER_LINK = 0.0013
-BASE_FIRST_SHARE = 0.5
+# A refined level halves the lattice cell and doubles the grid and fiber, but its lifts stay
+# inside the coarser level's sets: about 3x the coarser level's stage work (caged_04r_612: base
+# 4.4x, lift 3 4.6x, and it proves at stage 3, 1.2x the coarser chain; a global refinement
+# is 8x). It follows when that fits this share of the remaining time.
+REFINEMENT_COST = 3.0
+REFINEMENT_SHARE = 2 / 3
+# a start side of this many nodes once a chain is complete and its searches ran: not one
+# motion out of the start was certified (caged_04r_612), so a finer chain is the better use of
+# the time (paper_5r's start side, which the guide or the slices lead out, has 2-4 by then)
+STUCK_START_NODES = 1
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -213,69 +211,89 @@ class _QueryRun:
             or certificates.check_stage_disks(self.scene, self.query, 2, samples.tips, samples.tip_uncertainty,
                                               evidence, "the tips of link 2 over the start's base component"))
 
-    def _base_proofs_first(self) -> bool:
-        """Is the occupancy cheap next to the first goal draw? Then its proofs go first: a
-        feasible query pays at most half its draw for them, an infeasible one saves the draw,
-        the direct motions and the first slice (see BASE_SECONDS_PER_CELL)."""
-        grid = self.planner.resolution.base_grid
-        if grid in self.planner.stages.occupancy:
-            return True   # built already: its proofs cost a labelling
-        occupancy = BASE_SECONDS_PER_CELL * grid ** 2 * (1 + len(self.scene.obstacles) / BASE_OBSTACLES_PER_DOUBLING)
-        draw = DRAW_SECONDS + DRAW_SECONDS_PER_LINK * self.scene.arm.n
-        return occupancy <= BASE_FIRST_SHARE * draw
-
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
-        """One straight motion onto a goal configuration, the base stage's proofs (before the
-        motion when they cost little next to it), then a few ms of bidirectional search before
-        any lattice stage: many queries need no more."""
-        first = self._base_proofs_first()
-        return ((first and self.base_proofs()) or self.answer(self.search.direct())
-                or (not first and self.base_proofs())
+        """One straight motion onto a goal configuration, the base stage's proofs, then a few
+        ms of bidirectional search before any lattice stage: many queries need no more. The
+        motion goes first: it answers the easy feasible queries at the cost of the goal draw,
+        and the occupancy would add to that about as much again (25-50 ms at 256^2, measured
+        against a 5R-100R draw of 20-150 ms); a pinned link 1 was proved before either."""
+        return (self.answer(self.search.direct()) or self.base_proofs()
                 or self.grow(min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget)))
 
     # ---- the stage attempts ----------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
-        """The chain at the planner's resolution, then finer ones while they fit the budget."""
-        resolution = self.planner.resolution
-        for attempt in range(self.planner.max_refinements + 1):
-            result, refine = self.stage_attempt(resolution, attempt)
+        """The chain at the planner's resolution, then finer ones while they fit the budget,
+        each restricted to the one before (a local refinement: its work and its sets stay
+        inside the coarser sets, so it only ever closes the gap between them and the goal)."""
+        resolution, coarser, coarser_resolution = self.planner.resolution, None, None
+        for level in range(self.planner.max_refinements + 1):
+            within = coarser if coarser is not None and StageCache.nests(resolution, coarser_resolution) else None
+            result, refine, chain = self.stage_attempt(resolution, level, within)
             if result or not refine or time.monotonic() >= self.deadline:
                 return result
-            resolution = resolution.refined()
+            coarser, coarser_resolution, resolution = chain, resolution, resolution.refined()
         return None
 
-    def stage_attempt(self, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
+    def stage_attempt(self, resolution: Resolution, level: int, within) -> tuple[PlanResult | None, bool, object]:
         """One chain: its proofs with search slices between the lifts, then the searches it
-        guides. Returns (answer, whether a finer chain should follow); notes the outcome."""
+        guides. Returns (answer, whether a finer chain should follow, the chain); notes in
+        ``tried`` what the level left undecided."""
         planner, scene, query, stats = self.planner, self.scene, self.query, self.stats
+        entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
+
+        def expected(m: int) -> float:
+            """A finer stage costs about REFINEMENT_COST times the coarser one (a stage not
+            built at the coarser level, or the first level, is only started before the
+            deadline): a stage that would not fit is not started, so no lift overruns the
+            budget by more than that estimate's error."""
+            return 0.0 if within is None else REFINEMENT_COST * within.stage_seconds(m)
+
+        if within is not None and time.monotonic() + expected(2) > self.deadline:
+            self.tried.append({**entry, "outcome": f"not started: its base stage (about {expected(2):.2f} s) "
+                                                   f"would overrun the budget"})
+            return None, False, None
         stage_began = time.perf_counter()
-        chain = planner.stages.chain(resolution, self.start, stats)
+        chain = planner.stages.chain(resolution, self.start, stats, within=within)
         planner._resolutions_built.add(resolution)
         self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
         if chain is None:
             # the exact check said the start is free, yet its whole cell counts as blocked:
             # only possible through rounding, so claim nothing
-            self.tried.append({**asdict(resolution), "outcome": "start cell blocked"})
-            return None, False
+            self.tried.append({**entry, "outcome": "start cell blocked"})
+            return None, False, None
         for m in range(1, scene.arm.n + 1):
             lifting = chain.built < m
             # a lift is the unit of stage work that can be skipped when the budget is gone
-            if lifting and time.monotonic() > self.deadline:
+            if lifting and time.monotonic() + expected(m) > self.deadline:
                 stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-                self.tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
-                                                                    f"R_{chain.built}R of R_{scene.arm.n}R"})
-                return None, False
+                built = f"R_1R..R_{chain.built}R of R_{scene.arm.n}R"
+                outcome = (f"time ran out after building {built}" if time.monotonic() > self.deadline else
+                           f"stopped after building {built}: the next lift (about {expected(m):.2f} s) "
+                           f"would overrun the budget")
+                self.tried.append({**entry, **self._closest(chain.stages), "outcome": outcome})
+                return None, False, chain
             stage_began = time.perf_counter()
             stage = chain.get(m, stats)
             lift_seconds = time.perf_counter() - stage_began
             certificate = certificates.check_stage(scene, query, stage, asdict(resolution))
             self.timings["stages"] += time.perf_counter() - stage_began
-            result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, attempt)
+            result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, level)
             if result:
-                return result, False
+                return result, False, chain
         stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-        return self.guided_searches(chain, resolution, attempt)
+        result, refine = self.guided_searches(chain, resolution, level)
+        if result is None:
+            self.tried.append({**entry, **self._closest(chain.stages), "outcome": "no verified path in the time given"})
+        return result, refine, chain
+
+    def _closest(self, stages) -> dict:
+        """What stayed undecided at this level: per stage built, how far its set is from the
+        goal (m) and the remaining reach a proof must exceed (plus the tolerance)."""
+        lengths, goal = self.scene.arm.link_lengths, self.query.goal
+        certifiable = [s for s in stages if s.certifiable]
+        return {"stage_distances": [round(s.distance_to(goal), 4) for s in certifiable],
+                "remaining_reaches": [round(float(sum(lengths[s.stage:])), 4) for s in certifiable]}
 
     def _slice_after(self, m: int, lifting: bool, lift_seconds: float, attempt: int) -> PlanResult | None:
         """The search slice that follows stage m's proof attempt."""
@@ -294,32 +312,55 @@ class _QueryRun:
         the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
         through the sets' margins alone: when a stage sample comes near the goal, the search
         keeps all the time; otherwise finer stages follow when they (about REFINEMENT_COST
-        times this chain) fit in half the remaining time."""
+        times this chain) fit in REFINEMENT_SHARE of the remaining time, and always when the
+        search is stuck at the start."""
         n, search, stats = self.scene.arm.n, self.search, self.stats
         tips, pivots = chain.get(n, stats), chain.get(n - 1, stats)
         result = self.answer(search.guide(tips, pivots))
         if result:
             return result, False
         remaining = self.deadline - time.monotonic()
-        refine = (attempt < self.planner.max_refinements and not self.planner._goal_sampled(search, tips, self.query)
-                  and REFINEMENT_COST * chain.build_seconds < remaining / 2)
-        a_star_seconds = min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
-        result = self.answer(search.reduced(resolution, a_star_seconds, self.deadline, pivots))
+        result = self.answer(search.reduced(resolution, self._a_star_seconds(), self.deadline, pivots))
         if result:
             return result, False
+        finer_possible = attempt < self.planner.max_refinements
+        if finer_possible and len(search.repair.start_nodes) <= STUCK_START_NODES:
+            # the search is stuck at the start even after the A*: the time gains it nothing, so
+            # the finer chain takes it whatever it costs (its lifts stop before the deadline,
+            # and slices between them give the search its turns)
+            return None, True
+        refine = (finer_possible and not self.planner._goal_sampled(search, tips, self.query)
+                  and REFINEMENT_COST * chain.build_seconds < REFINEMENT_SHARE * remaining)
         search_seconds = remaining / 3 if refine else self.deadline - time.monotonic()
         result = self.grow(search_seconds)
         if result:
             return result, False
-        self.tried.append({**asdict(resolution), "outcome": "no verified path in the time given"})
         return None, refine
 
+    def _a_star_seconds(self) -> float:
+        return min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, self.deadline - time.monotonic()))
+
     # ---- neither ---------------------------------------------------------------------------
+    @staticmethod
+    def _tried_line(entry: dict) -> str:
+        level = "" if "level" not in entry else (
+            f"level {entry['level']}" + ("" if entry.get("within_level") is None else
+                                         f" within level {entry['within_level']}'s sets") + ": ")
+        line = (f"{level}grid {entry['base_grid']}, cell {entry['lattice_cell']:g} m, fiber {entry['fiber_samples']}, "
+                f"step {entry['search_step']:g} m: {entry['outcome']}")
+        if entry.get("stage_distances"):
+            count = len(entry["stage_distances"])
+            line += (f", undecided: R_1R..R_{count}R lie "
+                     + ", ".join(f"{d:.3f}" for d in entry["stage_distances"]) + " m from the goal, a proof needs more than "
+                     + ", ".join(f"{r:.3f}" for r in entry["remaining_reaches"]) + " m (+ the tolerance)")
+        return line
+
+
     def unknown(self) -> PlanResult:
         """The rest of the budget to the search (unless the stages ran out of it), then
         ``unknown`` with what each resolution tried and how far the search came."""
-        if time.monotonic() < self.deadline and not (self.tried and self.tried[-1]["outcome"].startswith("time ran out")):
-            # nothing left to refine: the search keeps the rest of the budget
+        if time.monotonic() < self.deadline:
+            # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
             result = self.answer(self.search.grow(self.deadline))
             if result:
                 return result
@@ -327,8 +368,7 @@ class _QueryRun:
         self.stats["search"] = summary
         timed_out = time.monotonic() >= self.deadline - 1e-3
         reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
-        stages = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, fiber {t['fiber_samples']}, "
-                           f"step {t['search_step']:g} m: {t['outcome']}" for t in self.tried)
+        stages = "; ".join(self._tried_line(t) for t in self.tried)
         undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
                      f"nodes, {summary['goal_configurations']} goal configurations "
                      f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "

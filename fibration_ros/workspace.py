@@ -54,6 +54,14 @@ class Lattice:
             mask[index[:, 0], index[:, 1]] = True
         return self.mark_cells(mask, uncertainty)
 
+    def parent_cells(self, coarser: "Lattice", rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ``coarser`` lattice's cells holding these cells' centres (clipped to it). With
+        the planner's lattices (cell halved, half extent the reach plus two cells) every closed
+        cell lies in its parent's closed cell, and a centre is a quarter cell from the parent's
+        border, so rounding cannot pick another parent."""
+        parents = np.clip(coarser.index(self.centers(rows, cols)), 0, coarser.size - 1)
+        return parents[..., 0], parents[..., 1]
+
     def mark_window(self, landed: np.ndarray, window: tuple[int, int], uncertainty: float) -> np.ndarray:
         """``mark_cells`` of a mask given on a window whose first cell is lattice cell ``window``
         (it may overhang the lattice): cells beyond the lattice fold onto its border cells, as
@@ -211,6 +219,22 @@ class StageWorkspace:
                    & _outside_obstacles(self.lattice, scene))
         self.elbow_up &= allowed
         self.elbow_down &= allowed
+        return self
+
+    def within(self, coarser: "StageWorkspace") -> "StageWorkspace":
+        """Keep only the cells whose parent cell on the coarser lattice is in ``coarser``, the
+        same stage of the chain one level coarser for the same start. Both sets hold every
+        closed cell around a reachable tip, and such a cell's parent holds that tip, so the
+        intersection holds them too: refining only ever drops cells."""
+        size = self.lattice.size
+        axis = np.arange(size)
+        parent_rows, _ = self.lattice.parent_cells(coarser.lattice, axis, np.zeros(size, dtype=np.int64))
+        _, parent_cols = self.lattice.parent_cells(coarser.lattice, np.zeros(size, dtype=np.int64), axis)
+        allowed = coarser.mask[np.ix_(parent_rows, parent_cols)]
+        self.elbow_up &= allowed
+        self.elbow_down &= allowed
+        self.certifiable = self.certifiable and coarser.certifiable
+        self.evidence["within_lattice_cell"] = coarser.lattice.cell
         return self
 
     def representative_configurations(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:

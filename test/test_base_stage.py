@@ -2,7 +2,8 @@ import math
 
 import numpy as np
 
-from fibration_ros.base_stage import build_base_stage, build_occupancy, toroidal_components
+from fibration_ros.base_stage import (build_base_stage, build_occupancy, component_samples, link1_arc,
+                                      toroidal_components)
 from fibration_ros.scene import Arm, Scene, circle_obstacle, load_scenario, polygon_obstacle
 from fibration_ros.verify import ArmChecker
 from fibration_ros.workspace import Lattice
@@ -78,3 +79,34 @@ def test_open_scene_component_wraps_around_the_q1_seam():
     assert (~occupancy.free).sum() > 50
     assert occupancy.components[0, 10] == occupancy.components[127, 10] != 0
     assert len(np.unique(occupancy.components)) == 2   # one free component plus 'blocked'
+
+
+def test_link_1_alone_turns_through_an_arc_that_holds_the_base_component():
+    """Links 2.. only remove configurations: the start's base component lies over link 1's arc."""
+    scenario = load_scenario(f"{SCENARIOS}/caged_base_5r.yaml")
+    occupancy = build_occupancy(scenario.scene, 256)
+    start = scenario.query.start
+    arc = link1_arc(scenario.scene, 256, start[0])
+    samples = component_samples(scenario.scene, occupancy, occupancy.cell_of(*start[:2]))
+    centres = occupancy.centers(0)
+    assert set(centres[samples.q1_cells]) <= set(arc)
+    assert 0.1 < arc.min() and arc.max() < 1.1 and len(arc) < 64   # pinned between the posts
+    # without the posts link 1 turns all the way round, across the q1 = +-pi seam
+    assert len(link1_arc(Scene(scenario.scene.arm, ()), 256, start[0])) == 256
+    one_post = Scene(scenario.scene.arm, scenario.scene.obstacles[:1])
+    wrapped = link1_arc(one_post, 256, start[0])
+    assert 128 < len(wrapped) < 256 and wrapped.min() < -3.1 and wrapped.max() > 3.1
+
+
+def test_the_component_disks_are_the_base_stage_marks():
+    """R_1R and R_2R are the lattice cells the component's disks meet (before the clip)."""
+    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
+    occupancy = build_occupancy(scenario.scene, 128)
+    cell = occupancy.cell_of(*scenario.query.start[:2])
+    lattice = Lattice(0.04, 4.0)
+    samples = component_samples(scenario.scene, occupancy, cell)
+    base = build_base_stage(scenario.scene, occupancy, cell, lattice)
+    r1 = lattice.mark(samples.elbows, samples.elbow_uncertainty)
+    r2 = lattice.mark(samples.tips, samples.tip_uncertainty)
+    assert not (base.r1.mask & ~r1).any() and not (base.r2.mask & ~r2).any()
+    assert base.r2.cell_count > 0.8 * r2.sum()   # the clip drops only cells inside obstacles

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from fibration_ros.planner import FibrationPlanner
+from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.scene import Arm, PolygonObstacle, Query, Scenario, Scene, load_scenario
 from independent_checker import Clearance
-from torus_oracle import classify_cells, decide, generated_scenes
+from torus_oracle import classify_cells, decide, generated_scene, generated_scenes
 
 SCENARIOS = "../shared/scenarios"
 TARGETS = "../shared/targets"
@@ -68,3 +68,22 @@ def test_the_planner_decides_the_caged_link_target():
     scenario = load_scenario(f"{TARGETS}/caged_link3_3r.yaml")
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=PLANNER_BUDGET)
     assert result.status.value == scenario.expect == "infeasible", result.message
+
+
+def test_a_local_refinement_decides_what_the_default_chain_leaves_unknown():
+    """caged_link_3r_1: at the default resolution the start's sets reach the goal (unknown, with
+    what each stage left undecided); one level finer, restricted to those sets, R_3R no longer
+    does. The oracle, sharing no code with the planner, agrees that no motion exists."""
+    scenario = generated_scene("caged_link", 1)
+    coarse = FibrationPlanner(scenario.scene, max_refinements=0).plan(scenario.query, time_budget=2.0)
+    assert coarse.status.value == "unknown", coarse.message
+    level = coarse.tried[0]
+    assert level["level"] == 0 and level["base_grid"] == Resolution().base_grid
+    assert len(level["stage_distances"]) == 3 and level["stage_distances"][-1] <= scenario.query.goal_tolerance
+    assert "undecided: R_1R..R_3R lie" in coarse.message
+    refined = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=PLANNER_BUDGET)
+    assert refined.status.value == "infeasible", refined.message
+    evidence = refined.certificate.evidence
+    assert evidence["base_grid"] == 2 * Resolution().base_grid
+    assert evidence["stage_within_lattice_cell"] == Resolution().lattice_cell
+    assert decide(scenario, 160) == "infeasible"

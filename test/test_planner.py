@@ -11,6 +11,7 @@ from fibration_ros.scene import Query, SceneError, load_scenario
 from independent_checker import check_trajectory
 
 SCENARIOS = "../shared/scenarios"
+BENCH_SCENES = "test/benchmarks/scenes"
 
 
 @pytest.fixture(scope="module")
@@ -77,14 +78,36 @@ def test_bad_resolution_and_query_raise_scene_errors():
         FibrationPlanner(scenario.scene).plan(Query((0.0, 0.0), (1.0, 1.0)))
 
 
-def test_an_undecided_query_is_refined_until_the_proof_holds():
-    """A goal just beyond the caged arm's reach: the default lattice is too coarse to prove it."""
+def test_a_pinned_link_1_is_proved_before_any_stage_is_built():
+    """caged_base_5r: link 1's arc alone (one row of the base grid) proves stage 1, before the
+    goal draw, the occupancy or any workspace lattice."""
     scenario = load_scenario(f"{SCENARIOS}/caged_base_5r.yaml")
-    direction = np.array([-2.6, -1.6]) / np.linalg.norm([-2.6, -1.6])
-    query = Query(scenario.query.start, tuple(1.93 * direction), 0.02)
-    result = FibrationPlanner(scenario.scene).plan(query, time_budget=6.0)
+    result = FibrationPlanner(scenario.scene).plan(scenario.query)
+    assert result.status is Status.INFEASIBLE and result.certificate.stage == 1
+    assert result.certificate.evidence["stage_link1_arc_cells"] < Resolution().base_grid / 4
+    assert not {"base_occupancy", "base_stage"} & set(result.stats["time_s"])
+    assert "search" not in result.stats
+
+
+def test_the_base_components_cells_prove_stage_2_before_its_workspaces_exist():
+    """caged_03r_602: links 1-2 caged together; the base component's tips as disks prove it."""
+    scenario = load_scenario(f"{BENCH_SCENES}/caged_03r_602.yaml")
+    result = FibrationPlanner(scenario.scene).plan(scenario.query)
+    assert result.status is Status.INFEASIBLE and result.certificate.stage == 2, result.message
+    assert result.certificate.evidence["stage_component_cells"] > 0
+    assert "base_occupancy" in result.stats["time_s"] and "base_stage" not in result.stats["time_s"]
+
+
+def test_an_undecided_query_is_refined_within_the_coarser_sets_until_the_proof_holds():
+    """caged_04r_612: the default sets let the caged arm's tip reach the goal, and the search
+    cannot leave the start; one level finer, inside those sets, R_3R stays 2 m from the goal."""
+    scenario = load_scenario(f"{BENCH_SCENES}/caged_04r_612.yaml")
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=10.0)
     assert result.status is Status.INFEASIBLE, result.message
-    assert result.certificate.evidence["base_grid"] > Resolution().base_grid
+    evidence = result.certificate.evidence
+    assert evidence["base_grid"] == 2 * Resolution().base_grid
+    assert evidence["stage_within_lattice_cell"] == Resolution().lattice_cell
+    assert "lift_3_refined" in result.stats["time_s"]
 
 
 def test_a_start_closer_than_the_safety_margin_still_plans():
