@@ -3,9 +3,10 @@
 ``FibrationPlanner`` holds one scene and caches what each stage depends on: the base occupancy
 on the scene and grid, the stage workspaces on the start's base component, so moving the start
 within its component or changing the goal reuses them. A query does its work in the order of
-what an answer costs (``_plan``): the cheap proofs and the cheap searches first, then the lifts
-interleaved with search slices, then finer resolutions while the budget allows; when neither a
-verified trajectory nor a proof comes, it answers ``unknown`` with what was tried.
+what an answer costs (``_QueryRun``, one method per step): the cheap proofs and the cheap searches
+first, then the lifts interleaved with search slices, then finer chains restricted to the coarser
+ones while the budget allows; when neither a verified trajectory nor a proof comes, it answers
+``unknown`` with what each level left undecided.
 """
 from __future__ import annotations
 
@@ -183,6 +184,12 @@ class _QueryRun:
         """R_1R from link 1 alone: one link's row of the base grid, about a millisecond, and it
         proves every query whose link 1 is pinned (the base stage's component lies over it)."""
         grid = self.planner.resolution.base_grid
+        lengths = self.scene.arm.link_lengths
+        start_elbow = lengths[0] * np.array([math.cos(self.start[0]), math.sin(self.start[0])])
+        if np.linalg.norm(start_elbow - np.asarray(self.query.goal)) - self.query.goal_tolerance <= sum(lengths[1:]):
+            # the disk of the start's cell holds the start's own elbow, from which the goal is
+            # in reach: no arc can prove it, so the row is not worth computing
+            return None
         centres = self.planner.stages.link1_arc(grid, float(self.start[0]))
         if centres is None:
             return None
