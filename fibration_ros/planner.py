@@ -3,9 +3,10 @@
 ``FibrationPlanner`` holds one scene and caches what each stage depends on: the base occupancy
 on the scene and grid, the stage workspaces on the start's base component, so moving the start
 within its component or changing the goal reuses them. A query does its work in the order of
-what an answer costs (``_plan``): the cheap proofs and the cheap searches first, then the lifts
-interleaved with search slices, then finer resolutions while the budget allows; when neither a
-verified trajectory nor a proof comes, it answers ``unknown`` with what was tried.
+what an answer costs (``_QueryRun``, one method per step): the cheap proofs and the cheap searches
+first, then the lifts interleaved with search slices, then finer chains restricted to the coarser
+ones while the budget allows; when neither a verified trajectory nor a proof comes, it answers
+``unknown`` with what each level left undecided.
 """
 from __future__ import annotations
 
@@ -43,8 +44,16 @@ SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
 # a finer chain is built for a proof (the search already had a third of the time): smaller slices
 REFINED_SLICE_PER_LIFT = 0.2
-# a refined level halves the lattice cell and doubles the grid and fiber: about 8x the stage work
-REFINEMENT_COST = 8.0
+# A refined level halves the lattice cell and doubles the grid and fiber, but its lifts stay
+# inside the coarser level's sets: about 3x the coarser level's stage work (caged_04r_612: base
+# 4.4x, lift 3 4.6x, and it proves at stage 3, 1.2x the coarser chain; a global refinement
+# is 8x). It follows when that fits this share of the remaining time.
+REFINEMENT_COST = 3.0
+REFINEMENT_SHARE = 2 / 3
+# a start side of this many nodes once a chain is complete and its searches ran: not one
+# motion out of the start was certified (caged_04r_612), so a finer chain is the better use of
+# the time (paper_5r's start side, which the guide or the slices lead out, has 2-4 by then)
+STUCK_START_NODES = 1
 
 RESOLUTION_LIMITS = {
     "base_grid": (32, 2048),
@@ -79,6 +88,301 @@ class Resolution:
                           clamp("fiber_samples", self.fiber_samples * 2),
                           clamp("search_step", self.search_step / 2),
                           clamp("orientation_bins", self.orientation_bins * 2))
+
+
+class _QueryRun:
+    """One query, worked in the order of what an answer costs (``run``): the stage-0 proofs and
+    link 1's arc, one straight motion onto a goal configuration, the base stage's proofs, a
+    short bidirectional search, then the lifts (the proof attempt) each followed by a search
+    slice, so whichever answer is cheaper arrives first; once a chain is complete its sets guide
+    the search, and finer chains follow while the budget allows. Every step returns the answer
+    it found or None."""
+
+    def __init__(self, planner: "FibrationPlanner", query: Query, time_budget: float, timing, max_joint_step):
+        self.planner, self.scene, self.query = planner, planner.scene, query
+        self.time_budget, self.timing, self.max_joint_step = time_budget, timing, max_joint_step
+        self.began = time.perf_counter()
+        self.deadline = time.monotonic() + time_budget
+        self.timings: dict[str, float] = {}
+        self.checks_before = planner.link_checks
+        self.stats: dict = {"time_s": self.timings, "stage_link_checks": 0, "resolution": asdict(planner.resolution)}
+        self.start = np.asarray(query.start, dtype=float)
+        self.tried: list[dict] = []
+        self.search: AnswerSearch | None = None
+        self.base_checked = False   # the base stage's proofs were tried (on cached stages)
+        self.first_slice = True     # the first slice after R_2R is still to come
+
+    def run(self) -> PlanResult:
+        return (self.trivial_proofs() or self.cheap_searches() or self.stage_attempts()
+                or self.unknown())
+
+    # ---- outcomes --------------------------------------------------------------------------
+    def finish(self, result: PlanResult) -> PlanResult:
+        self.timings["total"] = time.perf_counter() - self.began
+        planner = self.planner
+        self.stats["collision_checks"] = self.stats["stage_link_checks"] + planner.link_checks - self.checks_before
+        n, samples = self.scene.arm.n, planner.resolution.fiber_samples
+        self.stats["full_grid_link_checks"] = n * float(samples) ** n
+        result.stats = self.stats
+        return result
+
+    def infeasible(self, certificate: Certificate | None) -> PlanResult | None:
+        if certificate is None:
+            return None
+        return self.finish(PlanResult(Status.INFEASIBLE, self.scene.arm.joint_names, certificate=certificate,
+                                      message=f"infeasible: {certificate.explanation} "
+                                              f"[stage {certificate.stage}, {certificate.reason.value}]"))
+
+    def answer(self, path) -> PlanResult | None:
+        """The verified trajectory of a found path (None, noted, when it fails verification)."""
+        if path is None:
+            return None
+        search_seconds = time.perf_counter() - self.began
+        shortcut_began = time.perf_counter()
+        path = self.search.polish(path, search_seconds, self.deadline)
+        self.timings["shortcut"] = time.perf_counter() - shortcut_began
+        self.stats["search"] = self.search.summary()
+        result = self.planner._trajectory(path, self.query, self.timing, self.max_joint_step, self.timings)
+        if result is None:
+            self.tried.append({**asdict(self.planner.resolution), "outcome": "path failed final verification"})
+            return None
+        return self.finish(result)
+
+    def grow(self, seconds: float) -> PlanResult | None:
+        """A bidirectional search slice of ``seconds`` (never past the deadline)."""
+        return self.answer(self.search.grow(min(self.deadline, time.monotonic() + seconds)))
+
+    # ---- the cheap proofs ------------------------------------------------------------------
+    def trivial_proofs(self) -> PlanResult | None:
+        """Stage 0 (reach, start, limits, goal region), link 1's arc, and the stages this
+        planner has cached already."""
+        planner, scene, query = self.planner, self.scene, self.query
+        start_clearance = planner.validity.link_clearances(self.start)[0]
+        certificate = (certificates.check_reach(scene, query)
+                       or certificates.check_start(scene, start_clearance)
+                       or planner._check_start_limits(self.start)
+                       or certificates.check_goal_region(scene, query)
+                       or self._link1_proof())
+        self.timings["trivial_checks"] = time.perf_counter() - self.began
+        if certificate:
+            return self.infeasible(certificate)
+        if planner.resolution in planner._resolutions_built:
+            # this planner built stages before: the ones already cached prove for free
+            chain = planner.stages.chain(planner.resolution, self.start, self.stats)
+            self.base_checked = chain is not None
+            for m in range(1, (chain.built if chain else 0) + 1):
+                result = self.infeasible(certificates.check_stage(scene, query, chain.get(m, self.stats),
+                                                                  asdict(planner.resolution)))
+                if result:
+                    return result
+        checker = planner._search_checker(float(start_clearance.min()))
+        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
+                                   heuristics=planner._heuristics)
+        return None
+
+    def _link1_proof(self) -> Certificate | None:
+        """R_1R from link 1 alone: one link's row of the base grid, about a millisecond, and it
+        proves every query whose link 1 is pinned (the base stage's component lies over it)."""
+        grid = self.planner.resolution.base_grid
+        lengths = self.scene.arm.link_lengths
+        start_elbow = lengths[0] * np.array([math.cos(self.start[0]), math.sin(self.start[0])])
+        if np.linalg.norm(start_elbow - np.asarray(self.query.goal)) - self.query.goal_tolerance <= sum(lengths[1:]):
+            # the disk of the start's cell holds the start's own elbow, from which the goal is
+            # in reach: no arc can prove it, so the row is not worth computing
+            return None
+        centres = self.planner.stages.link1_arc(grid, float(self.start[0]))
+        if centres is None:
+            return None
+        l1 = self.scene.arm.link_lengths[0]
+        elbows = l1 * np.stack([np.cos(centres), np.sin(centres)], axis=1)
+        return certificates.check_stage_disks(
+            self.scene, self.query, 1, elbows, l1 * math.pi / grid,
+            {"stage_link1_arc_cells": len(centres), **asdict(self.planner.resolution)},
+            f"link 1 alone turns through {len(centres)} of {grid} cells of q1 from the start")
+
+    def base_proofs(self) -> PlanResult | None:
+        """R_1R and R_2R from the base component's cells as disks: the base stage's proofs at
+        the cost of its occupancy, before any workspace lattice is marked."""
+        if self.base_checked:
+            return None
+        self.base_checked = True
+        began = time.perf_counter()
+        samples = self.planner.stages.base_samples(self.planner.resolution.base_grid, self.start, self.stats)
+        self.timings["base_occupancy"] = time.perf_counter() - began
+        if samples is None:
+            return None
+        evidence = {"stage_component_cells": len(samples.cells), **asdict(self.planner.resolution)}
+        return self.infeasible(
+            certificates.check_stage_disks(self.scene, self.query, 1, samples.elbows, samples.elbow_uncertainty,
+                                           evidence, "the elbows of the start's base component")
+            or certificates.check_stage_disks(self.scene, self.query, 2, samples.tips, samples.tip_uncertainty,
+                                              evidence, "the tips of link 2 over the start's base component"))
+
+    # ---- the cheap searches ----------------------------------------------------------------
+    def cheap_searches(self) -> PlanResult | None:
+        """One straight motion onto a goal configuration, the base stage's proofs, then a few
+        ms of bidirectional search before any lattice stage: many queries need no more. The
+        motion goes first: it answers the easy feasible queries at the cost of the goal draw,
+        and the occupancy would add to that about as much again (25-50 ms at 256^2, measured
+        against a 5R-100R draw of 20-150 ms); a pinned link 1 was proved before either."""
+        return (self.answer(self.search.direct()) or self.base_proofs()
+                or self.grow(min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget)))
+
+    # ---- the stage attempts ----------------------------------------------------------------
+    def stage_attempts(self) -> PlanResult | None:
+        """The chain at the planner's resolution, then finer ones while they fit the budget,
+        each restricted to the one before (a local refinement: its work and its sets stay
+        inside the coarser sets, so it only ever closes the gap between them and the goal)."""
+        resolution, coarser, coarser_resolution = self.planner.resolution, None, None
+        for level in range(self.planner.max_refinements + 1):
+            within = coarser if coarser is not None and StageCache.nests(resolution, coarser_resolution) else None
+            result, refine, chain = self.stage_attempt(resolution, level, within)
+            if result or not refine or time.monotonic() >= self.deadline:
+                return result
+            coarser, coarser_resolution, resolution = chain, resolution, resolution.refined()
+        return None
+
+    def stage_attempt(self, resolution: Resolution, level: int, within) -> tuple[PlanResult | None, bool, object]:
+        """One chain: its proofs with search slices between the lifts, then the searches it
+        guides. Returns (answer, whether a finer chain should follow, the chain); notes in
+        ``tried`` what the level left undecided."""
+        planner, scene, query, stats = self.planner, self.scene, self.query, self.stats
+        entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
+
+        def expected(m: int) -> float:
+            """A finer stage costs about REFINEMENT_COST times the coarser one (a stage not
+            built at the coarser level, or the first level, is only started before the
+            deadline): a stage that would not fit is not started, so no lift overruns the
+            budget by more than that estimate's error."""
+            return 0.0 if within is None else REFINEMENT_COST * within.stage_seconds(m)
+
+        if within is not None and time.monotonic() + expected(2) > self.deadline:
+            self.tried.append({**entry, "outcome": f"not started: its base stage (about {expected(2):.2f} s) "
+                                                   f"would overrun the budget"})
+            return None, False, None
+        stage_began = time.perf_counter()
+        chain = planner.stages.chain(resolution, self.start, stats, within=within)
+        planner._resolutions_built.add(resolution)
+        self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
+        if chain is None:
+            # the exact check said the start is free, yet its whole cell counts as blocked:
+            # only possible through rounding, so claim nothing
+            self.tried.append({**entry, "outcome": "start cell blocked"})
+            return None, False, None
+        for m in range(1, scene.arm.n + 1):
+            lifting = chain.built < m
+            # a lift is the unit of stage work that can be skipped when the budget is gone
+            if lifting and time.monotonic() + expected(m) > self.deadline:
+                stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+                built = f"R_1R..R_{chain.built}R of R_{scene.arm.n}R"
+                outcome = (f"time ran out after building {built}" if time.monotonic() > self.deadline else
+                           f"stopped after building {built}: the next lift (about {expected(m):.2f} s) "
+                           f"would overrun the budget")
+                self.tried.append({**entry, **self._closest(chain.stages), "outcome": outcome})
+                return None, False, chain
+            stage_began = time.perf_counter()
+            stage = chain.get(m, stats)
+            lift_seconds = time.perf_counter() - stage_began
+            certificate = certificates.check_stage(scene, query, stage, asdict(resolution))
+            self.timings["stages"] += time.perf_counter() - stage_began
+            result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, level)
+            if result:
+                return result, False, chain
+        stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+        result, refine = self.guided_searches(chain, resolution, level)
+        if result is None:
+            self.tried.append({**entry, **self._closest(chain.stages), "outcome": "no verified path in the time given"})
+        return result, refine, chain
+
+    def _closest(self, stages) -> dict:
+        """What stayed undecided at this level: per stage built, how far its set is from the
+        goal (m) and the remaining reach a proof must exceed (plus the tolerance)."""
+        lengths, goal = self.scene.arm.link_lengths, self.query.goal
+        certifiable = [s for s in stages if s.certifiable]
+        return {"stage_distances": [round(s.distance_to(goal), 4) for s in certifiable],
+                "remaining_reaches": [round(float(sum(lengths[s.stage:])), 4) for s in certifiable]}
+
+    def _slice_after(self, m: int, lifting: bool, lift_seconds: float, attempt: int) -> PlanResult | None:
+        """The search slice that follows stage m's proof attempt."""
+        if m == 2 and self.first_slice:
+            # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
+            # before the first search slice
+            self.first_slice = False
+            return self.grow(min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget))
+        if lifting and m > 2:
+            share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
+            return self.grow(max(MIN_SLICE_SECONDS, share * lift_seconds))
+        return None
+
+    def guided_searches(self, chain, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
+        """The complete chain guides the search: goal seeds from its sets, then the A* inside
+        the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
+        through the sets' margins alone: when a stage sample comes near the goal, the search
+        keeps all the time; otherwise finer stages follow when they (about REFINEMENT_COST
+        times this chain) fit in REFINEMENT_SHARE of the remaining time, and always when the
+        search is stuck at the start."""
+        n, search, stats = self.scene.arm.n, self.search, self.stats
+        tips, pivots = chain.get(n, stats), chain.get(n - 1, stats)
+        result = self.answer(search.guide(tips, pivots))
+        if result:
+            return result, False
+        remaining = self.deadline - time.monotonic()
+        result = self.answer(search.reduced(resolution, self._a_star_seconds(), self.deadline, pivots))
+        if result:
+            return result, False
+        finer_possible = attempt < self.planner.max_refinements
+        if finer_possible and len(search.repair.start_nodes) <= STUCK_START_NODES:
+            # the search is stuck at the start even after the A*: the time gains it nothing, so
+            # the finer chain takes it whatever it costs (its lifts stop before the deadline,
+            # and slices between them give the search its turns)
+            return None, True
+        refine = (finer_possible and not self.planner._goal_sampled(search, tips, self.query)
+                  and REFINEMENT_COST * chain.build_seconds < REFINEMENT_SHARE * remaining)
+        search_seconds = remaining / 3 if refine else self.deadline - time.monotonic()
+        result = self.grow(search_seconds)
+        if result:
+            return result, False
+        return None, refine
+
+    def _a_star_seconds(self) -> float:
+        return min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, self.deadline - time.monotonic()))
+
+    # ---- neither ---------------------------------------------------------------------------
+    @staticmethod
+    def _tried_line(entry: dict) -> str:
+        level = "" if "level" not in entry else (
+            f"level {entry['level']}" + ("" if entry.get("within_level") is None else
+                                         f" within level {entry['within_level']}'s sets") + ": ")
+        line = (f"{level}grid {entry['base_grid']}, cell {entry['lattice_cell']:g} m, fiber {entry['fiber_samples']}, "
+                f"step {entry['search_step']:g} m: {entry['outcome']}")
+        if entry.get("stage_distances"):
+            count = len(entry["stage_distances"])
+            line += (f", undecided: R_1R..R_{count}R lie "
+                     + ", ".join(f"{d:.3f}" for d in entry["stage_distances"]) + " m from the goal, a proof needs more than "
+                     + ", ".join(f"{r:.3f}" for r in entry["remaining_reaches"]) + " m (+ the tolerance)")
+        return line
+
+
+    def unknown(self) -> PlanResult:
+        """The rest of the budget to the search (unless the stages ran out of it), then
+        ``unknown`` with what each resolution tried and how far the search came."""
+        if time.monotonic() < self.deadline:
+            # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
+            result = self.answer(self.search.grow(self.deadline))
+            if result:
+                return result
+        summary = self.search.summary()
+        self.stats["search"] = summary
+        timed_out = time.monotonic() >= self.deadline - 1e-3
+        reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
+        stages = "; ".join(self._tried_line(t) for t in self.tried)
+        undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
+                     f"nodes, {summary['goal_configurations']} goal configurations "
+                     f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "
+                     f"the start side's tip came within {summary['closest_tip_distance']:.3f} m of the goal")
+        return self.finish(PlanResult(Status.UNKNOWN, self.scene.arm.joint_names, unknown_reason=reason,
+                                      tried=self.tried,
+                                      message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
 
 
 class FibrationPlanner:
@@ -170,163 +474,7 @@ class FibrationPlanner:
             return self._plan(query, time_budget, timing, max_joint_step)
 
     def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
-        """Work in the order of what an answer costs: the stage-0 proofs, one straight motion
-        onto a goal configuration, the base stage's proofs, a short bidirectional search, then
-        the lifts (the proof attempt) each followed by a search slice, so whichever answer is
-        cheaper arrives first; once a chain is complete its sets guide the search, and finer
-        chains follow while the budget allows."""
-        began = time.perf_counter()
-        deadline = time.monotonic() + time_budget
-        timings: dict[str, float] = {}
-        checks_before = self.link_checks
-        names = self.scene.arm.joint_names
-        stats: dict = {"time_s": timings, "stage_link_checks": 0, "resolution": asdict(self.resolution)}
-
-        def finish(result: PlanResult) -> PlanResult:
-            timings["total"] = time.perf_counter() - began
-            stats["collision_checks"] = stats["stage_link_checks"] + self.link_checks - checks_before
-            n, samples = self.scene.arm.n, self.resolution.fiber_samples
-            stats["full_grid_link_checks"] = n * float(samples) ** n
-            result.stats = stats
-            return result
-
-        def infeasible(certificate: Certificate) -> PlanResult:
-            return finish(PlanResult(Status.INFEASIBLE, names, certificate=certificate,
-                                     message=f"infeasible: {certificate.explanation} "
-                                             f"[stage {certificate.stage}, {certificate.reason.value}]"))
-
-        start = np.asarray(query.start, dtype=float)
-        start_clearance = self.validity.link_clearances(start)[0]
-        certificate = certificates.check_reach(self.scene, query)
-        certificate = certificate or certificates.check_start(self.scene, start_clearance)
-        certificate = certificate or self._check_start_limits(start)
-        certificate = certificate or certificates.check_goal_region(self.scene, query)
-        timings["trivial_checks"] = time.perf_counter() - began
-        if certificate:
-            return infeasible(certificate)
-
-        if self.resolution in self._resolutions_built:
-            # this planner built stages before: the ones already cached prove for free
-            chain = self.stages.chain(self.resolution, start, stats)
-            for m in range(1, (chain.built if chain else 0) + 1):
-                certificate = certificates.check_stage(self.scene, query, chain.get(m, stats), asdict(self.resolution))
-                if certificate:
-                    return infeasible(certificate)
-        checker = self._search_checker(float(start_clearance.min()))
-        search = AnswerSearch(checker, query.goal, query.goal_tolerance, start, heuristics=self._heuristics)
-        tried: list[dict] = []
-
-        def answer(path) -> PlanResult | None:
-            """The verified trajectory of a found path, or None (noted) when it fails verification."""
-            search_seconds = time.perf_counter() - began
-            shortcut_began = time.perf_counter()
-            path = search.polish(path, search_seconds, deadline)
-            timings["shortcut"] = time.perf_counter() - shortcut_began
-            stats["search"] = search.summary()
-            result = self._trajectory(path, query, timing, max_joint_step, timings)
-            if result is None:
-                tried.append({**asdict(self.resolution), "outcome": "path failed final verification"})
-            return result
-
-        def sliced(path_or_none):
-            return None if path_or_none is None else answer(path_or_none)
-
-        result = sliced(search.direct())
-        if result:
-            return finish(result)
-        # a few ms of bidirectional search before any stage: many queries need no more
-        result = sliced(search.grow(time.monotonic() + min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)))
-        if result:
-            return finish(result)
-
-        resolution = self.resolution
-        first_slice = True
-        for attempt in range(self.max_refinements + 1):
-            stage_began = time.perf_counter()
-            chain = self.stages.chain(resolution, start, stats)
-            self._resolutions_built.add(resolution)
-            timings["stages"] = timings.get("stages", 0.0) + time.perf_counter() - stage_began
-            if chain is None:
-                # the exact check said the start is free, yet its whole cell counts as blocked:
-                # only possible through rounding, so claim nothing
-                tried.append({**asdict(resolution), "outcome": "start cell blocked"})
-                break
-            out_of_time = False
-            for m in range(1, self.scene.arm.n + 1):
-                lifting = chain.built < m
-                # a lift is the unit of stage work that can be skipped when the budget is gone
-                if lifting and time.monotonic() > deadline:
-                    out_of_time = True
-                    break
-                stage_began = time.perf_counter()
-                stage = chain.get(m, stats)
-                lift_seconds = time.perf_counter() - stage_began
-                certificate = certificates.check_stage(self.scene, query, stage, asdict(resolution))
-                timings["stages"] += time.perf_counter() - stage_began
-                if certificate:
-                    return infeasible(certificate)
-                if m == 2 and first_slice:
-                    # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
-                    # before the first search slice
-                    first_slice = False
-                    slice_seconds = min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * time_budget)
-                elif lifting and m > 2:
-                    share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
-                    slice_seconds = max(MIN_SLICE_SECONDS, share * lift_seconds)
-                else:
-                    continue
-                result = sliced(search.grow(min(deadline, time.monotonic() + slice_seconds)))
-                if result:
-                    return finish(result)
-            stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-            if out_of_time:
-                tried.append({**asdict(resolution), "outcome": f"time ran out after building R_1R.."
-                                                               f"R_{chain.built}R of R_{self.scene.arm.n}R"})
-                break
-
-            # The complete chain guides the search: goal seeds from its sets, then the A* inside
-            # the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
-            # through the sets' margins alone: when a stage sample comes near the goal, the
-            # search keeps all the time; otherwise finer stages follow when they (about
-            # REFINEMENT_COST times this chain) fit in half the remaining time.
-            tips = chain.get(self.scene.arm.n, stats)
-            pivots = chain.get(self.scene.arm.n - 1, stats)
-            result = sliced(search.guide(tips, pivots))
-            if result:
-                return finish(result)
-            remaining = deadline - time.monotonic()
-            refine = (attempt < self.max_refinements and not self._goal_sampled(search, tips, query)
-                      and REFINEMENT_COST * chain.build_seconds < remaining / 2)
-            a_star_seconds = min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, remaining))
-            result = sliced(search.reduced(resolution, a_star_seconds, deadline, pivots))
-            if result:
-                return finish(result)
-            search_deadline = time.monotonic() + remaining / 3 if refine else deadline
-            result = sliced(search.grow(min(deadline, search_deadline)))
-            if result:
-                return finish(result)
-            tried.append({**asdict(resolution), "outcome": "no verified path in the time given"})
-            if not refine or time.monotonic() >= deadline:
-                break
-            resolution = resolution.refined()
-
-        if time.monotonic() < deadline and not tried[-1]["outcome"].startswith("time ran out"):
-            # nothing left to refine: the search keeps the rest of the budget
-            result = sliced(search.grow(deadline))
-            if result:
-                return finish(result)
-        summary = search.summary()
-        stats["search"] = summary
-        timed_out = time.monotonic() >= deadline - 1e-3
-        reason = Reason.TIMEOUT if timed_out else Reason.SEARCH_EXHAUSTED
-        stages = "; ".join(f"grid {t['base_grid']}, cell {t['lattice_cell']:g} m, fiber {t['fiber_samples']}, "
-                           f"step {t['search_step']:g} m: {t['outcome']}" for t in tried)
-        undecided = (f"search: {summary['start_tree_nodes']} start-side and {summary['goal_tree_nodes']} goal-side "
-                     f"nodes, {summary['goal_configurations']} goal configurations "
-                     f"(elbow up {summary['goal_branches']['elbow_up']}, down {summary['goal_branches']['elbow_down']}), "
-                     f"the start side's tip came within {summary['closest_tip_distance']:.3f} m of the goal")
-        return finish(PlanResult(Status.UNKNOWN, names, unknown_reason=reason, tried=tried,
-                                 message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
+        return _QueryRun(self, query, time_budget, timing, max_joint_step).run()
 
     def _check_start_limits(self, start: np.ndarray) -> Certificate | None:
         outside = self.scene.arm.outside_limits(start)
