@@ -47,15 +47,23 @@ class Answers:
         self.trajectory_invalid = ""  # why the last trajectory no longer holds, if it does not
         self._planned_generation = -1  # the input generation of the latest finished plan
         self._markers_due = None  # (snapshot, positions) of an answer whose markers are due
+        # (rest, obstacles): the arm's rest of the last trajectory, planned among obstacles,
+        # that the latest re-check found blocked; the automatic replan repairs it
+        self._blocked_rest: tuple | None = None
+        # time.monotonic() of the steps of the refresh now running (for its log line)
+        self._steps: dict[str, float] = {}
 
     def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:
         """After inputs settle: re-check the last trajectory, then replan or just prepare.
         ``stop`` (see PlanningProcess.run) lets a plan request interrupt this; Preempted then
         goes to the scheduler, which runs this again later."""
         timeout = snapshot.settings.planning_timeout + KILL_GRACE_S
+        self._steps = {"started": time.monotonic()}
         try:
             ready = snapshot.start is not None and snapshot.goal is not None
-            if self._recheck(changes, snapshot, timeout, stop):
+            kept = self._recheck(changes, snapshot, timeout, stop)
+            self._steps["checked"] = time.monotonic()
+            if kept:
                 # kept: nothing to replan. The markers show the new obstacles and the kept
                 # trajectory, without stage workspaces: those of the old set would be wrong,
                 # and building the new ones (often longer than an obstacle's next move) would
@@ -83,6 +91,7 @@ class Answers:
         when the arm is not on it. Warns when it collides; True when it is kept: valid, the arm
         on it, and only obstacles changed since it was planned (auto_replan, same goal)."""
         last = self._last
+        self._blocked_rest = None
         if last is None or last.positions is None \
                 or len(last.positions[0]) != snapshot.settings.arm.n:
             return False
@@ -97,6 +106,8 @@ class Answers:
                                            else rest), timeout, stop)
         if not verdict.ok:
             self._invalidated(snapshot, verdict, rest is not None)
+            if rest is not None and snapshot.goal == last.goal and snapshot.settings == last.settings:
+                self._blocked_rest = (rest, last.scene.obstacles)
             return False
         keep = (rest is not None and changes <= {"obstacles"} and snapshot.settings.auto_replan
                 and snapshot.goal == last.goal and snapshot.settings == last.settings)
@@ -189,10 +200,16 @@ class Answers:
                                    "parameter", None, resolution)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
         robot = settings.robot
+        # an automatic replan for an arm on a trajectory the obstacles now block: the core
+        # repairs what is left of it before it plans anew
+        previous, planned_among = self._blocked_rest if superseded_drops and \
+            self._blocked_rest is not None else (None, None)
+        self._steps["plan_sent"] = time.monotonic()
         try:
             result, verdict = self._core.run(
                 PlanJob(snapshot.scene, resolution, query, budget,
-                        robot.velocity_limits, robot.max_joint_acceleration),
+                        robot.velocity_limits, robot.max_joint_acceleration,
+                        previous, planned_among),
                 budget + KILL_GRACE_S, stop)
         except Preempted:
             raise
@@ -204,6 +221,7 @@ class Answers:
         except PlanningFailure as failure:
             return Outcome.unknown("planner_error", f"the planner failed: {failure}",
                                    snapshot.goal, resolution)
+        self._steps["plan_done"] = time.monotonic()
         self._planned_generation = snapshot.generation
         if superseded_drops and snapshot.generation != self._state.generation:
             self._node.get_logger().info("dropped an automatic replan: its inputs changed "
@@ -227,6 +245,8 @@ class Answers:
                 self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame,
                                                                robot.joint_offsets))
                 outcome = outcome_from_result(result, snapshot.goal, resolution)
+                if superseded_drops:
+                    self._log_latency(snapshot, result)
         else:
             outcome = outcome_from_result(result, snapshot.goal, resolution)
         if positions is not None:
@@ -235,6 +255,28 @@ class Answers:
         self.trajectory_invalid = ""
         self._markers_due = (snapshot, positions)
         return outcome
+
+    def _log_latency(self, snapshot: Snapshot, result) -> None:
+        """Where an automatic replan's time went, from the change (its snapshot) to the
+        trajectory's publication: waiting for the worker, the re-check of the last
+        trajectory, the plan (in the planning process), and the core's share of the plan."""
+        steps, now = self._steps, time.monotonic()
+        taken = snapshot.taken_at
+
+        def ms(begin: float, end: float) -> str:
+            return f"{(end - begin) * 1000:.0f} ms"
+
+        core = result.stats.get("time_s", {})
+        parts = [f"{name} {core[name] * 1000:.0f} ms" for name in
+                 ("update_obstacles", "repair", "shortcut", "verify", "total", "node_verify")
+                 if name in core]
+        repair = result.stats.get("repair", {}).get("outcome", "not tried")
+        self._node.get_logger().info(
+            f"automatic replan for obstacles revision {snapshot.obstacles_revision}: published "
+            f"{ms(taken, now)} after the change (waiting {ms(taken, steps.get('started', taken))}, "
+            f"re-check {ms(steps.get('started', taken), steps.get('checked', taken))}, plan "
+            f"{ms(steps.get('plan_sent', now), steps.get('plan_done', now))}; in the planning "
+            f"process: {', '.join(parts)}; repair: {repair})")
 
     @staticmethod
     def timeout_outcome(snapshot: Snapshot, story: str, reached: str) -> Outcome:

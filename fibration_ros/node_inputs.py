@@ -7,8 +7,9 @@ access goes through one lock, and a snapshot is a frozen copy.
 from __future__ import annotations
 
 import threading
+import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,6 +36,8 @@ class Snapshot:
     generation: int  # of the inputs: a refresh job for an older one is superseded
     joint_state_refused: str = ""  # why the latest joint state was refused, if it was
     goal_refused: str = ""  # why the latest ~/goal message was refused, if it was
+    # when it was taken (time.monotonic()): the answers' latency is counted from here
+    taken_at: float = field(default_factory=time.monotonic, compare=False)
 
     @property
     def scene(self) -> Scene:
@@ -65,11 +68,25 @@ def densify(positions: np.ndarray, step: float = START_DEVIATION_RAD / 2) -> np.
     return np.vstack(out)
 
 
-def deviation(dense: np.ndarray, q: tuple[float, ...]) -> float:
-    """Max-joint distance from q to the nearest sample, with angles compared modulo 2 pi."""
-    diff = np.asarray(q) - dense
-    wrapped = (diff + np.pi) % (2 * np.pi) - np.pi
-    return float(np.abs(wrapped).max(axis=1).min())
+def continuous_joints(count: int, joint_limits=()) -> np.ndarray:
+    """(count,) bool: the joints without an entry in ``joint_limits`` (None or missing): their
+    angles a turn apart are one pose; a limited joint's are not (a turn away is outside)."""
+    return np.array([i >= len(joint_limits) or joint_limits[i] is None for i in range(count)],
+                    dtype=bool)
+
+
+def joint_differences(q, samples: np.ndarray, joint_limits=()) -> np.ndarray:
+    """q - samples per joint, wrapped into [-pi, pi) on continuous joints only."""
+    difference = np.asarray(q, dtype=float) - samples
+    continuous = continuous_joints(difference.shape[-1], joint_limits)
+    difference[..., continuous] = (difference[..., continuous] + np.pi) % (2 * np.pi) - np.pi
+    return difference
+
+
+def deviation(dense: np.ndarray, q: tuple[float, ...], joint_limits=()) -> float:
+    """Max-joint distance from q to the nearest sample (continuous joints modulo 2 pi, limited
+    ones, with an entry in ``joint_limits``, plainly)."""
+    return float(np.abs(joint_differences(q, dense, joint_limits)).max(axis=1).min())
 
 
 def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD,
@@ -94,10 +111,7 @@ def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_
         segments, offsets = np.append(segments, len(counts) - 1), np.append(offsets, 1.0)
     ends = np.minimum(segments + 1, len(positions) - 1)
     samples = positions[segments] + offsets[:, None] * (positions[ends] - positions[segments])
-    wrapped = q - samples
-    continuous = np.array([i >= len(joint_limits) or joint_limits[i] is None
-                           for i in range(len(q))], dtype=bool)
-    wrapped[:, continuous] = (wrapped[:, continuous] + np.pi) % (2 * np.pi) - np.pi
+    wrapped = joint_differences(q, samples, joint_limits)
     near = np.flatnonzero(np.abs(wrapped).max(axis=1) <= tolerance)
     if not near.size:
         return None
@@ -199,7 +213,8 @@ class InputState:
             reference = self._reference
             moved = (self._settings.auto_replan and reference is not None
                      and "start" not in self._changes
-                     and deviation(reference, start) > START_DEVIATION_RAD)
+                     and deviation(reference, start, self._settings.arm.joint_limits)
+                     > START_DEVIATION_RAD)
         return first or moved
 
     def set_reference(self, positions: np.ndarray) -> None:

@@ -368,3 +368,40 @@ class FibrationPlanner:
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
                                   f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
 
+    # ---- replanning after an obstacle change ------------------------------------------------
+    def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
+               max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
+               repair_seconds: float | None = None) -> PlanResult:
+        """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
+        goal, planned among ``previous_obstacles``, None: unknown): first its repair
+        (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
+        for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
+        verified as every answer is; when that yields no verified trajectory, ``plan`` with the
+        rest of the budget (a colliding start, or arguments plan() refuses, go to it at once)."""
+        from . import path_repair   # here: the repair is this method's alone
+
+        began = time.monotonic()
+        repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
+        done = {"outcome": "not tried"}
+        if max_joint_step > 0 and time_budget > 0:
+            query.check_against(self.scene.arm)
+            timing = (max_joint_velocity, max_joint_acceleration)
+            with self._lock:
+                start_clearance = float(self.validity.link_clearances(np.asarray(query.start, dtype=float)).min())
+                if start_clearance > 0:
+                    # the split only steers the repair (its answer is verified in full), so it
+                    # looks at the obstacles the previous path was not planned among alone
+                    planned_among = set(previous_obstacles or ())
+                    added = tuple(o for o in self.scene.obstacles if o not in planned_among)
+                    split_checker = ArmChecker(Scene(self.scene.arm, added), exact_within=SEARCH_EXACT_WITHIN)
+                    result, done = path_repair.repair(
+                        query, previous_positions, split_checker,
+                        self._search_checker(start_clearance), self._heuristics,
+                        lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
+                        max_joint_step, min(repair_seconds, time_budget / 2))
+                    if result is not None:
+                        return result
+            time_budget = max(time_budget / 2, time_budget - (time.monotonic() - began))
+        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration)
+        result.stats["repair"] = done
+        return result

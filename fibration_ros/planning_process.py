@@ -44,6 +44,10 @@ class PlanJob:
     time_budget: float
     max_joint_velocity: object      # rad/s, a number or one per joint
     max_joint_acceleration: object = None  # rad/s^2, likewise; None: the timing's default
+    # the path the arm is on (from the query's start to its goal), planned among
+    # previous_obstacles: the planner first repairs it (FibrationPlanner.replan)
+    previous_positions: object = None
+    previous_obstacles: object = None
 
 
 @dataclass(frozen=True)
@@ -180,14 +184,17 @@ def _serve(conn) -> None:
 
     planner, key = None, None
 
-    def planner_for(scene, resolution):
+    def planner_for(scene, resolution, timings=None):
         nonlocal planner, key
         if key == (scene, resolution):
             return planner
+        began = time.perf_counter()
         if planner is not None and key[0].arm == scene.arm and key[1] == resolution:
             # only the obstacles changed: the core recomputes what the change reaches, not
             # every stage (a SceneError leaves the planner on its old set, and the key with it)
             planner.update_obstacles(scene.obstacles)
+            if timings is not None:
+                timings["update_obstacles"] = time.perf_counter() - began
         else:
             planner = FibrationPlanner(scene, resolution)
         key = (scene, resolution)
@@ -211,16 +218,24 @@ def _serve(conn) -> None:
                 # the plan first: it builds only the stages it needs (an easy detour needs
                 # few), and the stage workspaces for the markers come in a job of their own
                 # once the answer is out
+                timings = {}
+                planner = planner_for(job.scene, job.resolution, timings)
                 conn.send(("progress", "building the stage workspaces the search needs, "
                            "and searching"))
-                result = planner_for(job.scene, job.resolution).plan(
-                    job.query, time_budget=job.time_budget,
-                    max_joint_velocity=job.max_joint_velocity,
-                    max_joint_acceleration=job.max_joint_acceleration)
+                limits = dict(max_joint_velocity=job.max_joint_velocity,
+                              max_joint_acceleration=job.max_joint_acceleration)
+                if job.previous_positions is None:
+                    result = planner.plan(job.query, time_budget=job.time_budget, **limits)
+                else:
+                    result = planner.replan(job.query, job.previous_positions, job.time_budget,
+                                            previous_obstacles=job.previous_obstacles, **limits)
                 verdict = None
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))
+                    began = time.perf_counter()
                     verdict = verify_trajectory(job.scene, result.trajectory.positions)
+                    timings["node_verify"] = time.perf_counter() - began
+                result.stats.setdefault("time_s", {}).update(timings)
                 answer = (result, verdict)
             elif isinstance(job, WorkspacesJob):
                 answer = workspaces(job.scene, job.resolution, job.start)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.node_inputs import remaining_path
+from fibration_ros.node_inputs import densify, deviation, remaining_path
 from fibration_ros.scene import Arm, Scene, circle_obstacle
 from fibration_ros.verify import verify_trajectory
 
@@ -50,3 +50,12 @@ def test_a_limited_joint_a_turn_away_is_not_on_the_trajectory():
     turned = (1.0, 0.5 - 2 * np.pi)
     assert remaining_path(PATH, turned) is not None  # both continuous: the same pose
     assert remaining_path(PATH, turned, joint_limits=(None, (-7.0, 7.0))) is None
+
+
+def test_a_limited_joint_a_turn_away_is_off_the_plan():
+    """deviation decides whether joint states left the plan: a limited joint a turn away is
+    another configuration (outside its limits), a continuous one is the same pose."""
+    dense = densify(PATH)
+    turned = (1.0, 0.5 - 2 * np.pi)
+    assert deviation(dense, turned) < 1e-9
+    assert deviation(dense, turned, joint_limits=(None, (-7.0, 7.0))) > np.pi

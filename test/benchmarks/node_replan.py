@@ -8,9 +8,15 @@ own, and prints:
   trajectory), median and worst;
 - a square dropped across the current trajectory (a place where a detour exists, asked of the
   core in-process first), --cuts times: from the message to the warning and to the new
-  trajectory, which the independent checker must accept against the node's obstacle set.
+  trajectory, which the independent checker must accept against the node's obstacle set;
+  and where that time went, from the node's log line for each automatic replan: DDS and the
+  input callback (message -> the change's snapshot, and the publication -> its arrival), the
+  wait for the worker, the re-check of the old trajectory (the warning), the plan job, and
+  within it the core's steps (update_obstacles, the repair, shortcut, verification, the
+  planning process's own check of the timed trajectory).
 
     .venv/bin/python test/benchmarks/node_replan.py [--moves 20] [--cuts 5] [--period 0.5]
+        [--timeout 5.0]
 
 Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
 """
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import statistics
 import subprocess
@@ -80,11 +87,44 @@ def summary(values: list[float]) -> str:
             f"over {len(values)}")
 
 
+# the node's line for an automatic replan (node_answers.Answers._log_latency)
+LATENCY_LINE = re.compile(r"automatic replan for obstacles revision (\d+): published (\d+) ms after "
+                          r"the change \(waiting (\d+) ms, re-check (\d+) ms, plan (\d+) ms; in the "
+                          r"planning process: ([^;]*); repair: ([^)]*)\)")
+
+
+def breakdown(log_path: Path, answered: dict[int, float]) -> list[str]:
+    """Medians and worst cases of each step of the automatic replans for the revisions in
+    ``answered`` (revision -> message-to-trajectory seconds), from the node's log."""
+    steps: dict[str, list[float]] = {}
+    outcomes: dict[str, int] = {}
+    for match in LATENCY_LINE.finditer(log_path.read_text()):
+        revision = int(match.group(1))
+        if revision not in answered:
+            continue
+        published, waiting, check, plan = (float(match.group(k)) / 1000 for k in range(2, 6))
+        parts = {"DDS and callbacks (message -> snapshot, publication -> arrival)":
+                 answered[revision] - published, "waiting for the worker": waiting,
+                 "re-check (-> warning)": check, "plan job": plan}
+        for part in match.group(6).split(", "):
+            name, value = part.rsplit(" ", 2)[:2]
+            parts[f"  core: {name}"] = float(value) / 1000
+        for name, value in parts.items():
+            steps.setdefault(name, []).append(value)
+        outcomes[match.group(7)] = outcomes.get(match.group(7), 0) + 1
+    if not steps:
+        return ["  (no breakdown: the node logged no automatic replan lines)"]
+    return [f"  {name}: {summary(values)}" for name, values in steps.items()] \
+        + [f"  repair outcomes: {outcomes}"]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--moves", type=int, default=20)
     parser.add_argument("--cuts", type=int, default=5)
     parser.add_argument("--period", type=float, default=0.5, help="s between far moves")
+    parser.add_argument("--timeout", type=float, default=5.0,
+                        help="the node's planning_timeout (the first plan is cold)")
     options = parser.parse_args()
     from diagnostic_msgs.msg import DiagnosticStatus
     from domain_coordinator import domain_id as reserve
@@ -94,11 +134,13 @@ def main() -> int:
     scenario = load_scenario(REPO.parent / "shared" / "scenarios" / "paper_5r.yaml")
     with reserve() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
-        log = open("/tmp/node_replan.log", "w")
+        log_path = Path(f"/tmp/node_replan_{os.getpid()}.log")
+        log = open(log_path, "w")
         executable = Path(sys.executable).parent / "fibration_node"
         node = subprocess.Popen([str(executable), "--ros-args", "--params-file",
                                  str(REPO / "config" / "paper_5r.yaml"),
-                                 "-p", "auto_replan:=true", "-p", "planning_timeout:=5.0"],
+                                 "-p", "auto_replan:=true", "-p",
+                                 f"planning_timeout:={options.timeout}"],
                                 env=env, stdout=log, stderr=subprocess.STDOUT)
         probe = Probe(domain)
         try:
@@ -140,7 +182,7 @@ def main() -> int:
             print(f"far obstacle moved every {options.period:g} s: message -> answer "
                   f"{summary(far)} ({kinds}; {options.moves - len(far)} unanswered)")
 
-            warned, detoured, rejected, no_place = [], [], 0, 0
+            warned, detoured, rejected, no_place, answered = [], [], 0, 0, {}
             for _ in range(options.cuts):
                 _, last = trajectories.items[-1]
                 current = trajectory_positions(last)
@@ -164,6 +206,7 @@ def main() -> int:
                                               trajectory_positions(new))
                     rejected += not report.ok
                     detoured.append(new_at - sent)
+                    answered[revision] = new_at - sent
                 # remove it again: the detour stays valid, so that is a kept answer
                 time.sleep(0.5)
                 sent = time.monotonic()
@@ -175,6 +218,10 @@ def main() -> int:
             print(f"cutting obstacle: message -> warning {summary(warned)}; message -> new "
                   f"trajectory {summary(detoured)} ({rejected} rejected by the independent "
                   f"checker; {no_place} paths without a place for one)")
+            log.flush()
+            time.sleep(0.5)  # the node's last lines reach its log
+            print("where the new trajectory's time went:")
+            print("\n".join(breakdown(log_path, answered)))
         finally:
             probe.close()
             node.send_signal(signal.SIGINT)
