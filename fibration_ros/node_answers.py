@@ -18,6 +18,7 @@ from fibration_ros.planning_process import (PlanJob, PlanningFailure, PlanningPr
                                             WorkspacesJob)
 from fibration_ros.result import Status
 from fibration_ros.scene import Query, Scene
+from fibration_ros.verify import Verification
 
 # The core answers on its own once its budget is spent; past this much more, the planning
 # process is stopped instead (it was building stages, which the budget does not bound).
@@ -34,6 +35,9 @@ class LastPlan:
     positions: np.ndarray | None  # the published trajectory, None when there was none
     goal: tuple[float, float] | None = None
     settings: object = None  # the Settings it was planned with
+    # positions[verified_from:] (and the motions among them) are verified among scene's
+    # obstacles: all of a new trajectory, the rest from where the arm was for a kept one
+    verified_from: int = 0
 
 
 class Answers:
@@ -102,8 +106,7 @@ class Answers:
             return False
         rest = None if snapshot.start is None else remaining_path(
             last.positions, snapshot.start, joint_limits=snapshot.settings.arm.joint_limits)
-        verdict = self._core.run(VerifyJob(snapshot.scene, last.positions if rest is None
-                                           else rest), timeout, stop)
+        verdict, joined = self._verify_rest(last, rest, snapshot, timeout, stop)
         if not verdict.ok:
             self._invalidated(snapshot, verdict, rest is not None)
             if rest is not None and snapshot.goal == last.goal and snapshot.settings == last.settings:
@@ -113,7 +116,7 @@ class Answers:
                 and snapshot.goal == last.goal and snapshot.settings == last.settings)
         if not keep:
             return False
-        self._last = dataclasses.replace(last, scene=snapshot.scene)
+        self._last = dataclasses.replace(last, scene=snapshot.scene, verified_from=joined)
         # scheduling this check pointed the arm's reference at its start; it follows the
         # kept trajectory again (joint states along it are not a reason to replan)
         self._state.set_reference(last.positions)
@@ -128,6 +131,34 @@ class Answers:
             evidence={"trajectory": "kept", "verified_for_revision": revision,
                       "verified_from": list(map(float, rest[0]))}), snapshot)
         return True
+
+    def _verify_rest(self, last: LastPlan, rest, snapshot: Snapshot, timeout: float,
+                     stop) -> tuple[Verification, int]:
+        """The verdict on the rest (all of the trajectory when rest is None) among the new
+        obstacles, and the index of the trajectory's positions that the rest rejoins.
+
+        rest[2:] is positions[joined:]: the same numbers, known valid among last.scene's
+        obstacles from verified_from on. When the rest rejoins there, only the obstacles not in
+        last.scene can make those motions collide (the arm meets a set of obstacles only where
+        it meets one of them), so they alone are checked; the first motions, from where the arm
+        is onto the trajectory, are new and checked against all."""
+        scene = snapshot.scene
+        if rest is None:
+            return self._core.run(VerifyJob(scene, last.positions), timeout, stop), 0
+        joined = len(last.positions) - (len(rest) - 2)
+        if scene.arm != last.scene.arm or joined < last.verified_from or len(rest) < 4:
+            return self._core.run(VerifyJob(scene, rest), timeout, stop), joined
+        deadline = time.monotonic() + timeout
+        head = self._core.run(VerifyJob(scene, rest[:3]), timeout, stop)
+        known = set(last.scene.obstacles)
+        added = tuple(o for o in scene.obstacles if o not in known)
+        if not head.ok or not added:
+            return head, joined
+        tail = self._core.run(VerifyJob(Scene(scene.arm, added), rest[2:]),
+                              max(0.0, deadline - time.monotonic()), stop)
+        return Verification(tail.ok, min(head.min_clearance, tail.min_clearance),
+                            None if tail.ok else tail.failed_segment + 2,
+                            head.link_checks + tail.link_checks, tail.detail), joined
 
     def _invalidated(self, snapshot: Snapshot, verdict, from_arm: bool) -> None:
         segment = verdict.failed_segment
