@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import certificates
+from . import certificates, path_repair
 from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
@@ -526,8 +526,6 @@ class FibrationPlanner:
         for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
         verified as every answer is; when that yields no verified trajectory, ``plan`` with the
         rest of the budget (a colliding start, or arguments plan() refuses, go to it at once)."""
-        from . import path_repair   # here: the repair is this method's alone
-
         began = time.monotonic()
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}
