@@ -19,16 +19,29 @@ import numpy as np
 from .joint_space import JointSpace
 from .verify import ArmChecker
 
-# partial shortcutting stops after this many rounds in a row that found nothing shorter
+# partial shortcutting: rounds of this many random pairs certified together, stopping after
+# IDLE_ROUNDS rounds in a row that saved less than MIN_ROUND_SAVING of the length
+SHORTCUT_ROUNDS = 30
+SHORTCUT_PAIRS = 24
 IDLE_ROUNDS = 3
+MIN_ROUND_SAVING = 0.002
+# an extension step is certified as this many consecutive motions (its free prefix counts)
+EXTEND_CHUNKS = 2
+
+
+def _length(path: np.ndarray) -> float:
+    """Sum over motions of the largest joint change."""
+    return float(np.abs(np.diff(path, axis=0)).max(axis=1).sum())
 
 
 class _Tree:
-    """Configurations and parent indices in arrays that grow by doubling."""
+    """Configurations, parent indices and link clearances (NaN until first needed) in arrays
+    that grow by doubling."""
 
     def __init__(self, n: int):
         self._q = np.zeros((64, n))
         self._parent = np.full(64, -1)
+        self._clearance = np.full((64, n), np.nan)
         self.size = 0
 
     @property
@@ -39,15 +52,24 @@ class _Tree:
     def parent(self) -> np.ndarray:
         return self._parent[:self.size]
 
-    def add(self, q: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    def add(self, q: np.ndarray, parents: np.ndarray, clearance: np.ndarray | None = None) -> np.ndarray:
         count = len(q)
         while self.size + count > len(self._q):
             self._q = np.vstack([self._q, np.zeros_like(self._q)])
             self._parent = np.concatenate([self._parent, np.full(len(self._parent), -1)])
+            self._clearance = np.vstack([self._clearance, np.full_like(self._clearance, np.nan)])
         self._q[self.size:self.size + count] = q
         self._parent[self.size:self.size + count] = parents
+        self._clearance[self.size:self.size + count] = np.nan if clearance is None else clearance
         self.size += count
         return np.arange(self.size - count, self.size)
+
+    def clearances(self, nodes: np.ndarray, checker: ArmChecker) -> np.ndarray:
+        """The nodes' link clearances, evaluated once per node."""
+        missing = np.unique(nodes[np.isnan(self._clearance[nodes, 0])])
+        if len(missing):
+            self._clearance[missing] = checker.link_clearances(self._q[missing])
+        return self._clearance[nodes]
 
     def branch(self, node: int) -> list[np.ndarray]:
         """Configurations from the node back to its root."""
@@ -107,13 +129,29 @@ class JointSpaceRepair:
         return np.argmin(distance, axis=1)
 
     def _extend(self, tree: _Tree, targets: np.ndarray) -> np.ndarray:
-        """One certified step from each target's nearest node towards it; the new nodes."""
+        """One step from each target's nearest node towards it, as far as it is certified: the
+        step is split into EXTEND_CHUNKS motions certified in one batch, and the node lands at
+        the end of the free ones before the first blocked one. A step blocked near its end
+        still grows the tree (most steps in a narrow passage are), at the price of the chunks
+        after a blocked one. The new nodes."""
         near = self._nearest(tree, targets)
-        delta = self.space.delta(tree.q[near], targets)
+        origin = tree.q[near]
+        delta = self.space.delta(origin, targets)
         scale = np.minimum(1.0, self.step / np.maximum(np.abs(delta) @ self.weights, 1e-12))
-        new = tree.q[near] + delta * scale[:, None]
-        ok = self.checker.certify_motions(tree.q[near], new)
-        return tree.add(new[ok], near[ok]) if ok.any() else np.zeros(0, dtype=int)
+        fractions = np.arange(1, EXTEND_CHUNKS + 1) / EXTEND_CHUNKS
+        ends = origin[:, None] + (delta * scale[:, None])[:, None] * fractions[:, None]   # (M, K, n)
+        begins = np.concatenate([origin[:, None], ends[:, :-1]], axis=1)
+        count, chunks, n = ends.shape
+        clear_ends = self.checker.link_clearances(ends.reshape(-1, n)).reshape(count, chunks, n)
+        clear_begins = np.concatenate([tree.clearances(near, self.checker)[:, None], clear_ends[:, :-1]], axis=1)
+        free = self.checker.certify_motions(begins.reshape(-1, n), ends.reshape(-1, n),
+                                            clear_begins.reshape(-1, n), clear_ends.reshape(-1, n))
+        reached = np.cumprod(free.reshape(count, chunks), axis=1).sum(axis=1)
+        grown = np.nonzero(reached)[0]
+        if not len(grown):
+            return np.zeros(0, dtype=int)
+        last = reached[grown] - 1
+        return tree.add(ends[grown, last], near[grown], clear_ends[grown, last])
 
     # ---- the search ----------------------------------------------------------------------------
     def grow(self, deadline: float) -> list[np.ndarray] | None:
@@ -157,24 +195,30 @@ class JointSpaceRepair:
         return self.grow(deadline)
 
     # ---- shortcutting --------------------------------------------------------------------------
-    def shortcut(self, path: list[np.ndarray], deadline: float | None = None, rounds: int = 30,
-                 batch: int = 24) -> list[np.ndarray]:
+    def shortcut(self, path: list[np.ndarray], deadline: float | None = None, rounds: int = SHORTCUT_ROUNDS,
+                 batch: int = SHORTCUT_PAIRS) -> list[np.ndarray]:
         """Greedy vertex shortcutting (from each kept waypoint jump to the farthest one it
-        certifies), then random partial shortcuts between points on the path's motions, each
-        round keeping the certified one that saves the most length (the sum over motions of the
-        largest joint change). A shortcut turns continuous joints the short way round and shifts
-        the rest of the path by the whole turns it saves (the same poses); limited joints move
-        by plain differences between points inside the box, so they stay inside."""
+        certifies), then rounds of random partial shortcuts between points on the path's
+        motions: each round certifies a batch of them together and applies every certified one
+        that does not overlap a better one, so a round shortens the path in many places at
+        once; when a round finds none, corners are relaxed towards their neighbours' middle.
+        It stops once IDLE_ROUNDS rounds in a row saved less than MIN_ROUND_SAVING of the
+        length (or at the deadline), and ends with a last greedy pass. Length: the sum over
+        motions of the largest joint change. A shortcut turns continuous joints the short way
+        round and shifts the rest of the path by the whole turns it saves (the same poses);
+        limited joints move by plain differences between points inside the box, so they stay
+        inside."""
         deadline = math.inf if deadline is None else deadline
         path = self._drop_vertices(np.array(path, dtype=float), deadline)
         idle = 0
         for _ in range(rounds):
             if len(path) < 3 or idle >= IDLE_ROUNDS or time.monotonic() > deadline:
                 break
-            shorter = self._partial_shortcut(path, batch)
-            if shorter is path and time.monotonic() < deadline:
-                shorter = self._relax_vertex(path, batch)
-            idle = idle + 1 if shorter is path else 0
+            before = _length(path)
+            shorter = self._partial_shortcuts(path, batch)
+            if shorter is path:
+                shorter = self._relax_vertices(path, batch)
+            idle = idle + 1 if before - _length(shorter) < MIN_ROUND_SAVING * before else 0
             path = shorter
         return list(self._drop_vertices(path, deadline))
 
@@ -198,37 +242,45 @@ class JointSpaceRepair:
             kept.append(int(later[jump]))
         return path[kept]
 
-    def _partial_shortcut(self, path: np.ndarray, batch: int) -> np.ndarray:
-        steps = np.abs(np.diff(path, axis=0)).max(axis=1)
-        along = np.concatenate([[0.0], np.cumsum(steps)])
+    def _partial_shortcuts(self, path: np.ndarray, batch: int) -> np.ndarray:
+        """One round of random partial shortcuts: all certified, non-overlapping ones applied."""
+        along = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
         total = along[-1]
         if total <= 0:
             return path
         pairs = np.sort(self.rng.uniform(0.0, total, (batch, 2)), axis=1)
-        at = [self._point_at(path, along, pairs[:, k]) for k in (0, 1)]
-        (qa, ia), (qb, ib) = at
-        useful = ib > ia      # on different motions: a shortcut inside one motion saves nothing
-        if not useful.any():
-            return path
-        qa, qb, ia, ib, pairs = qa[useful], qb[useful], ia[useful], ib[useful], pairs[useful]
+        (qa, ia), (qb, ib) = (self._point_at(path, along, pairs[:, k]) for k in (0, 1))
         # the short way round on continuous joints: this unwinds whole turns the trees made
         turns = self.space.toward(qa, qb) - qb
         qb = qb + turns
-        saving = (pairs[:, 1] - pairs[:, 0]) - np.abs(qb - qa).max(axis=1)
+        # on one motion a shortcut saves nothing
+        saving = np.where(ib > ia, (pairs[:, 1] - pairs[:, 0]) - np.abs(qb - qa).max(axis=1), 0.0)
         order = np.argsort(-saving)
         order = order[saving[order] > 1e-6]
         if not len(order):
             return path
         ok = self.checker.certify_motions(qa[order], qb[order])
-        if not ok.any():
+        chosen = []   # certified, by decreasing saving, each on motions no better one touches
+        for k in order[ok]:
+            if all(ib[k] < ia[j] or ia[k] > ib[j] for j in chosen):
+                chosen.append(k)
+        if not chosen:
             return path
-        best = order[int(np.argmax(ok))]
-        return np.vstack([path[:ia[best] + 1], qa[best], qb[best], path[ib[best] + 1:] + turns[best]])
+        pieces, offset, resume = [], np.zeros(path.shape[1]), 0
+        for k in sorted(chosen, key=lambda j: ia[j]):
+            # waypoints up to the shortcut's start, then its two ends; later points follow the
+            # whole turns the shortcuts saved so far
+            pieces += [path[resume:ia[k] + 1] + offset, (qa[k] + offset)[None], (qb[k] + offset)[None]]
+            offset = offset + turns[k]
+            resume = ib[k] + 1
+        pieces.append(path[resume:] + offset)
+        return np.vstack(pieces)
 
-    def _relax_vertex(self, path: np.ndarray, batch: int) -> np.ndarray:
-        """Move one interior waypoint towards the middle of its neighbours (plus noise): the
-        certified proposal that saves the most length wins. Shortcuts alone keep a path's
-        corners; this pulls them in (OMPL's simplifier smooths for the same reason)."""
+    def _relax_vertices(self, path: np.ndarray, batch: int) -> np.ndarray:
+        """Move interior waypoints towards the middle of their neighbours (plus noise): the
+        certified proposals that save the most length win, no two on neighbouring waypoints.
+        Shortcuts alone keep a path's corners; this pulls them in (OMPL's simplifier smooths
+        for the same reason)."""
         inner = np.arange(1, len(path) - 1)
         if not len(inner):
             return path
@@ -245,14 +297,17 @@ class JointSpaceRepair:
         order = order[saving[order] > 1e-6]
         if not len(order):
             return path
-        ok = (self.checker.certify_motions(before[order], proposal[order])
-              & self.checker.certify_motions(proposal[order], after[order]))
-        if not ok.any():
-            return path
-        best = order[int(np.argmax(ok))]
-        relaxed = path.copy()
-        relaxed[vertex[best]] = proposal[best]
-        return relaxed
+        ok = self.checker.certify_motions(np.vstack([before[order], proposal[order]]),
+                                          np.vstack([proposal[order], after[order]]))
+        ok = ok[:len(order)] & ok[len(order):]
+        relaxed, moved = path.copy(), set()
+        # each certified proposal by decreasing saving whose waypoint and neighbours stay put
+        # (its two motions were certified against them)
+        for k in order[ok]:
+            if not moved & {vertex[k] - 1, vertex[k], vertex[k] + 1}:
+                relaxed[vertex[k]] = proposal[k]
+                moved.add(vertex[k])
+        return relaxed if moved else path
 
     @staticmethod
     def _point_at(path: np.ndarray, along: np.ndarray, s: np.ndarray):
