@@ -25,8 +25,9 @@ SHORTCUT_ROUNDS = 30
 SHORTCUT_PAIRS = 24
 IDLE_ROUNDS = 3
 MIN_ROUND_SAVING = 0.002
+SHORTCUT_RANGE = 0.5
 # an extension step is certified as this many consecutive motions (its free prefix counts)
-EXTEND_CHUNKS = 2
+EXTEND_CHUNKS = 1
 
 
 def _length(path: np.ndarray) -> float:
@@ -248,7 +249,11 @@ class JointSpaceRepair:
         total = along[-1]
         if total <= 0:
             return path
-        pairs = np.sort(self.rng.uniform(0.0, total, (batch, 2)), axis=1)
+        # the second point within SHORTCUT_RANGE of the length from the first (OMPL's
+        # shortcutPath does the same): local pairs overlap less, so more of them apply together
+        first = self.rng.uniform(0.0, total, batch)
+        second = np.clip(first + self.rng.uniform(-SHORTCUT_RANGE, SHORTCUT_RANGE, batch) * total, 0.0, total)
+        pairs = np.sort(np.stack([first, second], axis=1), axis=1)
         (qa, ia), (qb, ib) = (self._point_at(path, along, pairs[:, k]) for k in (0, 1))
         # the short way round on continuous joints: this unwinds whole turns the trees made
         turns = self.space.toward(qa, qb) - qb

@@ -83,3 +83,24 @@ def test_goal_draws_keep_finding_new_configurations_in_both_branches():
     gaps = np.abs(space.delta(found[:, None], found[None])).max(axis=2) + np.eye(len(found)) * 10
     assert gaps.min() >= DISTINCT
     assert sampler.branches["elbow_up"] > 0 and sampler.branches["elbow_down"] > 0
+
+
+def test_a_shortcut_round_takes_every_certified_non_overlapping_shortcut():
+    """A zig-zag of 40 motions in free space: one round certifies its random pairs together and
+    applies all non-overlapping ones (each adds at most its two end points), so more than one
+    lands;
+    the result is shorter, made of certified motions, and ends where the path ended."""
+    from fibration_ros.scene import Arm, Scene, circle_obstacle
+    scene = Scene(Arm((1.0, 1.0, 1.0)), (circle_obstacle((10.0, 10.0), 0.1),))
+    checker = ArmChecker(scene)
+    along = np.linspace(0.0, 2.0, 41)
+    path = np.stack([along, 0.3 * (np.arange(41) % 2), -0.2 * (np.arange(41) % 2)], axis=1)
+    repair = JointSpaceRepair(checker, np.random.default_rng(0))
+    shorter = repair._partial_shortcuts(path, 24)
+    new_points = sum(not np.isclose(path, q).all(axis=1).any() for q in shorter)
+    assert new_points >= 3   # one shortcut adds at most two
+    def length(points):
+        return np.abs(np.diff(points, axis=0)).max(axis=1).sum()
+    assert length(shorter) < length(path) - 0.5
+    assert checker.certify_motions(shorter[:-1], shorter[1:]).all()
+    assert np.allclose(shorter[0], path[0]) and np.allclose(shorter[-1], path[-1])
