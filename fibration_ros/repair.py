@@ -26,8 +26,6 @@ SHORTCUT_PAIRS = 24
 IDLE_ROUNDS = 3
 MIN_ROUND_SAVING = 0.002
 SHORTCUT_RANGE = 0.5
-# an extension step is certified as this many consecutive motions (its free prefix counts)
-EXTEND_CHUNKS = 1
 
 
 def _length(path: np.ndarray) -> float:
@@ -130,29 +128,16 @@ class JointSpaceRepair:
         return np.argmin(distance, axis=1)
 
     def _extend(self, tree: _Tree, targets: np.ndarray) -> np.ndarray:
-        """One step from each target's nearest node towards it, as far as it is certified: the
-        step is split into EXTEND_CHUNKS motions certified in one batch, and the node lands at
-        the end of the free ones before the first blocked one. A step blocked near its end
-        still grows the tree (most steps in a narrow passage are), at the price of the chunks
-        after a blocked one. The new nodes."""
+        """One certified step from each target's nearest node towards it; the new nodes (with
+        their clearances, so no node is evaluated twice)."""
         near = self._nearest(tree, targets)
         origin = tree.q[near]
         delta = self.space.delta(origin, targets)
         scale = np.minimum(1.0, self.step / np.maximum(np.abs(delta) @ self.weights, 1e-12))
-        fractions = np.arange(1, EXTEND_CHUNKS + 1) / EXTEND_CHUNKS
-        ends = origin[:, None] + (delta * scale[:, None])[:, None] * fractions[:, None]   # (M, K, n)
-        begins = np.concatenate([origin[:, None], ends[:, :-1]], axis=1)
-        count, chunks, n = ends.shape
-        clear_ends = self.checker.link_clearances(ends.reshape(-1, n)).reshape(count, chunks, n)
-        clear_begins = np.concatenate([tree.clearances(near, self.checker)[:, None], clear_ends[:, :-1]], axis=1)
-        free = self.checker.certify_motions(begins.reshape(-1, n), ends.reshape(-1, n),
-                                            clear_begins.reshape(-1, n), clear_ends.reshape(-1, n))
-        reached = np.cumprod(free.reshape(count, chunks), axis=1).sum(axis=1)
-        grown = np.nonzero(reached)[0]
-        if not len(grown):
-            return np.zeros(0, dtype=int)
-        last = reached[grown] - 1
-        return tree.add(ends[grown, last], near[grown], clear_ends[grown, last])
+        new = origin + delta * scale[:, None]
+        clear_new = self.checker.link_clearances(new)
+        ok = self.checker.certify_motions(origin, new, tree.clearances(near, self.checker), clear_new)
+        return tree.add(new[ok], near[ok], clear_new[ok]) if ok.any() else np.zeros(0, dtype=int)
 
     # ---- the search ----------------------------------------------------------------------------
     def grow(self, deadline: float) -> list[np.ndarray] | None:
