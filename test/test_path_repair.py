@@ -40,12 +40,13 @@ def check(scene: Scene, query: Query, result) -> None:
 @pytest.fixture(scope="module")
 def planned(paper5):
     """The paper 5R answer, and a square on its tip path (past the start's arm, clear of the
-    goal) that blocks it."""
+    goal) that blocks it; searched along the middle three fifths, where the tip path's shape
+    depends on how the answer was shortened."""
     result = FibrationPlanner(paper5.scene).plan(paper5.query, time_budget=BUDGET)
     assert result.status is Status.FEASIBLE, result.message
     path = result.trajectory.positions
     tips = joint_positions(paper5.scene.arm.link_lengths, path)[:, -1]
-    for tip in tips[len(tips) // 3: 2 * len(tips) // 3: 10]:
+    for tip in tips[len(tips) // 5: 4 * len(tips) // 5: 3]:
         box = square(float(tip[0]), float(tip[1]), 0.05)
         blocked = with_obstacles(paper5.scene, box)
         split = split_at_blocked(ArmChecker(Scene(blocked.arm, (box,))), path)
