@@ -4,7 +4,10 @@ hairs of 1e-12 .. 1e-7 up to the lattice cell 0.04 and beyond) with the last lin
 along a channel's midline (an analytic witness: clearance gap / 2 the whole way), and polygons
 whose vertex or edge lies r + gap (0 .. 1e-3) from the base. With gap > 0 a ring scene is
 feasible, so "infeasible" is a wrong proof; every "feasible" is checked against the exact
-scene; base-vertex proofs go to the witness planners, the grid oracle and RRT-Connect.
+scene; base-vertex proofs go to the witness planners, the grid oracle and RRT-Connect. Caged
+last links (torus_oracle's caged_link family with gaps 1e-4 .. 0.1 m round the lattice cell and a
+nearly tangent circle pair beside the last link) go to the same referees; their proofs at stage 3
+and beyond are the ones only the connected lifts give.
 
 PYTHONPATH=$PWD /work/main/.venv/bin/python test/adversarial/run_contact.py --count 40 --budget 0.5 [--first 0] [--only ring]
 """
@@ -19,7 +22,7 @@ import attack  # noqa: E402
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
-ORACLE_CELLS = {2: 160, 3: 40}
+ORACLE_CELLS = {2: 160, 3: 64}
 
 
 def classes():
@@ -29,7 +32,9 @@ def classes():
     def base(n):
         return lambda s: (lambda made: None if made is None else (made, None))(attack.base_vertex_scene(s, n))
     return {"ring_3r": ring(3), "ring_4r": ring(4), "ring_5r": ring(5),
-            "base_vertex_2r": base(2), "base_vertex_3r": base(3), "base_vertex_5r": base(5)}
+            "base_vertex_2r": base(2), "base_vertex_3r": base(3), "base_vertex_5r": base(5),
+            "caged_3r": lambda s: (lambda made: None if made is None else (made, None))(attack.caged_scene(s, 3)),
+            "caged_4r": lambda s: (lambda made: None if made is None else (made, None))(attack.caged_scene(s, 4))}
 
 
 def main(argv=None):

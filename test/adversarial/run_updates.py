@@ -1,6 +1,6 @@
 """Incremental obstacle updates: one planner walks through a random sequence of obstacle sets
 (add, move far, nudge by ~1e-3 m, remove, re-add what was removed; awkward joint limits on half
-the arms) and answers two queries after every update; a fresh planner on each set answers the
+the arms) and answers three queries after every update (the same, another goal, another start); a fresh planner on each set answers the
 same queries. Every answer is refereed against the exact scene (feasible: check_feasible;
 infeasible: the other planner's verified trajectory, then the witness planners and the grid
 oracle). The two may differ only as unknown vs decided, never feasible vs infeasible. The stage
@@ -20,6 +20,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import attack  # noqa: E402
 import harness  # noqa: E402
+import run_random  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.scene import Scenario, Scene  # noqa: E402
 
@@ -53,8 +54,11 @@ def run_sequence(made, counts, out, budget, resolution=SMALL, compare_stages=Tru
         updated.update_obstacles(obstacles)
         fresh = FibrationPlanner(scene, resolution)
         counts["updates"] += 1
-        cases = [Scenario(f"{scenario.name}_s{step}", scene, query),
-                 attack.another_query(Scenario(f"{scenario.name}_s{step}", scene, query), 1000 + step)]
+        here = Scenario(f"{scenario.name}_s{step}", scene, query)
+        # the same query, another goal, and another start (maybe in another base component:
+        # the stage cache keys on the start's component, kept across the update)
+        cases = [here, attack.another_query(here, 1000 + step), run_random.second_query(here, 2000 + step)]
+        cases = [case for case in cases if case is not None]
         for case in cases:
             answers = {"updated": updated.plan(case.query, time_budget=budget),
                        "fresh": fresh.plan(case.query, time_budget=budget)}
