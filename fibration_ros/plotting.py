@@ -198,12 +198,13 @@ def plot_incremental(scenario, stages, path) -> None:
     plt.close(fig)
 
 
-def figures_for(scenario, outdir: Path) -> list[Path]:
-    """Every figure one scenario gives: its answer, and for 3R/5R the det J and stage pictures."""
+def figures_for(scenario, outdir: Path, time_budget: float = 10.0) -> list[Path]:
+    """Every figure one scenario gives: its answer, and for 3R/5R the det J and stage pictures
+    (a figure is drawn once, so its plan gets more time than the CLI's default)."""
     from .planner import FibrationPlanner
 
     planner = FibrationPlanner(scenario.scene)
-    result = planner.plan(scenario.query)
+    result = planner.plan(scenario.query, time_budget=time_budget)
     stages = planner.stage_workspaces(scenario.query.start)
     written = [outdir / f"{scenario.name}.png"]
     plot_result(scenario, result, stages, written[-1])

@@ -12,6 +12,8 @@ from fibration_ros.scene import Scene, SceneError, circle_obstacle, load_scenari
 from independent_checker import Clearance, check_trajectory
 
 SCENARIOS = "../shared/scenarios"
+# generous: the answers are what these tests are about (a loaded machine takes seconds on paper_5r)
+BUDGET = 8.0
 
 
 @pytest.mark.parametrize("path", [f"{SCENARIOS}/paper_3r.yaml", "config/paper_5r_scenario.yaml"])
@@ -19,7 +21,7 @@ def test_an_obstacle_added_across_the_path_is_never_crossed(path):
     scenario = load_scenario(path)
     query, arm = scenario.query, scenario.scene.arm
     planner = FibrationPlanner(scenario.scene)
-    first = planner.plan(query, time_budget=3.0)
+    first = planner.plan(query, time_budget=BUDGET)
     assert first.status is Status.FEASIBLE
     old = first.trajectory.positions
     start_clearance = Clearance(scenario.scene).of(np.asarray(query.start)[None])[0]
@@ -40,7 +42,7 @@ def test_an_obstacle_added_across_the_path_is_never_crossed(path):
         assert Clearance(scene).of(old).min() < 0
         crossed += 1
         planner.update_obstacles(scene.obstacles)
-        result = planner.plan(query, time_budget=3.0)
+        result = planner.plan(query, time_budget=BUDGET)
         if result.status is Status.FEASIBLE:
             report = check_trajectory(scene, query, result.trajectory.positions)
             assert report, report.detail
@@ -54,25 +56,25 @@ def test_a_proof_does_not_survive_removing_its_obstacle(path):
     scenario = load_scenario(path)
     query = scenario.query
     planner = FibrationPlanner(scenario.scene)
-    proved = planner.plan(query, time_budget=3.0)
+    proved = planner.plan(query, time_budget=BUDGET)
     assert proved.status is Status.INFEASIBLE
     for index in range(len(scenario.scene.obstacles)):
         # without any one of the obstacles the proof may rest on, it must be made again or dropped
         rest = scenario.scene.obstacles[:index] + scenario.scene.obstacles[index + 1:]
         planner.update_obstacles(rest)
-        fresh = FibrationPlanner(Scene(scenario.scene.arm, rest)).plan(query, time_budget=3.0)
-        result = planner.plan(query, time_budget=3.0)
+        fresh = FibrationPlanner(Scene(scenario.scene.arm, rest)).plan(query, time_budget=BUDGET)
+        result = planner.plan(query, time_budget=BUDGET)
         if fresh.status is Status.FEASIBLE:   # then a proof would be false
             assert result.status is not Status.INFEASIBLE, result.message
         if result.status is Status.FEASIBLE:
             assert check_trajectory(Scene(scenario.scene.arm, rest), query, result.trajectory.positions)
     planner.update_obstacles(())
-    result = planner.plan(query, time_budget=3.0)
+    result = planner.plan(query, time_budget=BUDGET)
     assert result.status is Status.FEASIBLE, result.message
     assert check_trajectory(Scene(scenario.scene.arm, ()), query, result.trajectory.positions)
     # and back: the proof returns with its obstacles
     planner.update_obstacles(scenario.scene.obstacles)
-    again = planner.plan(query, time_budget=3.0)
+    again = planner.plan(query, time_budget=BUDGET)
     assert again.status is Status.INFEASIBLE
     assert again.certificate.reason == proved.certificate.reason
 
@@ -83,6 +85,6 @@ def test_bad_obstacles_are_refused_and_the_planner_stays_on_its_set():
     with pytest.raises(SceneError):
         planner.update_obstacles([{"circle": {"center": [1, 1], "radius": 0.1}}])
     assert planner.scene == scenario.scene
-    result = planner.plan(scenario.query, time_budget=3.0)
+    result = planner.plan(scenario.query, time_budget=BUDGET)
     assert result.status is Status.FEASIBLE
     assert check_trajectory(scenario.scene, scenario.query, result.trajectory.positions)

@@ -13,6 +13,9 @@ from independent_checker import check_trajectory
 SCENARIOS = "../shared/scenarios"
 BENCH_SCENES = "test/benchmarks/scenes"
 
+# these tests are about the answers, not how fast they come (a loaded machine takes seconds)
+ANSWER_BUDGET = 30.0
+
 
 @pytest.fixture(scope="module")
 def paper_5r():
@@ -22,14 +25,14 @@ def paper_5r():
 
 def test_warm_queries_reuse_the_stages(paper_5r):
     scenario, planner = paper_5r
-    cold = planner.plan(scenario.query)
+    cold = planner.plan(scenario.query, time_budget=ANSWER_BUDGET)
     # the cold query answers as soon as its search does, so it may stop before the last lift;
     # the rest of the chain is built here as a proof attempt would build it
     assert cold.status is Status.FEASIBLE and "base_stage" in cold.stats["time_s"]
     assert len(planner.stage_workspaces(scenario.query.start)) == 5
     # a new goal, and a start moved a little within the same base component: search only
     moved = Query(tuple(np.array(scenario.query.start) + 0.01), (-1.5, 1.0), 0.02)
-    warm = planner.plan(moved)
+    warm = planner.plan(moved, time_budget=ANSWER_BUDGET)
     assert warm.status is Status.FEASIBLE
     assert "base_stage" not in warm.stats["time_s"] and not any(k.startswith("lift_") for k in warm.stats["time_s"])
     assert warm.stats["collision_checks"] < cold.stats["collision_checks"]
@@ -49,7 +52,7 @@ def test_stage_workspaces_grow_and_contain_the_start_arm(paper_5r):
 
 def test_trajectory_timing_respects_the_velocity_limit(paper_5r):
     scenario, planner = paper_5r
-    trajectory = planner.plan(scenario.query, max_joint_velocity=0.5).trajectory
+    trajectory = planner.plan(scenario.query, time_budget=ANSWER_BUDGET, max_joint_velocity=0.5).trajectory
     speed = np.abs(np.diff(trajectory.positions, axis=0)) / np.diff(trajectory.time_from_start)[:, None]
     assert speed.max() <= 0.5 + 1e-9
     assert (trajectory.velocities[-1] == 0).all() and (trajectory.velocities[0] == 0).all()

@@ -99,7 +99,8 @@ def test_planned_trajectories_are_controller_ready_and_still_verified():
     scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
     planner = FibrationPlanner(scenario.scene)
     velocity, acceleration = [0.8, 0.6, 1.0, 1.5, 2.0], [1.0, 0.5, 2.0, 3.0, 4.0]
-    result = planner.plan(scenario.query, max_joint_velocity=velocity, max_joint_acceleration=acceleration)
+    result = planner.plan(scenario.query, time_budget=30.0, max_joint_velocity=velocity,
+                          max_joint_acceleration=acceleration)
     assert result.status is Status.FEASIBLE
     trajectory = result.trajectory
     check_controller_ready(trajectory, trajectory.positions, velocity, acceleration)

@@ -81,7 +81,7 @@ def test_the_packaged_5r_urdf_and_its_parameter_file():
     assert params["obstacles_file"].endswith("config/paper_5r_scenario.yaml")
     assert not same.arm.outside_limits(scenario.query.start)
     result = FibrationPlanner(Scene(same.arm, scenario.scene.obstacles)).plan(
-        Query(scenario.query.start, tuple(params["goal"]), params["goal_tolerance"]))
+        Query(scenario.query.start, tuple(params["goal"]), params["goal_tolerance"]), time_budget=30.0)
     assert result.status is Status.FEASIBLE
 
 
