@@ -15,13 +15,17 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))
+import attack  # noqa: E402
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.result import Status  # noqa: E402
 from fibration_ros.scene import load_scenario  # noqa: E402
 
 COARSE = Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16, search_step=0.1, orientation_bins=16)
-REPRODUCERS = sorted((Path(__file__).resolve().parent / "adversarial").glob("*.yaml"))
+# round2/: the second adversary's hard cases (none wrong), refereed per link (a base link 1e-9 m
+# from a vertex that never moves is beyond the whole-arm bound)
+REPRODUCERS = sorted((Path(__file__).resolve().parent / "adversarial").glob("*.yaml")) \
+    + sorted((Path(__file__).resolve().parent / "adversarial" / "round2").glob("*.yaml"))
 
 WITNESS_CLASSES = {
     "thick_3r": dict(n=3),
@@ -115,6 +119,9 @@ def test_reproducers(path):
     scenario = load_scenario(path)
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=1.0)
     if result.status is Status.FEASIBLE:
-        assert harness.check_feasible(scenario, result) is None
-    opposite = {"feasible": Status.INFEASIBLE, "infeasible": Status.FEASIBLE}[scenario.expect]
-    assert result.status is not opposite, result.certificate
+        assert attack.check_feasible(scenario, result) is None
+    if scenario.expect:
+        opposite = {"feasible": Status.INFEASIBLE, "infeasible": Status.FEASIBLE}[scenario.expect]
+        assert result.status is not opposite, result.certificate
+    else:
+        assert attack.referee(scenario, result, {}, oracle_cells={2: 100, 3: 32}, witness_budget=0.5) is None
