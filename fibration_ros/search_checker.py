@@ -50,12 +50,12 @@ class SearchChecker(ArmChecker):
         b = points[:, 1:].reshape(-1, 2)
         self.link_checks += len(a)
         if self.obstacles.empty:
-            return np.full(q.shape, np.inf)
-        clearance = np.full(len(a), np.inf)
+            return np.full(q.shape, self.far_clearance - self.radius)
+        clearance = np.full(len(a), self.far_clearance)
         geometry = self.obstacles
         if len(geometry.circle_radii):
             distance = point_segment_distance(geometry.circle_centers[None], a[:, None], b[:, None])
-            clearance = (distance - geometry.circle_radii).min(axis=1)
+            clearance = np.minimum(clearance, (distance - geometry.circle_radii).min(axis=1))
         if len(self._edges):
             edges = self._edges
             distance = segment_segment_distance(a[:, None], b[:, None], edges[None, :, :2], edges[None, :, 2:])

@@ -20,10 +20,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from .geometry import ObstacleGeometry
 from .kinematics import joint_positions, link_displacement_bounds
-from .scene import Scene
+from .scene import Circle, Scene
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
@@ -36,6 +37,31 @@ NEAR_END_SHARE = 1.0 / 8
 # resolved (the motion counts as unverified). The independent checker's floor (1e-13 m) lies
 # below it, so the referee does not call a motion certified here a graze.
 MIN_SWEEP = 1e-12
+# obstacles farther than this beyond the arm's reach (m) are left out of the exact geometry
+FAR_MARGIN = 0.05
+
+
+def far_obstacle_bound(obstacles, reach: float, beyond: float):
+    """The obstacles within ``reach + beyond`` of the base, and a lower bound on the distance
+    from any point within ``reach`` of the base to the rest (inf when there are none).
+
+    Every arm point lies within the arm's length of the base, so its distance to an obstacle is
+    at least the obstacle's distance from the base minus that length (1e-9 m less for rounding):
+    a lower bound, the side both uses of clearance are safe on (a positive bound means free; the
+    motion test c(t0) + c(t1) > D (t1 - t0) needs only lower bounds).
+    """
+    base = shapely.Point(0.0, 0.0)
+    near, far = [], math.inf
+    for obstacle in obstacles:
+        if isinstance(obstacle, Circle):
+            distance = math.hypot(*obstacle.center) - obstacle.radius
+        else:
+            distance = float(shapely.distance(base, obstacle.geometry()))
+        if distance > reach + beyond:
+            far = min(far, distance - reach - 1e-9)
+        else:
+            near.append(obstacle)
+    return tuple(near), far
 
 
 class ArmChecker:
@@ -49,7 +75,10 @@ class ArmChecker:
         self.scene = scene
         self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
         self.radius = scene.arm.link_radius + safety_margin
-        self.obstacles = ObstacleGeometry(scene.obstacles, 0.0)
+        # obstacles out of every configuration's reach (a scene's far clutter) cost nothing
+        near, self.far_clearance = far_obstacle_bound(scene.obstacles, float(self.lengths.sum()),
+                                                      self.radius + FAR_MARGIN)
+        self.obstacles = ObstacleGeometry(near, 0.0)
         # clearances farther than this from an obstacle may be lower bounds (cheaper, still sound)
         self.exact_within = exact_within
         self.link_checks = 0
@@ -62,8 +91,9 @@ class ArmChecker:
         b = points[:, 1:].reshape(-1, 2)
         self.link_checks += len(a)
         if self.obstacles.empty:
-            return np.full(q.shape, np.inf)
-        return self.obstacles.segment_clearance(a, b, self.exact_within).reshape(q.shape) - self.radius
+            return np.full(q.shape, self.far_clearance - self.radius)
+        clearance = self.obstacles.segment_clearance(a, b, self.exact_within)
+        return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
                         clear_b: np.ndarray | None = None) -> np.ndarray:
