@@ -21,6 +21,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+# paper_5r's first plan in a fresh planning process takes 1-3 s on a 2-core test machine
+PLANNING_TIMEOUT = 6.0
 # the node's own grace beyond planning_timeout is 1 s; the rest is for a loaded test machine
 MARGIN_S = 3.0
 
@@ -28,7 +30,7 @@ MARGIN_S = 3.0
 @pytest.fixture(scope="module")
 def node(start_node, ros_install):
     return start_node(installed_config(ros_install, "paper_5r.yaml"), node_name="guarded",
-                      planning_timeout=3.0)
+                      planning_timeout=PLANNING_TIMEOUT)
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +116,7 @@ def test_fifty_concurrent_calls_are_all_answered_by_one_plan(io, domain_id):
         time.sleep(1.0)
         mark = io.trajectories.mark()
         futures = [client.call_async(Trigger.Request()) for client in clients]
-        deadline = time.monotonic() + 3.0 + MARGIN_S + 2.0
+        deadline = time.monotonic() + PLANNING_TIMEOUT + MARGIN_S + 2.0
         while not all(f.done() for f in futures) and time.monotonic() < deadline:
             time.sleep(0.02)
         answered = [f.result() for f in futures if f.done()]
@@ -141,16 +143,16 @@ def test_waiting_requests_are_answered_on_time_while_stages_build(io, paper5):
         sent[i] = time.monotonic()
         future.add_done_callback(lambda f, i=i: answers.setdefault(i, time.monotonic()))
         futures.append(future)
-    deadline = time.monotonic() + 3.0 + MARGIN_S + 5.0
+    deadline = time.monotonic() + PLANNING_TIMEOUT + MARGIN_S + 5.0
     while len(answers) < 20 and time.monotonic() < deadline:
         time.sleep(0.02)
     assert len(answers) == 20
     messages = [f.result().message for f in futures]
-    late = {i: answers[i] - sent[i] for i in answers if answers[i] - sent[i] > 3.0 + MARGIN_S}
+    late = {i: answers[i] - sent[i] for i in answers if answers[i] - sent[i] > PLANNING_TIMEOUT + MARGIN_S}
     assert not late, late
     assert all(m.startswith("unknown") for m in messages)
     assert any("busy" in m for m in messages), messages
-    assert any("planning_timeout (3 s); reached: building the stage workspaces" in m
+    assert any(f"planning_timeout ({PLANNING_TIMEOUT:g} s); reached: building the stage workspaces" in m
                for m in messages), messages
 
     # back to coarse stages: a request preempts the fine rebuild and plans in time
@@ -158,7 +160,7 @@ def test_waiting_requests_are_answered_on_time_while_stages_build(io, paper5):
     io.set_start(paper5.query.start)
     began = time.monotonic()
     response = io.plan()
-    assert time.monotonic() - began < 3.0 + MARGIN_S
+    assert time.monotonic() - began < PLANNING_TIMEOUT + MARGIN_S
     assert response.success, response.message
 
 
