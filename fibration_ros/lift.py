@@ -7,19 +7,17 @@ on the straight motions the search certified.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
-def densify(path: list[np.ndarray], max_joint_step: float) -> np.ndarray:
-    """Insert points so no joint moves more than ``max_joint_step`` between consecutive points."""
+def densify(path, max_joint_step: float) -> np.ndarray:
+    """Insert points so no joint moves more than ``max_joint_step`` between consecutive points
+    (the given points are kept exactly, every added one lies on its straight motion)."""
     path = np.asarray(path, dtype=float)
     if len(path) < 2:
         return path.copy()
-    pieces = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
-        count = max(1, math.ceil(np.abs(b - a).max() / max_joint_step))
-        fractions = np.arange(1, count + 1)[:, None] / count
-        pieces.append(a + fractions * (b - a))
-    return np.vstack(pieces)
+    counts = np.maximum(1, np.ceil(np.abs(np.diff(path, axis=0)).max(axis=1) / max_joint_step)).astype(int)
+    motion = np.repeat(np.arange(len(counts)), counts)
+    fraction = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
+    points = path[motion] + fraction[:, None] * (path[motion + 1] - path[motion])
+    return np.vstack([points, path[-1:]])

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fibration_ros.lift import densify
 from fibration_ros.node_settings import Settings
 from fibration_ros.scene import Obstacle, Scene
 
@@ -58,14 +59,6 @@ class Snapshot:
             note += (", the previous one: the newest ~/goal message was refused "
                      f"({self.goal_refused})")
         return note
-
-
-def densify(positions: np.ndarray, step: float = START_DEVIATION_RAD / 2) -> np.ndarray:
-    out = [positions[:1]]
-    for a, b in zip(positions[:-1], positions[1:]):
-        count = max(1, int(np.ceil(np.abs(b - a).max() / step)))
-        out.append(a + np.linspace(0.0, 1.0, count + 1)[1:, None] * (b - a))
-    return np.vstack(out)
 
 
 def continuous_joints(count: int, joint_limits=()) -> np.ndarray:
@@ -218,7 +211,7 @@ class InputState:
         return first or moved
 
     def set_reference(self, positions: np.ndarray) -> None:
-        self._reference = densify(positions)
+        self._reference = densify(positions, START_DEVIATION_RAD / 2)
 
     def mark_changed(self, what: str) -> None:
         with self._lock:

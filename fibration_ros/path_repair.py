@@ -24,6 +24,7 @@ import numpy as np
 
 from .answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE, AnswerSearch
 from .kinematics import link_displacement_bounds, tip_position
+from .lift import densify
 from .verify import ArmChecker
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:
@@ -44,18 +45,6 @@ VIA_BATCH = 16
 VIA_REACH = 20
 # consecutive motions whose directions differ by less than this are one straight motion
 COLLINEAR = 1e-9
-
-
-def subdivide(path: np.ndarray, max_joint_step: float) -> np.ndarray:
-    """The same piecewise-linear path with points inserted so no joint moves more than
-    ``max_joint_step`` between consecutive points (so a kept part can end close to a block)."""
-    if len(path) < 2:
-        return path.copy()
-    counts = np.maximum(1, np.ceil(np.abs(np.diff(path, axis=0)).max(axis=1) / max_joint_step)).astype(int)
-    motion = np.repeat(np.arange(len(counts)), counts)
-    fraction = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
-    points = path[motion] + fraction[:, None] * (path[motion + 1] - path[motion])
-    return np.vstack([points, path[-1:]])
 
 
 def corners(path: np.ndarray) -> np.ndarray:
@@ -128,7 +117,7 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
         return None, {"outcome": "the previous path does not begin at the start"}
     # the same poses from the start's angles: whole turns on continuous joints, nothing on
     # limited ones (their difference is within SAME_START)
-    path = subdivide(path + (start - path[0]), max_joint_step)
+    path = densify(path + (start - path[0]), max_joint_step)
     path[0] = start
     split = split_at_blocked(split_checker, path)
     if split is None:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.node_inputs import densify, deviation, remaining_path
+from fibration_ros.lift import densify
+from fibration_ros.node_inputs import START_DEVIATION_RAD, deviation, remaining_path
 from fibration_ros.scene import Arm, Scene, circle_obstacle
 from fibration_ros.verify import verify_trajectory
 
@@ -55,7 +56,7 @@ def test_a_limited_joint_a_turn_away_is_not_on_the_trajectory():
 def test_a_limited_joint_a_turn_away_is_off_the_plan():
     """deviation decides whether joint states left the plan: a limited joint a turn away is
     another configuration (outside its limits), a continuous one is the same pose."""
-    dense = densify(PATH)
+    dense = densify(PATH, START_DEVIATION_RAD / 2)   # as the node densifies its reference
     turned = (1.0, 0.5 - 2 * np.pi)
     assert deviation(dense, turned) < 1e-9
     assert deviation(dense, turned, joint_limits=(None, (-7.0, 7.0))) > np.pi

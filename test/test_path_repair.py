@@ -8,7 +8,8 @@ import pytest
 from independent_checker import check_trajectory
 
 from fibration_ros.kinematics import joint_positions
-from fibration_ros.path_repair import corners, split_at_blocked, subdivide
+from fibration_ros.lift import densify
+from fibration_ros.path_repair import corners, split_at_blocked
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.result import Reason, Status
 from fibration_ros.scene import Arm, Query, Scene, polygon_obstacle
@@ -139,8 +140,8 @@ def test_a_path_cut_off_entirely_is_answered_by_the_other_way_round(repair_secon
     assert result.trajectory.positions[:, 0].min() < -np.pi / 2
 
 
-def test_subdivide_keeps_the_path_and_bounds_the_steps():
+def test_densify_keeps_the_path_and_bounds_the_steps():
     path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.3]])
-    dense = subdivide(path, 0.1)
+    dense = densify(path, 0.1)
     assert np.abs(np.diff(dense, axis=0)).max() <= 0.1 + 1e-12
     np.testing.assert_array_equal(corners(dense), path)
