@@ -214,7 +214,16 @@ class _PolygonSet:
         edges = self.edges_of[index][None]
         ax, ay, bx, by = a[:, None, 0], a[:, None, 1], b[:, None, 0], b[:, None, 1]
         cx, cy, dx, dy = edges[..., 0], edges[..., 1], edges[..., 2], edges[..., 3]
-        touching = _segments_touch(ax, ay, bx, by, cx, cy, dx, dy).any(axis=1)
+        # two segments share a point only where their boxes overlap (exact comparisons), so the
+        # exact orientation tests run on those pairs alone: the same answer, far less work
+        pairs = np.nonzero((np.minimum(ax, bx) <= np.maximum(cx, dx)) & (np.minimum(cx, dx) <= np.maximum(ax, bx))
+                           & (np.minimum(ay, by) <= np.maximum(cy, dy)) & (np.minimum(cy, dy) <= np.maximum(ay, by)))
+        touching = np.zeros(len(a), dtype=bool)
+        if len(pairs[0]):
+            link, edge = pairs[0], pairs[1]
+            meets = _segments_touch(a[link, 0], a[link, 1], b[link, 0], b[link, 1], edges[0, edge, 0],
+                                    edges[0, edge, 1], edges[0, edge, 2], edges[0, edge, 3])
+            touching[link[meets]] = True
         nearest = np.minimum(
             np.minimum(_point_segment_distance_xy(ax, ay, cx, cy, dx, dy),
                        _point_segment_distance_xy(bx, by, cx, cy, dx, dy)),

@@ -39,6 +39,10 @@ NEAR_END_SHARE = 1.0 / 8
 MIN_SWEEP = 1e-12
 # obstacles farther than this beyond the arm's reach (m) are left out of the exact geometry
 FAR_MARGIN = 0.05
+# (m) a trajectory's links farther than this from a polygon's bounding circle get the distance
+# to that circle, a lower bound (the safe side); nearer ones, and so every clearance that could
+# decide a motion, are exact. The exact distance to every edge was 6x the cost on paper_5r.
+VERIFY_EXACT_WITHIN = 0.3
 
 
 def far_obstacle_bound(obstacles, reach: float, beyond: float):
@@ -135,7 +139,7 @@ class ArmChecker:
 @dataclass
 class Verification:
     ok: bool
-    min_clearance: float
+    min_clearance: float    # exact when below VERIFY_EXACT_WITHIN, a lower bound otherwise
     failed_segment: int | None
     link_checks: int
     detail: str = ""
@@ -148,7 +152,7 @@ def verify_trajectory(scene: Scene, positions: np.ndarray) -> Verification:
         return Verification(False, 0.0, None, 0, f"positions must be T x {scene.arm.n}")
     if not np.isfinite(positions).all():
         return Verification(False, 0.0, None, 0, "positions contain non-finite values")
-    checker = ArmChecker(scene)
+    checker = ArmChecker(scene, exact_within=VERIFY_EXACT_WITHIN)
     clearances = checker.link_clearances(positions)
     min_clearance = float(clearances.min())
     if len(positions) == 1:
