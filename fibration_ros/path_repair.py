@@ -28,9 +28,9 @@ from .lift import densify
 from .verify import ArmChecker
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:
-# paper_5r's cutting obstacles are mostly bridged within it, while a cold plan of the detour
-# takes ~0.3 s, so a repair that has not found it by then is unlikely to win
-REPAIR_SECONDS = 0.08
+# on paper_5r a waypoint bridges most cutting obstacles in 25-50 ms and the tree the long
+# blocked stretches in 0.11-0.17 s, while the full plan after the change took 0.5-0.75 s
+REPAIR_SECONDS = 0.25
 # the previous path must start at the query's start: the same pose to this (rad, any joint)
 SAME_START = 1e-9
 # one-via bridges first: a waypoint near the blocked section (the configuration midway between
