@@ -120,7 +120,21 @@ def segment_segment_distance(a, b, c, d) -> np.ndarray:
                    _point_segment_distance_xy(bx, by, cx, cy, dx, dy)),
         np.minimum(_point_segment_distance_xy(cx, cy, ax, ay, bx, by),
                    _point_segment_distance_xy(dx, dy, ax, ay, bx, by)))
-    return np.where(_segments_touch(ax, ay, bx, by, cx, cy, dx, dy), 0.0, nearest)
+    return np.where(_segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy), 0.0, nearest)
+
+
+def _segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy) -> np.ndarray:
+    """``_segments_touch`` (broadcast), its exact orientation tests run only on the pairs whose
+    bounding boxes overlap (exact comparisons; segments share a point only then): the same
+    answer, and a trajectory check's links mostly have no edge in their box."""
+    values = np.broadcast_arrays(ax, ay, bx, by, cx, cy, dx, dy)
+    ax, ay, bx, by, cx, cy, dx, dy = values
+    pairs = np.nonzero((np.minimum(ax, bx) <= np.maximum(cx, dx)) & (np.minimum(cx, dx) <= np.maximum(ax, bx))
+                       & (np.minimum(ay, by) <= np.maximum(cy, dy)) & (np.minimum(cy, dy) <= np.maximum(ay, by)))
+    touching = np.zeros(ax.shape, dtype=bool)
+    if len(pairs[0]):
+        touching[pairs] = _segments_touch(*(v[pairs] for v in values))
+    return touching
 
 
 def _eroded(polygon, depth: float) -> list:
@@ -214,16 +228,7 @@ class _PolygonSet:
         edges = self.edges_of[index][None]
         ax, ay, bx, by = a[:, None, 0], a[:, None, 1], b[:, None, 0], b[:, None, 1]
         cx, cy, dx, dy = edges[..., 0], edges[..., 1], edges[..., 2], edges[..., 3]
-        # two segments share a point only where their boxes overlap (exact comparisons), so the
-        # exact orientation tests run on those pairs alone: the same answer, far less work
-        pairs = np.nonzero((np.minimum(ax, bx) <= np.maximum(cx, dx)) & (np.minimum(cx, dx) <= np.maximum(ax, bx))
-                           & (np.minimum(ay, by) <= np.maximum(cy, dy)) & (np.minimum(cy, dy) <= np.maximum(ay, by)))
-        touching = np.zeros(len(a), dtype=bool)
-        if len(pairs[0]):
-            link, edge = pairs[0], pairs[1]
-            meets = _segments_touch(a[link, 0], a[link, 1], b[link, 0], b[link, 1], edges[0, edge, 0],
-                                    edges[0, edge, 1], edges[0, edge, 2], edges[0, edge, 3])
-            touching[link[meets]] = True
+        touching = _segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy).any(axis=1)
         nearest = np.minimum(
             np.minimum(_point_segment_distance_xy(ax, ay, cx, cy, dx, dy),
                        _point_segment_distance_xy(bx, by, cx, cy, dx, dy)),

@@ -22,6 +22,10 @@ from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
 from .verify import ArmChecker
 
 NEWTON_ITERATIONS = 40
+# a row whose tip error has not fallen by a tenth over this many iterations is given up: a seed
+# that cannot reach the goal (held joints, a singular pose) stalls, while converging ones shrink
+# their error by far more; without it the few stalled rows kept the batch iterating to the end
+STALL_WINDOW = 6
 # two goal configurations closer than this (rad, largest joint difference) count as one
 DISTINCT = 0.05
 
@@ -107,16 +111,22 @@ class GoalSampler:
         q = self._nearest_in_limits(q)
         free = ~held
         done = np.zeros(len(q), dtype=bool)
+        given_up = np.zeros(len(q), dtype=bool)
+        checkpoint = np.full(len(q), np.inf)
         damping = 0.01 ** 2
-        for _ in range(NEWTON_ITERATIONS):
-            live = np.nonzero(~done)[0]
+        for iteration in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~(done | given_up))[0]
             if not len(live):
                 break
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
             error_x, error_y = self.goal[0] - x.sum(axis=1), self.goal[1] - y.sum(axis=1)
-            converged = np.hypot(error_x, error_y) < 0.2 * self.tolerance
+            error = np.hypot(error_x, error_y)
+            converged = error < 0.2 * self.tolerance
             done[live[converged]] = True
+            if iteration % STALL_WINDOW == STALL_WINDOW - 1:
+                given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
+                checkpoint[live] = error
             keep = ~converged
             live, x, y, error_x, error_y = live[keep], x[keep], y[keep], error_x[keep], error_y[keep]
             if not len(live):

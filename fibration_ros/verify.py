@@ -16,6 +16,7 @@ certificate per interval is the same.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -68,6 +69,21 @@ def far_obstacle_bound(obstacles, reach: float, beyond: float):
     return tuple(near), far
 
 
+@functools.lru_cache(maxsize=16)
+def _compiled(obstacles: tuple, reach: float, beyond: float) -> tuple[ObstacleGeometry, float]:
+    """The near obstacles compiled, and the far ones' distance bound (``far_obstacle_bound``).
+    Compiled geometry is read-only, so the checkers of one obstacle set share it: a plan, its
+    verification and the node's re-checks build several, and compiling the polygons cost more
+    than a 5R plan's whole search (3.6 ms each for family_05r's 12)."""
+    near, far = far_obstacle_bound(obstacles, reach, beyond)
+    return ObstacleGeometry(near, 0.0), far
+
+
+def forget_compiled_obstacles() -> None:
+    """Empty the cache of compiled obstacle sets (a benchmark's cold start pays for them)."""
+    _compiled.cache_clear()
+
+
 class ArmChecker:
     """Exact clearance of whole arm configurations against one scene's obstacles.
 
@@ -80,9 +96,8 @@ class ArmChecker:
         self.lengths = np.asarray(scene.arm.link_lengths, dtype=float)
         self.radius = scene.arm.link_radius + safety_margin
         # obstacles out of every configuration's reach (a scene's far clutter) cost nothing
-        near, self.far_clearance = far_obstacle_bound(scene.obstacles, float(self.lengths.sum()),
-                                                      self.radius + FAR_MARGIN)
-        self.obstacles = ObstacleGeometry(near, 0.0)
+        self.obstacles, self.far_clearance = _compiled(tuple(scene.obstacles), float(self.lengths.sum()),
+                                                       self.radius + FAR_MARGIN)
         # clearances farther than this from an obstacle may be lower bounds (cheaper, still sound)
         self.exact_within = exact_within
         self.link_checks = 0
