@@ -90,10 +90,11 @@ class GoalSampler:
             close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
             q = q[~close]
         if len(q) > 1:
-            keep = [0]
-            for i in range(1, len(q)):   # distinct among themselves (few rows: draws are small)
-                if np.abs(self.space.delta(q[keep], q[i])).max(axis=1).min() >= DISTINCT:
-                    keep.append(i)
+            # distinct among themselves: greedily, in order, over one table of the pairs
+            close = np.abs(self.space.delta(q[None], q[:, None])).max(axis=2) < DISTINCT
+            keep = np.ones(len(q), dtype=bool)
+            for i in range(1, len(q)):
+                keep[i] = not (close[i, :i] & keep[:i]).any()
             q = q[keep]
         points = joint_positions(self.lengths, q)[:, 1:]
         spread = np.abs(points - joint_positions(self.lengths, self.start)[1:]).sum(axis=(1, 2))

@@ -393,7 +393,7 @@ class FibrationPlanner:
         self.max_refinements = max_refinements
         # searched motions keep this distance (m) from obstacles where the start allows it
         self.safety_margin = safety_margin
-        self.validity = ArmChecker(scene)
+        self.validity = SearchChecker(scene)   # exact; one array op for the few configurations it sees
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
         self.stages = StageCache(scene)
@@ -427,7 +427,7 @@ class FibrationPlanner:
                 raise
             self.scene = scene
             checks = self.link_checks
-            self.validity = ArmChecker(scene)
+            self.validity = SearchChecker(scene)
             self.validity.link_checks = checks   # the counter stays monotonic across updates
             self._search_checkers.clear()
             self._heuristics.clear()
