@@ -396,20 +396,23 @@ class FibrationPlanner:
         self.validity = SearchChecker(scene)   # exact; one array op for the few configurations it sees
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
-        self.stages = StageCache(scene)
+        self._stages = StageCache(scene)
+        self.stages_touched: dict = {}
         # the search heuristic's distance fields, per goal (for these obstacles: updates clear them)
         self._heuristics: dict = {}
         self._resolutions_built: set[Resolution] = set()
 
     # ---- obstacle changes -------------------------------------------------------------------
-    def update_obstacles(self, obstacles) -> dict:
+    def update_obstacles(self, obstacles, defer_stages: bool = False) -> dict:
         """Plan among ``obstacles`` from now on (the arm and resolution stay).
 
         Waits for a running plan (the planner's lock), so a plan sees one obstacle set from its
         start to its end. The stages keep their blocked fibers per pivot, updated only within
         reach of the obstacles added, moved or removed; every set built from them and every
         cache of obstacle distances (checkers, heuristics) is rebuilt for the new set. Returns
-        what the change touched ({} when nothing changed).
+        what the change touched ({} when nothing changed). ``defer_stages``: the stages catch
+        up when a query first needs them (a path repair needs none), and the return says only
+        that they were deferred.
         """
         obstacles = tuple(obstacles)
         if not all(isinstance(o, (Circle, PolygonObstacle)) for o in obstacles):
@@ -418,13 +421,7 @@ class FibrationPlanner:
         with self._lock:
             if scene == self.scene:
                 return {}
-            try:
-                touched = self.stages.update_obstacles(scene)
-            except BaseException:
-                # half-updated caches would be stale for both sets: drop them, stay on the old set
-                self.stages = StageCache(self.scene)
-                self._resolutions_built.clear()
-                raise
+            touched = {"stages": "deferred"} if defer_stages else self._update_stages(scene)
             self.scene = scene
             checks = self.link_checks
             self.validity = SearchChecker(scene)
@@ -433,6 +430,26 @@ class FibrationPlanner:
             self._heuristics.clear()
             self._resolutions_built.clear()   # no stage of the new set is built yet
             return touched
+
+    def _update_stages(self, scene: Scene) -> dict:
+        try:
+            self.stages_touched = self._stages.update_obstacles(scene)   # the latest update's, deferred or not
+            return self.stages_touched
+        except BaseException:
+            # half-updated caches would be stale for both sets: drop them, stay on the old set
+            self._stages = StageCache(self._stages.scene)
+            self._resolutions_built.clear()
+            raise
+
+    @property
+    def stages(self) -> StageCache:
+        """The stage cache, on this planner's obstacles (a deferred update is applied now)."""
+        if self._stages.scene != self.scene:
+            try:
+                self._update_stages(self.scene)
+            except Exception:   # noqa: BLE001 - the stages start again on the planner's set
+                self._stages = StageCache(self.scene)
+        return self._stages
 
     # ---- stage workspaces -------------------------------------------------------------------
     def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:

@@ -184,7 +184,7 @@ def _serve(conn) -> None:
 
     planner, key = None, None
 
-    def planner_for(scene, resolution, timings=None):
+    def planner_for(scene, resolution, timings=None, defer_stages=False):
         nonlocal planner, key
         if key == (scene, resolution):
             return planner
@@ -192,7 +192,7 @@ def _serve(conn) -> None:
         if planner is not None and key[0].arm == scene.arm and key[1] == resolution:
             # only the obstacles changed: the core recomputes what the change reaches, not
             # every stage (a SceneError leaves the planner on its old set, and the key with it)
-            planner.update_obstacles(scene.obstacles)
+            planner.update_obstacles(scene.obstacles, defer_stages=defer_stages)
             if timings is not None:
                 timings["update_obstacles"] = time.perf_counter() - began
         else:
@@ -219,7 +219,10 @@ def _serve(conn) -> None:
                 # few), and the stage workspaces for the markers come in a job of their own
                 # once the answer is out
                 timings = {}
-                planner = planner_for(job.scene, job.resolution, timings)
+                # a repair needs no stage: they catch up if the plan falls back to them, or
+                # when the markers' job asks for them after the answer is out
+                planner = planner_for(job.scene, job.resolution, timings,
+                                      defer_stages=job.previous_positions is not None)
                 conn.send(("progress", "building the stage workspaces the search needs, "
                            "and searching"))
                 limits = dict(max_joint_velocity=job.max_joint_velocity,

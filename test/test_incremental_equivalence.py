@@ -119,8 +119,18 @@ def test_incremental_updates_equal_a_rebuild(path, seed, steps, arm_changes):
             elif kind == "move":
                 obstacles.append(removed)
         kinds.append(str(kind))
-        touched = planner.update_obstacles(obstacles)
+        # deferred updates (a repair's): applied when the next query needs the stages (step
+        # 1 mod 4), or folded into the next eager update's one diff (steps 2 and 3 mod 4)
+        deferred = step % 4 in (1, 2)
+        touched = planner.update_obstacles(obstacles, defer_stages=deferred)
         assert planner.scene.obstacles == tuple(obstacles)
+        if deferred and touched:
+            assert touched == {"stages": "deferred"}
+            if step % 4 == 2:
+                continue
+            touched = {}
+            planner.stage_workspaces(starts[0], COARSE)   # applies it
+            touched = planner.stages_touched
         assert touched == {} or touched["added"] + touched["removed"] >= 1
         kept += touched.get("stages_kept", 0) + touched.get("bases_kept", 0)
         scratch = FibrationPlanner(Scene(arm, tuple(obstacles)), COARSE)
