@@ -40,7 +40,7 @@ SAME_START = 1e-9
 # across the path mostly needs the arm bent a little (paper_5r: of 32 candidates at spread 0.3,
 # 4-16 bridged each blocked path tried), which is far cheaper to certify than the tree's long
 # extensions
-VIA_SPREADS = (0.3, 0.6, 1.2)
+VIA_SPREADS = (0.3, 0.6, 1.2, 0.6, 0.3)
 VIA_BATCH = 16
 VIA_REACH = 20
 # consecutive motions whose directions differ by less than this are one straight motion
