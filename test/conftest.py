@@ -144,6 +144,9 @@ class Probe:
         import rclpy
 
         self.executor.shutdown(timeout_sec=5.0)
+        # the spin thread may be inside spin_once still: destroying the node under it raised
+        # InvalidHandle from the thread at the end of a benchmark run
+        self._thread.join(timeout=5.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
