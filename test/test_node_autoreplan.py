@@ -86,8 +86,10 @@ def test_a_burst_of_obstacles_invalidates_the_trajectory_and_gives_one_replan(io
     for i, other in enumerate(harmless):
         io.obstacle(10 + i, other)
 
-    warning = io.infeasibility.wait_for(after=diag_mark, timeout=30)
-    assert warning.level == DiagnosticStatus.WARN
+    # the previous test's plan reports its status after its trajectory, so that status (OK)
+    # may still arrive after the mark: the warning is the first WARN
+    warning = io.infeasibility.wait_for(lambda s: s.level == DiagnosticStatus.WARN,
+                                        after=diag_mark, timeout=30)
     assert diagnostic_values(warning)["reason"] == "trajectory_invalidated"
     new = io.trajectories.wait_for(after=traj_mark, timeout=30)
     obstacles = tuple(polygon_obstacle(p) for p in [box] + harmless)
