@@ -7,6 +7,7 @@ to any R_mR: the tip is at most sum_{k>m} l_k from the tip of link m (the paper'
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -46,28 +47,37 @@ def check_reach(scene: Scene, query: Query) -> Certificate | None:
     return None
 
 
+@functools.lru_cache(maxsize=16)
+def _goal_region_sets(obstacles: tuple, grow: float, reach_radius: float):
+    """(grown obstacles, the base's part of the free reach disk or None when the base is
+    blocked): per obstacle set, not per query, as every plan of a scene asks the same."""
+    grown = obstacle_union(obstacles, grow)
+    if grown.intersects(Point(0.0, 0.0)):
+        return grown, None
+    free = _circumscribed_disk((0.0, 0.0), reach_radius).difference(grown)
+    parts = getattr(free, "geoms", [free])
+    return grown, next((p for p in parts if p.intersects(Point(0.0, 0.0))), None)
+
+
 def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     """Goal inside an obstacle, or in a free region of the plane cut off from the base."""
     if not scene.obstacles:
         return None
     # an inner approximation of the obstacles grown by the link radius (less a margin for the
-    # overlay's rounding): "goal inside" and "goal cut off" claimed from it hold for the true set
-    grown = obstacle_union(scene.obstacles, max(0.0, scene.arm.link_radius - MARGIN))
+    # overlay's rounding): "goal inside" and "goal cut off" claimed from it hold for the true set.
+    # The free set is over-approximated (an outer reach disk minus that inner set), so the
+    # base's part of it contains every point the arm can truly sweep from the base.
+    grown, base_part = _goal_region_sets(tuple(scene.obstacles), max(0.0, scene.arm.link_radius - MARGIN),
+                                         scene.arm.total_length + query.goal_tolerance)
     goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
     evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
     if grown.contains(goal_disk):
         return Certificate(0, Reason.GOAL_IN_OBSTACLE, evidence,
                            "every tip position within the tolerance lies inside an obstacle"
                            + (" grown by the link radius" if scene.arm.link_radius else ""))
-    if grown.intersects(Point(0.0, 0.0)):
+    if base_part is None:
         return None  # the base is blocked: the start check reports that
-    # the free set is over-approximated (an outer reach disk minus an inner obstacle set), so
-    # the base's part of it contains every point the arm can truly sweep from the base
-    reach = _circumscribed_disk((0.0, 0.0), scene.arm.total_length + query.goal_tolerance)
-    free = reach.difference(grown)
-    parts = getattr(free, "geoms", [free])
-    base_part = next((p for p in parts if p.intersects(Point(0.0, 0.0))), None)
-    if base_part is not None and not base_part.intersects(goal_disk):
+    if not base_part.intersects(goal_disk):
         evidence["goal_to_base_region"] = float(base_part.distance(Point(query.goal)))
         return Certificate(0, Reason.GOAL_REGION_DISCONNECTED, evidence,
                            "obstacles separate the goal from the base in the workspace, and the "
