@@ -37,6 +37,9 @@ MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
 # straight motions from the start are certified in chunks of these sizes, shortest first
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
+# a direct motion's retarget certifies this many cheaper endings (a longer path's: 32); each is
+# a long motion with its bisection, which cost an easy 50R query ~20 ms at 32
+DIRECT_RETARGETS = 8
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
 # shortcutting may take this share of the time spent finding the path (at least the minimum)
@@ -109,7 +112,10 @@ class AnswerSearch:
             ok = self.checker.certify_motions(np.repeat(self.start[None], len(chunk), axis=0), chunk)
             if ok.any():
                 self.seconds["grow"] += time.perf_counter() - began
-                return [self.start, chunk[int(np.argmax(ok))]]
+                # of the chunk's free motions, the shortest (largest joint change): retarget
+                # then rarely finds a shorter one, and it is told so (DIRECT_RETARGETS)
+                free = np.flatnonzero(ok)
+                return [self.start, chunk[free[np.argmin(np.abs(chunk[free] - self.start).max(axis=1))]]]
         self.seconds["grow"] += time.perf_counter() - began
         return None
 
@@ -226,7 +232,8 @@ class AnswerSearch:
             candidates += [other] if other is not None else []
         shortest = None
         for candidate in candidates:
-            candidate = self.retarget(candidate)
+            # a direct motion was already the shortest free one of its chunk
+            candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else 32)
             if len(candidate) > 2:
                 candidate = self.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
                     SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
