@@ -38,8 +38,9 @@ GOAL_HINT_CELLS = 64
 # straight motions from the start are certified in chunks of these sizes, shortest first
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
 # a direct motion's retarget certifies this many cheaper endings (a longer path's: 32); each is
-# a long motion with its bisection, which cost an easy 50R query ~20 ms at 32
-DIRECT_RETARGETS = 8
+# a long motion with its bisection. On the family scenes 4, 8 and 32 give the same lengths, 0
+# up to 3x longer ones (100R 0.08 -> 0.24 rad); 50R's polish 31 ms at 32, 18 ms at 4
+DIRECT_RETARGETS = 4
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
 # shortcutting may take this share of the time spent finding the path (at least the minimum)
