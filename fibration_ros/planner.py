@@ -24,7 +24,7 @@ from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
 from .search_checker import SearchChecker
 from .kinematics import tip_position
-from .verify import ArmChecker, verify_trajectory
+from .verify import ArmChecker, far_obstacle_bound, verify_trajectory
 from .stages import StageCache
 from .workspace import StageWorkspace
 
@@ -185,6 +185,10 @@ class _QueryRun:
         proves every query whose link 1 is pinned (the base stage's component lies over it)."""
         grid = self.planner.resolution.base_grid
         lengths = self.scene.arm.link_lengths
+        if not self.planner.obstacles_near_link1:
+            # nothing within link 1's reach: it turns all the way round, and a full circle of
+            # elbows proves nothing that stage 0's reach rules do not
+            return None
         start_elbow = lengths[0] * np.array([math.cos(self.start[0]), math.sin(self.start[0])])
         if np.linalg.norm(start_elbow - np.asarray(self.query.goal)) - self.query.goal_tolerance <= sum(lengths[1:]):
             # the disk of the start's cell holds the start's own elbow, from which the goal is
@@ -398,6 +402,7 @@ class FibrationPlanner:
         self._lock = threading.Lock()
         self._stages = StageCache(scene)
         self.stages_touched: dict = {}
+        self._near_link1: tuple | None = None   # (scene, obstacles_near_link1) of the latest scene
         # the search heuristic's distance fields, per goal (for these obstacles: updates clear them)
         self._heuristics: dict = {}
         self._resolutions_built: set[Resolution] = set()
@@ -440,6 +445,15 @@ class FibrationPlanner:
             self._stages = StageCache(self._stages.scene)
             self._resolutions_built.clear()
             raise
+
+    @property
+    def obstacles_near_link1(self) -> bool:
+        """Can some obstacle meet link 1 at any q1 (within l1 + the link radius of the base)?"""
+        if self._near_link1 is None or self._near_link1[0] != self.scene:
+            arm = self.scene.arm
+            near, _ = far_obstacle_bound(self.scene.obstacles, arm.link_lengths[0], arm.link_radius)
+            self._near_link1 = (self.scene, bool(near))
+        return self._near_link1[1]
 
     @property
     def stages(self) -> StageCache:
