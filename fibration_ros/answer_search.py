@@ -24,7 +24,10 @@ from .search import ReducedSpaceSearch, SearchSettings
 from .verify import ArmChecker
 from .workspace import StageWorkspace
 
-FIRST_DRAW_SEEDS = 96
+# the first draw's Newton seeds (the start with k joints held, the start and noise around it,
+# random ones): 48 answered every family and trapped scene with one straight motion as 96 did,
+# in half the draw; on paper_5r and OMPL's chains, 3 seeds x 2 interleaved runs each, no slower
+FIRST_DRAW_SEEDS = 48
 DRAW_SEEDS = 24
 # goal-tree roots from the first draw and from each later one (the nearest to the start's arm)
 FIRST_ROOTS = 16
