@@ -397,7 +397,9 @@ class FibrationPlanner:
         self.max_refinements = max_refinements
         # searched motions keep this distance (m) from obstacles where the start allows it
         self.safety_margin = safety_margin
-        self.validity = SearchChecker(scene)   # exact; one array op for the few configurations it sees
+        # exact (shapely decides inside): its clearances decide the start-collision certificate, and
+        # the search checker's even-odd ray count can misplace a point 1e-12 m from a long edge
+        self.validity = ArmChecker(scene)
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
         self._stages = StageCache(scene)
@@ -429,7 +431,7 @@ class FibrationPlanner:
             touched = {"stages": "deferred"} if defer_stages else self._update_stages(scene)
             self.scene = scene
             checks = self.link_checks
-            self.validity = SearchChecker(scene)
+            self.validity = ArmChecker(scene)
             self.validity.link_checks = checks   # the counter stays monotonic across updates
             self._search_checkers.clear()
             self._heuristics.clear()

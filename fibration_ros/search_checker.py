@@ -5,9 +5,12 @@ The search evaluates many small batches (a bisection round, a batch of extension
 ``ObstacleGeometry.segment_clearance``'s loop over polygons costs more in per-call overhead than
 in arithmetic. Here every polygon edge is one column of one (segments x edges) distance array,
 reduced per polygon, and the inside test is an even-odd crossing count over the same columns
-(a point on a boundary has distance 0 to it, so how the count treats it does not matter). The
-result is exact; large batches go to the reference path. Only the search uses it; every
-returned trajectory is still verified by ``verify_trajectory`` with the reference checker.
+(a point on a boundary has distance 0 to it, so how the count treats it does not matter).
+Distances are exact; the count's x-intercept is floating point, so a point within ~1e-12 m of
+a long edge can land on the wrong side (the adversary's round 3: a free start called inside).
+So only the search uses it, where either error costs time, never soundness: every returned
+trajectory is verified by ``verify_trajectory`` with the reference checker, and the planner's
+certificates use the reference checker too. Large batches go to the reference path.
 """
 from __future__ import annotations
 
