@@ -24,7 +24,7 @@ from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
 from .search_checker import SearchChecker
 from .kinematics import tip_position
-from .verify import ArmChecker, far_obstacle_bound, verify_trajectory
+from .verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from .stages import StageCache
 from .workspace import StageWorkspace
 
@@ -397,9 +397,10 @@ class FibrationPlanner:
         self.max_refinements = max_refinements
         # searched motions keep this distance (m) from obstacles where the start allows it
         self.safety_margin = safety_margin
-        # exact (shapely decides inside): its clearances decide the start-collision certificate, and
-        # the search checker's even-odd ray count can misplace a point 1e-12 m from a long edge
-        self.validity = ArmChecker(scene)
+        # the reference checker (shapely decides inside): its clearances decide the start-collision
+        # certificate, and the search checker's even-odd ray count can misplace a point 1e-12 m
+        # from a long edge. Far from a polygon a lower bound: clearance 0 is exact all the same
+        self.validity = ArmChecker(scene, exact_within=VERIFY_EXACT_WITHIN)
         self._search_checkers: dict[float, ArmChecker] = {}
         self._lock = threading.Lock()
         self._stages = StageCache(scene)
@@ -431,7 +432,7 @@ class FibrationPlanner:
             touched = {"stages": "deferred"} if defer_stages else self._update_stages(scene)
             self.scene = scene
             checks = self.link_checks
-            self.validity = ArmChecker(scene)
+            self.validity = ArmChecker(scene, exact_within=VERIFY_EXACT_WITHIN)
             self.validity.link_checks = checks   # the counter stays monotonic across updates
             self._search_checkers.clear()
             self._heuristics.clear()
