@@ -48,6 +48,7 @@ GEOMETRIC_MARGIN = 1e-9
 _ORIENTATION_ERROR = (3.0 + 16.0 * 2.0 ** -53) * 2.0 ** -53
 _EROSION_ATTEMPTS = 4
 TWO_PI = 2.0 * math.pi
+_SMALLEST_POSITIVE = np.finfo(float).tiny
 
 
 def wrap_angle(angle):
@@ -128,13 +129,14 @@ def _segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy) -> np.ndarr
     bounding boxes overlap (exact comparisons; segments share a point only then): the same
     answer, and a trajectory check's links mostly have no edge in their box."""
     values = np.broadcast_arrays(ax, ay, bx, by, cx, cy, dx, dy)
-    ax, ay, bx, by, cx, cy, dx, dy = values
+    shape = values[0].shape
+    ax, ay, bx, by, cx, cy, dx, dy = flat = [np.ravel(v) for v in values]   # 0-d inputs too
     pairs = np.nonzero((np.minimum(ax, bx) <= np.maximum(cx, dx)) & (np.minimum(cx, dx) <= np.maximum(ax, bx))
-                       & (np.minimum(ay, by) <= np.maximum(cy, dy)) & (np.minimum(cy, dy) <= np.maximum(ay, by)))
-    touching = np.zeros(ax.shape, dtype=bool)
-    if len(pairs[0]):
-        touching[pairs] = _segments_touch(*(v[pairs] for v in values))
-    return touching
+                       & (np.minimum(ay, by) <= np.maximum(cy, dy)) & (np.minimum(cy, dy) <= np.maximum(ay, by)))[0]
+    touching = np.zeros(len(ax), dtype=bool)
+    if len(pairs):
+        touching[pairs] = _segments_touch(*(v[pairs] for v in flat))
+    return touching.reshape(shape)
 
 
 def _eroded(polygon, depth: float) -> list:
@@ -240,7 +242,10 @@ class _PolygonSet:
         middle = 0.5 * (a + b)
         inside = (shapely.intersects_xy(polygon, a[:, 0], a[:, 1])
                   | shapely.intersects_xy(polygon, middle[:, 0], middle[:, 1]))
-        return np.where(touching | inside, 0.0, nearest)
+        # meeting no edge and not inside by the exact tests: free, though the float distance
+        # can round to 0 at 1e4 m coordinates (a start 1-2.5e-12 m from a long edge, adversary
+        # round 3): the smallest positive value keeps it free, and certifies no motion
+        return np.where(touching | inside, 0.0, np.maximum(nearest, _SMALLEST_POSITIVE))
 
 
 class ObstacleGeometry:

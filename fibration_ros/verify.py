@@ -111,7 +111,10 @@ class ArmChecker:
         self.link_checks += len(a)
         if self.obstacles.empty:
             return np.full(q.shape, self.far_clearance - self.radius)
-        clearance = self.obstacles.segment_clearance(a, b, self.exact_within)
+        # exact_within is on the clearance, the link radius taken off: a bound is used only where
+        # it stays above exact_within after that, so it never turns a free link into a collision
+        # (a 6 m thick link's start was called colliding: adversary round 3's offsets test)
+        clearance = self.obstacles.segment_clearance(a, b, self.exact_within + self.radius)
         return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,

@@ -11,8 +11,10 @@ test/adversarial/found/):
   the broadcast shapes (N,1) x (1,E), (N,E) and 0-d; ``segment_segment_distance`` exactly 0 where
   they touch and the nearest-point distance elsewhere; ``ObstacleGeometry.segment_clearance``
   identical with the all-pairs touch test.
-- crossing: ``SearchChecker`` (the planner's validity checker since this session) against exact
-  rational point-in-polygon for the base (a link's first endpoint) beside long polygon edges.
+- crossing: the planner's validity checker (which decides the start-collision certificate)
+  against exact rational point-in-polygon for the base (a link's first endpoint) beside long
+  polygon edges; ``SearchChecker``'s misses there are counted (it was the validity checker for
+  part of this session, until this attack found a wrong start_in_collision; see round3/).
 - verify: ``verify_trajectory`` (bounding-circle lower bounds beyond 0.3 m) against the
   independent checker and against the exact-everywhere verification, on random trajectories
   grazing polygons (gaps 1e-12 .. 1e-3 m), long slivers with large bounding circles, polygons
@@ -44,6 +46,7 @@ from fibration_ros.geometry import ObstacleGeometry  # noqa: E402
 from fibration_ros.kinematics import joint_positions as planner_joints  # noqa: E402
 from fibration_ros.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
                                  load_scenario, polygon_obstacle)
+from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.verify import ArmChecker, verify_trajectory  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
@@ -325,7 +328,9 @@ def crossing_case(rng):
 
 def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
     """A start whose exact clearance exceeds the independent checker's 1e-12 m rounding band must
-    not be called in collision by the planner's validity checker (that is a wrong infeasible)."""
+    not be called in collision by the planner's validity checker, which decides the start's
+    certificate (that is a wrong infeasible). The search checker (the validity for part of this
+    session, until this attack) may: it only steers the search; its misses are counted."""
     wrong = []
     for _ in range(count):
         made = crossing_case(rng)
@@ -334,20 +339,22 @@ def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
         scene, start, distance = made
         counts["crossing_cases"] += 1
         search = SearchChecker(scene).link_clearances(start)[0]
-        reference = ArmChecker(scene).link_clearances(start)[0]
-        if (search[0] <= 0) != (reference[0] <= 0):
-            counts["crossing_search_vs_reference_differ"] += 1
-        if search[0] <= 0 and distance > 0:
+        validity = FibrationPlanner(scene).validity.link_clearances(start)[0]
+        if (search[0] <= 0) != (validity[0] <= 0):
+            counts["crossing_search_vs_validity_differ"] += 1
+        if distance <= 0:
+            continue
+        if search[0] <= 0:
+            counts["crossing_search_checker_calls_free_start_colliding"] += 1
+        if validity[0] <= 0:
             counts["crossing_free_start_called_colliding"] += 1
             verdict = configuration_verdict(scene, start)
             if distance > 1e-12 and verdict == "free":
                 counts["crossing_WRONG_start_in_collision"] += 1
-                if reference[0] > 0:   # the reference checker (validity before this session) says free
-                    counts["crossing_WRONG_where_reference_free"] += 1
                 if len(wrong) < 3:
-                    wrong.append(f"SearchChecker calls a start colliding whose exact clearance is {distance:.3g} m "
-                                 f"(independent verdict: {verdict}); reference ArmChecker {reference[0]:.3g}; "
-                                 f"polygon {scene.obstacles[0].shell}")
+                    wrong.append(f"the planner's validity calls a start colliding whose exact clearance is "
+                                 f"{distance:.3g} m (independent verdict: {verdict}); polygon "
+                                 f"{scene.obstacles[0].shell}")
     return wrong
 
 
