@@ -292,8 +292,12 @@ class PlannerIO:
         self.node = node
         self.joint_names = list(joint_names)
         self.trajectories = probe.subscribe(JointTrajectory, node + "/trajectory")
-        self.infeasibility = probe.subscribe(DiagnosticStatus, node + "/infeasibility",
-                                             latched)
+        # the node keeps one status for late joiners (its depth 1); this reader keeps ten, so a
+        # warning followed within milliseconds by the replan's OK is not overwritten in its queue
+        # before the executor takes it (a fast repair made that happen in test_node_autoreplan)
+        statuses = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.infeasibility = probe.subscribe(DiagnosticStatus, node + "/infeasibility", statuses)
         self.diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
         self.markers = probe.subscribe(MarkerArray, node + "/markers", latched)
         self._goal = probe.publisher(PointStamped, node + "/goal")

@@ -144,7 +144,9 @@ def main() -> int:
                                 env=env, stdout=log, stderr=subprocess.STDOUT)
         probe = Probe(domain)
         try:
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            # depth 10: a warning and the replan's OK close together both arrive (the node
+            # keeps one for late joiners)
+            latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
             statuses = Arrivals(probe, DiagnosticStatus, "/fibration_planner/infeasibility",
                                 latched)
