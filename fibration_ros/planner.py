@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import certificates, path_repair
+from . import certificates, path_repair, verify
 from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
@@ -387,6 +387,13 @@ class _QueryRun:
         return self.finish(PlanResult(Status.UNKNOWN, self.scene.arm.joint_names, unknown_reason=reason,
                                       tried=self.tried,
                                       message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
+
+
+def forget_shared_caches() -> None:
+    """Empty the caches shared by every planner of an obstacle set (the checkers' compiled
+    geometry, the goal-region overlay), so a benchmark's cold start pays for them."""
+    verify._compiled.cache_clear()
+    certificates._goal_region_sets.cache_clear()
 
 
 class FibrationPlanner:

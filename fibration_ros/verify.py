@@ -79,11 +79,6 @@ def _compiled(obstacles: tuple, reach: float, beyond: float) -> tuple[ObstacleGe
     return ObstacleGeometry(near, 0.0), far
 
 
-def forget_compiled_obstacles() -> None:
-    """Empty the cache of compiled obstacle sets (a benchmark's cold start pays for them)."""
-    _compiled.cache_clear()
-
-
 class ArmChecker:
     """Exact clearance of whole arm configurations against one scene's obstacles.
 

@@ -32,10 +32,9 @@ import grid_baseline  # noqa: E402
 import scenes  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
 
-from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
+from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches  # noqa: E402
 from fibration_ros.result import Trajectory  # noqa: E402
 from fibration_ros.scene import load_scenario  # noqa: E402
-from fibration_ros.verify import forget_compiled_obstacles  # noqa: E402
 
 SHARED = ROOT.parent / "shared"
 GRID_N = Resolution().fiber_samples  # the planner's angular resolution on every fiber
@@ -88,7 +87,7 @@ def verdict(expect: str | None, outcome: str) -> str:
 def run_ours(scenario, runs: int, budget: float) -> dict:
     cold, warm = [], []
     for _ in range(runs):
-        forget_compiled_obstacles()   # cold: nothing of an earlier run's scene is reused
+        forget_shared_caches()   # cold: nothing of an earlier run's scene is reused
         began = time.perf_counter()
         planner = FibrationPlanner(scenario.scene)
         result = planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,

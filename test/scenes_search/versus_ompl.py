@@ -25,9 +25,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path[:0] = [str(ROOT / "test"), str(ROOT / "test" / "benchmarks"), str(ROOT)]
 
-from fibration_ros.planner import FibrationPlanner  # noqa: E402
+from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
 from fibration_ros.scene import load_scenario  # noqa: E402
-from fibration_ros.verify import forget_compiled_obstacles  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
 
 SCENES = {
@@ -50,7 +49,7 @@ def accepted_length(scenario, positions) -> float | None:
 
 def one_run(name: str, scenario, run: int, budget: float, ompl_limit: float) -> dict:
     import ompl_peer
-    forget_compiled_obstacles()   # cold: nothing of an earlier run's scene is reused
+    forget_shared_caches()   # cold: nothing of an earlier run's scene is reused
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=budget)
     trajectory = None if result.trajectory is None else result.trajectory.positions
     record = {"scene": name, "run": run, "ours_status": result.status.value,
