@@ -412,7 +412,7 @@ class FibrationPlanner:
         self._lock = threading.Lock()
         self._stages = StageCache(scene)
         self.stages_touched: dict = {}
-        self._near_link1: tuple | None = None   # (scene, obstacles_near_link1) of the latest scene
+        self._near_link1: bool | None = None   # obstacles_near_link1, found when first asked
         # the search heuristic's distance fields, per goal (for these obstacles: updates clear them)
         self._heuristics: dict = {}
         self._resolutions_built: set[Resolution] = set()
@@ -443,6 +443,7 @@ class FibrationPlanner:
             self.validity.link_checks = checks   # the counter stays monotonic across updates
             self._search_checkers.clear()
             self._heuristics.clear()
+            self._near_link1 = None
             self._resolutions_built.clear()   # no stage of the new set is built yet
             return touched
 
@@ -459,11 +460,11 @@ class FibrationPlanner:
     @property
     def obstacles_near_link1(self) -> bool:
         """Can some obstacle meet link 1 at any q1 (within l1 + the link radius of the base)?"""
-        if self._near_link1 is None or self._near_link1[0] != self.scene:
+        if self._near_link1 is None:
             arm = self.scene.arm
             near, _ = far_obstacle_bound(self.scene.obstacles, arm.link_lengths[0], arm.link_radius)
-            self._near_link1 = (self.scene, bool(near))
-        return self._near_link1[1]
+            self._near_link1 = bool(near)
+        return self._near_link1
 
     @property
     def stages(self) -> StageCache:
