@@ -40,10 +40,11 @@ MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
 # straight motions from the start are certified in chunks of these sizes, shortest first
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
-# a direct motion's retarget certifies this many cheaper endings (a longer path's: 32); each is
+# a direct motion's retarget certifies this many cheaper endings (a longer path's: RETARGETS); each is
 # a long motion with its bisection. On the family scenes 4, 8 and 32 give the same lengths, 0
 # up to 3x longer ones (100R 0.08 -> 0.24 rad); 50R's polish 31 ms at 32, 18 ms at 4
 DIRECT_RETARGETS = 4
+RETARGETS = 32
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
 # shortcutting may take this share of the time spent finding the path (at least the minimum)
@@ -237,7 +238,7 @@ class AnswerSearch:
         shortest = None
         for candidate in candidates:
             # a direct motion was already the shortest free one of its chunk
-            candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else 32)
+            candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else RETARGETS)
             if len(candidate) > 2:
                 candidate = self.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
                     SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
@@ -245,7 +246,7 @@ class AnswerSearch:
                 shortest = candidate
         return shortest
 
-    def retarget(self, path: list[np.ndarray], candidates: int = 32) -> list[np.ndarray]:
+    def retarget(self, path: list[np.ndarray], candidates: int = RETARGETS) -> list[np.ndarray]:
         """End the path at whichever known goal configuration makes it shortest: from each
         waypoint, a straight motion onto each goal configuration (the path so far plus that
         motion's largest joint change), the cheapest few certified together. A path reaches

@@ -108,7 +108,7 @@ class ArmChecker:
             return np.full(q.shape, self.far_clearance - self.radius)
         # exact_within is on the clearance, the link radius taken off: a bound is used only where
         # it stays above exact_within after that, so it never turns a free link into a collision
-        # (a 6 m thick link's start was called colliding: adversary round 3's offsets test)
+        # (a 6 m thick link's free start was called colliding: test_soundness_offsets)
         clearance = self.obstacles.segment_clearance(a, b, self.exact_within + self.radius)
         return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius
 

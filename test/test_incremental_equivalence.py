@@ -128,7 +128,6 @@ def test_incremental_updates_equal_a_rebuild(path, seed, steps, arm_changes):
             assert touched == {"stages": "deferred"}
             if step % 4 == 2:
                 continue
-            touched = {}
             planner.stage_workspaces(starts[0], COARSE)   # applies it
             touched = planner.stages_touched
         assert touched == {} or touched["added"] + touched["removed"] >= 1
