@@ -24,6 +24,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- urdf_parser_py (PyPI: urdfdom-py), reads the robot's URDF -->
   <exec_depend>urdfdom_py</exec_depend>

@@ -15,11 +15,12 @@ setup(
     ],
     # rclpy and the message packages are not listed: on a ROS system they come from the
     # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
-    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml', 'urdfdom-py'],
-    # matplotlib draws the demo's picture and the figures; OMPL (and numba, which compiles its
-    # collision predicate) only serve the benchmark peer
+    # numba compiles the search's collision checks (fibration_ros/clearance_kernel.py; wheels,
+    # no compiler), the benchmark peer's collision predicate too
+    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml', 'urdfdom-py', 'numba'],
+    # matplotlib draws the demo's picture and the figures; OMPL only serves the benchmark peer
     extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'],
-                    'bench': ['ompl==2.0.1', 'numba', 'matplotlib'],
+                    'bench': ['ompl==2.0.1', 'matplotlib'],
                     'test': ['pytest', 'hypothesis']},
     zip_safe=True,
     maintainer='fibration_ros maintainers',

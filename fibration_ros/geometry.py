@@ -276,6 +276,8 @@ class ObstacleGeometry:
         self.polygons = self._exact.polygons
         self.edges = self._exact.edges
         self.edge_owner = self._exact.edge_owner
+        # each polygon's bounding circle (before the offset ``grow``): a cheap lower bound
+        self.bound_centers, self.bound_radii = self._exact.bound_centers, self._exact.bound_radii
         self.circle_centers, self.circle_radii = self._exact_circles
 
     def _circles(self, grow: float):
