@@ -22,7 +22,6 @@ from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
-from .search_checker import SearchChecker
 from .kinematics import tip_position
 from .verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from .stages import StageCache
@@ -494,6 +493,9 @@ class FibrationPlanner:
     def _search_checker(self, start_clearance: float) -> ArmChecker:
         """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
         0.1 mm steps, so the cache of checkers stays small however many queries come)."""
+        # imported here: numba's import (0.12 s) then falls on the processes that search, not
+        # on the node, which imports this module for its parameters
+        from .search_checker import SearchChecker
         if not math.isfinite(start_clearance):   # no obstacle at all
             return self._search_checkers.setdefault(self.safety_margin, SearchChecker(self.scene, self.safety_margin))
         margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)

@@ -208,6 +208,10 @@ def _serve(conn) -> None:
         return built
 
     conn.send(("ready",))
+    # the search's compiled kernels load while the node waits for its inputs (about 0.4 s
+    # with numba's cache, a few seconds on the first run of an install)
+    from fibration_ros import clearance_kernel
+    clearance_kernel.warm_up()
     while True:
         try:
             job = conn.recv()
