@@ -26,16 +26,17 @@ def paper_5r():
 def test_warm_queries_reuse_the_stages(paper_5r):
     scenario, planner = paper_5r
     cold = planner.plan(scenario.query, time_budget=ANSWER_BUDGET)
-    # the cold query answers as soon as its search does, so it may stop before the last lift;
-    # the rest of the chain is built here as a proof attempt would build it
-    assert cold.status is Status.FEASIBLE and "base_stage" in cold.stats["time_s"]
+    # the cold query answers as soon as its search does, so it may stop before any lift (the
+    # compiled search answers paper_5r before the base stage); the chain is built here as a
+    # proof attempt would build it
+    assert cold.status is Status.FEASIBLE
     assert len(planner.stage_workspaces(scenario.query.start)) == 5
-    # a new goal, and a start moved a little within the same base component: search only
+    # a new goal, and a start moved a little within the same base component: no stage work
     moved = Query(tuple(np.array(scenario.query.start) + 0.01), (-1.5, 1.0), 0.02)
     warm = planner.plan(moved, time_budget=ANSWER_BUDGET)
     assert warm.status is Status.FEASIBLE
     assert "base_stage" not in warm.stats["time_s"] and not any(k.startswith("lift_") for k in warm.stats["time_s"])
-    assert warm.stats["collision_checks"] < cold.stats["collision_checks"]
+    assert warm.stats["stage_link_checks"] == 0
 
 
 def test_stage_workspaces_grow_and_contain_the_start_arm(paper_5r):
@@ -61,7 +62,8 @@ def test_trajectory_timing_respects_the_velocity_limit(paper_5r):
 
 def test_unknown_reports_what_was_tried():
     scenario = load_scenario(f"{SCENARIOS}/slot_wide_5r.yaml")
-    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.05)
+    # 2 ms: less than any search for this scene takes, since its straight motion is blocked
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.002)
     assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
     assert result.tried and result.message.startswith("unknown")
     assert result.trajectory is None and result.certificate is None
@@ -121,9 +123,10 @@ def test_a_start_closer_than_the_safety_margin_still_plans():
 
 
 def test_the_budget_also_bounds_building_the_stages():
-    scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
-    fine = Resolution(base_grid=256, lattice_cell=0.01, fiber_samples=256)   # seconds per lift
-    result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.2)
+    # its proof needs the lift of link 3 (no search answers first): seconds per lift at this resolution
+    scenario = load_scenario("../shared/targets/caged_link3_3r.yaml")
+    fine = Resolution(base_grid=512, lattice_cell=0.005, fiber_samples=512)
+    result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.05)   # its base stage alone takes 0.1 s warm
     assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
     assert "time ran out after building R_1R..R_" in result.message
 
