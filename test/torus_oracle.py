@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import shapely
 from scipy import ndimage
@@ -119,32 +120,215 @@ def face_components(mask: np.ndarray, wraps=None) -> np.ndarray:
     return root[labels]
 
 
-def classify_cells(scenario, cells_per_joint: int):
-    """(blocked, free, tip centres, b_n) over the whole grid, axis i = joint i."""
+# ---- the whole-torus grid, compiled: one byte per cell, so 3R at 1 degree (4.7e7 cells) and 4R at
+# about 2 degrees fit in memory; the start's components are flood-filled rather than labelled ----
+
+BLOCKED, FREE, REACHING, MAY_REACH, SEEN_FREE, SEEN_OPEN = 1, 2, 4, 8, 16, 32
+
+
+@numba.njit(cache=True, inline="always")
+def _nb_point_segment_distance(px, py, ax, ay, bx, by):
+    abx, aby = bx - ax, by - ay
+    length2 = abx * abx + aby * aby
+    t = ((px - ax) * abx + (py - ay) * aby) / length2 if length2 > 0.0 else 0.0
+    t = min(1.0, max(0.0, t))
+    return math.hypot(px - ax - t * abx, py - ay - t * aby)
+
+
+@numba.njit(cache=True, inline="always")
+def _nb_segment_segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
+    o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if o1 * o2 < 0.0 and o3 * o4 < 0.0:
+        return 0.0
+    return min(min(_nb_point_segment_distance(ax, ay, cx, cy, dx, dy),
+                   _nb_point_segment_distance(bx, by, cx, cy, dx, dy)),
+               min(_nb_point_segment_distance(cx, cy, ax, ay, bx, by),
+                   _nb_point_segment_distance(dx, dy, ax, ay, bx, by)))
+
+
+@numba.njit(cache=True, inline="always")
+def _nb_inside(px, py, edges, first, last):
+    """Even-odd crossings over all the rings of one polygon (shell and holes): inside the region.
+    Only points within rounding of the boundary can be misjudged, where the boundary distance,
+    and so the misjudged depth, is within rounding of 0."""
+    inside = False
+    for e in range(first, last):
+        x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        if (y1 > py) != (y2 > py) and px < x1 + (py - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
+@numba.njit(cache=True)
+def _nb_segment_status(ax, ay, bx, by, bound, circles, near_circles, circle_count, edges, polygon_edges,
+                       near_polygons, polygon_count, radius, samples):
+    """BLOCKED when some point of the segment lies deeper than ``bound`` in a grown obstacle (a
+    lower bound on the depth for polygons), FREE when its clearance exceeds ``bound``, else 0."""
+    free = True
+    for i in range(circle_count):
+        c = near_circles[i]
+        signed = _nb_point_segment_distance(circles[c, 0], circles[c, 1], ax, ay, bx, by) - circles[c, 2]
+        if -signed > bound:      # exact depth: the point nearest the centre is deepest
+            return BLOCKED
+        if signed <= bound:
+            free = False
+    for i in range(polygon_count):
+        p = near_polygons[i]
+        first, last = polygon_edges[p], polygon_edges[p + 1]
+        for s in samples:
+            px, py = ax + s * (bx - ax), ay + s * (by - ay)
+            boundary = np.inf
+            for e in range(first, last):
+                boundary = min(boundary, _nb_point_segment_distance(px, py, edges[e, 0], edges[e, 1],
+                                                                    edges[e, 2], edges[e, 3]))
+            depth = (boundary if _nb_inside(px, py, edges, first, last) else -boundary) + radius
+            if depth > bound:
+                return BLOCKED
+        if free:
+            to_edges = np.inf
+            for e in range(first, last):
+                to_edges = min(to_edges, _nb_segment_segment_distance(ax, ay, bx, by, edges[e, 0], edges[e, 1],
+                                                                      edges[e, 2], edges[e, 3]))
+            # no boundary crossing: the segment is inside iff an endpoint is
+            inside = to_edges == 0.0 or _nb_inside(ax, ay, edges, first, last)
+            if inside or to_edges - radius <= bound:
+                free = False
+    return FREE if free else 0
+
+
+@numba.njit(cache=True)
+def _nb_link(status, pivot_x, pivot_y, phi, centres, length, bound, last, goal_x, goal_y, reach_below,
+             may_reach_upto, circles, edges, polygon_edges, polygon_discs, radius, samples):
+    """Link k over the cells of joints 1..k+1: ``status`` (cells of joints 1..k) gains one axis.
+    Obstacles that no segment from this pivot can come within ``bound`` of are skipped: they
+    leave the cell free and not blocked. The last link also marks the goal bits."""
+    N = centres.size
+    cos_c, sin_c = np.cos(centres), np.sin(centres)
+    out = np.empty(status.size * N, dtype=np.uint8)
+    size = 1 if last else out.size
+    next_x, next_y, next_phi = np.empty(size), np.empty(size), np.empty(size)
+    near_circles = np.empty(circles.shape[0], dtype=np.int64)
+    near_polygons = np.empty(polygon_discs.shape[0], dtype=np.int64)
+    for p in range(status.size):
+        x, y = pivot_x[p], pivot_y[p]
+        circle_count = 0
+        for c in range(circles.shape[0]):
+            if math.hypot(circles[c, 0] - x, circles[c, 1] - y) - circles[c, 2] <= length + bound:
+                near_circles[circle_count] = c
+                circle_count += 1
+        polygon_count = 0
+        for q in range(polygon_discs.shape[0]):
+            if math.hypot(polygon_discs[q, 0] - x, polygon_discs[q, 1] - y) - polygon_discs[q, 2] - radius \
+                    <= length + bound:
+                near_polygons[polygon_count] = q
+                polygon_count += 1
+        cp, sp = math.cos(phi[p]), math.sin(phi[p])
+        for j in range(N):
+            cell = p * N + j
+            c, s = cp * cos_c[j] - sp * sin_c[j], sp * cos_c[j] + cp * sin_c[j]
+            bx, by = x + length * c, y + length * s
+            if not last:
+                next_x[cell], next_y[cell], next_phi[cell] = bx, by, phi[p] + centres[j]
+            if status[p] & BLOCKED:
+                out[cell] = BLOCKED   # blocked by an earlier link whatever this one does
+                continue
+            here = _nb_segment_status(x, y, bx, by, bound, circles, near_circles, circle_count, edges,
+                                      polygon_edges, near_polygons, polygon_count, radius, samples)
+            value = here if here == BLOCKED else (status[p] & here)
+            if last and value != BLOCKED:
+                goal_distance = math.hypot(bx - goal_x, by - goal_y)
+                if value & FREE and goal_distance < reach_below:
+                    value |= REACHING
+                if goal_distance <= may_reach_upto:
+                    value |= MAY_REACH
+            out[cell] = value
+    return out, next_x, next_y, next_phi
+
+
+@numba.njit(cache=True)
+def _nb_component_holds(status, n, N, start, member_bit, member_when_set, target_bit, seen_bit):
+    """Whether the face-connected component (wrapping on every axis) of ``start`` among the cells
+    whose ``member_bit`` is set (or clear, per ``member_when_set``) holds a cell with
+    ``target_bit``; a depth-first flood fill that stops at the first such cell."""
+    stack = np.empty(1 << 16, dtype=np.int64)
+    stack[0] = start
+    top = 1
+    status[start] |= seen_bit
+    while top:
+        top -= 1
+        cell = stack[top]
+        if status[cell] & target_bit:
+            return True
+        stride = 1
+        for axis in range(n - 1, -1, -1):
+            coordinate = (cell // stride) % N
+            for step in (-1, 1):
+                moved = (coordinate + step) % N
+                other = cell + (moved - coordinate) * stride
+                value = status[other]
+                if value & seen_bit or ((value & member_bit) != 0) != member_when_set:
+                    continue
+                status[other] = value | seen_bit
+                if top == stack.size:
+                    grown = np.empty(2 * stack.size, dtype=np.int64)
+                    grown[:top] = stack
+                    stack = grown
+                stack[top] = other
+                top += 1
+            stride *= N
+    return False
+
+
+def _compiled_obstacles(obstacles, link_radius: float):
+    """Circles as (x, y, radius grown by the link radius); polygons as all their rings' edges
+    (x1, y1, x2, y2), each polygon's first edge, and a disc holding each polygon."""
+    circles = np.array([(*o.center, o.radius + link_radius) for o in obstacles if hasattr(o, "radius")],
+                       dtype=float).reshape(-1, 3)
+    edges, polygon_edges, discs = [np.zeros((0, 4))], [0], []
+    for o in obstacles:
+        if hasattr(o, "shell"):
+            rings = [np.asarray(ring, dtype=float) for ring in (o.shell, *o.holes)]
+            for ring in rings:
+                closed = np.vstack([ring, ring[:1]]) if not np.array_equal(ring[0], ring[-1]) else ring
+                edges.append(np.hstack([closed[:-1], closed[1:]]))
+            polygon_edges.append(polygon_edges[-1] + sum(len(e) for e in edges[len(edges) - len(rings):]))
+            shell = rings[0]
+            centre = shell.mean(axis=0)
+            discs.append((*centre, np.hypot(*(shell - centre).T).max()))
+    return (circles, np.vstack(edges), np.asarray(polygon_edges, dtype=np.int64),
+            np.array(discs, dtype=float).reshape(-1, 3))
+
+
+def _cell_status(scenario, cells_per_joint: int) -> np.ndarray:
+    """The flat (C order, axis i = joint i) uint8 status of every cell: BLOCKED, FREE, REACHING
+    (free, and the centre's tip within the tolerance, with a margin), MAY_REACH (the tip of some
+    configuration of the cell may be within the tolerance)."""
     arm, query = scenario.scene.arm, scenario.query
     lengths = np.asarray(arm.link_lengths, dtype=float)
     n, N = len(lengths), cells_per_joint
     h = math.pi / N
     centres = -math.pi + (np.arange(N) + 0.5) * 2 * h
-    obstacles = _Obstacles(scenario.scene.obstacles, arm.link_radius)
-    blocked = np.zeros((N,) * n, dtype=bool)
-    free = np.ones((N,) * n, dtype=bool)
-    pivot_x, pivot_y, orientation = np.zeros(()), np.zeros(()), np.zeros(())
-    for k in range(n):
-        # joint k's angle adds a trailing axis: arrays over the first k+1 joints
-        orientation = orientation[..., None] + centres
-        ax, ay = np.broadcast_to(pivot_x[..., None], orientation.shape), np.broadcast_to(pivot_y[..., None],
-                                                                                         orientation.shape)
-        bx, by = ax + lengths[k] * np.cos(orientation), ay + lengths[k] * np.sin(orientation)
-        bound = h * sum(lengths[i:k + 1].sum() for i in range(k + 1))
-        clearance, depth = obstacles.clearance_and_depth(ax, ay, bx, by)
-        shape = orientation.shape + (1,) * (n - k - 1)
-        blocked |= (depth > bound + MARGIN).reshape(shape)
-        free &= (clearance > bound + MARGIN).reshape(shape)
-        pivot_x, pivot_y = bx, by
+    circles, edges, polygon_edges, discs = _compiled_obstacles(scenario.scene.obstacles, arm.link_radius)
     tip_bound = h * sum(lengths[i:].sum() for i in range(n))
-    goal_distance = np.hypot(pivot_x - query.goal[0], pivot_y - query.goal[1])
-    return blocked, free, goal_distance, tip_bound
+    status = np.full(1, FREE, dtype=np.uint8)
+    pivot_x, pivot_y, phi = np.zeros(1), np.zeros(1), np.zeros(1)
+    for k in range(n):
+        bound = h * sum(lengths[i:k + 1].sum() for i in range(k + 1))
+        status, pivot_x, pivot_y, phi = _nb_link(
+            status, pivot_x, pivot_y, phi, centres, lengths[k], bound + MARGIN,
+            k == n - 1, float(query.goal[0]), float(query.goal[1]), query.goal_tolerance - MARGIN,
+            query.goal_tolerance + tip_bound + MARGIN, circles, edges, polygon_edges, discs,
+            float(arm.link_radius), DEPTH_SAMPLES)
+    return status
+
+
+def classify_cells(scenario, cells_per_joint: int):
+    """(blocked, free, reaching, may_reach) boolean arrays over the whole grid, axis i = joint i."""
+    status = _cell_status(scenario, cells_per_joint).reshape((cells_per_joint,) * scenario.scene.arm.n)
+    return tuple((status & bit) != 0 for bit in (BLOCKED, FREE, REACHING, MAY_REACH))
 
 
 def decide(scenario, cells_per_joint: int = 160) -> str | None:
@@ -152,20 +336,15 @@ def decide(scenario, cells_per_joint: int = 160) -> str | None:
     arm, query = scenario.scene.arm, scenario.query
     if any(limit is not None for limit in arm.joint_limits):
         return None
-    N = cells_per_joint
-    blocked, free, goal_distance, tip_bound = classify_cells(scenario, N)
-    start = tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start)
-    tolerance = query.goal_tolerance
-    if free[start]:
-        free_components = face_components(free)
-        reaching = free & (goal_distance < tolerance - MARGIN)
-        if (free_components[reaching] == free_components[start]).any():
-            return "feasible"
-    if blocked[start]:
+    n, N = arm.n, cells_per_joint
+    status = _cell_status(scenario, N)
+    start = int(np.ravel_multi_index(
+        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start), (N,) * n))
+    if status[start] & FREE and _nb_component_holds(status, n, N, start, FREE, True, REACHING, SEEN_FREE):
+        return "feasible"
+    if status[start] & BLOCKED:
         return None   # the start is checked free elsewhere; a blocked cell here is rounding
-    components = face_components(~blocked)
-    may_reach = ~blocked & (goal_distance <= tolerance + tip_bound + MARGIN)
-    if not (components[may_reach] == components[start]).any():
+    if not _nb_component_holds(status, n, N, start, BLOCKED, False, MAY_REACH, SEEN_OPEN):
         return "infeasible"
     return None
 
