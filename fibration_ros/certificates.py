@@ -13,6 +13,7 @@ import math
 import numpy as np
 from shapely.geometry import Point, Polygon
 
+from .kinematics import rounding_bound
 from .result import Certificate, Reason
 from .scene import Query, Scene, obstacle_union
 from .workspace import StageWorkspace
@@ -85,9 +86,13 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     return None
 
 
-def check_start(scene: Scene, clearances: np.ndarray) -> Certificate | None:
-    # clearances are exact distances with contact counted as 0: 0 is a collision (closed obstacles)
-    if (clearances > 0).all():
+def check_start(scene: Scene, start: np.ndarray, clearances: np.ndarray) -> Certificate | None:
+    """The start collides: a link meets an obstacle at its float positions (obstacles are closed:
+    touching is contact, the convention the independent checker shares). ``clearances`` are the
+    checker's, the positions' ``rounding_bound`` already taken off; a start with clearances in
+    (0, bound] is neither free nor colliding (the planner answers unknown)."""
+    contact = clearances + rounding_bound(scene.arm.link_lengths, start) <= 0
+    if not contact.any():
         return None
     link = int(np.argmin(clearances))
     return Certificate(0, Reason.START_IN_COLLISION,

@@ -71,3 +71,22 @@ def link_displacement_bounds(link_lengths, dq: np.ndarray) -> np.ndarray:
     distance from joint i to any point of link k is at most R[i, k].
     """
     return np.abs(dq) @ chain_reach(link_lengths)
+
+
+# unit roundoff of float64
+_UNIT_ROUNDOFF = 2.0 ** -53
+
+
+def rounding_bound(link_lengths, q: np.ndarray) -> np.ndarray:
+    """(...,) bound (m) on how far the float ``joint_positions`` of q, and a float distance
+    measured from them, may lie from the true ones.
+
+    The k-th absolute angle sums k joint values (error <= n u sum|q_i|), cos and sin add an ulp,
+    a link's end moves l_k times the angle error, and summing the n steps adds n u L: in all
+    about u L (n sum|q_i| + n + 2), taken 4x with room for the distance evaluation. A clearance
+    at or below this proves neither freedom nor contact.
+    """
+    lengths = np.asarray(link_lengths, dtype=float)
+    q = np.asarray(q, dtype=float)
+    n = lengths.size
+    return 4.0 * _UNIT_ROUNDOFF * lengths.sum() * (n * np.abs(q).sum(axis=-1) + n + 8.0)

@@ -22,7 +22,7 @@ from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
-from .kinematics import tip_position
+from .kinematics import rounding_bound, tip_position
 from .verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from .stages import StageCache
 from .workspace import StageWorkspace
@@ -158,13 +158,15 @@ class _QueryRun:
         planner, scene, query = self.planner, self.scene, self.query
         start_clearance = planner.validity.link_clearances(self.start)[0]
         certificate = (certificates.check_reach(scene, query)
-                       or certificates.check_start(scene, start_clearance)
+                       or certificates.check_start(scene, self.start, start_clearance)
                        or planner._check_start_limits(self.start)
                        or certificates.check_goal_region(scene, query)
                        or self._link1_proof())
         self.timings["trivial_checks"] = time.perf_counter() - self.began
         if certificate:
             return self.infeasible(certificate)
+        if not (start_clearance > 0).all():
+            return self.start_in_near_contact(start_clearance)
         if planner.resolution in planner._resolutions_built:
             # this planner built stages before: the ones already cached prove for free
             chain = planner.stages.chain(planner.resolution, self.start, self.stats)
@@ -365,6 +367,17 @@ class _QueryRun:
                      + ", ".join(f"{r:.3f}" for r in entry["remaining_reaches"]) + " m (+ the tolerance)")
         return line
 
+
+    def start_in_near_contact(self, clearances: np.ndarray) -> PlanResult:
+        """Neither free nor colliding: a link lies within the float positions' rounding of an
+        obstacle without meeting it, where no computed clearance decides."""
+        link = int(np.argmin(clearances))
+        bound = float(rounding_bound(self.scene.arm.link_lengths, self.start))
+        self.tried.append({"outcome": f"link {link + 1} of the start is within {bound:.2g} m (float rounding) "
+                                      f"of an obstacle: neither free nor colliding"})
+        return self.finish(PlanResult(Status.UNKNOWN, self.scene.arm.joint_names,
+                                      unknown_reason=Reason.START_IN_NEAR_CONTACT, tried=self.tried,
+                                      message=f"unknown: {self.tried[-1]['outcome']}"))
 
     def unknown(self) -> PlanResult:
         """The rest of the budget to the search (unless the stages ran out of it), then

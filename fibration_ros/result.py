@@ -52,10 +52,11 @@ class Reason(str, Enum):
     # not decided
     SEARCH_EXHAUSTED = "search_exhausted"
     TIMEOUT = "timeout"
+    START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
 
     @property
     def is_proof(self) -> bool:
-        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT)
+        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT)
 
 
 @dataclass

@@ -24,7 +24,7 @@ import numpy as np
 import shapely
 
 from .geometry import ObstacleGeometry
-from .kinematics import joint_positions, link_displacement_bounds
+from .kinematics import joint_positions, link_displacement_bounds, rounding_bound
 from .scene import Circle, Scene
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
@@ -98,19 +98,22 @@ class ArmChecker:
         self.link_checks = 0
 
     def link_clearances(self, q: np.ndarray) -> np.ndarray:
-        """(M, n): distance from each link (thickened by the radius) to the obstacles."""
+        """(M, n): distance from each link (thickened by the radius) to the obstacles, less the
+        positions' ``rounding_bound``: positive means certainly free."""
         q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
         points = joint_positions(self.lengths, q)
         a = points[:, :-1].reshape(-1, 2)
         b = points[:, 1:].reshape(-1, 2)
         self.link_checks += len(a)
+        # the positions are float: a clearance is certain only beyond their rounding (the safe side)
+        rounding = rounding_bound(self.lengths, q)[:, None]
         if self.obstacles.empty:
-            return np.full(q.shape, self.far_clearance - self.radius)
+            return np.full(q.shape, self.far_clearance - self.radius) - rounding
         # exact_within is on the clearance, the link radius taken off: a bound is used only where
         # it stays above exact_within after that, so it never turns a free link into a collision
         # (a 6 m thick link's free start was called colliding: test_soundness_offsets)
         clearance = self.obstacles.segment_clearance(a, b, self.exact_within + self.radius)
-        return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius
+        return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius - rounding
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
                         clear_b: np.ndarray | None = None) -> np.ndarray:

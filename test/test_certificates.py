@@ -37,8 +37,11 @@ def test_goal_cut_off_from_the_base():
 
 
 def test_start_collision():
-    assert certificates.check_start(Scene(ARM), np.array([0.1, -0.01, 0.3])).reason is Reason.START_IN_COLLISION
-    assert certificates.check_start(Scene(ARM), np.array([0.1, 0.2, 0.3])) is None
+    start = np.zeros(3)
+    assert certificates.check_start(Scene(ARM), start, np.array([0.1, -0.01, 0.3])).reason is Reason.START_IN_COLLISION
+    assert certificates.check_start(Scene(ARM), start, np.array([0.1, 0.2, 0.3])) is None
+    # within rounding of contact without meeting it: no certificate (the planner says unknown)
+    assert certificates.check_start(Scene(ARM), start, np.array([0.1, -1e-17, 0.3])) is None
 
 
 def test_remaining_reach_rule_uses_the_chain_beyond_the_stage():

@@ -19,10 +19,10 @@ import pytest
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "adversarial"))
 import harness  # noqa: E402
-from independent_checker import check_trajectory, joint_positions, segment_distances  # noqa: E402
+from independent_checker import check_trajectory, configuration_verdict, joint_positions, segment_distances  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.result import Status  # noqa: E402
-from fibration_ros.scene import Circle, Scenario, Scene, load_scenario  # noqa: E402
+from fibration_ros.scene import Circle, Scenario, Scene, load_scenario, parse_scenario  # noqa: E402
 
 REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
 GAPS = [1e-9, 1e-7, 1e-5, 1e-4]
@@ -178,3 +178,49 @@ def test_random_near_contact_answers_survive_the_referees(n, gap):
         elif result.status is Status.INFEASIBLE:
             verdict = harness.box_oracle(scenario, 160 if n == 2 else 64)
             assert verdict == "infeasible", (result.certificate, harness.scenario_yaml(scenario))
+
+
+ROUND4 = sorted((HERE / "adversarial" / "round4").glob("r4_vertex_on_link_*.yaml"))
+
+
+def _vertex_on_link(seed: int):
+    """A triangle with a vertex on a link of the start at its float coordinates, the goal at the
+    start's own tip: the clearance is 0 up to rounding, where only "unknown" or "collides" is
+    safe to say (adversary round 4's two reproducers are of this kind)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 5))
+    lengths = tuple(rng.uniform(0.3, 60.0, n) if seed % 2 else rng.uniform(0.4, 1.0, n))
+    start = rng.uniform(-math.pi, math.pi, n)
+    points = joint_positions(lengths, start)
+    link = int(rng.integers(n))
+    vertex = points[link] + rng.uniform(0.05, 0.95) * (points[link + 1] - points[link])
+    along = points[link + 1] - points[link]
+    away = np.array([-along[1], along[0]]) * rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.3)
+    triangle = [vertex.tolist(), (vertex + away - 0.2 * along).tolist(), (vertex + away + 0.2 * along).tolist()]
+    data = {"robot": {"link_lengths": list(lengths), "link_radius": 0.0},
+            "obstacles": [{"polygon": triangle}], "start": start.tolist(),
+            "goal": points[-1].tolist(), "goal_tolerance": 0.02 * sum(lengths)}
+    return parse_scenario(data)
+
+
+@pytest.mark.parametrize("path", ROUND4, ids=lambda p: p.stem)
+def test_a_start_within_rounding_of_contact_is_not_called_free(path):
+    scenario = load_scenario(path)
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.5)
+    assert result.status is not Status.FEASIBLE or check_trajectory(
+        scenario.scene, scenario.query, result.trajectory.positions).ok, result.message
+
+
+def test_generated_vertices_on_links_get_no_answer_the_referees_reject():
+    counts = {}
+    for seed in range(60):
+        scenario = _vertex_on_link(seed)
+        result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.3)
+        verdict = configuration_verdict(scenario.scene, scenario.query.start)
+        counts[(verdict, result.status.value)] = counts.get((verdict, result.status.value), 0) + 1
+        if result.status is Status.FEASIBLE:
+            assert check_trajectory(scenario.scene, scenario.query, result.trajectory.positions).ok, (seed, result.message)
+        if result.status is Status.INFEASIBLE:
+            assert verdict != "free", (seed, result.message)
+    # the attack must land: most starts are within rounding of the vertex or on it
+    assert sum(v for (verdict, _), v in counts.items() if verdict != "free") >= 30, counts

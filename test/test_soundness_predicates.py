@@ -122,7 +122,8 @@ def test_the_start_check_catches_links_through_vertices_and_along_edges():
     for case in range(2000):
         scene, query = _arm_with_link_in_polygon(rng, along_edge=case % 2 == 1)
         verdict = configuration_verdict(scene, query.start, ROUNDING)
-        certificate = certificates.check_start(scene, ArmChecker(scene).link_clearances(np.array(query.start))[0])
+        start = np.array(query.start)
+        certificate = certificates.check_start(scene, start, ArmChecker(scene).link_clearances(start)[0])
         if verdict == "collides":
             collide += 1
             assert certificate is not None and certificate.reason is Reason.START_IN_COLLISION
