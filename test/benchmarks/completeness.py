@@ -1,6 +1,6 @@
 """Issue 9, complete at its resolution: the planner against the whole-torus oracle and OMPL.
 
-    cd test/benchmarks && PYTHONPATH=../.. ../../../main/.venv/bin/python completeness.py
+    cd test/benchmarks && PYTHONPATH=../.. ../../.venv/bin/python completeness.py
     (options: --links 3 4 --count 12 4 --cells 360 160 --budget 10 --ompl-limit 1)
 
 For each nR arm (n = 3, 4) and each generated family of test/torus_oracle.py (caged_link,
