@@ -13,7 +13,6 @@ import math
 import numpy as np
 from shapely.geometry import Point, Polygon
 
-from .kinematics import rounding_bound
 from .result import Certificate, Reason
 from .scene import Query, Scene, obstacle_union
 from .workspace import StageWorkspace
@@ -86,17 +85,17 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     return None
 
 
-def check_start(scene: Scene, start: np.ndarray, clearances: np.ndarray) -> Certificate | None:
+def check_start(float_clearances: np.ndarray) -> Certificate | None:
     """The start collides: a link meets an obstacle at its float positions (obstacles are closed:
-    touching is contact, the convention the independent checker shares). ``clearances`` are the
-    checker's, the positions' ``rounding_bound`` already taken off; a start with clearances in
-    (0, bound] is neither free nor colliding (the planner answers unknown)."""
-    contact = clearances + rounding_bound(scene.arm.link_lengths, start) <= 0
-    if not contact.any():
+    touching is contact, the convention the independent checker shares). ``float_clearances`` are
+    the checker's at those positions, no rounding taken off (taking it off and adding it back
+    cancels a 1e-308 clearance to 0); a start within the positions' rounding of an obstacle
+    without meeting it is neither free nor colliding (the planner answers unknown)."""
+    if not (float_clearances <= 0).any():
         return None
-    link = int(np.argmin(clearances))
+    link = int(np.argmin(float_clearances))
     return Certificate(0, Reason.START_IN_COLLISION,
-                       {"link": link + 1, "clearance": float(clearances[link])},
+                       {"link": link + 1, "clearance": float(float_clearances[link])},
                        f"the start configuration collides (link {link + 1})")
 
 

@@ -306,6 +306,12 @@ class ObstacleGeometry:
             inside |= (distance <= self.circle_radii).any(axis=1)
         return inside | self._exact.contains_points(points)
 
+    def coordinate_scale(self) -> float:
+        """The largest coordinate magnitude of any point of the compiled set (0 when empty)."""
+        circles = np.abs(self.circle_centers).max(axis=1, initial=0.0) + self.circle_radii
+        return float(max(np.abs(self._exact.edges).max(initial=0.0) + self._exact.radius,
+                         circles.max(initial=0.0)))
+
     def segment_clearance(self, a: np.ndarray, b: np.ndarray, exact_within: float = math.inf) -> np.ndarray:
         """Distance from each segment a[i]-b[i] to the obstacle set (exactly 0 when they meet).
 

@@ -22,7 +22,7 @@ from .lift import densify
 from .result import Certificate, PlanResult, Reason, Status, Trajectory
 from .scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from .answer_search import AnswerSearch
-from .kinematics import rounding_bound, tip_position
+from .kinematics import tip_position
 from .verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from .stages import StageCache
 from .workspace import StageWorkspace
@@ -156,9 +156,10 @@ class _QueryRun:
         """Stage 0 (reach, start, limits, goal region), link 1's arc, and the stages this
         planner has cached already."""
         planner, scene, query = self.planner, self.scene, self.query
-        start_clearance = planner.validity.link_clearances(self.start)[0]
+        float_clearance = planner.validity.float_clearances(self.start)[0]
+        start_clearance = planner.validity.certain_clearances(float_clearance, self.start)
         certificate = (certificates.check_reach(scene, query)
-                       or certificates.check_start(scene, self.start, start_clearance)
+                       or certificates.check_start(float_clearance)
                        or planner._check_start_limits(self.start)
                        or certificates.check_goal_region(scene, query)
                        or self._link1_proof())
@@ -166,7 +167,7 @@ class _QueryRun:
         if certificate:
             return self.infeasible(certificate)
         if not (start_clearance > 0).all():
-            return self.start_in_near_contact(start_clearance)
+            return self.start_in_near_contact(float_clearance, start_clearance)
         if planner.resolution in planner._resolutions_built:
             # this planner built stages before: the ones already cached prove for free
             chain = planner.stages.chain(planner.resolution, self.start, self.stats)
@@ -368,11 +369,11 @@ class _QueryRun:
         return line
 
 
-    def start_in_near_contact(self, clearances: np.ndarray) -> PlanResult:
-        """Neither free nor colliding: a link lies within the float positions' rounding of an
-        obstacle without meeting it, where no computed clearance decides."""
-        link = int(np.argmin(clearances))
-        bound = float(rounding_bound(self.scene.arm.link_lengths, self.start))
+    def start_in_near_contact(self, float_clearances: np.ndarray, certain: np.ndarray) -> PlanResult:
+        """Neither free nor colliding: a link lies within the float positions' and distances'
+        rounding of an obstacle without meeting it, where no computed clearance decides."""
+        link = int(np.argmin(certain))
+        bound = float(float_clearances[link] - certain[link])
         self.tried.append({"outcome": f"link {link + 1} of the start is within {bound:.2g} m (float rounding) "
                                       f"of an obstacle: neither free nor colliding"})
         return self.finish(PlanResult(Status.UNKNOWN, self.scene.arm.joint_names,

@@ -27,6 +27,8 @@ from .geometry import ObstacleGeometry
 from .kinematics import joint_positions, link_displacement_bounds, rounding_bound
 from .scene import Circle, Scene
 
+# units of roundoff of a float point-segment distance, relative to the coordinates' magnitude
+_DISTANCE_ROUNDING = 16 * 2.0 ** -53
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
 # ... except within MIN_INTERVAL / NEAR_END_SHARE of an end, where the floor is NEAR_END_SHARE
@@ -96,24 +98,36 @@ class ArmChecker:
         # clearances farther than this from an obstacle may be lower bounds (cheaper, still sound)
         self.exact_within = exact_within
         self.link_checks = 0
+        # a float distance is off by a few roundoffs of the coordinates' magnitude (1e-12 m beside
+        # an edge whose ends lie 1e4 m out): taken off the certain clearances with the positions'
+        self.distance_rounding = _DISTANCE_ROUNDING * (float(self.lengths.sum())
+                                                       + self.obstacles.coordinate_scale())
 
-    def link_clearances(self, q: np.ndarray) -> np.ndarray:
-        """(M, n): distance from each link (thickened by the radius) to the obstacles, less the
-        positions' ``rounding_bound``: positive means certainly free."""
+    def float_clearances(self, q: np.ndarray) -> np.ndarray:
+        """(M, n): distance from each link (thickened by the radius) to the obstacles, measured at
+        the links' float positions (<= 0: they meet, touching included)."""
         q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
         points = joint_positions(self.lengths, q)
         a = points[:, :-1].reshape(-1, 2)
         b = points[:, 1:].reshape(-1, 2)
         self.link_checks += len(a)
-        # the positions are float: a clearance is certain only beyond their rounding (the safe side)
-        rounding = rounding_bound(self.lengths, q)[:, None]
         if self.obstacles.empty:
-            return np.full(q.shape, self.far_clearance - self.radius) - rounding
+            return np.full(q.shape, self.far_clearance - self.radius)
         # exact_within is on the clearance, the link radius taken off: a bound is used only where
         # it stays above exact_within after that, so it never turns a free link into a collision
         # (a 6 m thick link's free start was called colliding: test_soundness_offsets)
         clearance = self.obstacles.segment_clearance(a, b, self.exact_within + self.radius)
-        return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius - rounding
+        return np.minimum(clearance, self.far_clearance).reshape(q.shape) - self.radius
+
+    def link_clearances(self, q: np.ndarray) -> np.ndarray:
+        """(M, n): ``float_clearances`` less the positions' ``rounding_bound``: positive means
+        certainly free (the safe side: the float positions may lie that far from the true ones)."""
+        q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
+        return self.certain_clearances(self.float_clearances(q), q)
+
+    def certain_clearances(self, float_clearances: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``float_clearances`` of q less what rounding may hide (``link_clearances``)."""
+        return float_clearances - (rounding_bound(self.lengths, q)[..., None] + self.distance_rounding)
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
                         clear_b: np.ndarray | None = None) -> np.ndarray:

@@ -37,11 +37,11 @@ def test_goal_cut_off_from_the_base():
 
 
 def test_start_collision():
-    start = np.zeros(3)
-    assert certificates.check_start(Scene(ARM), start, np.array([0.1, -0.01, 0.3])).reason is Reason.START_IN_COLLISION
-    assert certificates.check_start(Scene(ARM), start, np.array([0.1, 0.2, 0.3])) is None
-    # within rounding of contact without meeting it: no certificate (the planner says unknown)
-    assert certificates.check_start(Scene(ARM), start, np.array([0.1, -1e-17, 0.3])) is None
+    assert certificates.check_start(np.array([0.1, -0.01, 0.3])).reason is Reason.START_IN_COLLISION
+    assert certificates.check_start(np.array([0.1, 0.0, 0.3])).reason is Reason.START_IN_COLLISION  # touching
+    assert certificates.check_start(np.array([0.1, 0.2, 0.3])) is None
+    # a float clearance of 1e-308 is no contact, however far within the rounding it lies
+    assert certificates.check_start(np.array([0.1, 2.2e-308, 0.3])) is None
 
 
 def test_remaining_reach_rule_uses_the_chain_beyond_the_stage():

@@ -224,3 +224,19 @@ def test_generated_vertices_on_links_get_no_answer_the_referees_reject():
             assert verdict != "free", (seed, result.message)
     # the attack must land: most starts are within rounding of the vertex or on it
     assert sum(v for (verdict, _), v in counts.items() if verdict != "free") >= 30, counts
+
+
+def test_a_gap_below_the_distance_rounding_of_far_coordinates_is_not_called_free():
+    # link 1 lies on y = 0 (q = 0 is exact), 1e-13 m below an edge whose ends lie 1e4 m out: a
+    # float distance beside such an edge is off by up to ~1e-11 m, so the gap proves nothing
+    from fibration_ros.result import Reason
+    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    wall = PolygonObstacle(((-1e4, 1e-13), (1e4, 1e-13), (0.0, 1e4)))
+    scene = Scene(Arm((1.0, 0.8)), (wall,))
+    result = FibrationPlanner(scene).plan(Query((0.0, 0.0), (0.0, -1.5), 0.05), time_budget=0.3)
+    assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.START_IN_NEAR_CONTACT, result.message
+    # a millimetre is far beyond it: the same query is answered
+    wall = PolygonObstacle(((-1e4, 1e-3), (1e4, 1e-3), (0.0, 1e4)))
+    result = FibrationPlanner(Scene(Arm((1.0, 0.8)), (wall,))).plan(Query((0.0, 0.0), (0.0, -1.5), 0.05),
+                                                                    time_budget=1.0)
+    assert result.status is Status.FEASIBLE, result.message

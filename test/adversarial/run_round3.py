@@ -42,6 +42,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
 from fibration_ros import geometry, verify  # noqa: E402
+from fibration_ros.certificates import check_start  # noqa: E402
 from fibration_ros.geometry import ObstacleGeometry  # noqa: E402
 from fibration_ros.kinematics import joint_positions as planner_joints  # noqa: E402
 from fibration_ros.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
@@ -328,8 +329,9 @@ def crossing_case(rng):
 
 def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
     """A start whose exact clearance exceeds the independent checker's 1e-12 m rounding band must
-    not be called in collision by the planner's validity checker, which decides the start's
-    certificate (that is a wrong infeasible). The search checker (the validity for part of this
+    not get the start-collision certificate from the planner's validity clearances (that is a
+    wrong infeasible); within the positions' rounding_bound it may be called not certainly free
+    (an unknown answer, counted). The search checker (the validity for part of this
     session, until this attack) may: it only steers the search; its misses are counted."""
     wrong = []
     for _ in range(count):
@@ -339,14 +341,17 @@ def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
         scene, start, distance = made
         counts["crossing_cases"] += 1
         search = SearchChecker(scene).link_clearances(start)[0]
-        validity = FibrationPlanner(scene).validity.link_clearances(start)[0]
+        checker = FibrationPlanner(scene).validity
+        validity = checker.link_clearances(start)[0]
         if (search[0] <= 0) != (validity[0] <= 0):
             counts["crossing_search_vs_validity_differ"] += 1
         if distance <= 0:
             continue
         if search[0] <= 0:
             counts["crossing_search_checker_calls_free_start_colliding"] += 1
-        if validity[0] <= 0:
+        if validity[0] <= 0:   # not certainly free: within the positions' rounding (answered unknown)
+            counts["crossing_free_start_not_certainly_free"] += 1
+        if check_start(checker.float_clearances(start)[0]) is not None:
             counts["crossing_free_start_called_colliding"] += 1
             verdict = configuration_verdict(scene, start)
             if distance > 1e-12 and verdict == "free":
