@@ -85,15 +85,14 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     return None
 
 
-def check_start(float_clearances: np.ndarray) -> Certificate | None:
-    """The start collides: a link meets an obstacle at its float positions (obstacles are closed:
-    touching is contact, the convention the independent checker shares). ``float_clearances`` are
-    the checker's at those positions, no rounding taken off (taking it off and adding it back
-    cancels a 1e-308 clearance to 0); a start within the positions' rounding of an obstacle
-    without meeting it is neither free nor colliding (the planner answers unknown)."""
-    if not (float_clearances <= 0).any():
+def check_start(contacts: np.ndarray, float_clearances: np.ndarray) -> Certificate | None:
+    """The start collides: some link certainly meets an obstacle (``ArmChecker.link_contacts``:
+    obstacles are closed, touching a polygon is contact, the convention the independent checker
+    shares; a float distance counts only beyond its rounding). A start near an obstacle that
+    neither this nor the certain clearances decide is answered unknown by the planner."""
+    if not contacts.any():
         return None
-    link = int(np.argmin(float_clearances))
+    link = int(np.argmax(contacts))
     return Certificate(0, Reason.START_IN_COLLISION,
                        {"link": link + 1, "clearance": float(float_clearances[link])},
                        f"the start configuration collides (link {link + 1})")

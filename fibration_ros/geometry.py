@@ -312,6 +312,22 @@ class ObstacleGeometry:
         return float(max(np.abs(self._exact.edges).max(initial=0.0) + self._exact.radius,
                          circles.max(initial=0.0)))
 
+    def segment_contact(self, a: np.ndarray, b: np.ndarray, radius: float, slack: np.ndarray) -> np.ndarray:
+        """(M,) bool: segment a[i]-b[i], thickened by ``radius``, certainly meets the set. A polygon
+        met by the segment itself is decided exactly (touching included); any other contact needs
+        the float distance ``slack[i]`` inside the radius, beyond what its rounding could hide."""
+        a = np.asarray(a, dtype=float).reshape(-1, 2)
+        b = np.asarray(b, dtype=float).reshape(-1, 2)
+        depth = radius - np.broadcast_to(np.asarray(slack, dtype=float), (len(a),))
+        contact = np.zeros(len(a), dtype=bool)
+        if len(self.circle_radii):
+            distance = point_segment_distance(self.circle_centers[None], a[:, None], b[:, None])
+            contact |= (distance - self.circle_radii <= depth[:, None]).any(axis=1)
+        for index in range(len(self._exact.polygons)):
+            distance = self._exact.segment_distance(index, a, b) - self._exact.radius
+            contact |= (distance == 0.0) | (distance <= depth)
+        return contact
+
     def segment_clearance(self, a: np.ndarray, b: np.ndarray, exact_within: float = math.inf) -> np.ndarray:
         """Distance from each segment a[i]-b[i] to the obstacle set (exactly 0 when they meet).
 

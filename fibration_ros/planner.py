@@ -159,7 +159,7 @@ class _QueryRun:
         float_clearance = planner.validity.float_clearances(self.start)[0]
         start_clearance = planner.validity.certain_clearances(float_clearance, self.start)
         certificate = (certificates.check_reach(scene, query)
-                       or certificates.check_start(float_clearance)
+                       or certificates.check_start(planner.validity.link_contacts(self.start)[0], float_clearance)
                        or planner._check_start_limits(self.start)
                        or certificates.check_goal_region(scene, query)
                        or self._link1_proof())

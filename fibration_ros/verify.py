@@ -125,6 +125,16 @@ class ArmChecker:
         q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
         return self.certain_clearances(self.float_clearances(q), q)
 
+    def link_contacts(self, q: np.ndarray) -> np.ndarray:
+        """(M, n) bool: the link certainly meets an obstacle. Met exactly at the float positions
+        (polygons, no radius: touching is contact, the independent checker's convention), or by a
+        float distance deeper than both roundings (thick links, circles)."""
+        q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
+        points = joint_positions(self.lengths, q)
+        slack = np.repeat(rounding_bound(self.lengths, q), len(self.lengths)) + self.distance_rounding
+        return self.obstacles.segment_contact(points[:, :-1].reshape(-1, 2), points[:, 1:].reshape(-1, 2),
+                                              self.radius, slack).reshape(q.shape)
+
     def certain_clearances(self, float_clearances: np.ndarray, q: np.ndarray) -> np.ndarray:
         """``float_clearances`` of q less what rounding may hide (``link_clearances``)."""
         return float_clearances - (rounding_bound(self.lengths, q)[..., None] + self.distance_rounding)

@@ -3,6 +3,7 @@ import numpy as np
 from fibration_ros import certificates
 from fibration_ros.result import Reason
 from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.verify import ArmChecker
 from fibration_ros.workspace import Lattice, StageWorkspace
 
 ARM = Arm((1.0, 1.0, 0.6))
@@ -36,12 +37,28 @@ def test_goal_cut_off_from_the_base():
     assert certificates.check_goal_region(Scene(ARM, (ring,)), query((0.5, 0.0))) is None
 
 
+def _start_certificate(arm: Arm, obstacle):
+    checker = ArmChecker(Scene(arm, (obstacle,)))
+    start = np.zeros(arm.n)   # every link on y = 0, its float positions exact
+    return certificates.check_start(checker.link_contacts(start)[0], checker.float_clearances(start)[0])
+
+
+def _square(bottom: float, x: float = 0.3, size: float = 0.2):
+    return polygon_obstacle([[x, bottom], [x + size, bottom], [x + size, bottom + size], [x, bottom + size]])
+
+
 def test_start_collision():
-    assert certificates.check_start(np.array([0.1, -0.01, 0.3])).reason is Reason.START_IN_COLLISION
-    assert certificates.check_start(np.array([0.1, 0.0, 0.3])).reason is Reason.START_IN_COLLISION  # touching
-    assert certificates.check_start(np.array([0.1, 0.2, 0.3])) is None
-    # a float clearance of 1e-308 is no contact, however far within the rounding it lies
-    assert certificates.check_start(np.array([0.1, 2.2e-308, 0.3])) is None
+    thin, thick = Arm((1.0, 0.8)), Arm((1.0, 0.8), (), 0.01)
+    assert _start_certificate(thin, _square(-0.1)).reason is Reason.START_IN_COLLISION
+    assert _start_certificate(thin, _square(0.0)).reason is Reason.START_IN_COLLISION   # touching, exact
+    assert _start_certificate(thin, _square(0.1)) is None
+    # a float distance decides contact only beyond its rounding: a thick link exactly its radius
+    # from an edge, or a link tangent to a circle, is no proof either way (the planner: unknown)
+    assert _start_certificate(thick, _square(0.01)) is None
+    assert _start_certificate(thick, _square(0.005)).reason is Reason.START_IN_COLLISION
+    assert _start_certificate(thin, circle_obstacle([0.4, 0.1], 0.1)) is None
+    assert _start_certificate(thin, circle_obstacle([0.4, 0.1], 0.1 + 1e-9)).reason is Reason.START_IN_COLLISION
+    assert _start_certificate(thin, _square(1e-13)) is None
 
 
 def test_remaining_reach_rule_uses_the_chain_beyond_the_stage():

@@ -9,6 +9,7 @@ independent checker (per-link conservative advancement, with a floor far below t
 clearance), the joint-limit box, the witness motion a scene is built around, and the grid oracle
 for proofs.
 """
+import collections
 import math
 import sys
 from pathlib import Path
@@ -21,7 +22,7 @@ sys.path.insert(0, str(HERE / "adversarial"))
 import harness  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict, joint_positions, segment_distances  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.result import Status  # noqa: E402
+from fibration_ros.result import Reason, Status  # noqa: E402
 from fibration_ros.scene import Circle, Scenario, Scene, load_scenario, parse_scenario  # noqa: E402
 
 REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
@@ -109,16 +110,23 @@ def test_reproducers_are_solved_and_independently_verified(name):
     assert harness.check_feasible(scenario, result) is None
 
 
-def test_a_start_in_contact_is_a_collision():
-    """Clearance exactly 0 stays a collision: the thick link laid flush against the slot wall."""
+def test_a_thick_link_flush_against_a_wall_is_no_proof_but_a_link_into_it_is():
+    """A thick link's contact is a float distance against its radius: flush (computed clearance
+    exactly 0) is within that distance's rounding, so neither free nor colliding is proved (the
+    adversary's round 4 had a computed -7.9e-14 m that was +2.6e-13 m exactly); 1e-6 m into
+    the wall is a collision."""
     scenario = load_scenario(HERE / "adversarial" / "thick_link_hair_gap_2r.yaml")
     scene = scenario.scene
     wall = scene.obstacles[0]
-    flush = wall.__class__(tuple((x, 0.05 if y < 0.1 else y) for x, y in wall.shell), wall.holes, wall.name)
-    touching = Scene(scene.arm, (flush,) + scene.obstacles[1:])
-    assert _start_clearance(touching, scenario.query.start) == 0.0
-    result = FibrationPlanner(touching).plan(scenario.query, time_budget=0.5)
-    assert result.status is Status.INFEASIBLE and result.certificate.reason.value == "start_in_collision"
+    answers = {}
+    for into in (0.0, 1e-6):
+        flush = wall.__class__(tuple((x, 0.05 - into if y < 0.1 else y) for x, y in wall.shell), wall.holes, wall.name)
+        touching = Scene(scene.arm, (flush,) + scene.obstacles[1:])
+        assert _start_clearance(touching, scenario.query.start) == pytest.approx(-into, abs=1e-15)
+        result = FibrationPlanner(touching).plan(scenario.query, time_budget=0.5)
+        answers[into] = (result.status, result.certificate.reason if result.certificate else result.unknown_reason)
+    assert answers[0.0] == (Status.UNKNOWN, Reason.START_IN_NEAR_CONTACT)
+    assert answers[1e-6] == (Status.INFEASIBLE, Reason.START_IN_COLLISION)
 
 
 @pytest.mark.parametrize("gap", GAPS)
@@ -229,7 +237,6 @@ def test_generated_vertices_on_links_get_no_answer_the_referees_reject():
 def test_a_gap_below_the_distance_rounding_of_far_coordinates_is_not_called_free():
     # link 1 lies on y = 0 (q = 0 is exact), 1e-13 m below an edge whose ends lie 1e4 m out: a
     # float distance beside such an edge is off by up to ~1e-11 m, so the gap proves nothing
-    from fibration_ros.result import Reason
     from fibration_ros.scene import Arm, PolygonObstacle, Query
     wall = PolygonObstacle(((-1e4, 1e-13), (1e4, 1e-13), (0.0, 1e4)))
     scene = Scene(Arm((1.0, 0.8)), (wall,))
@@ -240,3 +247,68 @@ def test_a_gap_below_the_distance_rounding_of_far_coordinates_is_not_called_free
     result = FibrationPlanner(Scene(Arm((1.0, 0.8)), (wall,))).plan(Query((0.0, 0.0), (0.0, -1.5), 0.05),
                                                                     time_budget=1.0)
     assert result.status is Status.FEASIBLE, result.message
+
+
+def _exact_excess(scene: Scene, start) -> "Fraction":
+    """Exact rational d^2 - (R + r)^2 of link 2's tip (1, 0) for the round-4 thick-link scenes
+    (q = 0: float joint positions exact; the obstacle's nearest point is the tip's): <= 0 the
+    start collides, > 0 it is free."""
+    from fractions import Fraction
+    assert list(start) == [0.0, 0.0] and list(scene.arm.link_lengths) == [0.5, 0.5]
+    r = Fraction(scene.arm.link_radius)
+    (obstacle,) = scene.obstacles
+    if isinstance(obstacle, Circle):
+        cx, cy = map(Fraction, obstacle.center)
+        return (cx - 1) ** 2 + cy ** 2 - (Fraction(obstacle.radius) + r) ** 2
+    ring = [tuple(map(Fraction, p)) for p in obstacle.shell]
+    best = None
+    for (ax, ay), (bx, by) in zip(ring, ring[1:] + ring[:1]):
+        t = min(Fraction(1), max(Fraction(0), ((1 - ax) * (bx - ax) - ay * (by - ay)) / ((bx - ax) ** 2 + (by - ay) ** 2)))
+        d2 = (1 - ax - t * (bx - ax)) ** 2 + (-ay - t * (by - ay)) ** 2
+        best = d2 if best is None else min(best, d2)
+    return best - r * r
+
+
+def _thick_tip_beside_a_far_feature(rng) -> Scenario:
+    """A thick 2R arm along the x axis, its tip a few 1e-12 m to 1e-10 m from the link radius of a
+    huge triangle's long edge or a huge circle (1e3-1e4 m coordinates: the float distance is off
+    by ~1e-12 m there)."""
+    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    r = 0.01
+    angle = rng.uniform(-0.5, 0.5)
+    normal = np.array([math.cos(angle), math.sin(angle)])
+    tangent = np.array([-normal[1], normal[0]])
+    gap = rng.choice([-1, 1]) * 10 ** rng.uniform(-12.5, -10)
+    near = np.array([1.0, 0.0]) + (r + gap) * normal
+    if rng.random() < 0.5:
+        far = rng.uniform(1000, 9000)
+        shell = tuple(tuple(map(float, v)) for v in (near + far * tangent, near - far * tangent, near + 3000 * normal))
+        obstacle = PolygonObstacle(shell)
+    else:
+        radius = rng.uniform(1000, 9000)
+        obstacle = Circle(tuple(map(float, near + radius * normal)), float(radius))
+    return Scenario("thick_far_feature", Scene(Arm((0.5, 0.5), link_radius=r), (obstacle,)),
+                    Query((0.0, 0.0), (0.97, 0.0), 0.05))
+
+
+@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "round4").glob("r4_thick_*.yaml")), ids=lambda p: p.stem)
+def test_thick_link_rounding_reproducers_get_no_answer_exact_arithmetic_rejects(path):
+    scenario = load_scenario(path)
+    excess = _exact_excess(scenario.scene, scenario.query.start)
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.5)
+    assert not (result.status is Status.FEASIBLE and excess <= 0), result.message
+    assert not (result.status is Status.INFEASIBLE and excess > 0), result.message
+
+
+def test_generated_thick_links_beside_far_features_get_no_answer_exact_arithmetic_rejects():
+    rng = np.random.default_rng(11)
+    answered = collections.Counter()
+    for _ in range(80):
+        scenario = _thick_tip_beside_a_far_feature(rng)
+        excess = _exact_excess(scenario.scene, scenario.query.start)
+        result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.3)
+        answered[(excess > 0, result.status.value)] += 1
+        assert not (result.status is Status.FEASIBLE and excess <= 0), result.message
+        assert not (result.status is Status.INFEASIBLE and excess > 0), result.message
+    # both sides of the radius drawn, and gaps beyond the rounding answered, not all unknown
+    assert answered[(True, "feasible")] and answered[(False, "infeasible")], answered

@@ -123,7 +123,7 @@ def test_the_start_check_catches_links_through_vertices_and_along_edges():
         scene, query = _arm_with_link_in_polygon(rng, along_edge=case % 2 == 1)
         verdict = configuration_verdict(scene, query.start, ROUNDING)
         start = np.array(query.start)
-        certificate = certificates.check_start(ArmChecker(scene).float_clearances(start)[0])
+        certificate = certificates.check_start(ArmChecker(scene).link_contacts(start)[0], ArmChecker(scene).float_clearances(start)[0])
         if verdict == "collides":
             collide += 1
             assert certificate is not None and certificate.reason is Reason.START_IN_COLLISION

@@ -351,7 +351,7 @@ def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
             counts["crossing_search_checker_calls_free_start_colliding"] += 1
         if validity[0] <= 0:   # not certainly free: within the positions' rounding (answered unknown)
             counts["crossing_free_start_not_certainly_free"] += 1
-        if check_start(checker.float_clearances(start)[0]) is not None:
+        if check_start(checker.link_contacts(start)[0], checker.float_clearances(start)[0]) is not None:
             counts["crossing_free_start_called_colliding"] += 1
             verdict = configuration_verdict(scene, start)
             if distance > 1e-12 and verdict == "free":
