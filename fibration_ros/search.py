@@ -26,6 +26,7 @@ from .geometry import TWO_PI, ObstacleGeometry
 from .joint_space import JointSpace
 from .kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
 from .verify import ArmChecker
+from .workspace import covering_cell
 
 _DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4])
 
@@ -65,7 +66,7 @@ class WorkspaceDistance:
     """
 
     def __init__(self, obstacles: ObstacleGeometry, goal: np.ndarray, reach: float, cell: float):
-        self.cell = cell
+        self.cell = cell = covering_cell(reach, cell)
         self.half_extent = reach + 2 * cell
         size = int(math.ceil(2 * self.half_extent / cell))
         axis = (np.arange(size) + 0.5) * cell - self.half_extent

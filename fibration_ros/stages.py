@@ -26,7 +26,7 @@ from .fiber_lift import lift, orientation_bin
 from .kinematics import absolute_angles, joint_positions
 from .incremental import BlockedRows, bounding_disk, obstacle_changes
 from .scene import Scene, SceneError
-from .workspace import Lattice, StageWorkspace
+from .workspace import Lattice, StageWorkspace, covering_cell
 
 
 @dataclass
@@ -221,7 +221,8 @@ class StageCache:
         return sum(1 + StageCache._count(child) for child in node.lifts)
 
     def lattice(self, resolution) -> Lattice:
-        return Lattice(resolution.lattice_cell, self.scene.arm.total_length + 2 * resolution.lattice_cell)
+        cell = covering_cell(self.scene.arm.total_length, resolution.lattice_cell)
+        return Lattice(cell, self.scene.arm.total_length + 2 * cell)
 
     def base_occupancy(self, grid: int, work: dict) -> BaseOccupancy:
         """The base grid's occupancy (built on first use; its link checks go into ``work``)."""

@@ -17,6 +17,22 @@ from .geometry import ObstacleGeometry
 from .scene import Circle, Scene
 
 
+# the widest lattice a stage or heuristic builds: a lift's product array is side^2 x bins, and an
+# arm hundreds of metres long at the default 4 cm cell would need 1e8+ cells (a MemoryError);
+# 1024 keeps every resolution the limits allow for arms up to about 2.5 m, and 0.04 m to 20 m
+MAX_LATTICE_SIDE = 1024
+
+
+def covering_cell(reach: float, cell: float) -> float:
+    """``cell`` doubled until a lattice covering the disk of radius ``reach`` (plus two cells)
+    has at most MAX_LATTICE_SIDE cells a side. Any cell size keeps the stage sets sound (each
+    marked cell is conservative); coarser cells only weaken their proofs. Powers of two, so a
+    chain one level finer still nests in its coarser one."""
+    while 2 * (reach + 2 * cell) / cell > MAX_LATTICE_SIDE:
+        cell *= 2
+    return cell
+
+
 @dataclass(frozen=True)
 class Lattice:
     cell: float

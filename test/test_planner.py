@@ -131,6 +131,20 @@ def test_the_budget_also_bounds_building_the_stages():
     assert "time ran out after building R_1R..R_" in result.message
 
 
+@pytest.mark.parametrize("scale", [100.0, 1000.0])
+def test_a_huge_arm_gets_a_lattice_its_memory_holds_and_the_same_proof(scale):
+    # at the default 4 cm cell a 1000x caged_link3_3r needed a 1e5-cell-wide lattice (MemoryError),
+    # 100x ran its base stage for minutes past a 2 s budget
+    from fibration_ros.scene import Arm, Circle, Scene
+    scenario = load_scenario("../shared/targets/caged_link3_3r.yaml")
+    arm = scenario.scene.arm
+    big = Scene(Arm(tuple(scale * v for v in arm.link_lengths), arm.joint_names),
+                tuple(Circle((scale * o.center[0], scale * o.center[1]), scale * o.radius) for o in scenario.scene.obstacles))
+    query = Query(scenario.query.start, tuple(scale * v for v in scenario.query.goal), scale * scenario.query.goal_tolerance)
+    result = FibrationPlanner(big).plan(query, time_budget=3.0)
+    assert result.status is Status.INFEASIBLE, result.message
+
+
 def test_a_limited_joint_turns_the_long_way_round():
     """Joint 1 may not cross +-pi: the only way to the goal is 4.8 rad round the other side."""
     scenario = load_scenario("../shared/targets/limits_long_way_3r.yaml")
