@@ -30,7 +30,9 @@ from fibration_ros.scene import load_scenario  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
 
 SCENES = {
+    "paper_3r": ROOT / ".." / "shared" / "scenarios" / "paper_3r.yaml",
     "paper_5r": ROOT / ".." / "shared" / "scenarios" / "paper_5r.yaml",
+    "slot_wide_5r": ROOT / ".." / "shared" / "scenarios" / "slot_wide_5r.yaml",
     "ompl_corridor_10": ROOT / "test" / "benchmarks" / "scenes" / "ompl_corridor_10.yaml",
     "ompl_constricted_10": ROOT / "test" / "benchmarks" / "scenes" / "ompl_constricted_10.yaml",
     "ompl_horn_10": ROOT / "test" / "benchmarks" / "scenes" / "ompl_horn_10.yaml",
