@@ -153,7 +153,8 @@ def _nb_segment_segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
 def _nb_inside(px, py, edges, first, last):
     """Even-odd crossings over all the rings of one polygon (shell and holes): inside the region.
     Only points within rounding of the boundary can be misjudged, where the boundary distance,
-    and so the misjudged depth, is within rounding of 0."""
+    and so the misjudged depth, is within rounding of 0. (Written apart from the OMPL peer's
+    compiled predicate, which completeness.py holds the oracle against: they share no code.)"""
     inside = False
     for e in range(first, last):
         x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]

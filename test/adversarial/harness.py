@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -704,3 +705,13 @@ def sweep(classes: dict, args, case, catch_crashes: bool = True) -> dict:
         summary[name] = dict(counts)
         print(name, dict(counts), flush=True)
     return summary
+
+
+def report_part(part: str, wrong: list[str], counts, began: float) -> None:
+    """An adversary script's lines for one finished part: each wrong answer, then its counts."""
+    for w in wrong:
+        print(f"WRONG [{part}] {w}", flush=True)
+    counts["wrong"] += len(wrong)
+    counts["seconds"] = round(time.perf_counter() - began, 1)
+    print(part, dict(sorted(counts.items())), flush=True)
+

@@ -680,11 +680,7 @@ def main(argv=None):
             wrong = [f"round3/search_checker_crossing_2r.yaml: {problem}"] if problem else []
         else:
             raise SystemExit(f"unknown part {part}")
-        for w in wrong:
-            print(f"WRONG [{part}] {w}", flush=True)
-        counts["wrong"] += len(wrong)
-        counts["seconds"] = round(time.perf_counter() - began, 1)
-        print(part, dict(sorted(counts.items())), flush=True)
+        harness.report_part(part, wrong, counts, began)
         all_wrong += wrong
         total.update({k: v for k, v in counts.items() if k != "seconds"})
     print(f"TOTAL wrong answers: {len(all_wrong)}")

@@ -542,11 +542,7 @@ def main(argv=None):
             wrong = attack_updates(list(range(args.seed * 10, args.seed * 10 + max(1, int(8 * s)))), counts)
         else:
             raise SystemExit(f"unknown part {part}")
-        for w in wrong:
-            print(f"WRONG [{part}] {w}", flush=True)
-        counts["wrong"] += len(wrong)
-        counts["seconds"] = round(time.perf_counter() - began, 1)
-        print(part, dict(sorted(counts.items())), flush=True)
+        harness.report_part(part, wrong, counts, began)
         all_wrong += wrong
     print(f"TOTAL wrong answers: {len(all_wrong)}")
     return all_wrong
