@@ -49,6 +49,8 @@ _ORIENTATION_ERROR = (3.0 + 16.0 * 2.0 ** -53) * 2.0 ** -53
 _EROSION_ATTEMPTS = 4
 TWO_PI = 2.0 * math.pi
 _SMALLEST_POSITIVE = np.finfo(float).tiny
+# a float point-segment distance lies within 16 units of roundoff of the coordinates' magnitude
+DISTANCE_ROUNDING = 16 * 2.0 ** -53
 
 
 def wrap_angle(angle):
@@ -181,6 +183,7 @@ class _PolygonSet:
         self.edges = np.vstack(edges) if edges else np.zeros((0, 4))
         self.edge_owner = np.concatenate(owner) if owner else np.zeros(0, dtype=int)
         self.edges_of = [self.edges[self.edge_owner == i] for i in range(len(self.polygons))]
+        self.edge_scale = np.array([np.abs(e).max(initial=0.0) for e in self.edges_of])
         self.corners = np.vstack(corners) if corners else np.zeros((0, 2))
         direction = self.edges[:, 2:] - self.edges[:, :2]
         length = np.linalg.norm(direction, axis=1, keepdims=True)
@@ -313,9 +316,10 @@ class ObstacleGeometry:
                          circles.max(initial=0.0)))
 
     def segment_contact(self, a: np.ndarray, b: np.ndarray, radius: float, slack: np.ndarray) -> np.ndarray:
-        """(M,) bool: segment a[i]-b[i], thickened by ``radius``, certainly meets the set. A polygon
-        met by the segment itself is decided exactly (touching included); any other contact needs
-        the float distance ``slack[i]`` inside the radius, beyond what its rounding could hide."""
+        """(M,) bool: segment a[i]-b[i], thickened by ``radius``, certainly meets the set even when
+        its true position lies up to ``slack[i]`` from the float one: a float distance must be
+        that far inside the radius, and a segment that meets a polygon (exact predicates) must
+        hold a point that deep inside it (found on its pieces inside, as a witness)."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         depth = radius - np.broadcast_to(np.asarray(slack, dtype=float), (len(a),))
@@ -325,8 +329,36 @@ class ObstacleGeometry:
             contact |= (distance - self.circle_radii <= depth[:, None]).any(axis=1)
         for index in range(len(self._exact.polygons)):
             distance = self._exact.segment_distance(index, a, b) - self._exact.radius
-            contact |= (distance == 0.0) | (distance <= depth)
+            meets = distance <= 0.0
+            contact |= (distance <= depth) | (meets & (depth >= 0))
+            if self._exact.radius == 0:
+                for i in np.nonzero(meets & ~contact)[0]:
+                    contact[i] = self._deep_point_on(index, a[i], b[i], -depth[i])
         return contact
+
+    def polygons_hold(self, points: np.ndarray) -> np.ndarray:
+        """(P,) bool: the point lies in a (closed) polygon of the set: exact predicates."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        held = np.zeros(len(points), dtype=bool)
+        for polygon in self._exact.polygons:
+            held |= shapely.intersects_xy(polygon, points[:, 0], points[:, 1])
+        return held
+
+    def _deep_point_on(self, index: int, a: np.ndarray, b: np.ndarray, depth: float) -> bool:
+        """Some point of segment a-b lies inside polygon ``index`` farther than ``depth`` from its
+        boundary, the float distance's own rounding taken off (samples of the pieces inside: a
+        miss only leaves the contact unproved)."""
+        polygon = self._exact.polygons[index]
+        pieces = shapely.get_parts(shapely.intersection(shapely.LineString([a, b]), polygon))
+        # line pieces (a lone point only touches), non-empty
+        pieces = pieces[(shapely.get_type_id(pieces) == 1) & ~shapely.is_empty(pieces)]
+        if not len(pieces):
+            return False
+        points = shapely.line_interpolate_point(pieces[:, None], np.linspace(0.0, 1.0, 17)[None], normalized=True).ravel()
+        xy = shapely.get_coordinates(points)
+        rounding = DISTANCE_ROUNDING * (self._exact.edge_scale[index] + np.abs(xy).max(axis=1))
+        deep = shapely.distance(points, polygon.boundary) - rounding > depth
+        return bool((deep & shapely.contains_xy(polygon, xy[:, 0], xy[:, 1])).any())
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray, exact_within: float = math.inf) -> np.ndarray:
         """Distance from each segment a[i]-b[i] to the obstacle set (exactly 0 when they meet).

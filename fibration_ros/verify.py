@@ -23,12 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .geometry import ObstacleGeometry
+from .geometry import DISTANCE_ROUNDING, ObstacleGeometry
 from .kinematics import joint_positions, link_displacement_bounds, rounding_bound
 from .scene import Circle, Scene
 
-# units of roundoff of a float point-segment distance, relative to the coordinates' magnitude
-_DISTANCE_ROUNDING = 16 * 2.0 ** -53
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
 # ... except within MIN_INTERVAL / NEAR_END_SHARE of an end, where the floor is NEAR_END_SHARE
@@ -100,8 +98,13 @@ class ArmChecker:
         self.link_checks = 0
         # a float distance is off by a few roundoffs of the coordinates' magnitude (1e-12 m beside
         # an edge whose ends lie 1e4 m out): taken off the certain clearances with the positions'
-        self.distance_rounding = _DISTANCE_ROUNDING * (float(self.lengths.sum())
+        self.distance_rounding = DISTANCE_ROUNDING * (float(self.lengths.sum())
                                                        + self.obstacles.coordinate_scale())
+        # the base is at the origin exactly: a link 1 through an obstacle there meets it
+        origin = np.zeros((1, 2))
+        self.base_in_contact = bool(self.obstacles.segment_contact(origin, origin, self.radius,
+                                                                   np.array([self.distance_rounding]))[0]
+                                    or (self.radius == 0 and self.obstacles.polygons_hold(origin)[0]))
 
     def float_clearances(self, q: np.ndarray) -> np.ndarray:
         """(M, n): distance from each link (thickened by the radius) to the obstacles, measured at
@@ -126,14 +129,18 @@ class ArmChecker:
         return self.certain_clearances(self.float_clearances(q), q)
 
     def link_contacts(self, q: np.ndarray) -> np.ndarray:
-        """(M, n) bool: the link certainly meets an obstacle. Met exactly at the float positions
-        (polygons, no radius: touching is contact, the independent checker's convention), or by a
-        float distance deeper than both roundings (thick links, circles)."""
+        """(M, n) bool: the link certainly meets an obstacle wherever rounding put its float
+        position: a point of it deeper inside than the positions' and the distance's rounding
+        (``segment_contact``), or the base, which is exact, in an obstacle (exact predicates).
+        A link that only touches at its float position proves nothing (adversary round 5: a
+        vertex on joint 1's float position, 5e-18 m off the true arm)."""
         q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
         points = joint_positions(self.lengths, q)
         slack = np.repeat(rounding_bound(self.lengths, q), len(self.lengths)) + self.distance_rounding
-        return self.obstacles.segment_contact(points[:, :-1].reshape(-1, 2), points[:, 1:].reshape(-1, 2),
-                                              self.radius, slack).reshape(q.shape)
+        contact = self.obstacles.segment_contact(points[:, :-1].reshape(-1, 2), points[:, 1:].reshape(-1, 2),
+                                                 self.radius, slack).reshape(q.shape)
+        contact[:, 0] |= self.base_in_contact
+        return contact
 
     def certain_clearances(self, float_clearances: np.ndarray, q: np.ndarray) -> np.ndarray:
         """``float_clearances`` of q less what rounding may hide (``link_clearances``)."""

@@ -281,6 +281,33 @@ def reach_depth(scene_or_obstacles, a, b, depth: float, resolution: float = 1e-4
     return answer
 
 
+def contact_depth(scene: Scene, q, samples: int = 4001) -> float:
+    """How deep the arm at q (float positions) lies in the obstacles: the largest, over links and
+    obstacles, of radius + R - centre distance (circles), radius - distance (a polygon the link
+    misses), radius + the largest boundary distance of the link's points inside (a polygon it
+    meets: dense samples). <= 0: no contact; a touch only: about 0."""
+    joints = joint_positions(scene.arm.link_lengths, np.asarray(q, dtype=float))
+    a, b = joints[:-1], joints[1:]
+    radius = scene.arm.link_radius
+    deepest = -np.inf
+    centers, radii = _exact_circles(scene)
+    if len(radii):
+        deepest = max(deepest, float((radius + radii[None] - _point_segment_distance(centers, a, b)).max()))
+    t = np.linspace(0.0, 1.0, samples)[:, None]
+    for polygon in _exact_polygons(scene):
+        for start, end in zip(a, b):
+            line = shapely.LineString([start, end])
+            distance = shapely.distance(line, polygon)
+            if distance > 0:
+                deepest = max(deepest, radius - distance)
+                continue
+            points = start + t * (end - start)
+            inside = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
+            depth = shapely.distance(shapely.points(points[inside]), polygon.boundary).max() if inside.any() else 0.0
+            deepest = max(deepest, radius + float(depth))
+    return deepest
+
+
 def configuration_verdict(scene: Scene, q, rounding: float = 1e-12) -> str:
     """"collides", "free", or "touching" (within ``rounding`` of contact, where the floating-point
     coordinates decide and either answer is right). Thin links meet a polygon iff shapely's

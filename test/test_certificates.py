@@ -50,8 +50,15 @@ def _square(bottom: float, x: float = 0.3, size: float = 0.2):
 def test_start_collision():
     thin, thick = Arm((1.0, 0.8)), Arm((1.0, 0.8), (), 0.01)
     assert _start_certificate(thin, _square(-0.1)).reason is Reason.START_IN_COLLISION
-    assert _start_certificate(thin, _square(0.0)).reason is Reason.START_IN_COLLISION   # touching, exact
     assert _start_certificate(thin, _square(0.1)) is None
+    # touching at the float positions proves nothing (rounding may have put them there), but
+    # the base is exact: an obstacle's vertex on it is contact
+    assert _start_certificate(thin, _square(0.0)) is None
+    base_corner = polygon_obstacle([[0.0, 0.0], [-0.2, 0.1], [-0.2, -0.1]])
+    assert _start_certificate(thin, base_corner).reason is Reason.START_IN_COLLISION
+    # a link crossing a thin sliver: the witness point inside is deep enough
+    assert _start_certificate(thin, polygon_obstacle([[0.5, -0.1], [0.5001, -0.1], [0.5001, 0.1], [0.5, 0.1]])).reason \
+        is Reason.START_IN_COLLISION
     # a float distance decides contact only beyond its rounding: a thick link exactly its radius
     # from an edge, or a link tangent to a circle, is no proof either way (the planner: unknown)
     assert _start_certificate(thick, _square(0.01)) is None

@@ -312,3 +312,40 @@ def test_generated_thick_links_beside_far_features_get_no_answer_exact_arithmeti
         assert not (result.status is Status.INFEASIBLE and excess > 0), result.message
     # both sides of the radius drawn, and gaps beyond the rounding answered, not all unknown
     assert answered[(True, "feasible")] and answered[(False, "infeasible")], answered
+
+
+def test_a_vertex_on_a_joints_float_position_is_no_proof_either_way():
+    """A triangle whose vertex is exactly a joint's float position, opening away from both links
+    there: the float arm only touches it, and the true arm lies up to the positions' rounding
+    off, free or inside (adversary round 5: 5e-18 m free, answered start_in_collision)."""
+    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    rng = np.random.default_rng(21)
+    for _ in range(40):
+        n = int(rng.integers(2, 4))
+        lengths = tuple(rng.uniform(0.3, 1.0, n))
+        start = rng.uniform(-math.pi, math.pi, n)
+        points = joint_positions(lengths, start)
+        k = int(rng.integers(1, n))
+        joint = points[k]
+        # open the triangle away from both links at the joint: along the bisector of the outside
+        back, ahead = points[k - 1] - joint, points[k + 1] - joint
+        outside = -(back / np.linalg.norm(back) + ahead / np.linalg.norm(ahead))
+        if np.linalg.norm(outside) < 0.2:
+            continue
+        outside /= np.linalg.norm(outside)
+        side = np.array([-outside[1], outside[0]])
+        shell = (tuple(map(float, joint)), tuple(map(float, joint + 0.2 * outside + 0.02 * side)),
+                 tuple(map(float, joint + 0.2 * outside - 0.02 * side)))
+        scene = Scene(Arm(lengths), (PolygonObstacle(shell),))
+        result = FibrationPlanner(scene).plan(Query(tuple(start), tuple(points[-1]), 0.01), time_budget=0.3)
+        assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.START_IN_NEAR_CONTACT, result.message
+
+
+@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "round5").glob("r5_*.yaml")), ids=lambda p: p.stem)
+def test_round5_reproducers_are_not_called_colliding(path):
+    # the true arm is free (60-digit positions, in the file's description): no collision proof
+    scenario = load_scenario(path)
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.5)
+    assert result.status is not Status.INFEASIBLE, result.message
+    if result.status is Status.FEASIBLE:
+        assert check_trajectory(scenario.scene, scenario.query, result.trajectory.positions).ok

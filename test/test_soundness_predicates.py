@@ -15,10 +15,13 @@ from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.result import Reason, Status
 from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
 from fibration_ros.verify import ArmChecker
-from independent_checker import check_trajectory, configuration_verdict
+from independent_checker import check_trajectory, configuration_verdict, contact_depth
 
 COARSE = Resolution(base_grid=96, lattice_cell=0.08, fiber_samples=32, search_step=0.1, orientation_bins=32)
 ROUNDING = 1e-12   # m: distances this small are contact up to the rounding of the coordinates
+# m: a contact this deep at the float positions holds wherever rounding put them (a certificate
+# is owed); a shallower one, a touch, may be rounding's doing (unknown is the right answer too)
+DEEP = 1e-9
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -118,18 +121,20 @@ def _arm_with_link_in_polygon(rng, along_edge=False):
 
 def test_the_start_check_catches_links_through_vertices_and_along_edges():
     rng = np.random.default_rng(5)
-    collide = 0
+    deep = 0
     for case in range(2000):
         scene, query = _arm_with_link_in_polygon(rng, along_edge=case % 2 == 1)
         verdict = configuration_verdict(scene, query.start, ROUNDING)
         start = np.array(query.start)
-        certificate = certificates.check_start(ArmChecker(scene).link_contacts(start)[0], ArmChecker(scene).float_clearances(start)[0])
-        if verdict == "collides":
-            collide += 1
+        checker = ArmChecker(scene)
+        certificate = certificates.check_start(checker.link_contacts(start)[0], checker.float_clearances(start)[0])
+        if verdict == "collides" and contact_depth(scene, start) > DEEP:
+            deep += 1
             assert certificate is not None and certificate.reason is Reason.START_IN_COLLISION
         elif verdict == "free":
             assert certificate is None
-    assert collide > 1500
+    # the diamonds (half the cases) hold the link deep inside; a link along an edge only touches
+    assert deep > 900, deep
 
 
 @SETTINGS
@@ -139,8 +144,10 @@ def test_a_start_with_a_link_through_polygon_vertices_or_along_an_edge_is_in_col
     result = FibrationPlanner(scene, COARSE, max_refinements=0).plan(query, time_budget=0.5)
     verdict = configuration_verdict(scene, query.start, ROUNDING)
     event(f"start {verdict}: {result.status.value}")
-    if verdict == "collides":
+    if verdict == "collides" and contact_depth(scene, query.start) > DEEP:
         assert result.status is Status.INFEASIBLE and result.certificate.reason is Reason.START_IN_COLLISION, result.message
+    if verdict != "free":
+        assert result.status is not Status.FEASIBLE, result.message
     if result.status is Status.FEASIBLE:
         report = check_trajectory(scene, query, result.trajectory.positions)
         assert report.ok, report.detail
@@ -179,13 +186,17 @@ def base_touching_scenes(draw):
 @given(base_touching_scenes())
 def test_obstacles_touching_the_base(problem):
     """The goal is the start's own tip: a free start is a solved problem, so any proof is wrong;
-    a start touching an obstacle must be reported in collision."""
+    a start deep in an obstacle must be reported in collision; one that only touches may be
+    unknown (rounding may have put it there), never feasible."""
     scene, query = problem
     result = FibrationPlanner(scene, COARSE, max_refinements=0).plan(query, time_budget=0.5)
     verdict = configuration_verdict(scene, query.start, ROUNDING)
     event(f"start {verdict}: {result.status.value}")
-    if verdict == "collides":
+    if verdict == "collides" and contact_depth(scene, query.start) > DEEP:
         assert result.status is Status.INFEASIBLE and result.certificate.reason is Reason.START_IN_COLLISION
+        return
+    if verdict == "collides":   # touching only: rounding may have done it
+        assert result.status is not Status.FEASIBLE, result.message
         return
     # an edge through the base passes it within rounding: either answer is right there
     if verdict == "free":
