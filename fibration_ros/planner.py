@@ -226,13 +226,16 @@ class _QueryRun:
 
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
-        """One straight motion onto a goal configuration, the base stage's proofs, then a few
-        ms of bidirectional search before any lattice stage: many queries need no more. The
-        motion goes first: it answers the easy feasible queries at the cost of the goal draw,
-        and the occupancy would add to that about as much again (25-50 ms at 256^2, measured
-        against a 5R-100R draw of 20-150 ms); a pinned link 1 was proved before either."""
-        return (self.answer(self.search.direct()) or self.base_proofs()
-                or self.grow(min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget)))
+        """One straight motion onto a goal configuration, 2 ms of bidirectional search, the
+        base stage's proofs, 3 ms more search, before any lattice stage: many queries need no
+        more. The motion goes first: it answers the easy feasible queries at the cost of the
+        goal draw; the first 2 ms of search answer most of the rest before the occupancy's
+        13 ms at 256^2 (paper_3r 25 -> 8 ms, slot_wide_5r 47 -> 24 ms, interleaved medians of 7)
+        and cost the base stage's proofs about 3 ms (caged_03r_602 6 -> 9 ms); a pinned link 1
+        was proved before either."""
+        slice_seconds = min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.time_budget)
+        return (self.answer(self.search.direct()) or self.grow(0.4 * slice_seconds)
+                or self.base_proofs() or self.grow(0.6 * slice_seconds))
 
     # ---- the stage attempts ----------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
