@@ -54,6 +54,9 @@ SHORTCUT_MIN_SECONDS = 0.01
 ALTERNATIVE_SHARE = 1.0
 # ... and at most this long (s): where the first search was slow, a second one is rarely quick
 ALTERNATIVE_MAX_SECONDS = 0.05
+# independent second searches: one found paper_5r's long class every time (5.9 rad, OMPL's
+# simplified 4.7-5.5), two find the short one (3.8 rad) for about 20 ms more
+ALTERNATIVES = 2
 
 
 def path_length(path) -> float:
@@ -228,13 +231,15 @@ class AnswerSearch:
 
     # ---- a shorter answer ------------------------------------------------------------------------
     def polish(self, path: list[np.ndarray], search_seconds: float, deadline: float) -> list[np.ndarray]:
-        """The shortest of the found path and one alternative search's path (given as long as
-        the first search took), each retargeted and shortcut; every motion stays certified."""
+        """The shortest of the found path and ALTERNATIVES alternative searches' paths (each
+        given as long as the first search took), each retargeted and shortcut; every motion
+        stays certified."""
         candidates = [path]
         if len(path) > 2:
-            other = self.alternative(min(deadline, time.monotonic() + min(
-                ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
-            candidates += [other] if other is not None else []
+            for _ in range(ALTERNATIVES):
+                other = self.alternative(min(deadline, time.monotonic() + min(
+                    ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
+                candidates += [other] if other is not None else []
         shortest = None
         for candidate in candidates:
             # a direct motion was already the shortest free one of its chunk
