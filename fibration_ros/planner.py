@@ -325,11 +325,12 @@ class _QueryRun:
 
     def guided_searches(self, chain, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
         """The complete chain guides the search: goal seeds from its sets, then the A* inside
-        the start's R_(n-1)R. A finer chain can only help a proof where the goal is reached
-        through the sets' margins alone: when a stage sample comes near the goal, the search
-        keeps all the time; otherwise finer stages follow when they (about REFINEMENT_COST
-        times this chain) fit in REFINEMENT_SHARE of the remaining time, and always when the
-        search is stuck at the start."""
+        the start's R_(n-1)R. Then the search gets a third of the remaining time (half when a
+        stage sample comes near the goal, where a path is likelier) and finer stages follow when
+        they (about REFINEMENT_COST times this chain) fit in REFINEMENT_SHARE of the remaining
+        time, and always when the search is stuck at the start. A stage sample near the goal is
+        a cell centre, not a reachable arm: keeping all the time for the search there left
+        3 of 36 caged 3R scenes unknown after 10 s that the finer chain proves in 0.1 s."""
         n, search, stats = self.scene.arm.n, self.search, self.stats
         tips, pivots = chain.get(n, stats), chain.get(n - 1, stats)
         result = self.answer(search.guide(tips, pivots))
@@ -345,9 +346,10 @@ class _QueryRun:
             # the finer chain takes it whatever it costs (its lifts stop before the deadline,
             # and slices between them give the search its turns)
             return None, True
-        refine = (finer_possible and not self.planner._goal_sampled(search, tips, self.query)
-                  and REFINEMENT_COST * chain.build_seconds < REFINEMENT_SHARE * remaining)
-        search_seconds = remaining / 3 if refine else self.deadline - time.monotonic()
+        refine = finer_possible and REFINEMENT_COST * chain.build_seconds < REFINEMENT_SHARE * remaining
+        # a stage sample near the goal makes a path likely: the search gets half the time first
+        share = 1 / 2 if self.planner._goal_sampled(search, tips, self.query) else 1 / 3
+        search_seconds = share * remaining if refine else self.deadline - time.monotonic()
         result = self.grow(search_seconds)
         if result:
             return result, False
