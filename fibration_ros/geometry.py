@@ -337,12 +337,9 @@ class ObstacleGeometry:
         return contact
 
     def polygons_hold(self, points: np.ndarray) -> np.ndarray:
-        """(P,) bool: the point lies in a (closed) polygon of the set: exact predicates."""
-        points = np.asarray(points, dtype=float).reshape(-1, 2)
-        held = np.zeros(len(points), dtype=bool)
-        for polygon in self._exact.polygons:
-            held |= shapely.intersects_xy(polygon, points[:, 0], points[:, 1])
-        return held
+        """(P,) bool: the point lies in a (closed) polygon of the set, grown by its radius (exact
+        predicates where that radius is 0)."""
+        return self._exact.contains_points(np.asarray(points, dtype=float).reshape(-1, 2))
 
     def _deep_point_on(self, index: int, a: np.ndarray, b: np.ndarray, depth: float) -> bool:
         """Some point of segment a-b lies inside polygon ``index`` farther than ``depth`` from its

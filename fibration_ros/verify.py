@@ -100,11 +100,6 @@ class ArmChecker:
         # an edge whose ends lie 1e4 m out): taken off the certain clearances with the positions'
         self.distance_rounding = DISTANCE_ROUNDING * (float(self.lengths.sum())
                                                        + self.obstacles.coordinate_scale())
-        # the base is at the origin exactly: a link 1 through an obstacle there meets it
-        origin = np.zeros((1, 2))
-        self.base_in_contact = bool(self.obstacles.segment_contact(origin, origin, self.radius,
-                                                                   np.array([self.distance_rounding]))[0]
-                                    or (self.radius == 0 and self.obstacles.polygons_hold(origin)[0]))
 
     def float_clearances(self, q: np.ndarray) -> np.ndarray:
         """(M, n): distance from each link (thickened by the radius) to the obstacles, measured at
@@ -141,6 +136,14 @@ class ArmChecker:
                                                  self.radius, slack).reshape(q.shape)
         contact[:, 0] |= self.base_in_contact
         return contact
+
+    @functools.cached_property
+    def base_in_contact(self) -> bool:
+        """The base is at the origin exactly: a link 1 through an obstacle there meets it (only
+        the start's certificate asks, so checkers made for motions never compute it)."""
+        origin = np.zeros((1, 2))
+        return bool(self.obstacles.segment_contact(origin, origin, self.radius, np.array([self.distance_rounding]))[0]
+                    or (self.radius == 0 and self.obstacles.polygons_hold(origin)[0]))
 
     def certain_clearances(self, float_clearances: np.ndarray, q: np.ndarray) -> np.ndarray:
         """``float_clearances`` of q less what rounding may hide (``link_clearances``)."""
