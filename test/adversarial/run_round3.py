@@ -441,24 +441,37 @@ class _Slow(TimeoutError):
 
 
 def _limited(seconds, what, counts, fn, *args):
-    """fn(*args) with a wall-clock limit (SIGALRM; the main thread): a case over it is counted
-    as ``timeout_<what>`` and skipped (the independent checker bisects a 1e-12 m graze for long)."""
-    import signal
+    """fn(*args) with a wall-clock limit: a case over it is counted as ``timeout_<what>`` and
+    skipped (the independent checker bisects a 1e-12 m graze for long). The call runs in a
+    forked child that is killed at the limit: a signal cannot interrupt one long GEOS call,
+    and a referee stuck in one hung the whole test run (a case timing decides reaches it)."""
+    import multiprocessing
 
-    def alarm(*_):
-        raise _Slow(what)
-    old = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
     began = time.perf_counter()
+    receive, send = multiprocessing.Pipe(duplex=False)
+
+    def run():
+        try:
+            send.send((True, fn(*args)))
+        except BaseException as error:   # noqa: BLE001 -- re-raised in the parent
+            send.send((False, error))
+
+    child = multiprocessing.get_context("fork").Process(target=run, daemon=True)
+    child.start()
+    send.close()
     try:
-        return fn(*args)
-    except _Slow:
-        counts[f"timeout_{what}"] += 1
-        raise
+        if not receive.poll(seconds):
+            counts[f"timeout_{what}"] += 1
+            raise _Slow(what)
+        ok, value = receive.recv()
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        child.kill()
+        child.join()
+        receive.close()
         counts[f"seconds_{what}"] += round(time.perf_counter() - began, 3)
+    if not ok:
+        raise value
+    return value
 
 
 def _exact_verify(scene, positions):
