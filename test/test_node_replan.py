@@ -107,12 +107,15 @@ def test_a_cutting_obstacle_warns_and_gives_a_detour(io, paper5):
 def test_a_flood_coalesces_and_memory_stays_flat(io, paper5, node):
     """1000 updates of the far square, in bursts of 10 at flood rate, each burst's answer
     awaited: the planning process sees two obstacle sets per burst (its first change and its
-    last), the node all 1000."""
+    last), the node all 1000. A burst whose messages a loaded machine delivers with a pause
+    longer than the debounce inside it is two bursts to the node (CI saw 6 of 100 once), so
+    the count is asserted for nine bursts in ten, and far below one answer per update for all."""
     places = far_places(io, paper5)
     planner_pid = planning_process_pid(node.process.pid)
     before = rss_kib(node.process.pid), rss_kib(planner_pid)
-    traj_mark, diag_mark = io.trajectories.mark(), io.infeasibility.mark()
+    traj_mark = io.trajectories.mark()
     first = revision(io)
+    per_burst = []
     for burst in range(100):
         mark = io.infeasibility.mark()
         for k in range(10):
@@ -121,13 +124,15 @@ def test_a_flood_coalesces_and_memory_stays_flat(io, paper5, node):
                                        HALF))
             time.sleep(1 / 300)
         kept_for(io, mark, first + 10 * (burst + 1), timeout=60)
+        per_burst.append(io.infeasibility.mark() - mark)
     after = rss_kib(node.process.pid), rss_kib(planner_pid)
-    answers = io.infeasibility.mark() - diag_mark
-    print(f"\n1000 obstacle updates: {answers} answers on ~/infeasibility; resident memory "
+    print(f"\n1000 obstacle updates: {sum(per_burst)} answers on ~/infeasibility (per burst: "
+          f"{ {n: per_burst.count(n) for n in sorted(set(per_burst))} }); resident memory "
           f"node {before[0] / 1024:.1f} -> {after[0] / 1024:.1f} MiB, planning process "
           f"{before[1] / 1024:.1f} -> {after[1] / 1024:.1f} MiB")
     assert io.trajectories.mark() == traj_mark, "far moves must keep the trajectory"
-    assert answers <= 2 * 100 + 5, "a burst should cost two answers at most, not one each"
+    assert sorted(per_burst)[89] <= 2, "a burst should cost two answers at most, not one each"
+    assert sum(per_burst) <= 300, "far more answers than bursts: updates are not coalesced"
     assert planning_process_pid(node.process.pid) == planner_pid, "the planner was restarted"
     assert after[0] - before[0] < 30 * 1024 and after[1] - before[1] < 30 * 1024
 
