@@ -123,10 +123,12 @@ def test_a_start_closer_than_the_safety_margin_still_plans():
 
 
 def test_the_budget_also_bounds_building_the_stages():
-    # its proof needs the lift of link 3 (no search answers first): seconds per lift at this resolution
+    # its proof needs the lift of link 3 (no search answers first): 0.25 s at this resolution on
+    # the development machine, the base occupancy alone 0.13 s. At base_grid 512 the whole proof
+    # took 0.08 s here, and a faster CI machine finished it inside a 0.05 s budget.
     scenario = load_scenario("../shared/targets/caged_link3_3r.yaml")
-    fine = Resolution(base_grid=512, lattice_cell=0.005, fiber_samples=512)
-    result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.05)   # its base stage alone takes 0.1 s warm
+    fine = Resolution(base_grid=2048, lattice_cell=0.005, fiber_samples=1024)
+    result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.05)
     assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
     assert "time ran out after building R_1R..R_" in result.message
 
