@@ -330,7 +330,8 @@ class ObstacleGeometry:
         for index in range(len(self._exact.polygons)):
             distance = self._exact.segment_distance(index, a, b) - self._exact.radius
             meets = distance <= 0.0
-            contact |= (distance <= depth) | (meets & (depth >= 0))
+            # a segment that meets it (distance <= 0) is in contact when depth >= 0; below, a witness
+            contact |= distance <= depth
             if self._exact.radius == 0:
                 for i in np.nonzero(meets & ~contact)[0]:
                     contact[i] = self._deep_point_on(index, a[i], b[i], -depth[i])
