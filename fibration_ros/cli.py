@@ -12,7 +12,7 @@ import sys
 import time
 from dataclasses import replace
 
-from .planner import FibrationPlanner, Resolution
+from .planner import FibrationPlanner, Resolution, prepare_search, search_preparation
 from .result import PlanResult, Status
 from .scene import Query, SceneError, load_scenario
 from .timing import DEFAULT_MAX_JOINT_ACCELERATION
@@ -56,6 +56,8 @@ def describe(result: PlanResult) -> str:
         lines.append(f"final joints: [{final}]")
     if result.certificate is not None:
         lines.append("certificate: " + json.dumps(result.certificate.to_dict()))
+    if "search_kernels" in result.stats:
+        lines.append(result.stats["search_kernels"])
     return "\n".join(lines)
 
 
@@ -79,6 +81,9 @@ def _per_joint(values, option: str, n: int):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # the kernels first, outside the plan's clock and budget (seconds on a first run, when
+    # they compile): the answer then comes within --time-budget plus the grace the README states
+    prepare_seconds = prepare_search()
     began = time.perf_counter()
     try:
         scenario = load_scenario(args.scenario)
@@ -97,7 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2
-    result.stats["time_s"]["total"] = time.perf_counter() - began
+    result.stats["time_s"]["total"] = time.perf_counter() - began   # loading the scenario included
+    result.stats["time_s"]["prepare"] = prepare_seconds
+    result.stats["search_kernels"] = search_preparation()
     if args.plot:
         from .plotting import plot_result  # matplotlib is an optional extra
         plot_result(scenario, result, planner.stage_workspaces(query.start), args.plot)

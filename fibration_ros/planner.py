@@ -407,6 +407,23 @@ class _QueryRun:
                                       message=f"unknown: no verified trajectory and no proof ({stages}; {undecided})"))
 
 
+def prepare_search() -> float:
+    """Load or compile the search's kernels if this process has not yet (``search_checker.prepare``):
+    the seconds that took now, 0 once prepared. Plans call it before their clock starts."""
+    began = time.perf_counter()
+    from . import search_checker   # here: the node's own process imports this module, never numba
+    if search_checker.is_prepared():
+        return 0.0
+    search_checker.prepare()
+    return time.perf_counter() - began   # numba's import included
+
+
+def search_preparation() -> str:
+    """How this process prepared the search's checks (``prepare_search`` first)."""
+    from . import search_checker
+    return search_checker.prepare().describe()
+
+
 def forget_shared_caches() -> None:
     """Empty the caches shared by every planner of an obstacle set (the checkers' compiled
     geometry, the goal-region overlay), so a benchmark's cold start pays for them."""
@@ -514,12 +531,12 @@ class FibrationPlanner:
         0.1 mm steps, so the cache of checkers stays small however many queries come)."""
         # imported here: numba's import (0.12 s) then falls on the processes that search, not
         # on the node, which imports this module for its parameters
-        from .search_checker import SearchChecker
+        from .search_checker import search_checker
         if not math.isfinite(start_clearance):   # no obstacle at all
-            return self._search_checkers.setdefault(self.safety_margin, SearchChecker(self.scene, self.safety_margin))
+            return self._search_checkers.setdefault(self.safety_margin, search_checker(self.scene, self.safety_margin))
         margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
         if margin not in self._search_checkers:
-            self._search_checkers[margin] = SearchChecker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
+            self._search_checkers[margin] = search_checker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
         return self._search_checkers[margin]
 
     # ---- planning ---------------------------------------------------------------------------
@@ -533,8 +550,12 @@ class FibrationPlanner:
             raise SceneError("time_budget, max_joint_velocity, max_joint_acceleration and max_joint_step "
                              "must be positive")
         timing = (max_joint_velocity, max_joint_acceleration)
+        prepare_seconds = prepare_search()   # before the clock: a cost of the process, not of this plan
         with self._lock:
-            return self._plan(query, time_budget, timing, max_joint_step)
+            result = self._plan(query, time_budget, timing, max_joint_step)
+        if prepare_seconds:
+            result.stats.setdefault("time_s", {})["prepare"] = prepare_seconds
+        return result
 
     def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
         return _QueryRun(self, query, time_budget, timing, max_joint_step).run()
@@ -589,6 +610,7 @@ class FibrationPlanner:
         for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
         verified as every answer is; when that yields no verified trajectory, ``plan`` with the
         rest of the budget (a colliding start, or arguments plan() refuses, go to it at once)."""
+        prepare_search()   # before the clock, as in plan()
         began = time.monotonic()
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}

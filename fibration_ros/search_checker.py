@@ -8,17 +8,91 @@ adversary's round 3 found a free start called inside with an even-odd count), so
 search uses it, where either error costs time, never soundness: every returned trajectory is
 verified by ``verify_trajectory`` with the reference checker, and the planner's validity
 checks and certificates use the reference checker too.
+
+Preparing the kernels (loading them from numba's cache, or compiling them: seconds on a first
+run) is a cost of the process, not of a plan: ``prepare`` does it once, and the planner calls it
+before a plan's clock starts. Where numba cannot be imported, the search uses the reference
+checker (``verify.ArmChecker``): the same answers, slower, and ``prepare`` says so once.
 """
 from __future__ import annotations
 
+import logging
 import math
+import threading
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from . import clearance_kernel
 from .kinematics import chain_reach
 from .scene import Scene
 from .verify import MIN_INTERVAL, MIN_SWEEP, NEAR_END_SHARE, ArmChecker
+
+try:
+    from . import clearance_kernel
+    _UNAVAILABLE = None
+except ImportError as error:   # no numba (or llvmlite) for this platform or numpy
+    clearance_kernel, _UNAVAILABLE = None, error
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """How this process's search checks were prepared (once per process)."""
+    compiled: bool       # the numba kernels are in use; False: the reference (numpy) checker
+    seconds: float       # what preparing took
+    cache: str           # "loaded", "compiled and cached", "compiled, not cached" or "none"
+    cache_dir: str | None
+
+    def describe(self) -> str:
+        if not self.compiled:
+            return (f"search checks: numpy reference checker (numba unavailable: {_UNAVAILABLE}); "
+                    "answers are the same, searches slower")
+        where = f" in {self.cache_dir}" if self.cache_dir else " (no writable cache directory)"
+        return f"search kernels {self.cache}{where} in {self.seconds:.2f} s"
+
+
+_prepared: Preparation | None = None
+_prepare_lock = threading.Lock()
+
+
+def is_prepared() -> bool:
+    return _prepared is not None
+
+
+def prepare() -> Preparation:
+    """Load or compile the search's kernels now (once per process; later calls return at once).
+
+    numba keeps compiled kernels in ``NUMBA_CACHE_DIR`` when that is set, else in
+    ``__pycache__`` beside ``clearance_kernel.py`` when that is writable, else in the user's cache
+    directory; with none writable they are compiled in each process. Its index holds a hash of
+    the source file and numba's version, so an upgraded package never loads a stale kernel."""
+    global _prepared
+    with _prepare_lock:
+        if _prepared is None:
+            began = time.perf_counter()
+            if clearance_kernel is None:
+                # once per process (logging's last-resort handler prints it where none is set)
+                logging.getLogger("fibration_ros").warning(
+                    "numba is unavailable (%s): the search checks with the numpy reference checker "
+                    "(the same answers, slower searches)", _UNAVAILABLE)
+                _prepared = Preparation(False, 0.0, "none", None)
+            else:
+                clearance_kernel.warm_up()
+                stats = clearance_kernel.arm_clearances.stats
+                if stats.cache_misses:
+                    cache = "compiled and cached" if stats.cache_path else "compiled, not cached"
+                else:
+                    cache = "loaded"
+                _prepared = Preparation(True, time.perf_counter() - began, cache, stats.cache_path)
+        return _prepared
+
+
+def search_checker(scene: Scene, safety_margin: float = 0.0, exact_within: float = math.inf) -> ArmChecker:
+    """The search's checker: compiled where numba is, else the reference checker (same bounds)."""
+    prepare()
+    if clearance_kernel is None:
+        return ArmChecker(scene, safety_margin, exact_within)
+    return SearchChecker(scene, safety_margin, exact_within)
 
 
 class SearchChecker(ArmChecker):
