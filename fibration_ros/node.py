@@ -28,6 +28,7 @@ import sys
 import threading
 import time
 from collections import Counter
+from concurrent.futures import TimeoutError as FutureTimeout
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -86,6 +87,8 @@ OBSTACLE_OVERHEAD_BYTES = 4096
 RESPONSE_GAP_S = 0.01
 # Repeated refusals of one kind are logged at most this often (each still counts).
 REFUSAL_LOG_PERIOD_S = 5.0
+# How often the node looks whether the planning process is ready, until it is.
+READY_POLL_S = 0.05
 # After SIGINT the node is gone within this, even if a callback is stuck in C code.
 EXIT_WATCHDOG_S = 1.0
 
@@ -169,9 +172,16 @@ class FibrationPlannerNode(Node):
         self.create_subscription(PointStamped, "~/goal", self._on_goal, 10,
                                  callback_group=self._inputs)
         DescriptionSubscription(self, self._reject, self._state.accept)
-        self.create_service(Trigger, "~/plan", self._on_plan, callback_group=self._service_group,
-                            qos_profile=QoSProfile(depth=PLAN_QUEUE_DEPTH,
-                                                   reliability=ReliabilityPolicy.RELIABLE))
+        # ~/plan is offered once the planning process is ready (its kernels prepared), so a
+        # client's wait_for_service covers the first start's compilation and no plan pays for it
+        self._plan_service = None
+        self._core.start()
+        self._preparing_since = time.monotonic()
+        self.get_logger().info("preparing the planning process (loading the search kernels, or "
+                               "compiling them on an install's first run); ~/plan is offered when "
+                               "it is ready")
+        self._offer_plan = self.create_timer(READY_POLL_S, self._offer_plan_when_ready,
+                                             callback_group=self._inputs)
         self.create_service(Trigger, "~/clear_obstacles", self._on_clear,
                             callback_group=self._inputs)
         self._debounce = self.create_timer(DEBOUNCE_S, self._on_settled,
@@ -295,6 +305,27 @@ class FibrationPlannerNode(Node):
 
     # ------------------------------------------------------------------ planning
 
+    def _offer_plan_when_ready(self) -> None:
+        if self._core.preparing or self._plan_service is not None:
+            return
+        self._offer_plan.cancel()
+        self._plan_service = self.create_service(
+            Trigger, "~/plan", self._on_plan, callback_group=self._service_group,
+            qos_profile=QoSProfile(depth=PLAN_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+        took = time.monotonic() - self._preparing_since
+        if self._core.preparation:
+            self.get_logger().info(f"planning process ready after {took:.1f} s "
+                                   f"({self._core.preparation}); offering ~/plan")
+        else:   # it failed to start: ~/plan is offered all the same, and answers say why
+            self.get_logger().error(f"the planning process did not become ready after {took:.1f} s; "
+                                    "offering ~/plan, whose answers say what failed")
+
+    def planner_state(self) -> str:
+        """For /diagnostics: preparing (and for how long), or how the kernels were prepared."""
+        if self._plan_service is None:
+            return f"preparing ({time.monotonic() - self._preparing_since:.1f} s so far)"
+        return f"ready ({self._core.preparation or 'failed to start'})"
+
     def _on_plan(self, request, response):
         snapshot = self._state.snapshot(to_plan=True)
         with self._calls_lock:
@@ -305,9 +336,10 @@ class FibrationPlannerNode(Node):
                                  "waiting; try again")
         else:
             try:
-                # the scheduler answers within planning_timeout + grace; this only guards it
-                wait = snapshot.settings.planning_timeout + KILL_GRACE_S + 5.0
-                outcome = self._scheduler.request_plan(snapshot).result(timeout=wait)
+                # the scheduler answers within planning_timeout + grace (its clock stopped while
+                # the planning process prepares); this only guards it
+                outcome = self._await(self._scheduler.request_plan(snapshot),
+                                      snapshot.settings.planning_timeout + KILL_GRACE_S + 5.0)
             except Exception as error:  # noqa: BLE001 - every caller gets an answer
                 outcome = self._busy(snapshot, f"no answer ({error!r})")
             finally:
@@ -320,6 +352,18 @@ class FibrationPlannerNode(Node):
             time.sleep(max(0.0, self._last_response + RESPONSE_GAP_S - time.monotonic()))
             self._last_response = time.monotonic()
         return response
+
+    def _await(self, future, seconds: float):
+        """future.result(), waiting ``seconds`` plus whatever the planning process spends
+        preparing meanwhile (TimeoutError past that)."""
+        began, prepared = time.monotonic(), self._core.preparation_clock()
+        while True:
+            left = began + seconds + self._core.preparation_clock() - prepared - time.monotonic()
+            try:
+                return future.result(timeout=max(0.0, min(left, 1.0)))
+            except FutureTimeout:
+                if left <= 1.0:
+                    raise
 
     @staticmethod
     def _busy(snapshot, why: str) -> Outcome:
@@ -351,7 +395,8 @@ class FibrationPlannerNode(Node):
         snapshot, problems, refused, ignored = self._state.report()
         self._diagnostics_pub.publish(diagnostics_array(
             self.get_name(), self.get_clock().now().to_msg(), snapshot, problems, refused,
-            ignored, self._answers.last_outcome, self._answers.trajectory_invalid))
+            ignored, self._answers.last_outcome, self._answers.trajectory_invalid,
+            self.planner_state()))
 
     def destroy_node(self):
         self._scheduler.close()

@@ -38,16 +38,21 @@ def hardware_id(snapshot: Snapshot) -> str:
 
 def diagnostics_array(node_name: str, stamp, snapshot: Snapshot, problems: list[str],
                       refused: dict, ignored: list[str], outcome: Outcome | None,
-                      invalid: str) -> DiagnosticArray:
-    """diagnostic_updater style: one status per task (planning, inputs)."""
+                      invalid: str, planner: str = "ready") -> DiagnosticArray:
+    """diagnostic_updater style: one status per task (planning, inputs). ``planner``: the
+    planning process's state (``preparing (...)`` until ~/plan is offered)."""
     if invalid:
         planning = DiagnosticStatus(level=DiagnosticStatus.WARN, message=invalid)
+    elif planner.startswith("preparing"):
+        planning = DiagnosticStatus(level=DiagnosticStatus.OK,
+                                    message=f"planning process {planner}; ~/plan is offered when it is ready")
     elif outcome is None:
         planning = DiagnosticStatus(level=DiagnosticStatus.OK, message="idle, no plan yet")
     else:
         planning = outcome_status(outcome, "", "")
     planning.name = f"{node_name}: planning"
     planning.hardware_id = hardware_id(snapshot)
+    planning.values.extend(key_values([("planner", planner)]))
 
     missing = []
     if snapshot.start is None:

@@ -13,6 +13,9 @@ grace, whatever else is queued:
 - a request still waiting when its planning_timeout has passed is answered then, by a watcher
   thread: ``unknown: timeout`` saying how far those stage workspaces got, or ``busy`` when it
   waited behind other requests;
+- a request's clock stops while the planning process prepares its kernels (the first start of
+  an install compiles them, seconds): its deadline moves by the time spent preparing since it
+  arrived, so the preparation never makes an answer ``unknown``;
 - requests for an identical snapshot (same scene, start, goal, settings and obstacle revision)
   share one plan and one answer, whether the first is still waiting or already running;
 - a request gets what is left of its planning_timeout when its turn comes; at most
@@ -58,8 +61,13 @@ class _Request:
     key: tuple
     snapshot: Snapshot
     arrived: float
-    deadline: float
+    deadline: float       # without the planning process's preparation since it arrived
+    prepared_mark: float  # the core's preparation_clock() at its arrival
     future: Future = field(default_factory=Future)
+
+    def due(self, core: PlanningProcess) -> float:
+        """Its deadline with the time the core spent preparing since it arrived added."""
+        return self.deadline + core.preparation_clock() - self.prepared_mark
 
 
 @dataclass(eq=False)
@@ -105,7 +113,8 @@ class Scheduler:
                        "(the bound); try again")
                 future.set_result(self._busy(snapshot, why))
                 return future
-            request = _Request(key, snapshot, now, now + snapshot.settings.planning_timeout)
+            request = _Request(key, snapshot, now, now + snapshot.settings.planning_timeout,
+                               self._core.preparation_clock())
             self._requests.append(request)
             if isinstance(running, _Background) and running.stages != stage_key(snapshot):
                 running.stop_at = min(running.stop_at, now + PREEMPT_GRACE_S)
@@ -149,12 +158,14 @@ class Scheduler:
                 if self._closed:
                     return
                 now = time.monotonic()
-                due = [r for r in self._requests if r.deadline <= now]
+                due = [r for r in self._requests if r.due(self._core) <= now]
                 for request in due:
                     self._requests.remove(request)
                 running = self._running
                 if not due:
-                    nearest = min((r.deadline for r in self._requests), default=now + 1.0)
+                    nearest = min((r.due(self._core) for r in self._requests), default=now + 1.0)
+                    if self._core.preparing:   # the deadlines move while it prepares
+                        nearest = min(nearest, now + 0.1)
                     self._condition.wait(max(0.005, nearest - now))
                     continue
             for request in due:
@@ -172,7 +183,11 @@ class Scheduler:
                 request.future.set_result(outcome)
 
     def _answer(self, request: _Request) -> None:
-        budget = request.deadline - time.monotonic()
+        try:
+            self._core.wait_ready()   # not charged: the deadline moves with the preparation
+        except Exception:   # noqa: BLE001 - the plan reports the failure to start
+            pass
+        budget = request.due(self._core) - time.monotonic()
         try:
             if budget < MIN_BUDGET_S:
                 waited = time.monotonic() - request.arrived

@@ -7,6 +7,12 @@ keeps its planner (and so the stage workspaces) between jobs; a job that overrun
 gets the child killed and replaced, and the node answers ``unknown`` with what the child had
 reached. The child imports only the core (no rclpy), and computing there also leaves the node
 process's GIL to its executor, which keeps the topics responsive while a plan runs.
+
+A child is ready once it has imported the core and prepared the search's compiled kernels
+(``search_checker.prepare``: loaded from numba's cache, or compiled, seconds on the first run of
+an install). That preparation is never charged to a job: a job's clock starts when the child is
+ready, and a job never kills a child that is still preparing, so a compilation is never thrown
+away half done. ``preparation_clock`` lets callers take the preparing time off their own clocks.
 """
 from __future__ import annotations
 
@@ -20,8 +26,9 @@ from dataclasses import dataclass
 # Started with 'spawn': forking the node would copy its DDS threads' locks in whatever state
 # they are in.
 _CONTEXT = multiprocessing.get_context("spawn")
-# How long a fresh child may take to import numpy, shapely, scipy and the core.
-START_TIMEOUT_S = 60.0
+# How long a fresh child may take to import numpy, shapely, scipy and the core and to prepare
+# the kernels (compiling them takes seconds; a loaded 2-core machine may take several times that).
+START_TIMEOUT_S = 300.0
 
 
 class PlanningTimeout(Exception):
@@ -80,8 +87,12 @@ class PlanningProcess:
         self._closed = False
         self._process = None
         self._conn = None
-        self._ready = False
+        self._ready = threading.Event()   # the current child has prepared (or failed to start)
+        self._start_error: str | None = None
         self._started_at = 0.0
+        self._prepared_s = 0.0      # preparing time of the children that became ready
+        self.preparation = ""       # the latest child's account of its preparation
+        self.prepare_seconds = 0.0  # and how long it took, from its spawn
         self.reached = "idle"  # how far the latest job has got (read from other threads)
 
     @property
@@ -89,8 +100,26 @@ class PlanningProcess:
         process = self._process
         return process.pid if process is not None else None
 
+    @property
+    def preparing(self) -> bool:
+        """A child is starting and preparing its kernels now."""
+        return self._process is not None and not self._ready.is_set()
+
+    def preparation_clock(self) -> float:
+        """Seconds spent preparing children so far, the current preparation included: a caller's
+        clock minus the change of this over its wait is the time it waited for work."""
+        with self._lock:
+            ongoing = time.monotonic() - self._started_at if self.preparing else 0.0
+            return self._prepared_s + ongoing
+
+    def start(self) -> None:
+        """Start preparing a child now (idempotent), so that it is ready when work comes."""
+        if self._process is None or not self._process.is_alive():
+            self.discard()
+            self._spawn()
+
     def _spawn(self) -> None:
-        """Start a child without waiting for it: it imports while the node does other work."""
+        """Start a child without waiting for it: it prepares while the node does other work."""
         parent, child = _CONTEXT.Pipe()
         with self._lock:
             if self._closed:
@@ -98,39 +127,61 @@ class PlanningProcess:
             process = _CONTEXT.Process(target=_serve, args=(child,), name="fibration_planning",
                                        daemon=True)
             process.start()
-            self._process, self._conn, self._ready = process, parent, False
+            ready = threading.Event()
+            self._process, self._conn, self._ready = process, parent, ready
+            self._start_error = None
             self._started_at = time.monotonic()
         child.close()
+        # this thread alone reads the pipe until the child is ready; the job thread after that
+        threading.Thread(target=self._await_ready, args=(process, parent, ready),
+                         name="fibration_prepare", daemon=True).start()
 
-    def _ensure_started(self, deadline: float) -> None:
-        if self._process is None or not self._process.is_alive():
+    def _await_ready(self, process, conn, ready: threading.Event) -> None:
+        error = None
+        try:
+            if not conn.poll(START_TIMEOUT_S):
+                error = f"the planning process did not start within {START_TIMEOUT_S:g} s"
+            else:
+                message = conn.recv()
+                if message[0] != "ready":
+                    error = f"the planning process did not start ({message!r})"
+        except (EOFError, OSError):
+            error = "the planning process ended while it was starting"
+        with self._lock:
+            if self._process is process:
+                elapsed = time.monotonic() - self._started_at
+                if error is None:
+                    self._prepared_s += elapsed
+                    self.preparation, self.prepare_seconds = message[1], elapsed
+                else:
+                    self._start_error = error
+        ready.set()
+
+    def wait_ready(self) -> None:
+        """Start a child if there is none and wait until it is ready (PlanningFailure if it
+        cannot start). Not charged to any job, and never interrupted by one."""
+        self.start()
+        with self._lock:
+            ready, process = self._ready, self._process
+        ready.wait()
+        with self._lock:
+            error = (self._start_error if self._process is process
+                     else "the planning process was stopped while it was starting")
+        if error is not None:
             self.discard()
-            self._spawn()
-        if self._ready:
-            return
-        # the start counts against the job's deadline: a request is never held up longer
-        give_up = min(deadline, self._started_at + START_TIMEOUT_S)
-        while not self._conn.poll(max(0.0, min(_POLL_S, give_up - time.monotonic()))):
-            if time.monotonic() >= give_up:
-                if give_up < self._started_at + START_TIMEOUT_S:
-                    raise PlanningTimeout(deadline - self._started_at,
-                                          "the planning process was still starting")
-                self.discard()
-                raise PlanningFailure(f"the planning process did not start within "
-                                      f"{START_TIMEOUT_S:g} s")
-        if self._conn.recv() != ("ready",):
-            self.discard()
-            raise PlanningFailure("the planning process did not start")
-        self._ready = True
+            raise PlanningFailure(error)
 
     def run(self, job, timeout: float, stop=None):
         """The job's answer, or PlanningTimeout after ``timeout`` s (Preempted once the time
-        ``stop()`` returns, a time.monotonic() value read as the job runs, has come)."""
-        began = time.monotonic()
-        deadline = began + timeout
+        ``stop()`` returns, a time.monotonic() value read as the job runs, has come). The
+        clock starts once the child is ready: waiting for its preparation is not charged."""
         reached = self.reached = "the job had not started"
         try:
-            self._ensure_started(deadline if stop is None else min(deadline, stop()))
+            self.wait_ready()
+            began = time.monotonic()
+            deadline = began + timeout
+            if stop is not None and stop() <= began:
+                raise Preempted(0.0, reached)   # stopped while the child prepared: never sent
             self._conn.send(job)
             while True:
                 stop_at = deadline if stop is None else min(deadline, stop())
@@ -165,7 +216,9 @@ class PlanningProcess:
         ready sooner for the next job."""
         with self._lock:
             process, conn, self._process, self._conn = self._process, self._conn, None, None
-            self._ready = False
+            if process is not None and not self._ready.is_set():
+                self._prepared_s += time.monotonic() - self._started_at   # it was preparing
+            self._ready = threading.Event()
         if process is not None:
             process.kill()
             process.join()
@@ -207,11 +260,10 @@ def _serve(conn) -> None:
         conn.send(("progress", f"stage workspaces built (lattice cells per stage: {cells})"))
         return built
 
-    conn.send(("ready",))
-    # the search's compiled kernels load while the node waits for its inputs (about 0.4 s
-    # with numba's cache, a few seconds on the first run of an install)
-    from fibration_ros import clearance_kernel
-    clearance_kernel.warm_up()
+    # ready once the search's kernels are prepared (about 0.4 s from numba's cache, seconds
+    # when they compile): no job's budget pays for them
+    from fibration_ros import search_checker
+    conn.send(("ready", search_checker.prepare().describe()))
     while True:
         try:
             job = conn.recv()
