@@ -209,17 +209,19 @@ def start_node(ros_install, domain_id, probe, tmp_path_factory):
     logs = tmp_path_factory.mktemp("node_logs")
 
     def start(params_file: str | None = None, node_name: str = "fibration_planner",
-              **params) -> NodeProcess:
+              extra_env: dict | None = None, **params) -> NodeProcess:
         args = (["--params-file", params_file] if params_file else []) + parameter_args(params)
         args += ["-r", f"__node:={node_name}"]
-        node = NodeProcess(node_executable(), ros_install.env, domain_id, args,
-                           logs / f"node{len(processes)}.log")
+        node = NodeProcess(node_executable(), dict(ros_install.env, **(extra_env or {})),
+                           domain_id, args, logs / f"node{len(processes)}.log")
         processes.append(node)
         from std_srvs.srv import Trigger
 
         client = probe.node.create_client(Trigger, f"/{node_name}/plan")
         try:
-            deadline = time.monotonic() + 30.0
+            # ~/plan is offered once the planning process has prepared its kernels: on an
+            # empty cache they compile, several seconds on a loaded 2-core machine
+            deadline = time.monotonic() + 180.0
             while not client.wait_for_service(timeout_sec=0.2):
                 if node.process.poll() is not None or time.monotonic() > deadline:
                     raise AssertionError(f"node did not come up:\n{node.output()}")
