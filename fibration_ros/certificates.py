@@ -14,7 +14,7 @@ import numpy as np
 from shapely.geometry import Point, Polygon
 
 from .result import Certificate, Reason
-from .scene import Query, Scene, obstacle_union
+from .scene import Circle, Query, Scene, base_distance_bound, obstacle_union
 from .workspace import StageWorkspace
 
 MARGIN = 1e-9
@@ -47,11 +47,59 @@ def check_reach(scene: Scene, query: Query) -> Certificate | None:
     return None
 
 
+# the goal-region overlay's pieces (rectangles, corner and circle polygons, polygons) are
+# limited to about this many vertices: GEOS's union grows faster than linearly (16 disjoint
+# 1024-point stars 0.66 s, 4096-point ones 5.6 s) and cannot be interrupted, so beyond it the
+# obstacles are not grown (an inner set still), and beyond it even ungrown no overlay is built
+MAX_OVERLAY_VERTICES = 20000
+
+
+def _vertex_radius(radius: float) -> float:
+    """How far from its centre ``_circumscribed_disk(centre, radius)`` reaches (its vertices)."""
+    return (radius + MARGIN) / math.cos(math.pi / _DISK_VERTICES)
+
+
+def goal_region_obstacles(obstacles, grow: float, total_length: float, tolerance: float) -> tuple:
+    """(the obstacles that can matter to ``check_goal_region``, the radius about the base beyond
+    which nothing does).
+
+    The certificate looks at two regions: the reach disk (a polygon reaching
+    ``_vertex_radius(total + tolerance)`` from the base) and the goal's disk (reaching
+    ``_vertex_radius(tolerance)`` from a goal that ``check_reach`` let through, so at most
+    total + tolerance + MARGIN from the base). Both lie within ``_vertex_radius(total +
+    2 tolerance + 2 MARGIN)`` of the base. Every piece of an obstacle's grown union lies within
+    ``grow`` of the obstacle, so an obstacle farther than that radius plus ``grow`` from the base
+    (by ``scene.base_distance_bound``, which errs low: no obstacle that comes nearer is dropped)
+    meets neither region. Leaving it out changes neither verdict: the goal disk lies in the union
+    iff it lies in the union of the pieces that meet it, the base lies in no far piece, and the
+    reach disk minus the union is the reach disk minus the pieces that meet it, with the same
+    components. (A goal farther out than check_reach allows would only lose pieces it meets:
+    fewer claims, never a false one.) So far obstacles, a scene's far clutter, cost nothing; the
+    radius depends on the arm and the tolerance only, so the overlay's cache serves every goal."""
+    radius = _vertex_radius(total_length + 2 * tolerance + MARGIN) + grow
+    radius = radius * (1 + 1e-9) + 1e-9   # the disks' float vertices may sit an ulp farther out
+    return tuple(o for o in obstacles if base_distance_bound(o) <= radius), radius
+
+
+def _overlay_vertices(obstacles, grow: float) -> int:
+    """About how many vertices ``obstacle_union(obstacles, grow)`` unites (an upper bound)."""
+    count = 0
+    for obstacle in obstacles:
+        if isinstance(obstacle, Circle):
+            count += 64
+        else:
+            vertices = len(obstacle.shell) + sum(len(h) for h in obstacle.holes)
+            count += vertices * (1 + (4 + 64 if grow > 0 else 0))
+    return count
+
+
 @functools.lru_cache(maxsize=16)
-def _goal_region_sets(obstacles: tuple, grow: float, reach_radius: float):
+def _goal_region_sets(obstacles: tuple, grow: float, reach_radius: float, within: float = math.inf):
     """(grown obstacles, the base's part of the free reach disk or None when the base is
-    blocked): per obstacle set, not per query, as every plan of a scene asks the same."""
-    grown = obstacle_union(obstacles, grow)
+    blocked): per obstacle set, not per query, as every plan of a scene asks the same.
+    ``within``: the radius about the base beyond which the union is not needed
+    (``goal_region_obstacles``); pieces beyond it are left out."""
+    grown = obstacle_union(obstacles, grow, within)
     if grown.intersects(Point(0.0, 0.0)):
         return grown, None
     free = _circumscribed_disk((0.0, 0.0), reach_radius).difference(grown)
@@ -67,14 +115,23 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     # overlay's rounding): "goal inside" and "goal cut off" claimed from it hold for the true set.
     # The free set is over-approximated (an outer reach disk minus that inner set), so the
     # base's part of it contains every point the arm can truly sweep from the base.
-    grown, base_part = _goal_region_sets(tuple(scene.obstacles), max(0.0, scene.arm.link_radius - MARGIN),
-                                         scene.arm.total_length + query.goal_tolerance)
-    goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
+    grow = max(0.0, scene.arm.link_radius - MARGIN)
+    reach_radius = scene.arm.total_length + query.goal_tolerance
+    near, within = goal_region_obstacles(scene.obstacles, grow, scene.arm.total_length, query.goal_tolerance)
+    if not near:
+        return None
     evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
+    if grow > 0 and _overlay_vertices(near, grow) > MAX_OVERLAY_VERTICES:
+        # the obstacles themselves lie inside their offset: an inner set, only a weaker one
+        grow = evidence["grown_by"] = 0.0
+    if _overlay_vertices(near, grow) > MAX_OVERLAY_VERTICES:
+        return None   # too large an overlay to fit a budget: claim nothing (the stages may prove)
+    grown, base_part = _goal_region_sets(near, grow, reach_radius, within)
+    goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
     if grown.contains(goal_disk):
         return Certificate(0, Reason.GOAL_IN_OBSTACLE, evidence,
                            "every tip position within the tolerance lies inside an obstacle"
-                           + (" grown by the link radius" if scene.arm.link_radius else ""))
+                           + (" grown by the link radius" if grow > 0 else ""))
     if base_part is None:
         return None  # the base is blocked: the start check reports that
     if not base_part.intersects(goal_disk):

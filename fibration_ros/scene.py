@@ -172,7 +172,9 @@ def circle_obstacle(center: Any, radius: Any, name: str = "circle") -> Circle:
 def _ring(points: Any, what: str) -> tuple[tuple[float, float], ...]:
     if not isinstance(points, (list, tuple, np.ndarray)):
         raise SceneError(f"{what} must be a list of [x, y] points, got {points!r}")
-    ring = tuple(_point(p, f"{what} point {i}") for i, p in enumerate(points))
+    ring = _fast_ring(points)
+    if ring is None:   # some point is malformed: the slow path names it
+        ring = tuple(_point(p, f"{what} point {i}") for i, p in enumerate(points))
     if len(ring) > 1 and ring[0] == ring[-1]:
         ring = ring[:-1]  # accept explicitly closed rings
     if len(set(ring)) < 3:
@@ -180,12 +182,26 @@ def _ring(points: Any, what: str) -> tuple[tuple[float, float], ...]:
     return ring
 
 
+def _fast_ring(points: Any) -> tuple[tuple[float, float], ...] | None:
+    """The ring as ``_point`` would check it, in one array operation (a 4096-point polygon: 60 ms
+    point by point); None when any point fails, so the point-by-point path gives the message."""
+    try:
+        xy = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if (xy.ndim != 2 or xy.shape[1] != 2 or not np.isfinite(xy).all()
+            or (np.abs(xy) > MAX_COORDINATE).any()
+            or not all(isinstance(p, (list, tuple, np.ndarray)) and len(p) == 2 for p in points)):
+        return None
+    return tuple(map(tuple, xy.tolist()))
+
+
 def polygon_obstacle(shell: Any, holes: Any = (), name: str = "polygon") -> PolygonObstacle:
     shell_ring = _ring(shell, f"obstacle '{name}'")
     hole_rings = tuple(_ring(h, f"obstacle '{name}' hole {i}") for i, h in enumerate(holes or ()))
     obstacle = PolygonObstacle(shell=shell_ring, holes=hole_rings, name=name)
     # degenerate first: shapely calls a collinear ring a self-intersection, which misleads
-    if shapely.MultiPoint(shell_ring).convex_hull.area <= MIN_AREA:
+    if shapely.multipoints(np.asarray(shell_ring)).convex_hull.area <= MIN_AREA:
         raise SceneError(f"obstacle '{name}' has zero area (its points are collinear or too close)")
     polygon = obstacle.geometry()
     if not polygon.is_valid:
@@ -306,14 +322,50 @@ def load_scenario(path: str | Path) -> Scenario:
         text = path.read_text()
     except OSError as error:
         raise SceneError(f"cannot read scenario {path}: {error.strerror or error}") from None
+    # libyaml's loader where PyYAML was built with it: a 2 MB scenario (16 polygons of 4096
+    # points) loads in 2.6 s instead of the pure-Python loader's 11.6 s; both are safe loaders
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=loader)
     except yaml.YAMLError as error:
         raise SceneError(f"scenario {path} is not valid YAML: {error}".splitlines()[0]) from None
     return parse_scenario(data, str(path))
 
 
-def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
+# distances from coordinates are taken down by this, relative to their magnitude, plus 1e-9 m:
+# a float hypot or point-segment distance is off by a few units of roundoff
+_DISTANCE_SLACK = 1e-12
+
+
+def base_distance_bound(obstacle: Obstacle) -> float:
+    """A lower bound (>= 0) on the distance from the base (the origin) to the closed obstacle,
+    from its coordinates alone (no shapely geometry, a few microseconds per thousand vertices).
+
+    A circle: its centre's distance less its radius. A polygon: when the origin lies outside
+    its shell's bounding box it lies outside the polygon, whose distance is then that to the
+    shell's edges; otherwise 0 (the polygon may hold the base: nothing is claimed). Each is
+    taken down by the float rounding, so the bound errs low: callers that drop obstacles beyond
+    some radius by it keep every obstacle that comes within that radius.
+    """
+    if isinstance(obstacle, Circle):
+        (x, y), radius = obstacle.center, obstacle.radius
+        scale = abs(x) + abs(y) + radius
+        return max(0.0, math.hypot(x, y) - radius - _DISTANCE_SLACK * scale - 1e-9)
+    shell = np.asarray(obstacle.shell, dtype=float)
+    low, high = shell.min(axis=0), shell.max(axis=0)
+    if (low <= 0.0).all() and (high >= 0.0).all():
+        return 0.0
+    following = np.roll(shell, -1, axis=0)
+    direction = following - shell
+    squared = np.einsum("ij,ij->i", direction, direction)
+    # the foot of the perpendicular from the origin, clamped to each edge
+    t = np.clip(-np.einsum("ij,ij->i", shell, direction) / np.where(squared > 0, squared, 1.0), 0.0, 1.0)
+    foot = shell + t[:, None] * direction
+    distance = float(np.hypot(foot[:, 0], foot[:, 1]).min())
+    return max(0.0, distance - _DISTANCE_SLACK * float(np.abs(shell).max()) * 4 - 1e-9)
+
+
+def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0, within: float = math.inf):
     """Union of the obstacles grown by ``grow`` >= 0, approximated from inside.
 
     A polygon grown by g is the polygon, the rectangles of width g on the outer side of its edges
@@ -321,6 +373,12 @@ def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
     replaced by an inscribed regular polygon, slightly shrunk so that rounded vertices stay
     inside. So every piece, and the union, lies in the true offset: an inner approximation, the
     side certificates need (shapely's positive buffer is not one: it fills shallow pockets).
+
+    ``within``: only the union's part in the closed disk of that radius about the origin is
+    asked for. A rectangle or corner disk lies within g of its edge or corner, so one whose edge
+    (corner) is farther than ``within`` + g from the origin does not meet that disk and is left
+    out (pieces are dropped whole, never cut: the union inside the disk is unchanged, and the
+    result stays an inner approximation everywhere).
     """
     inset = 1.0 - 1e-12   # relative: vertices computed with cos/sin may sit an ulp outside
     shapes = []
@@ -338,6 +396,8 @@ def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
             direction = following - xy
             length = np.hypot(direction[:, 0], direction[:, 1])
             keep = length > 0
+            if math.isfinite(within):
+                keep &= _edge_distance_bound(xy, following) <= within + grow
             # exterior CCW, holes CW: the obstacle is on the left, outward is to the right
             outward = np.stack([direction[keep, 1], -direction[keep, 0]], axis=1) / length[keep, None]
             offset = grow * inset * outward
@@ -345,6 +405,8 @@ def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
                                                      xy[keep] + offset], axis=1)))
             into = xy - np.roll(xy, 1, axis=0)
             convex = into[:, 0] * direction[:, 1] - into[:, 1] * direction[:, 0] > 0
+            if math.isfinite(within):
+                convex &= np.hypot(xy[:, 0], xy[:, 1]) * (1 - 4 * _DISTANCE_SLACK) - 1e-9 <= within + grow
             shapes.extend(_inscribed_polygon(corner, grow * inset) for corner in xy[convex])
     return shapely.union_all(shapes) if shapes else Polygon()
 
@@ -352,3 +414,10 @@ def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0):
 def _inscribed_polygon(center, radius: float, vertices: int = 64) -> Polygon:
     angle = np.arange(vertices) * (2 * math.pi / vertices)
     return Polygon(np.asarray(center) + radius * np.stack([np.cos(angle), np.sin(angle)], axis=1))
+
+
+def _edge_distance_bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(E,) lower bounds on the distances from the origin to the segments a[i] b[i]: every point
+    of a segment lies within half its length of its nearer end (taken down for rounding)."""
+    ends = np.minimum(np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1]))
+    return (ends - 0.5 * np.hypot(*(b - a).T)) * (1 - 4 * _DISTANCE_SLACK) - 1e-9

@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import dijkstra
 from .geometry import TWO_PI, ObstacleGeometry
 from .joint_space import JointSpace
 from .kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
+from .scene import base_distance_bound
 from .verify import ArmChecker
 from .workspace import covering_cell
 
@@ -130,7 +131,13 @@ class ReducedSpaceSearch:
         return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
     def heuristic(self, goal: np.ndarray) -> WorkspaceDistance:
-        grown = ObstacleGeometry(self.checker.scene.obstacles, self.checker.scene.arm.link_radius)
+        # the heuristic's lattice covers the reach disk plus two cells: obstacles beyond it
+        # (by a bound that errs low) hold none of its centres and are not compiled
+        radius = self.checker.scene.arm.link_radius
+        extent = math.sqrt(2.0) * (float(self.lengths.sum()) + 3 * covering_cell(
+            float(self.lengths.sum()), self.settings.heuristic_cell)) + radius
+        near = tuple(o for o in self.checker.scene.obstacles if base_distance_bound(o) <= extent)
+        grown = ObstacleGeometry(near, radius)
         return WorkspaceDistance(grown, goal, float(self.lengths.sum()), self.settings.heuristic_cell)
 
     def run(self, start: np.ndarray, goal: np.ndarray, tolerance: float, targets: np.ndarray,

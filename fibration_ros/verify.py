@@ -25,7 +25,7 @@ import shapely
 
 from .geometry import DISTANCE_ROUNDING, ObstacleGeometry
 from .kinematics import joint_positions, link_displacement_bounds, rounding_bound
-from .scene import Circle, Scene
+from .scene import Circle, Scene, base_distance_bound
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
@@ -61,7 +61,11 @@ def far_obstacle_bound(obstacles, reach: float, beyond: float):
         if isinstance(obstacle, Circle):
             distance = math.hypot(*obstacle.center) - obstacle.radius
         else:
-            distance = float(shapely.distance(base, obstacle.geometry()))
+            # a lower bound from the coordinates first (no shapely polygon built: a far
+            # 4096-point polygon cost 25 ms); the exact distance only where it could be near
+            distance = base_distance_bound(obstacle)
+            if distance <= reach + beyond:
+                distance = float(shapely.distance(base, obstacle.geometry()))
         if distance > reach + beyond:
             far = min(far, distance - reach - 1e-9)
         else:

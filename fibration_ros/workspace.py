@@ -137,13 +137,19 @@ def _outside_obstacles(lattice: Lattice, scene: Scene) -> np.ndarray:
     grow = scene.arm.link_radius - lattice.cell / math.sqrt(2.0) - 1e-9
     outside = np.ones((lattice.size, lattice.size), dtype=bool)
     candidates = np.zeros_like(outside)
-    for low, high in (_bounding_box(o) for o in scene.obstacles):
+    # only the obstacles whose box meets the lattice are compiled: the others can hold no
+    # centre, and compiling them (an erosion of each polygon) cost seconds for far clutter
+    meeting = []
+    for obstacle in scene.obstacles:
+        low, high = _bounding_box(obstacle)
         first = np.clip(lattice.index(np.asarray(low) - max(grow, 0.0)), 0, lattice.size)
         last = np.clip(lattice.index(np.asarray(high) + max(grow, 0.0)) + 1, 0, lattice.size)
-        candidates[first[0]:last[0], first[1]:last[1]] = True
+        if (first < last).all():
+            candidates[first[0]:last[0], first[1]:last[1]] = True
+            meeting.append(obstacle)
     rows, cols = np.nonzero(candidates)
     if len(rows):
-        inside = ObstacleGeometry(scene.obstacles, grow)
+        inside = ObstacleGeometry(tuple(meeting), grow)
         outside[rows, cols] = ~inside.points_inside(lattice.centers(rows, cols))
     return outside
 
@@ -153,8 +159,9 @@ def _bounding_box(obstacle) -> tuple[tuple[float, float], tuple[float, float]]:
     if isinstance(obstacle, Circle):
         (x, y), r = obstacle.center, obstacle.radius
         return (x - r, y - r), (x + r, y + r)
-    x0, y0, x1, y1 = obstacle.geometry().bounds
-    return (x0, y0), (x1, y1)
+    shell = np.asarray(obstacle.shell, dtype=float)   # holes lie inside the shell
+    (x0, y0), (x1, y1) = shell.min(axis=0), shell.max(axis=0)
+    return (float(x0), float(y0)), (float(x1), float(y1))
 
 
 @dataclass
