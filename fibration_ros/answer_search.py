@@ -148,9 +148,8 @@ class AnswerSearch:
         (pivot cell, orientation) pairs of it whose link lands on the goal. Guides only: every
         configuration they yield is checked like any other."""
         hints = [self.representative_hints(tips)]
-        component = getattr(tips, "fiber_component", None)
-        if component is not None and pivots is not None:
-            hints.append(self._fiber_hints(component, tips, pivots))
+        if pivots is not None:
+            hints.append(self._fiber_hints(tips, pivots))
         hints = np.vstack(hints)
         new = self._draw(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
         return self._direct(new)
@@ -164,27 +163,48 @@ class AnswerSearch:
         hints = tips.representative_configurations(rows[nearest], cols[nearest])
         return hints[~np.isnan(hints).any(axis=1)]
 
-    def _fiber_hints(self, component: np.ndarray, tips: StageWorkspace, pivots: StageWorkspace) -> np.ndarray:
+    def _fiber_hints(self, tips: StageWorkspace, pivots: StageWorkspace) -> np.ndarray:
         """(pivot cell of link n, orientation bin of link n) pairs in the start's component whose
-        link from the cell centre ends within a cell of the goal: the representative of the pivot
-        cell (links 1..n-1) and the bin's orientation for link n."""
+        link from the cell centre ends near the goal (the GOAL_HINT_CELLS nearest within
+        ``reach``): the representative of the pivot cell (links 1..n-1) and the bin's orientation
+        for link n.
+
+        Bounded whatever the lattice: a pair's end lies within ``reach`` of the goal only if its
+        pivot centre lies within the annulus |d - l_n| <= reach about the goal, so only the
+        component's window around that annulus is unpacked, and only the annulus's pairs are
+        measured (a 24 m arm's whole component, unpacked and sorted, took 3.8 s and a gigabyte).
+        ``reach`` is the tolerance plus two cells, the tolerance counted up to 4 cells: a wider
+        one changes only which hints come when fewer than GOAL_HINT_CELLS lie nearer."""
         n = self.arm.n
-        try:
-            size, _, bins = component.shape
-            rows, cols, k = np.nonzero(component)
-        except (AttributeError, ValueError):
+        if not tips.has_fiber_component or pivots.representatives is None:
             return np.zeros((0, n))
-        if not len(rows) or pivots.representatives is None:
+        lattice, length = pivots.lattice, self.arm.link_lengths[-1]
+        cell = lattice.cell
+        reach = min(self.tolerance, 4 * cell) + 2 * cell
+        outer = length + reach + cell   # pivot centres beyond this from the goal are out of reach
+        first = np.clip(lattice.index(self.goal - outer), 0, lattice.size)
+        last = np.clip(lattice.index(self.goal + outer) + 1, 0, lattice.size)
+        if not (first < last).all():
+            return np.zeros((0, n))
+        window = tips.fiber_component_window(slice(first[0], last[0]), slice(first[1], last[1]))
+        bins = window.shape[2]
+        rows, cols = np.meshgrid(np.arange(first[0], last[0]), np.arange(first[1], last[1]), indexing="ij")
+        centre_distance = np.linalg.norm(lattice.centers(rows, cols) - self.goal, axis=-1)
+        # 1e-9 m for the rounding of the distances: the annulus keeps every centre it should
+        annulus = np.abs(centre_distance - length) <= reach + 1e-9
+        in_window, k = np.nonzero(window[annulus])
+        rows, cols = rows[annulus][in_window], cols[annulus][in_window]
+        if not len(rows):
             return np.zeros((0, n))
         phi = -math.pi + (k + 0.5) * 2 * math.pi / bins
-        centres = pivots.lattice.centers(rows, cols)
-        ends = centres + self.arm.link_lengths[-1] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        centres = lattice.centers(rows, cols)
+        ends = centres + length * np.stack([np.cos(phi), np.sin(phi)], axis=1)
         distance = np.linalg.norm(ends - self.goal, axis=1)
-        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
-        nearest = nearest[distance[nearest] <= self.tolerance + 2 * pivots.lattice.cell]
+        near = np.nonzero(distance <= reach)[0]
+        nearest = near[np.argsort(distance[near])[:GOAL_HINT_CELLS]]
         proximal = pivots.representative_configurations(rows[nearest], cols[nearest])
-        last = phi[nearest] - proximal.sum(axis=1)
-        hints = np.hstack([proximal, last[:, None]])
+        last_joint = phi[nearest] - proximal.sum(axis=1)
+        hints = np.hstack([proximal, last_joint[:, None]])
         return hints[~np.isnan(hints).any(axis=1)]
 
     def reduced(self, resolution, seconds: float, deadline: float,

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .joint_space import JointSpace
-from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
+from .kinematics import damped_pseudo_inverse, joint_positions, point_jacobian, tip_position
 from .verify import ArmChecker
 
 NEWTON_ITERATIONS = 40
@@ -30,6 +30,38 @@ STALL_WINDOW = 6
 DISTINCT = 0.05
 
 
+def newton_target(lengths, goal: np.ndarray, tolerance: float) -> tuple[np.ndarray, float]:
+    """(the point the Newton aims the tip at, the error it accepts there): the goal, within a
+    fifth of the tolerance; but a goal beyond the reach's outer circle by more than a tenth of
+    the tolerance (the tolerance disk still reaching in), or inside its inner one by as much,
+    is moved onto a reachable radius inside the tolerance disk. Aimed at such a goal itself the
+    tip stalls at the straight (or folded) arm, a singular pose farther from the goal than the
+    error it may accept (a 24 m arm and a goal 24.01 m out with a 0.02 m tolerance got no goal
+    configuration at all, though the straight arm's tip lies 0.01 m from the goal). A goal on
+    the circle is left where it is: the straight arm may reach it only at a corner of the joint
+    limits, from which no point inside the circle on the goal's ray is reachable.
+
+    Outer side, the goal d = |goal| from the base, the reach L, excess e = d - L < tol: the
+    target lies at radius L - (tol - e) / 2 on the goal's ray, (tol + e) / 2 from the goal, and
+    the accepted error (tol - e) / 4 (at most tol / 5) keeps every accepted tip within
+    3 tol / 4 + e / 4 < tol of the goal; the inner circle likewise. A guide only: every goal
+    configuration's tip is checked against the tolerance again before an answer is given."""
+    lengths = np.asarray(lengths, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    total = float(lengths.sum())
+    inner = max(0.0, 2 * float(lengths.max()) - total)
+    distance = float(np.hypot(*goal))
+    direction = goal / distance if distance > 0 else np.array([1.0, 0.0])
+    accept = 0.2 * tolerance
+    if total + 0.1 * tolerance < distance < total + tolerance:
+        slack = tolerance - (distance - total)
+        return direction * (total - 0.5 * slack), min(accept, 0.25 * slack)
+    if inner - tolerance < distance < inner - 0.1 * tolerance:
+        slack = tolerance - (inner - distance)
+        return direction * (inner + 0.5 * slack), min(accept, 0.25 * slack)
+    return goal, accept
+
+
 class GoalSampler:
     def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
                  rng: np.random.Generator):
@@ -38,6 +70,7 @@ class GoalSampler:
         self.goal = np.asarray(goal, dtype=float)
         self.tolerance = tolerance
         self.start = np.asarray(start, dtype=float)
+        self.target, self.accept = newton_target(self.lengths, self.goal, tolerance)
         self.found = np.zeros((0, len(self.lengths)))
         self.draws = 0
         self.seeds_tried = 0
@@ -86,6 +119,10 @@ class GoalSampler:
         q = self.space.toward(self.start, q)     # nearest copy on continuous joints
         q, inside = self.space.into_limits(q)    # limited joints: the copy inside the limits
         q = q[inside]
+        # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
+        # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
+        # took a path search and its polish to a final verification that failed)
+        q = q[np.linalg.norm(tip_position(self.lengths, q) - self.goal, axis=-1) <= self.tolerance]
         if len(q) and len(self.found):
             close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
             q = q[~close]
@@ -121,9 +158,9 @@ class GoalSampler:
                 break
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
-            error_x, error_y = self.goal[0] - x.sum(axis=1), self.goal[1] - y.sum(axis=1)
+            error_x, error_y = self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1)
             error = np.hypot(error_x, error_y)
-            converged = error < 0.2 * self.tolerance
+            converged = error < self.accept
             done[live[converged]] = True
             if iteration % STALL_WINDOW == STALL_WINDOW - 1:
                 given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True

@@ -58,6 +58,12 @@ class SearchOutcome:
         return len(self.tree[0])
 
 
+# cells a side of the heuristic's lattice at most: its Dijkstra and obstacle test run before the
+# A* and look at no deadline, so long arms get coarser cells (a guide only); 0.05 m cells fit
+# arms up to 6.3 m (a 24 m 4R arm's 764^2 lattice took 3.4 s, 256^2 takes about 0.1 s)
+HEURISTIC_MAX_SIDE = 256
+
+
 class WorkspaceDistance:
     """Geodesic distance to the goal through the free workspace, the search's heuristic.
 
@@ -67,7 +73,7 @@ class WorkspaceDistance:
     """
 
     def __init__(self, obstacles: ObstacleGeometry, goal: np.ndarray, reach: float, cell: float):
-        self.cell = cell = covering_cell(reach, cell)
+        self.cell = cell = covering_cell(reach, cell, HEURISTIC_MAX_SIDE)
         self.half_extent = reach + 2 * cell
         size = int(math.ceil(2 * self.half_extent / cell))
         axis = (np.arange(size) + 0.5) * cell - self.half_extent
@@ -135,7 +141,7 @@ class ReducedSpaceSearch:
         # (by a bound that errs low) hold none of its centres and are not compiled
         radius = self.checker.scene.arm.link_radius
         extent = math.sqrt(2.0) * (float(self.lengths.sum()) + 3 * covering_cell(
-            float(self.lengths.sum()), self.settings.heuristic_cell)) + radius
+            float(self.lengths.sum()), self.settings.heuristic_cell, HEURISTIC_MAX_SIDE)) + radius
         near = tuple(o for o in self.checker.scene.obstacles if base_distance_bound(o) <= extent)
         grown = ObstacleGeometry(near, radius)
         return WorkspaceDistance(grown, goal, float(self.lengths.sum()), self.settings.heuristic_cell)

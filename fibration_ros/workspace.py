@@ -23,12 +23,12 @@ from .scene import Circle, Scene
 MAX_LATTICE_SIDE = 1024
 
 
-def covering_cell(reach: float, cell: float) -> float:
+def covering_cell(reach: float, cell: float, max_side: int = MAX_LATTICE_SIDE) -> float:
     """``cell`` doubled until a lattice covering the disk of radius ``reach`` (plus two cells)
-    has at most MAX_LATTICE_SIDE cells a side. Any cell size keeps the stage sets sound (each
+    has at most ``max_side`` cells a side. Any cell size keeps the stage sets sound (each
     marked cell is conservative); coarser cells only weaken their proofs. Powers of two, so a
     chain one level finer still nests in its coarser one."""
-    while 2 * (reach + 2 * cell) / cell > MAX_LATTICE_SIDE:
+    while 2 * (reach + 2 * cell) / cell > max_side:
         cell *= 2
     return cell
 
@@ -219,6 +219,13 @@ class StageWorkspace:
         if self._packed_component is None:
             return None
         return np.unpackbits(self._packed_component, axis=2, count=self.fiber_samples).astype(bool)
+
+    def fiber_component_window(self, rows: slice, cols: slice) -> np.ndarray | None:
+        """``fiber_component[rows, cols]``, unpacked for that window alone (the whole component
+        of a 24 m arm's lattice is 600 x 600 x 64 pairs); None where there is no component."""
+        if self._packed_component is None:
+            return None
+        return np.unpackbits(self._packed_component[rows, cols], axis=2, count=self.fiber_samples).astype(bool)
 
     @property
     def has_fiber_component(self) -> bool:
