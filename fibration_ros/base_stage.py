@@ -7,8 +7,9 @@ inside the cell), so the start's component contains every continuous path of lin
 
 A continuous joint's axis is the circle [-pi, pi) and wraps; a limited joint's axis is its
 interval [lower, upper] (never wrapped), tiled by cells of the same width 2 pi / grid. The
-tiling overhangs the interval by less than a cell, split evenly: the extra configurations can
-only add free cells and connections, the safe side for proofs. (A limit spanning 2 pi or more
+tiling overhangs the interval by less than a cell (or falls short of it by under 1e-13 rad,
+``_axis``), split evenly: the extra configurations can only add free cells and connections, the
+safe side for proofs. (A limit spanning 2 pi or more
 is treated as continuous, also the safe side.) So the start's component holds every continuous
 path of links 1-2 that respects the limits, and R_1R is the arc the limits of joint 1 allow.
 """
@@ -31,6 +32,8 @@ from .workspace import Lattice, Representatives, StageWorkspace
 ARC_MARGIN = 1e-9
 # a start this close outside a limit (rad) still counts as on it: rounding, not a violation
 LIMIT_TOLERANCE = 1e-9
+# (rad) a limited axis's cells fall short of its interval by at most this in all (``_axis``)
+TILING_SHORTFALL = 5e-14
 
 
 @dataclass
@@ -93,6 +96,17 @@ def _axis(limit, grid: int) -> tuple[int, float, bool]:
     lower, upper = limit
     step = TWO_PI / grid
     cells = max(1, math.ceil((upper - lower) / step - 1e-9))
+    # The 1e-9 above keeps a width that is a whole number of cells up to rounding at that
+    # number, but it could leave the cells up to 1e-9 of a cell short of the interval (a width
+    # of 10 cells x (1 + 1e-10) got 10 cells, 1.2e-11 rad short at each end at grid 256, which a
+    # 1e-9 m margin covers only for arms shorter than 80 m). So a cell is added while the
+    # tiling is more than TILING_SHORTFALL short: each end is then short by at most half of it
+    # plus the rounding of the origin and the cell edges (under 2e-14 rad for limits within
+    # MAX_JOINT_ANGLE), under 1e-13 rad in all: a configuration inside the limits that no cell
+    # holds lies within 1e-13 rad of one that a cell does, and moves no arm point more than
+    # 1e-13 L (L the arm's length), inside the 1e-9 m margins for arms up to 10 km.
+    while cells * step < (upper - lower) - TILING_SHORTFALL:
+        cells += 1
     return cells, lower - 0.5 * (cells * step - (upper - lower)), False
 
 

@@ -40,8 +40,12 @@ QUAD_SEGS = 8
 _FILLET_CHORD_FACTOR = math.cos(0.75 * math.pi / (2 * QUAD_SEGS))
 # blocked_orientations with arc_margin > 0 answers for obstacles offset by this much less and
 # links this much shorter (m): fewer blocked samples, the certificates' safe side. The arc
-# formulas are ill-conditioned in angle near tangency, but their arc ends are points within
-# ~1e-15 m of the true contact, which this margin covers.
+# formulas are ill-conditioned in angle near tangency, but their arc ends are points near the
+# true contact: a disk's within a few roundoffs of the link's length, an edge's within a few
+# roundoffs of the coordinates (its quadratic is solved about the foot of the perpendicular,
+# ``_edge_arcs``): under 1e-11 m for coordinates within scene.MAX_COORDINATE (1e4 m), which
+# this margin covers. (Solved about the edge's start, the rounding of |start - pivot|^2 moved
+# the tangency of an edge reaching 1e4 m away by 5-7e-8 m.)
 GEOMETRIC_MARGIN = 1e-9
 # Shewchuk's bound on the rounding of a 2x2 orientation determinant (ccwerrboundA): a computed
 # value larger than this times the sum of the products' magnitudes has the right sign.
@@ -391,7 +395,9 @@ class ObstacleGeometry:
         phi_k = phase + k * 2 pi / K (default phase: -pi + half a step, the cell centres).
         ``arc_margin`` > 0 (the certificate side) shrinks every blocked arc by that angle, and the
         arcs are those of obstacles offset GEOMETRIC_MARGIN less for a link that much shorter, so
-        rounding cannot block a sample; ``arc_margin`` < 0 grows the arcs of the compiled set.
+        rounding cannot block a sample for coordinates within scene.MAX_COORDINATE (the arc ends'
+        rounding stays under 1e-11 m there, see GEOMETRIC_MARGIN); ``arc_margin`` < 0 grows the
+        arcs of the compiled set.
         """
         pivots = np.asarray(pivots, dtype=float).reshape(-1, 2)
         step = TWO_PI / samples
@@ -453,17 +459,26 @@ def _edge_arcs(pivots, p, edges, length, owners, centres, halves) -> None:
     """Append the orientation arcs of links from pivots[p] meeting edges: the angular span of the
     part of the edge within the link's reach (a sub-segment, the reach disk being convex)."""
     start, end = edges[:, :2], edges[:, 2:]
-    rel = start - pivots[p]
     direction = end - start
     qa = np.einsum("ij,ij->i", direction, direction)
-    qb = 2 * np.einsum("ij,ij->i", rel, direction)
+    # The quadratic |foot + t d - pivot|^2 = length^2 is solved about the foot of the
+    # perpendicular from the pivot to the edge's line, not about the edge's start: from the start
+    # its terms are |start - pivot|^2, up to 1e8 m^2 for an edge reaching 1e4 m away, whose
+    # rounding (1e-8 m^2) moved the tangency by 5e-8 m (links missing such an edge by that much
+    # were blocked). About the foot every term is of the link's size: the foot itself is off by
+    # a few roundoffs of the coordinates (1e-11 m at 1e4 m) and the rest by roundoffs of the
+    # length, far inside GEOMETRIC_MARGIN.
+    to_start = start - pivots[p]
+    foot_t = -np.einsum("ij,ij->i", to_start, direction) / qa
+    rel = to_start + foot_t[:, None] * direction     # pivot -> the foot (perpendicular to d)
     qc = np.einsum("ij,ij->i", rel, rel) - length * length
-    disc = qb * qb - 4 * qa * qc
+    disc = -4 * qa * qc      # qb = 2 rel . d vanishes at the foot
     ok = disc >= 0
     root = np.sqrt(np.where(ok, disc, 0.0))
-    s_lo = np.maximum(0.0, (-qb - root) / (2 * qa))
-    s_hi = np.minimum(1.0, (-qb + root) / (2 * qa))
+    s_lo = np.maximum(0.0, foot_t - root / (2 * qa))
+    s_hi = np.minimum(1.0, foot_t + root / (2 * qa))
     ok &= s_lo <= s_hi
+    rel = to_start   # the arc's ends below are measured from the start again, as s is
     p, rel, direction, s_lo, s_hi = p[ok], rel[ok], direction[ok], s_lo[ok], s_hi[ok]
     first = rel + s_lo[:, None] * direction
     second = rel + s_hi[:, None] * direction
