@@ -1,6 +1,6 @@
 """Does the planning budget hold on inputs that grow (issue 21, part 5-6)?
 
-    .venv/bin/python test/benchmarks/budget_inputs.py [--budget 2] [--runs 1]
+    .venv/bin/python test/benchmarks/budget_inputs.py [--budget 2] [--runs 1] [--skip-load] [scene ...]
 
 Scene classes, each planned cold (shared caches forgotten) with the CLI's default resolution:
 - far_stars_5r: the paper's 5R arm (l = 1.0, 1.0, 0.8, 0.6, 0.4; 3.8 m) and its start and goal,
@@ -8,14 +8,21 @@ Scene classes, each planned cold (shared caches forgotten) with the CLI's defaul
   the base, none in reach: a trivially feasible query with many far vertices.
 - far_stars_paper_5r: the same stars added to paper_5r's own five polygons.
 - long_3r: a 3R arm of 8 m links (24 m, the lattice capped at 1024 cells a side) with two posts
-  out of the way; the goal lies 23.99 m out along the straight arm's direction, which the
-  straight arm reaches.
+  out of the way; the goal lies 24.01 m out with a 0.02 m tolerance: only a nearly straight
+  arm reaches it (the straight arm's tip is 0.01 m from the goal).
+- long_3r_sliver: the same arm, the goal 24.0199 m out: the tolerance disk reaches 1e-4 m into
+  the reach, a sliver of nearly straight arms.
+- long_<scene>: test/benchmarks/scenes/<scene> scaled by 6 (arms of 20-26 m: the same problem, so
+  the same answer), and long_caged_04r_612_20m scaled by 5 to 20 m, where the 0.04 m cell still
+  fits the lattice (1004 cells a side, the largest). caged_04r_612 is not known either way and
+  its search does not answer early: the whole stage chain, its guide and the heuristic run.
 - tiny_tolerance_5r: paper_5r with a goal tolerance of 1e-300 on a 1 s budget.
 Also the YAML load time of far_stars_5r (2 MB) with the pure-Python and the C loader, and with
 ``scene.load_scenario``.
 
-Prints per scene the planning wall time, the budget and the answer. Numbers are measured on
-whatever machine runs it, under whatever load it has: read them as such.
+Prints per scene the planning wall time (a warm-up plan first pays the process's one-time
+costs), the budget and the answer. Numbers are measured on whatever machine runs it, under
+whatever load it has: read them as such.
 """
 from __future__ import annotations
 
@@ -72,12 +79,37 @@ def scenes() -> dict:
         "long_3r": ({"name": "long_3r", "robot": {"link_lengths": [8.0, 8.0, 8.0]},
                      "obstacles": [{"circle": {"center": [-10.0, -6.0], "radius": 1.5}},
                                    {"circle": {"center": [4.0, -15.0], "radius": 2.0}}],
-                     "start": [0.0, 0.0, 0.0],
-                     "goal": [23.99 * math.cos(heading), 23.99 * math.sin(heading)],
+                     "start": [0.5, 1.0, -0.5],
+                     "goal": [24.01 * math.cos(heading), 24.01 * math.sin(heading)],
                      "goal_tolerance": 0.02}, 2.0),
+        **{f"long_{name}": (scaled(HERE / "scenes" / f"{name}.yaml", 6.0), 2.0)
+           for name in ("caged_03r_601", "caged_03r_602", "caged_03r_603", "caged_04r_611", "caged_04r_612",
+                        "cluttered_03r_701", "cluttered_03r_702")},
+        "long_3r_sliver": ({"name": "long_3r_sliver", "robot": {"link_lengths": [8.0, 8.0, 8.0]},
+                            "obstacles": [{"circle": {"center": [-10.0, -6.0], "radius": 1.5}}],
+                            "start": [0.5, 1.0, -0.5], "goal": [24.0199, 0.0], "goal_tolerance": 0.02}, 2.0),
+        # scaled to 20 m, where the 0.04 m cell still fits the lattice: 1004 cells a side
+        "long_caged_04r_612_20m": (scaled(HERE / "scenes" / "caged_04r_612.yaml", 5.0), 2.0),
         "tiny_tolerance_5r": ({**PAPER_5R, "name": "tiny_tolerance_5r", "obstacles": PAPER_5R_OBSTACLES,
                                "goal_tolerance": 1e-300}, 1.0),
     }
+
+
+def scaled(path: Path, factor: float) -> dict:
+    """A scenario with every length multiplied by ``factor`` (the same problem, a longer arm)."""
+    import yaml
+    data = yaml.safe_load(path.read_text())
+    data["name"] = f"{data['name']}_x{factor:g}"
+    data["robot"]["link_lengths"] = [factor * v for v in data["robot"]["link_lengths"]]
+    for entry in data.get("obstacles") or []:
+        if "circle" in entry:
+            entry["circle"] = {"center": [factor * v for v in entry["circle"]["center"]],
+                               "radius": factor * entry["circle"]["radius"]}
+        else:
+            entry["polygon"] = [[factor * x, factor * y] for x, y in entry["polygon"]]
+    data["goal"] = [factor * v for v in data["goal"]]
+    data["goal_tolerance"] = factor * data.get("goal_tolerance", 0.02)
+    return data
 
 
 def plan(data: dict, budget: float) -> tuple[float, str]:
@@ -120,6 +152,9 @@ def main(argv=None) -> None:
     parser.add_argument("names", nargs="*", help="scenes to run (default all)")
     args = parser.parse_args(argv)
     all_scenes = scenes()
+    # the process's one-time costs (numba's import and its compiled kernels' load from the
+    # cache, about 0.5 s) fall on a warm-up plan, not on the first scene measured
+    plan({**PAPER_5R, "obstacles": PAPER_5R_OBSTACLES[:1]}, 1.0)
     for name, (data, budget) in all_scenes.items():
         if args.names and name not in args.names:
             continue
