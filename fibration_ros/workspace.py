@@ -23,12 +23,12 @@ from .scene import Circle, Scene
 MAX_LATTICE_SIDE = 1024
 
 
-def covering_cell(reach: float, cell: float) -> float:
+def covering_cell(reach: float, cell: float, max_side: int = MAX_LATTICE_SIDE) -> float:
     """``cell`` doubled until a lattice covering the disk of radius ``reach`` (plus two cells)
-    has at most MAX_LATTICE_SIDE cells a side. Any cell size keeps the stage sets sound (each
+    has at most ``max_side`` cells a side. Any cell size keeps the stage sets sound (each
     marked cell is conservative); coarser cells only weaken their proofs. Powers of two, so a
     chain one level finer still nests in its coarser one."""
-    while 2 * (reach + 2 * cell) / cell > MAX_LATTICE_SIDE:
+    while 2 * (reach + 2 * cell) / cell > max_side:
         cell *= 2
     return cell
 
@@ -137,13 +137,19 @@ def _outside_obstacles(lattice: Lattice, scene: Scene) -> np.ndarray:
     grow = scene.arm.link_radius - lattice.cell / math.sqrt(2.0) - 1e-9
     outside = np.ones((lattice.size, lattice.size), dtype=bool)
     candidates = np.zeros_like(outside)
-    for low, high in (_bounding_box(o) for o in scene.obstacles):
+    # only the obstacles whose box meets the lattice are compiled: the others can hold no
+    # centre, and compiling them (an erosion of each polygon) cost seconds for far clutter
+    meeting = []
+    for obstacle in scene.obstacles:
+        low, high = _bounding_box(obstacle)
         first = np.clip(lattice.index(np.asarray(low) - max(grow, 0.0)), 0, lattice.size)
         last = np.clip(lattice.index(np.asarray(high) + max(grow, 0.0)) + 1, 0, lattice.size)
-        candidates[first[0]:last[0], first[1]:last[1]] = True
+        if (first < last).all():
+            candidates[first[0]:last[0], first[1]:last[1]] = True
+            meeting.append(obstacle)
     rows, cols = np.nonzero(candidates)
     if len(rows):
-        inside = ObstacleGeometry(scene.obstacles, grow)
+        inside = ObstacleGeometry(tuple(meeting), grow)
         outside[rows, cols] = ~inside.points_inside(lattice.centers(rows, cols))
     return outside
 
@@ -153,8 +159,9 @@ def _bounding_box(obstacle) -> tuple[tuple[float, float], tuple[float, float]]:
     if isinstance(obstacle, Circle):
         (x, y), r = obstacle.center, obstacle.radius
         return (x - r, y - r), (x + r, y + r)
-    x0, y0, x1, y1 = obstacle.geometry().bounds
-    return (x0, y0), (x1, y1)
+    shell = np.asarray(obstacle.shell, dtype=float)   # holes lie inside the shell
+    (x0, y0), (x1, y1) = shell.min(axis=0), shell.max(axis=0)
+    return (float(x0), float(y0)), (float(x1), float(y1))
 
 
 @dataclass
@@ -212,6 +219,13 @@ class StageWorkspace:
         if self._packed_component is None:
             return None
         return np.unpackbits(self._packed_component, axis=2, count=self.fiber_samples).astype(bool)
+
+    def fiber_component_window(self, rows: slice, cols: slice) -> np.ndarray | None:
+        """``fiber_component[rows, cols]``, unpacked for that window alone (the whole component
+        of a 24 m arm's lattice is 600 x 600 x 64 pairs); None where there is no component."""
+        if self._packed_component is None:
+            return None
+        return np.unpackbits(self._packed_component[rows, cols], axis=2, count=self.fiber_samples).astype(bool)
 
     @property
     def has_fiber_component(self) -> bool:
