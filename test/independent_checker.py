@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from fibration_ros.scene import Circle, PolygonObstacle, Query, Scene
+from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene
 
 START_TOLERANCE = 1e-9
 

@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent / "adversarial"))
 import attack  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.scene import Circle, Scene  # noqa: E402
+from fibration_ros.core.scene import Circle, Scene  # noqa: E402
 
 ORACLE_CELLS = {2: 120, 3: 32}
 
@@ -51,7 +51,7 @@ def test_the_per_link_referee_proves_a_static_hair_gap_and_catches_a_collision()
     cannot resolve that (it bisects to its 1e-7 m floor, slowly: not run here), the per-link
     bound can; the same motion with the circle 1e-9 over the link is refused."""
     arm_lengths = (1.0, 0.8)
-    from fibration_ros.scene import Arm
+    from fibration_ros.core.scene import Arm
     arm = Arm(arm_lengths)
     motion = np.stack([np.zeros(50), np.linspace(0.5, 2.0, 50)], axis=1)
     for offset, free in ((1e-9, True), (-1e-9, False)):

@@ -31,7 +31,7 @@ def test_urdf_arms(seed):
 def test_the_urdf_referee_refuses_a_trajectory_through_an_obstacle():
     """The URDF-terms check can fail: a plan made without the obstacle, checked with it."""
     import dataclasses
-    from fibration_ros.scene import Circle, Scene
+    from fibration_ros.core.scene import Circle, Scene
     scenario, urdf = run_urdf.urdf_case(1)
     empty = dataclasses.replace(scenario, scene=Scene(scenario.scene.arm, ()))
     result = FibrationPlanner(empty.scene).plan(empty.query, time_budget=0.4)

@@ -2,11 +2,11 @@ import math
 
 import numpy as np
 
-from fibration_ros.base_stage import (build_base_stage, build_occupancy, component_samples, link1_arc,
+from fibration_ros.stages.base_stage import (build_base_stage, build_occupancy, component_samples, link1_arc,
                                       toroidal_components)
-from fibration_ros.scene import Arm, Scene, circle_obstacle, load_scenario, polygon_obstacle
-from fibration_ros.verify import ArmChecker
-from fibration_ros.workspace import Lattice
+from fibration_ros.core.scene import Arm, Scene, circle_obstacle, load_scenario, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
+from fibration_ros.stages.workspace import Lattice
 
 SCENARIOS = "../shared/scenarios"
 

@@ -1,10 +1,10 @@
 import numpy as np
 
-from fibration_ros import certificates
-from fibration_ros.result import Reason
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
-from fibration_ros.verify import ArmChecker
-from fibration_ros.workspace import Lattice, StageWorkspace
+from fibration_ros.stages import certificates
+from fibration_ros.core.result import Reason
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
+from fibration_ros.stages.workspace import Lattice, StageWorkspace
 
 ARM = Arm((1.0, 1.0, 0.6))
 

@@ -7,7 +7,7 @@ SCENARIOS = Path(__file__).resolve().parents[1] / ".." / "shared" / "scenarios"
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "fibration_ros.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "fibration_ros.tools.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=120)
 
 

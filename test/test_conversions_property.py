@@ -11,12 +11,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 
-from fibration_ros.node_input_checks import InputError
-from fibration_ros.node_obstacle_messages import obstacle_from_polygon
-from fibration_ros.node_settings import settings_from_parameters
-from fibration_ros.node_start_and_goal import (goal_from_point, ignored_joints,
+from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.obstacle_messages import obstacle_from_polygon
+from fibration_ros.ros.settings import settings_from_parameters
+from fibration_ros.ros.start_and_goal import (goal_from_point, ignored_joints,
                                                start_from_joint_state)
-from fibration_ros.scene import MAX_COORDINATE
+from fibration_ros.core.scene import MAX_COORDINATE
 
 JOINTS = ("j1", "j2", "j3")
 BASE = "base_link"

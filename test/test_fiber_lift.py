@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from fibration_ros.fiber_lift import fiber_components, orientation_bin
-from fibration_ros.kinematics import joint_positions
+from fibration_ros.stages.fiber_lift import fiber_components, orientation_bin
+from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.scene import load_scenario
+from fibration_ros.core.scene import load_scenario
 from independent_checker import Clearance
 
 SCENARIOS = "../shared/scenarios"
@@ -159,8 +159,8 @@ def test_representatives_reach_their_cells_from_the_start_component():
 def test_a_lift_that_loses_the_start_pair_claims_nothing():
     """The start's own pair is free, so only rounding can drop it; then the stage (and every stage
     lifted from it) still guides the search but certifies nothing."""
-    from fibration_ros import certificates
-    from fibration_ros.fiber_lift import lift
+    from fibration_ros.stages import certificates
+    from fibration_ros.stages.fiber_lift import lift
     scenario = load_scenario(f"{TARGETS}/caged_link3_3r.yaml")
     planner = FibrationPlanner(scenario.scene)
     stages = planner.stage_workspaces(scenario.query.start)

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
 
-from fibration_ros.geometry import ObstacleGeometry, point_segment_distance, segment_segment_distance
-from fibration_ros.scene import circle_obstacle, polygon_obstacle
+from fibration_ros.core.geometry import ObstacleGeometry, point_segment_distance, segment_segment_distance
+from fibration_ros.core.scene import circle_obstacle, polygon_obstacle
 
 RNG = np.random.default_rng(7)
 OBSTACLES = (

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fibration_ros import certificates
+from fibration_ros.stages import certificates
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.scene import Query, Scene, circle_obstacle, load_scenario, polygon_obstacle
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.scene import Query, Scene, circle_obstacle, load_scenario, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
 
 SCENARIOS = "../shared/scenarios"
 COARSE = Resolution(base_grid=64, lattice_cell=0.08, fiber_samples=32)

@@ -5,10 +5,10 @@ putting it back brings the proof back."""
 import numpy as np
 import pytest
 
-from fibration_ros.kinematics import joint_positions
+from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Status
-from fibration_ros.scene import Scene, SceneError, circle_obstacle, load_scenario
+from fibration_ros.core.result import Status
+from fibration_ros.core.scene import Scene, SceneError, circle_obstacle, load_scenario
 from independent_checker import Clearance, check_trajectory
 
 SCENARIOS = "../shared/scenarios"

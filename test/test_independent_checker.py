@@ -9,7 +9,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
 from independent_checker import Clearance, check_trajectory, joint_positions
 
 ARM = Arm((1.0, 1.0, 0.6))

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fibration_ros.kinematics import (chain_reach, damped_pseudo_inverse, det_j, joint_positions,
+from fibration_ros.core.kinematics import (chain_reach, damped_pseudo_inverse, det_j, joint_positions,
                                       link_displacement_bounds, point_jacobian, tip_position)
 
 

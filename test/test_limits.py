@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibration_ros import certificates
-from fibration_ros.base_stage import build_base_stage, build_occupancy, toroidal_components
+from fibration_ros.stages import certificates
+from fibration_ros.stages.base_stage import build_base_stage, build_occupancy, toroidal_components
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Arm, Scene, SceneError, circle_obstacle, load_scenario
-from fibration_ros.stages import StageCache
-from fibration_ros.verify import ArmChecker
-from fibration_ros.workspace import Lattice
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Arm, Scene, SceneError, circle_obstacle, load_scenario
+from fibration_ros.stages.chain import StageCache
+from fibration_ros.core.verify import ArmChecker
+from fibration_ros.stages.workspace import Lattice
 
 TARGETS = Path(__file__).resolve().parents[1] / ".." / "shared" / "targets"
 
@@ -119,7 +119,7 @@ def test_the_sector_target_is_proved_at_stage_1():
 
 
 def test_the_sector_target_through_the_cli():
-    done = subprocess.run([sys.executable, "-m", "fibration_ros.cli", str(TARGETS / "limits_sector_3r.yaml"),
+    done = subprocess.run([sys.executable, "-m", "fibration_ros.tools.cli", str(TARGETS / "limits_sector_3r.yaml"),
                            "--json"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     answer = json.loads(done.stdout)

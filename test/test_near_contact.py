@@ -22,8 +22,8 @@ sys.path.insert(0, str(HERE / "adversarial"))
 import harness  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict, joint_positions, segment_distances  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.result import Reason, Status  # noqa: E402
-from fibration_ros.scene import Circle, Scenario, Scene, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.result import Reason, Status  # noqa: E402
+from fibration_ros.core.scene import Circle, Scenario, Scene, load_scenario, parse_scenario  # noqa: E402
 
 REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
 GAPS = [1e-9, 1e-7, 1e-5, 1e-4]
@@ -237,7 +237,7 @@ def test_generated_vertices_on_links_get_no_answer_the_referees_reject():
 def test_a_gap_below_the_distance_rounding_of_far_coordinates_is_not_called_free():
     # link 1 lies on y = 0 (q = 0 is exact), 1e-13 m below an edge whose ends lie 1e4 m out: a
     # float distance beside such an edge is off by up to ~1e-11 m, so the gap proves nothing
-    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    from fibration_ros.core.scene import Arm, PolygonObstacle, Query
     wall = PolygonObstacle(((-1e4, 1e-13), (1e4, 1e-13), (0.0, 1e4)))
     scene = Scene(Arm((1.0, 0.8)), (wall,))
     result = FibrationPlanner(scene).plan(Query((0.0, 0.0), (0.0, -1.5), 0.05), time_budget=0.3)
@@ -273,7 +273,7 @@ def _thick_tip_beside_a_far_feature(rng) -> Scenario:
     """A thick 2R arm along the x axis, its tip a few 1e-12 m to 1e-10 m from the link radius of a
     huge triangle's long edge or a huge circle (1e3-1e4 m coordinates: the float distance is off
     by ~1e-12 m there)."""
-    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    from fibration_ros.core.scene import Arm, PolygonObstacle, Query
     r = 0.01
     angle = rng.uniform(-0.5, 0.5)
     normal = np.array([math.cos(angle), math.sin(angle)])
@@ -318,7 +318,7 @@ def test_a_vertex_on_a_joints_float_position_is_no_proof_either_way():
     """A triangle whose vertex is exactly a joint's float position, opening away from both links
     there: the float arm only touches it, and the true arm lies up to the positions' rounding
     off, free or inside (adversary round 5: 5e-18 m free, answered start_in_collision)."""
-    from fibration_ros.scene import Arm, PolygonObstacle, Query
+    from fibration_ros.core.scene import Arm, PolygonObstacle, Query
     rng = np.random.default_rng(21)
     for _ in range(40):
         n = int(rng.integers(2, 4))

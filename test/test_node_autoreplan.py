@@ -11,11 +11,11 @@ from conftest import (JOINTS_5R, PlannerIO, diagnostic_values, installed_config,
 from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 
-from fibration_ros.kinematics import joint_positions
-from fibration_ros.node_markers import tip_path
+from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.ros.markers import tip_path
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Status
-from fibration_ros.scene import Query, Scene, polygon_obstacle
+from fibration_ros.core.result import Status
+from fibration_ros.core.scene import Query, Scene, polygon_obstacle
 
 NEW_GOAL = (-1.8, -1.9)
 

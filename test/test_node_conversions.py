@@ -6,13 +6,13 @@ import pytest
 from geometry_msgs.msg import Point32, PointStamped, PolygonInstanceStamped
 from sensor_msgs.msg import JointState
 
-from fibration_ros.node_input_checks import InputError
-from fibration_ros.node_obstacle_messages import obstacle_from_polygon
-from fibration_ros.node_settings import settings_from_parameters
-from fibration_ros.node_start_and_goal import goal_from_point, start_from_joint_state
-from fibration_ros.node_trajectory_message import trajectory_to_msg
-from fibration_ros.package_paths import resolve_path
-from fibration_ros.result import Trajectory
+from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.obstacle_messages import obstacle_from_polygon
+from fibration_ros.ros.settings import settings_from_parameters
+from fibration_ros.ros.start_and_goal import goal_from_point, start_from_joint_state
+from fibration_ros.ros.trajectory_message import trajectory_to_msg
+from fibration_ros.ros.package_paths import resolve_path
+from fibration_ros.core.result import Trajectory
 
 PARAMETERS = {"link_lengths": [1.0, 1.0, 0.6], "joint_names": None, "link_radius": 0.0,
               "base_frame": "base_link",

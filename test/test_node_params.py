@@ -10,8 +10,8 @@ from rcl_interfaces.srv import (DescribeParameters, GetParameters, SetParameters
                                 SetParametersAtomically)
 from rclpy.parameter import Parameter, parameter_value_to_python
 
-from fibration_ros.kinematics import joint_positions
-from fibration_ros.scene import load_scenario
+from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.core.scene import load_scenario
 
 JOINTS = ["joint1", "joint2", "joint3"]
 

@@ -15,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 from std_srvs.srv import Trigger
 
-from fibration_ros.scene import Query, Scene, polygon_obstacle
+from fibration_ros.core.scene import Query, Scene, polygon_obstacle
 
 JOINTS = ["joint1", "joint2", "joint3"]
 

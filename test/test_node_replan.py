@@ -16,7 +16,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from test_node_autoreplan import blocker_on
 
-from fibration_ros.scene import Query, Scene, polygon_obstacle
+from fibration_ros.core.scene import Query, Scene, polygon_obstacle
 
 MOVING = 7  # the obstacle id moved about
 # candidate places for a small square within the arm's reach; the test uses those the

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.lift import densify
-from fibration_ros.node_inputs import START_DEVIATION_RAD, deviation, remaining_path
-from fibration_ros.scene import Arm, Scene, circle_obstacle
-from fibration_ros.verify import verify_trajectory
+from fibration_ros.core.lift import densify
+from fibration_ros.ros.inputs import START_DEVIATION_RAD, deviation, remaining_path
+from fibration_ros.core.scene import Arm, Scene, circle_obstacle
+from fibration_ros.core.verify import verify_trajectory
 
 PATH = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
 

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibration_ros.node_input_checks import InputError
-from fibration_ros.node_robot import robot_from_parameters
-from fibration_ros.node_settings import settings_from_parameters
-from fibration_ros.node_trajectory_message import trajectory_to_msg
-from fibration_ros.result import Trajectory
-from fibration_ros.scene import SceneError
-from fibration_ros.urdf_arm import arm_from_urdf
+from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.robot import robot_from_parameters
+from fibration_ros.ros.settings import settings_from_parameters
+from fibration_ros.ros.trajectory_message import trajectory_to_msg
+from fibration_ros.core.result import Trajectory
+from fibration_ros.core.scene import SceneError
+from fibration_ros.core.urdf_arm import arm_from_urdf
 
 URDF = (Path(__file__).resolve().parents[1] / "config" / "planar_5r.urdf").read_text()
 PARAMETERS = {"link_lengths": [1.0, 1.0, 0.6], "joint_names": None, "link_radius": 0.0,

@@ -21,7 +21,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from fibration_ros.kinematics import joint_positions
+from fibration_ros.core.kinematics import joint_positions
 
 JOINTS = ["joint1", "joint2", "joint3"]
 NAN, INF = float("nan"), float("inf")

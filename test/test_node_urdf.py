@@ -23,8 +23,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from fibration_ros.kinematics import joint_positions
-from fibration_ros.urdf_arm import arm_from_urdf
+from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.core.urdf_arm import arm_from_urdf
 
 URDF_JOINTS = ["joint1", "joint2", "joint3", "joint4", "joint5"]
 MAX_JOINT_VELOCITY = 1.3   # below the URDF's limits of joints 3..5, above those of joints 1, 2

@@ -30,7 +30,7 @@ def test_the_manifest_declares_every_ros_package_the_code_imports():
     assert [e.content for e in package.exports if e.tagname == "build_type"] == ["ament_python"]
     depends = {d.name for d in package.exec_depends}
     imported = set()
-    for source in (REPO / "fibration_ros").glob("*.py"):
+    for source in (REPO / "fibration_ros").rglob("*.py"):
         for node in ast.walk(ast.parse(source.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module:
                 imported.add(node.module.split(".")[0])

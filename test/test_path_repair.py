@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from independent_checker import check_trajectory
 
-from fibration_ros.kinematics import joint_positions
-from fibration_ros.lift import densify
-from fibration_ros.path_repair import corners, split_at_blocked
+from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.core.lift import densify
+from fibration_ros.search.path_repair import corners, split_at_blocked
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Arm, Query, Scene, polygon_obstacle
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Arm, Query, Scene, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
 
 # generous: these tests are about what the answers are, not how fast they come
 BUDGET = 30.0

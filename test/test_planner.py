@@ -3,10 +3,10 @@ import time
 import numpy as np
 import pytest
 
-from fibration_ros.lift import densify
+from fibration_ros.core.lift import densify
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Query, SceneError, load_scenario
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Query, SceneError, load_scenario
 
 from independent_checker import check_trajectory
 
@@ -43,7 +43,7 @@ def test_stage_workspaces_grow_and_contain_the_start_arm(paper_5r):
     scenario, planner = paper_5r
     stages = planner.stage_workspaces(scenario.query.start)
     assert [s.stage for s in stages] == [1, 2, 3, 4, 5]
-    from fibration_ros.kinematics import joint_positions
+    from fibration_ros.core.kinematics import joint_positions
     points = joint_positions(scenario.scene.arm.link_lengths, np.array(scenario.query.start))
     for stage in stages:
         assert stage.distance_to(points[stage.stage]) == 0.0
@@ -137,7 +137,7 @@ def test_the_budget_also_bounds_building_the_stages():
 def test_a_huge_arm_gets_a_lattice_its_memory_holds_and_the_same_proof(scale):
     # at the default 4 cm cell a 1000x caged_link3_3r needed a 1e5-cell-wide lattice (MemoryError),
     # 100x ran its base stage for minutes past a 2 s budget
-    from fibration_ros.scene import Arm, Circle, Scene
+    from fibration_ros.core.scene import Arm, Circle, Scene
     scenario = load_scenario("../shared/targets/caged_link3_3r.yaml")
     arm = scenario.scene.arm
     big = Scene(Arm(tuple(scale * v for v in arm.link_lengths), arm.joint_names),
@@ -172,9 +172,9 @@ def test_a_start_outside_its_limits_is_infeasible_naming_the_joint():
 def test_goal_configurations_and_search_stay_inside_the_limits():
     """A box narrower than a turn on every joint: goal configurations, the repair's tree and the
     shortcut path all keep inside it, and limited angles are never wrapped."""
-    from fibration_ros.answer_search import AnswerSearch
-    from fibration_ros.scene import Arm, Scene, circle_obstacle
-    from fibration_ros.verify import ArmChecker
+    from fibration_ros.search.answer_search import AnswerSearch
+    from fibration_ros.core.scene import Arm, Scene, circle_obstacle
+    from fibration_ros.core.verify import ArmChecker
     arm = Arm((1.0, 0.8, 0.6, 0.4), joint_limits=((-0.5, 3.5), (-2.0, 2.0), None, (-1.0, 1.0)))
     scene = Scene(arm, (circle_obstacle((0.0, 1.9), 0.3),))
     search = AnswerSearch(ArmChecker(scene, 0.002), (-1.2, -1.5), 0.02, np.array([3.3, 0.2, 0.1, 0.0]))

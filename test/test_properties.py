@@ -6,11 +6,11 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from fibration_ros.kinematics import tip_position
+from fibration_ros.core.kinematics import tip_position
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Status
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.result import Status
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
 from independent_checker import check_trajectory
 
 COARSE = Resolution(base_grid=128, lattice_cell=0.06, fiber_samples=48, search_step=0.08, orientation_bins=48)

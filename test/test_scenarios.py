@@ -4,8 +4,8 @@ from pathlib import Path
 import pytest
 
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Status
-from fibration_ros.scene import load_scenario
+from fibration_ros.core.result import Status
+from fibration_ros.core.scene import load_scenario
 from independent_checker import check_trajectory
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / ".." / "shared" / "scenarios").glob("*.yaml"))

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from fibration_ros.scene import (Arm, Query, SceneError, circle_obstacle, load_scenario, parse_scenario,
+from fibration_ros.core.scene import (Arm, Query, SceneError, circle_obstacle, load_scenario, parse_scenario,
                                  polygon_obstacle)
 
 
@@ -101,7 +101,7 @@ def test_bad_joint_limits_exit_2_from_the_cli(tmp_path):
     import sys
     path = tmp_path / "bad_limits.yaml"
     path.write_text("robot: {link_lengths: [1, 1], joint_limits: [[0.5, -0.5], null]}\nstart: [0, 0]\ngoal: [1, 1]\n")
-    done = subprocess.run([sys.executable, "-m", "fibration_ros.cli", str(path)], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "fibration_ros.tools.cli", str(path)], capture_output=True, text=True,
                           timeout=60)
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.count("\n") == 1 and "lower < upper" in done.stderr and "joint1" in done.stderr

@@ -3,14 +3,14 @@ import time
 
 import numpy as np
 
-from fibration_ros.kinematics import tip_position
-from fibration_ros.lift import densify
-from fibration_ros.repair import JointSpaceRepair
-from fibration_ros.scene import Query, load_scenario
-from fibration_ros.goal_sampler import goal_configurations
-from fibration_ros.search import ReducedSpaceSearch, SearchSettings, WorkspaceDistance
-from fibration_ros.geometry import ObstacleGeometry
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.kinematics import tip_position
+from fibration_ros.core.lift import densify
+from fibration_ros.search.repair import JointSpaceRepair
+from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.search.goal_sampler import goal_configurations
+from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings, WorkspaceDistance
+from fibration_ros.core.geometry import ObstacleGeometry
+from fibration_ros.core.verify import ArmChecker
 from independent_checker import check_trajectory
 
 SCENARIOS = "../shared/scenarios"
@@ -65,8 +65,8 @@ def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
 def test_goal_draws_keep_finding_new_configurations_in_both_branches():
     """Each draw adds goal configurations not close to earlier ones (null-space walks and fresh
     seeds), every one with the tip on the goal, collision-free, in both det J branches."""
-    from fibration_ros.goal_sampler import DISTINCT, GoalSampler
-    from fibration_ros.joint_space import JointSpace
+    from fibration_ros.search.goal_sampler import DISTINCT, GoalSampler
+    from fibration_ros.core.joint_space import JointSpace
     scenario = load_scenario(f"{SCENARIOS}/paper_5r.yaml")
     checker = ArmChecker(scenario.scene)
     space = JointSpace(scenario.scene.arm)
@@ -90,7 +90,7 @@ def test_a_shortcut_round_takes_every_certified_non_overlapping_shortcut():
     applies all non-overlapping ones (each adds at most its two end points), so more than one
     lands;
     the result is shorter, made of certified motions, and ends where the path ended."""
-    from fibration_ros.scene import Arm, Scene, circle_obstacle
+    from fibration_ros.core.scene import Arm, Scene, circle_obstacle
     scene = Scene(Arm((1.0, 1.0, 1.0)), (circle_obstacle((10.0, 10.0), 0.1),))
     checker = ArmChecker(scene)
     along = np.linspace(0.0, 2.0, 41)

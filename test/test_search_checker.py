@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Status
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
-from fibration_ros.search_checker import SearchChecker
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.result import Status
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.search.search_checker import SearchChecker
+from fibration_ros.core.verify import ArmChecker
 from independent_checker import Clearance, check_trajectory
 
 ROUNDING = 1e-12   # m

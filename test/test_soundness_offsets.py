@@ -10,11 +10,11 @@ import shapely
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
-from fibration_ros import certificates
-from fibration_ros.geometry import ObstacleGeometry
+from fibration_ros.stages import certificates
+from fibration_ros.core.geometry import ObstacleGeometry
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
 from independent_checker import (check_trajectory, configuration_verdict, point_signed_distances, reach_depth,
                                  segment_distances)
 

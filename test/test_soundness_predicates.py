@@ -8,13 +8,13 @@ import shapely
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fibration_ros import certificates
-from fibration_ros.geometry import ObstacleGeometry
-from fibration_ros.kinematics import joint_positions
+from fibration_ros.stages import certificates
+from fibration_ros.core.geometry import ObstacleGeometry
+from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
+from fibration_ros.core.verify import ArmChecker
 from independent_checker import check_trajectory, configuration_verdict, contact_depth
 
 COARSE = Resolution(base_grid=96, lattice_cell=0.08, fiber_samples=32, search_step=0.1, orientation_bins=32)

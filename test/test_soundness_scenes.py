@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle
 from independent_checker import check_trajectory
 
 COARSE = Resolution(base_grid=96, lattice_cell=0.08, fiber_samples=32, search_step=0.1, orientation_bins=32)
@@ -80,7 +80,7 @@ def test_the_command_line_plans_scenes_without_obstacles(tmp_path):
     for name, data in variants.items():
         path = tmp_path / f"{name}.yaml"
         path.write_text(yaml.safe_dump(data))
-        done = subprocess.run([sys.executable, "-m", "fibration_ros.cli", str(path), "--json"],
+        done = subprocess.run([sys.executable, "-m", "fibration_ros.tools.cli", str(path), "--json"],
                               capture_output=True, text=True, timeout=120)
         assert done.returncode == 0, (name, done.stderr)
         answer = json.loads(done.stdout)

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from fibration_ros.lift import densify
+from fibration_ros.core.lift import densify
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.result import Status, Trajectory
-from fibration_ros.scene import SceneError, load_scenario
-from fibration_ros.timing import DEFAULT_MAX_JOINT_ACCELERATION, SAMPLE_PERIOD
-from fibration_ros.verify import verify_trajectory
+from fibration_ros.core.result import Status, Trajectory
+from fibration_ros.core.scene import SceneError, load_scenario
+from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION, SAMPLE_PERIOD
+from fibration_ros.core.verify import verify_trajectory
 
 SCENARIOS = "../shared/scenarios"
 
@@ -111,7 +111,7 @@ def test_planned_trajectories_are_controller_ready_and_still_verified():
 def run_cli(*args):
     import subprocess
     import sys
-    return subprocess.run([sys.executable, "-m", "fibration_ros.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "fibration_ros.tools.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=120)
 
 

@@ -353,7 +353,7 @@ def decide(scenario, cells_per_joint: int = 160) -> str | None:
 # ---- seeded 3R scenes for the tests (and benchmarks) that hold the planner against the oracle ----
 
 def _scenario(name, lengths, obstacles, start, goal, tolerance=0.02):
-    from fibration_ros.scene import Arm, Circle, Query, Scenario, Scene
+    from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene
     circles = tuple(Circle(tuple(map(float, c)), float(r)) for c, r in obstacles)
     return Scenario(name, Scene(Arm(tuple(map(float, lengths))), circles),
                     Query(tuple(map(float, start)), tuple(map(float, goal)), tolerance))

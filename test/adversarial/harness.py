@@ -27,7 +27,7 @@ import shapely
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
 from torus_oracle import _Obstacles, face_components  # noqa: E402  (the oracle's own geometry and labelling)
 
@@ -386,8 +386,8 @@ def blocked_pair_violations(seed: int, samples_per_pair: int = 12, pivots: int =
     erosion as the lift uses it; every (pivot, orientation) the planner's geometry calls blocked
     is sampled across its whole pivot disk and orientation bin with the independent segment
     distances. Returns (pairs checked, list of violations)."""
-    from fibration_ros.base_stage import ARC_MARGIN
-    from fibration_ros.geometry import ObstacleGeometry
+    from fibration_ros.stages.base_stage import ARC_MARGIN
+    from fibration_ros.core.geometry import ObstacleGeometry
     from independent_checker import segment_distances
     rng = np.random.default_rng(seed)
     obstacle_list = []
@@ -442,7 +442,7 @@ def blocked_pair_violations(seed: int, samples_per_pair: int = 12, pivots: int =
 def base_cell_violations(scenario: Scenario, grid: int, samples: int = 20000, seed: int = 0):
     """Free (q1, q2) configurations of links 1-2 (independent distances) whose base-stage cell is
     called blocked. Samples concentrate near contact, where a wrong 'blocked' would hide."""
-    from fibration_ros.base_stage import build_occupancy
+    from fibration_ros.stages.base_stage import build_occupancy
     from independent_checker import segment_distances
     arm = scenario.scene.arm
     occupancy = build_occupancy(scenario.scene, grid)
@@ -463,7 +463,7 @@ def base_cell_violations(scenario: Scenario, grid: int, samples: int = 20000, se
 def timing_violation(seed: int) -> str | None:
     """A random path (collinear runs, repeated points, tiny and huge steps) through
     Trajectory.timed with per-joint limits; None when every bound and the path hold."""
-    from fibration_ros.result import Trajectory
+    from fibration_ros.core.result import Trajectory
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 7))
     count = int(rng.integers(2, 30))

@@ -23,9 +23,9 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
-from fibration_ros.verify import ArmChecker  # noqa: E402
-from fibration_ros.kinematics import joint_positions  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.verify import ArmChecker  # noqa: E402
+from fibration_ros.core.kinematics import joint_positions  # noqa: E402
 
 getcontext().prec = 70
 OUT = HERE / "round5"

@@ -21,7 +21,7 @@ import harness  # noqa: E402
 import run_round4b as r4b  # noqa: E402
 import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
 OUT = HERE / "round5"
 

@@ -41,15 +41,16 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
-from fibration_ros import geometry, verify  # noqa: E402
-from fibration_ros.certificates import check_start  # noqa: E402
-from fibration_ros.geometry import ObstacleGeometry  # noqa: E402
-from fibration_ros.kinematics import joint_positions as planner_joints  # noqa: E402
-from fibration_ros.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
+from fibration_ros.core import geometry  # noqa: E402
+from fibration_ros.core import verify  # noqa: E402
+from fibration_ros.stages.certificates import check_start  # noqa: E402
+from fibration_ros.core.geometry import ObstacleGeometry  # noqa: E402
+from fibration_ros.core.kinematics import joint_positions as planner_joints  # noqa: E402
+from fibration_ros.core.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
                                  load_scenario, polygon_obstacle)
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.search_checker import SearchChecker  # noqa: E402
-from fibration_ros.verify import ArmChecker, verify_trajectory  # noqa: E402
+from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
+from fibration_ros.core.verify import ArmChecker, verify_trajectory  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
 
 ROUND3 = HERE / "round3"

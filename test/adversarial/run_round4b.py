@@ -30,7 +30,7 @@ import attack  # noqa: E402
 import harness  # noqa: E402
 import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
 OUT = HERE / "round4"
 
@@ -402,7 +402,7 @@ def thick_long_edge(count, seed, counts, total, trials=40000):
     free (then "feasible"), or truly free that it calls colliding ("infeasible start_in_collision"),
     is a wrong answer (the goal is the start's own tip, so [start] is the only question)."""
     from fractions import Fraction as Fr
-    from fibration_ros.verify import ArmChecker
+    from fibration_ros.core.verify import ArmChecker
     rng = np.random.default_rng(seed)
     r = 0.01
     arm = Arm((0.5, 0.5), link_radius=r)

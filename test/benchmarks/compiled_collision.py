@@ -20,7 +20,7 @@ import math
 import numba
 import numpy as np
 
-from fibration_ros.scene import Circle, PolygonObstacle, Scene
+from fibration_ros.core.scene import Circle, PolygonObstacle, Scene
 
 
 @numba.njit(cache=True, inline="always")

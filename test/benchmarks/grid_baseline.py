@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from fibration_ros.scene import Circle, PolygonObstacle, Query, Scene
+from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene
 
 GOAL_RADIUS = 0.1  # metres: cells this close to the goal try the final IK step
 MEMORY_CELLS = 64 ** 4  # largest grid attempted (about 17 M cells, a few hundred MB)

@@ -41,7 +41,7 @@ from conftest import PlannerIO, Probe, diagnostic_values, square, trajectory_pos
 from independent_checker import check_trajectory  # noqa: E402
 from test_node_autoreplan import blocker_on  # noqa: E402
 
-from fibration_ros.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
+from fibration_ros.core.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
 
 JOINTS = [f"joint{i}" for i in range(1, 6)]
 MOVING, CUTTING = 7, 1

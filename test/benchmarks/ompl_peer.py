@@ -31,7 +31,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from fibration_ros.scene import Query, Scene
+from fibration_ros.core.scene import Query, Scene
 
 MOTION_STEP = 0.002  # metres an arm point may move between checked states: the checker's max_point_step
 PLANNERS = {"RRTConnect": og.RRTConnect, "RRT": og.RRT}
@@ -163,7 +163,7 @@ def _unwrapped(path, n: int, start) -> np.ndarray:
 
 def warm_up() -> float:
     """Load (or compile) the numba functions once per process, so no run pays for it."""
-    from fibration_ros.scene import Arm, circle_obstacle, polygon_obstacle
+    from fibration_ros.core.scene import Arm, circle_obstacle, polygon_obstacle
     began = time.perf_counter()
     scene = Scene(Arm((1.0, 1.0)), (circle_obstacle((5.0, 0.0), 0.1),
                                      polygon_obstacle([(4, 4), (5, 4), (5, 5)])))

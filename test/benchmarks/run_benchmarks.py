@@ -33,8 +33,8 @@ import scenes  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
 
 from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches  # noqa: E402
-from fibration_ros.result import Trajectory  # noqa: E402
-from fibration_ros.scene import load_scenario  # noqa: E402
+from fibration_ros.core.result import Trajectory  # noqa: E402
+from fibration_ros.core.scene import load_scenario  # noqa: E402
 
 SHARED = ROOT.parent / "shared"
 GRID_N = Resolution().fiber_samples  # the planner's angular resolution on every fiber
@@ -290,7 +290,7 @@ def main(argv=None) -> int:
     import report
     report.write(args.out, run, args, readme=_readme(args))
     if not args.quick:
-        from fibration_ros import plotting  # the paper's figures from the shared scenes, same run
+        from fibration_ros.tools import plotting  # the paper's figures from the shared scenes, same run
         plotting.main([str(args.out / "figures"), *map(str, sorted((SHARED / "scenarios").glob("*.yaml")))])
     print(f"wrote {args.out / 'benchmarks.md'} in {elapsed:.0f} s")
     return 0

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT / "test"))
 sys.path.insert(0, str(ROOT / "test" / "benchmarks"))
 
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scene import load_scenario  # noqa: E402
 
 SHARED = ROOT / ".." / "shared"
 EASY_SIZES = (5, 7, 20, 50, 100)
@@ -33,7 +33,7 @@ def easy_scene(n: int) -> Path:
     path = HERE / f"easy_{n:03d}r.yaml"
     if not path.exists():
         from scenes import feasible_instance   # the bench branch's builder: a straight witness motion
-        from fibration_ros.kinematics import tip_position
+        from fibration_ros.core.kinematics import tip_position
         for seed in range(1000 + n, 1100 + n):
             data = feasible_instance(n, seed=seed)
             start_tip = tip_position(data["robot"]["link_lengths"], np.array(data["start"]))

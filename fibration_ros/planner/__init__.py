@@ -1,0 +1,7 @@
+"""The planner: ``FibrationPlanner`` and the query run. Imports the search, the stages and the core.
+
+``from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches`` is the
+public import path and stays."""
+from fibration_ros.planner.fibration_planner import FibrationPlanner, Resolution, forget_shared_caches
+
+__all__ = ["FibrationPlanner", "Resolution", "forget_shared_caches"]

@@ -1,0 +1,76 @@
+"""What the node shows about itself: the RViz markers of the latest picture and the
+diagnostic_updater-style /diagnostics array."""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+from fibration_ros.ros.inputs import Snapshot
+from fibration_ros.ros.markers import markers_msg
+from fibration_ros.ros.outcome import Outcome, format_resolution, key_values, outcome_status
+
+
+class MarkerPublisher:
+    """~/markers, sent only when the picture changed."""
+
+    def __init__(self, publisher, clock):
+        self._publisher, self._clock = publisher, clock
+        self._key = None  # what the latest ~/markers showed
+
+    def publish(self, snapshot: Snapshot, workspaces, positions=None) -> None:
+        settings = snapshot.settings
+        # Repeated requests on unchanged inputs give the same picture: building and sending
+        # tens of thousands of workspace cells again would only cost time (latched anyway).
+        key = (snapshot.scene, settings.resolution, settings.base_frame,
+               settings.goal_tolerance, snapshot.start, snapshot.goal, len(workspaces),
+               None if positions is None else positions.tobytes())
+        if key == self._key:
+            return
+        self._key = key
+        self._publisher.publish(markers_msg(
+            settings.base_frame, self._clock.now().to_msg(), settings.arm,
+            settings.static_obstacles, snapshot.dynamic, snapshot.start, snapshot.goal,
+            settings.goal_tolerance, workspaces, positions))
+
+
+def hardware_id(snapshot: Snapshot) -> str:
+    return f"planar {snapshot.settings.arm.n}R arm in {snapshot.settings.base_frame}"
+
+
+def diagnostics_array(node_name: str, stamp, snapshot: Snapshot, problems: list[str],
+                      refused: dict, ignored: list[str], outcome: Outcome | None,
+                      invalid: str) -> DiagnosticArray:
+    """diagnostic_updater style: one status per task (planning, inputs)."""
+    if invalid:
+        planning = DiagnosticStatus(level=DiagnosticStatus.WARN, message=invalid)
+    elif outcome is None:
+        planning = DiagnosticStatus(level=DiagnosticStatus.OK, message="idle, no plan yet")
+    else:
+        planning = outcome_status(outcome, "", "")
+    planning.name = f"{node_name}: planning"
+    planning.hardware_id = hardware_id(snapshot)
+
+    missing = []
+    if snapshot.start is None:
+        missing.append("no joint state yet")
+    if snapshot.goal is None:
+        missing.append("no goal yet")
+    inputs = DiagnosticStatus(
+        level=DiagnosticStatus.WARN if missing or problems else DiagnosticStatus.OK,
+        name=f"{node_name}: inputs", hardware_id=hardware_id(snapshot),
+        message="; ".join(missing + problems) or "ok",
+        values=key_values([
+            ("start", list(snapshot.start) if snapshot.start else "none"),
+            ("goal", list(snapshot.goal) if snapshot.goal else "none"),
+            ("static_obstacles", len(snapshot.settings.static_obstacles)),
+            ("dynamic_obstacles", len(snapshot.dynamic)),
+            ("obstacles_revision", snapshot.obstacles_revision),
+            ("obstacles_stamp", snapshot.obstacles_stamp),
+            ("auto_replan", snapshot.settings.auto_replan),
+            ("arm", snapshot.settings.robot.source),
+            ("problems", "; ".join(problems) or "none"),
+            ("ignored_joints", ignored or "none"),
+            ("refused_messages", refused or "none"),
+            ("resolution", format_resolution(snapshot.settings.resolution))]))
+    array = DiagnosticArray(status=[planning, inputs])
+    array.header.stamp = stamp
+    return array

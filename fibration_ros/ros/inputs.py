@@ -1,0 +1,267 @@
+"""The node's input state: settings, obstacles, start and goal as the latest accepted messages
+left them, why the latest refused ones were refused, and consistent snapshots for planning.
+
+Input callbacks write here and planning jobs read snapshots, from different threads: every
+access goes through one lock, and a snapshot is a frozen copy.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fibration_ros.core.lift import densify
+from fibration_ros.ros.settings import Settings
+from fibration_ros.core.scene import Obstacle, Scene
+
+# How far (rad, any joint) the measured start may be from the planned path before the last
+# plan no longer describes where the arm is.
+START_DEVIATION_RAD = 0.05
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Everything one planner call needs, copied under the lock so it cannot change midway."""
+
+    settings: Settings
+    dynamic: tuple[Obstacle, ...]
+    start: tuple[float, ...] | None
+    goal: tuple[float, float] | None
+    # which obstacle set this is: the count of accepted obstacle changes, and the header stamp
+    # of the latest accepted ~/obstacles message ("none" before any)
+    obstacles_revision: int
+    obstacles_stamp: str
+    generation: int  # of the inputs: a refresh job for an older one is superseded
+    joint_state_refused: str = ""  # why the latest joint state was refused, if it was
+    goal_refused: str = ""  # why the latest ~/goal message was refused, if it was
+    # when it was taken (time.monotonic()): the answers' latency is counted from here
+    taken_at: float = field(default_factory=time.monotonic, compare=False)
+
+    @property
+    def scene(self) -> Scene:
+        return Scene(self.settings.arm, self.settings.static_obstacles + self.dynamic)
+
+    def provenance(self) -> dict:
+        extra = {"goal_refused": self.goal_refused} if self.goal_refused else {}
+        return {"obstacles_revision": self.obstacles_revision,
+                "obstacles_stamp": self.obstacles_stamp,
+                "start": list(self.start) if self.start is not None else "none", **extra}
+
+    def goal_note(self) -> str:
+        """Which goal an answer is for, and whether a newer goal message was refused."""
+        if self.goal is None:
+            return ""
+        note = f"; planned for goal [{self.goal[0]:g}, {self.goal[1]:g}]"
+        if self.goal_refused:
+            note += (", the previous one: the newest ~/goal message was refused "
+                     f"({self.goal_refused})")
+        return note
+
+
+def continuous_joints(count: int, joint_limits=()) -> np.ndarray:
+    """(count,) bool: the joints without an entry in ``joint_limits`` (None or missing): their
+    angles a turn apart are one pose; a limited joint's are not (a turn away is outside)."""
+    return np.array([i >= len(joint_limits) or joint_limits[i] is None for i in range(count)],
+                    dtype=bool)
+
+
+def joint_differences(q, samples: np.ndarray, joint_limits=()) -> np.ndarray:
+    """q - samples per joint, wrapped into [-pi, pi) on continuous joints only."""
+    difference = np.asarray(q, dtype=float) - samples
+    continuous = continuous_joints(difference.shape[-1], joint_limits)
+    difference[..., continuous] = (difference[..., continuous] + np.pi) % (2 * np.pi) - np.pi
+    return difference
+
+
+def deviation(dense: np.ndarray, q: tuple[float, ...], joint_limits=()) -> float:
+    """Max-joint distance from q to the nearest sample (continuous joints modulo 2 pi, limited
+    ones, with an entry in ``joint_limits``, plainly)."""
+    return float(np.abs(joint_differences(q, dense, joint_limits)).max(axis=1).min())
+
+
+def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD,
+                   joint_limits=()):
+    """What is left of a trajectory for an arm at q: q, the trajectory's earliest point within
+    ``tolerance`` of q (max-joint; continuous joints modulo 2 pi, limited ones, with an entry
+    in ``joint_limits``, as they are: a turn away is not on the trajectory for them), and the
+    waypoints after it; None when no point of it is that close (the arm is not on it, so
+    nothing is left to keep).
+    The earliest close point, not the closest: should the trajectory pass near q twice, the
+    path from the first pass on contains the rest from wherever the arm really is, so
+    checking it is the safe side."""
+    positions = np.asarray(positions, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if len(positions) == 1:
+        offsets, segments = np.zeros(1), np.zeros(1, dtype=int)
+    else:
+        steps = np.abs(np.diff(positions, axis=0)).max(axis=1)
+        counts = np.maximum(1, np.ceil(steps / (tolerance / 2)).astype(int))
+        segments = np.repeat(np.arange(len(counts)), counts)
+        offsets = np.concatenate([np.arange(c) / c for c in counts])
+        segments, offsets = np.append(segments, len(counts) - 1), np.append(offsets, 1.0)
+    ends = np.minimum(segments + 1, len(positions) - 1)
+    samples = positions[segments] + offsets[:, None] * (positions[ends] - positions[segments])
+    wrapped = joint_differences(q, samples, joint_limits)
+    near = np.flatnonzero(np.abs(wrapped).max(axis=1) <= tolerance)
+    if not near.size:
+        return None
+    first = near[0]
+    here = samples[first] + wrapped[first]  # q, as the angle next to the trajectory
+    return np.vstack([here, samples[first], positions[segments[first] + 1:]])
+
+
+def stamp_text(stamp) -> str:
+    return f"{stamp.sec}.{stamp.nanosec:09d}"
+
+
+class InputState:
+    def __init__(self, settings: Settings):
+        self._lock = threading.Lock()
+        self._settings = settings
+        self._dynamic: dict[int, Obstacle] = {}
+        self._obstacles_revision = 0
+        self._obstacles_stamp = "none"
+        self._start: tuple[float, ...] | None = None
+        self._ignored_joints: list[str] = []
+        self._goal = settings.goal
+        self._changes: set[str] = set()
+        self._generation = 0  # bumped by every input change that may call for a replan
+        # where the arm was meant to be for the latest plan (its path, or its start while it
+        # runs): joint states far from it mean the arm left the plan. Set under the lock when
+        # a plan is scheduled, so the joint states that follow compare with that plan's start.
+        self._reference: np.ndarray | None = None
+        # input -> why its latest message was refused (cleared by the next accepted one), and
+        # the refusals since the last /diagnostics message, so that even one bad message in a
+        # good stream shows up there once
+        self._input_problems: dict[str, str] = {}
+        self._recent_problems: dict[str, str] = {}
+        self._refused: Counter = Counter()
+
+    @property
+    def settings(self) -> Settings:
+        return self._settings
+
+    @property
+    def generation(self) -> int:
+        return self._generation
+
+    # ------------------------------------------------------------------ changes
+
+    def apply_settings(self, settings: Settings, goal_changed: bool) -> None:
+        with self._lock:
+            if (settings.arm.joint_names, settings.robot.joint_offsets) != \
+                    (self._settings.arm.joint_names, self._settings.robot.joint_offsets):
+                self._start = None  # the old joint state does not describe the new joints
+            self._settings = settings
+            if goal_changed:
+                self._goal = settings.goal
+                self._input_problems.pop("goal", None)  # the parameter set a goal since
+
+    def apply_obstacle(self, key: int, obstacle: Obstacle | None, stamp) -> str | None:
+        """Add, replace or (obstacle None) remove one dynamic obstacle; the refusal, if any."""
+        with self._lock:
+            limit = self._settings.max_obstacles
+            full = obstacle is not None and key not in self._dynamic \
+                and len(self._dynamic) >= limit
+            known = True
+            if obstacle is None:
+                known = self._dynamic.pop(key, None) is not None
+            elif not full:
+                self._dynamic[key] = obstacle
+            if not full and known:
+                self._obstacles_revision += 1
+                self._obstacles_stamp = stamp_text(stamp)
+        if full:
+            return (f"ignored obstacle id {key}: already {limit} dynamic obstacles "
+                    "(max_obstacles); replace or remove known ids")
+        if not known:
+            return f"ignored removal of obstacle id {key}: no such id"
+        return None
+
+    def clear_obstacles(self) -> tuple[int, int]:
+        """Drop the dynamic obstacles: (how many were removed, how many static ones stay)."""
+        with self._lock:
+            removed = len(self._dynamic)
+            self._dynamic.clear()
+            if removed:
+                self._obstacles_revision += 1
+            return removed, len(self._settings.static_obstacles)
+
+    def set_goal(self, goal: tuple[float, float]) -> bool:
+        with self._lock:
+            changed = goal != self._goal
+            self._goal = goal
+            return changed
+
+    def set_start(self, start: tuple[float, ...], ignored: list[str]) -> bool:
+        """Record a joint state; True when it calls for a replan (the first, or off the plan)."""
+        with self._lock:
+            first = self._start is None
+            self._start = start
+            self._ignored_joints = ignored
+            # Only auto_replan cares where the arm went; flag once per plan, not per message.
+            reference = self._reference
+            moved = (self._settings.auto_replan and reference is not None
+                     and "start" not in self._changes
+                     and deviation(reference, start, self._settings.arm.joint_limits)
+                     > START_DEVIATION_RAD)
+        return first or moved
+
+    def set_reference(self, positions: np.ndarray) -> None:
+        self._reference = densify(positions, START_DEVIATION_RAD / 2)
+
+    def mark_changed(self, what: str) -> None:
+        with self._lock:
+            self._changes.add(what)
+            self._generation += 1
+
+    def take_changes(self) -> tuple[set[str], bool]:
+        """The changes since the last call, and whether they are to be replanned for."""
+        with self._lock:
+            changes, self._changes = self._changes, set()
+            return changes, self._settings.auto_replan
+
+    # ------------------------------------------------------------------ refusals
+
+    def reject(self, source: str, problem: str) -> bool:
+        """Record a refused message; True when its reason differs from the last one's."""
+        with self._lock:
+            new = self._input_problems.get(source) != problem
+            self._input_problems[source] = self._recent_problems[source] = problem
+            self._refused[source] += 1
+            return new
+
+    def accept(self, source: str) -> None:
+        with self._lock:
+            self._input_problems.pop(source, None)
+
+    # ------------------------------------------------------------------ reading
+
+    def _snapshot_locked(self) -> Snapshot:
+        return Snapshot(self._settings, tuple(self._dynamic[k] for k in sorted(self._dynamic)),
+                        self._start, self._goal, self._obstacles_revision,
+                        self._obstacles_stamp, self._generation,
+                        self._input_problems.get("joint_states", ""),
+                        self._input_problems.get("goal", ""))
+
+    def snapshot(self, to_plan: bool = False) -> Snapshot:
+        """A copy of the inputs; ``to_plan``: a plan from its start is about to be scheduled."""
+        with self._lock:
+            snapshot = self._snapshot_locked()
+            if to_plan and snapshot.start is not None and snapshot.goal is not None:
+                self._reference = np.asarray([snapshot.start])
+            return snapshot
+
+    def report(self) -> tuple[Snapshot, list[str], dict, list[str]]:
+        """For /diagnostics: the inputs, the refusals since the last report (sorted by input),
+        refusal counts and ignored joints."""
+        with self._lock:
+            snapshot = self._snapshot_locked()
+            reported = {**self._recent_problems, **self._input_problems}
+            self._recent_problems = {}
+            refused = dict(self._refused)
+            ignored = list(self._ignored_joints)
+        return snapshot, [reported[k] for k in sorted(reported)], refused, ignored

@@ -1,0 +1,102 @@
+"""The ~/markers picture for RViz: obstacles, stage workspaces, goal, start pose, tip path."""
+from __future__ import annotations
+
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.core.scene import Arm, Obstacle
+
+_OBSTACLE_STATIC = ColorRGBA(r=0.8, g=0.1, b=0.1, a=1.0)
+_OBSTACLE_DYNAMIC = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
+_ARM = ColorRGBA(r=0.1, g=0.3, b=0.9, a=1.0)
+_TIP_PATH = ColorRGBA(r=0.0, g=0.7, b=0.2, a=1.0)
+_GOAL = ColorRGBA(r=0.9, g=0.8, b=0.0, a=0.8)
+# det J sign of the 2R base: elbow-up only, elbow-down only, both branches
+BRANCH_COLORS = {1: ColorRGBA(r=0.2, g=0.6, b=1.0, a=0.35),
+                 -1: ColorRGBA(r=1.0, g=0.3, b=0.6, a=0.35),
+                 0: ColorRGBA(r=0.6, g=0.6, b=0.6, a=0.25)}
+
+
+def _points(xy: Iterable[Sequence[float]], z: float = 0.0) -> list[Point]:
+    return [Point(x=float(x), y=float(y), z=z) for x, y in xy]
+
+
+def _marker(frame_id: str, stamp, ns: str, marker_id: int, kind: int, color: ColorRGBA,
+            width: float) -> Marker:
+    marker = Marker(ns=ns, id=marker_id, type=kind, action=Marker.ADD, color=color)
+    marker.header.frame_id = frame_id
+    marker.header.stamp = stamp
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = marker.scale.y = marker.scale.z = width
+    return marker
+
+
+def _rings(obstacle: Obstacle) -> list[np.ndarray]:
+    polygon = obstacle.geometry()
+    rings = [polygon.exterior] + list(polygon.interiors)
+    return [np.asarray(ring.coords)[:, :2] for ring in rings]
+
+
+def tip_path(link_lengths: Sequence[float], positions: np.ndarray, per_step: int = 8) -> np.ndarray:
+    """Tip positions along the straight joint-space steps (a curve in the plane)."""
+    positions = np.asarray(positions, dtype=float)
+    if len(positions) < 2:
+        return joint_positions(link_lengths, positions)[..., -1, :]
+    t = np.linspace(0.0, 1.0, per_step, endpoint=False)
+    steps = np.diff(positions, axis=0)
+    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(
+        -1, positions.shape[1])
+    dense = np.vstack([dense, positions[-1:]])
+    return joint_positions(link_lengths, dense)[:, -1, :]
+
+
+def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
+                dynamic: Sequence[Obstacle], start: Sequence[float] | None,
+                goal: tuple[float, float] | None, goal_tolerance: float,
+                workspaces: Sequence[Any] = (), path: np.ndarray | None = None) -> MarkerArray:
+    """Everything the planner knows, for RViz; the first marker clears the previous picture."""
+    clear = Marker(action=Marker.DELETEALL)
+    clear.header.frame_id = frame_id
+    markers = [clear]
+    line = max(0.01, 0.005 * arm.total_length)
+    for ns, obstacles, color in (("obstacles_static", static, _OBSTACLE_STATIC),
+                                 ("obstacles_dynamic", dynamic, _OBSTACLE_DYNAMIC)):
+        ring_id = 0
+        for obstacle in obstacles:
+            for ring in _rings(obstacle):
+                marker = _marker(frame_id, stamp, ns, ring_id, Marker.LINE_STRIP, color, line)
+                marker.points = _points(ring)
+                markers.append(marker)
+                ring_id += 1
+    for workspace in workspaces:
+        # one namespace per stage so RViz can toggle them; cubes sized like the lattice cells
+        marker = _marker(frame_id, stamp, f"stage_{workspace.stage}_workspace", 0,
+                         Marker.CUBE_LIST, BRANCH_COLORS[0], float(workspace.cell_size))
+        marker.scale.z = 0.001
+        marker.points = _points(workspace.centers, z=-0.01 * workspace.stage)
+        marker.colors = [BRANCH_COLORS[int(b)] for b in workspace.branch]
+        markers.append(marker)
+    if goal is not None:
+        marker = _marker(frame_id, stamp, "goal", 0, Marker.CYLINDER, _GOAL, 2 * goal_tolerance)
+        marker.scale.z = 0.01
+        marker.pose.position.x, marker.pose.position.y = goal
+        markers.append(marker)
+    if start is not None:
+        joints = joint_positions(arm.link_lengths, np.asarray(start, dtype=float))
+        marker = _marker(frame_id, stamp, "arm_start", 0, Marker.LINE_STRIP, _ARM,
+                         max(line, 2 * arm.link_radius))
+        marker.points = _points(joints, z=0.01)
+        markers.append(marker)
+        marker = _marker(frame_id, stamp, "arm_start", 1, Marker.SPHERE_LIST, _ARM, 3 * line)
+        marker.points = _points(joints, z=0.01)
+        markers.append(marker)
+    if path is not None:
+        marker = _marker(frame_id, stamp, "tip_path", 0, Marker.LINE_STRIP, _TIP_PATH, line)
+        marker.points = _points(tip_path(arm.link_lengths, path), z=0.02)
+        markers.append(marker)
+    return MarkerArray(markers=markers)

@@ -1,0 +1,417 @@
+"""The ``fibration_planner`` ROS 2 node: obstacles, joint state and a goal in; a verified
+JointTrajectory or a diagnostic that says why there is none out.
+
+This module only wires the parts together: ``node_parameters`` (declarations), ``node_inputs``
+(the input state and its snapshots), ``node_scheduler`` (the worker thread in front of the
+planning process), ``node_answers`` (planning and publishing the answers) and
+``node_diagnostics`` (markers, /diagnostics).
+
+Threads: input callbacks only validate and record; every planner call (stage workspaces,
+planning, re-verification) is sent by one worker thread to the planning process
+(``planning_process``), which the worker stops when a call overruns its time, so a long
+computation never stalls the executor nor the next request. Each ``~/plan`` call waits for
+its answer on an executor thread of its own (a reentrant group; the executor has a thread for
+each of MAX_CONCURRENT_CALLS callers plus the inputs'), and a caller beyond that is answered
+``busy`` at once, so waiting callers can never starve the inputs.
+Obstacles have a callback group of their own (their validation is the costliest), so they
+never hold up joint states, goals, services or /diagnostics.
+
+Nothing received is trusted: sizes are bounded before anything is read or deserialized,
+files only as regular files of bounded size (package:// inside its package), and refusals
+of obstacles_file read the same whether or not a file exists.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import threading
+import time
+from collections import Counter
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_profile_sensor_data)
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from fibration_ros.ros import parameters as node_parameters
+from fibration_ros.ros.answers import KILL_GRACE_S, Answers
+from fibration_ros.ros.diagnostics import MarkerPublisher, diagnostics_array
+from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.inputs import InputState
+from fibration_ros.ros.obstacle_messages import (obstacle_from_polygon, polygon_size,
+                                                  too_many_points)
+from fibration_ros.ros.obstacles_file import ObstaclesFileError
+from fibration_ros.ros.outcome import Outcome, format_resolution
+from fibration_ros.ros.parameters import StartupError
+from fibration_ros.ros.robot import DescriptionSubscription
+from fibration_ros.ros.scheduler import Scheduler, stage_key
+from fibration_ros.ros.settings import Settings, settings_from_parameters
+from fibration_ros.ros.start_and_goal import (goal_from_point, ignored_joints,
+                                               start_from_joint_state)
+from fibration_ros.ros.planning_process import PlanningProcess
+from fibration_ros.core.result import Status
+
+NODE_NAME = "fibration_planner"
+# A change after this long a quiet spell is acted on at once; changes that follow it closer
+# than this are coalesced, and acted on once they pause this long: a burst of obstacle messages
+# (one per obstacle) costs the first change's work and one more, not one each.
+DEBOUNCE_S = 0.2
+DIAGNOSTICS_PERIOD_S = 1.0
+# Requests DDS keeps for ~/plan before the node takes them (it takes them at once, as it
+# never blocks on one): deep enough for any burst a client would send.
+PLAN_QUEUE_DEPTH = 1000
+# ~/plan callers waiting at once at most (each holds an executor thread); more are told busy.
+MAX_CONCURRENT_CALLS = 64
+# The executor's threads: one per waiting caller, and these for inputs, timers, parameters.
+INPUT_THREADS = 4
+# An obstacle message whose point count cannot be read from its bytes (an unknown encoding)
+# is deserialized only if no longer than its points plus this much (header, frame id).
+OBSTACLE_OVERHEAD_BYTES = 4096
+# Answers that share one plan are sent this far apart: a client's response reader keeps only
+# its last 10 samples by default, and every response of a service reaches every client of it
+# (each keeps its own), so a burst of them all at once would overflow callers' queues.
+RESPONSE_GAP_S = 0.01
+# Repeated refusals of one kind are logged at most this often (each still counts).
+REFUSAL_LOG_PERIOD_S = 5.0
+# After SIGINT the node is gone within this, even if a callback is stuck in C code.
+EXIT_WATCHDOG_S = 1.0
+
+
+class RefusalLog:
+    """Throttles refusal log lines by kind (input and what was wrong), not by exact text: a
+    burst of refused ids is one line, then one every period saying how many were left out."""
+
+    def __init__(self, period: float = REFUSAL_LOG_PERIOD_S):
+        self._period = period
+        self._lock = threading.Lock()
+        self._last: dict[str, float] = {}
+        self._skipped: Counter = Counter()
+
+    def admit(self, kind: str) -> str | None:
+        """None: skip this line; else a suffix to append (how many were skipped)."""
+        now = time.monotonic()
+        with self._lock:
+            if now - self._last.get(kind, -self._period) < self._period:
+                self._skipped[kind] += 1
+                return None
+            self._last[kind] = now
+            skipped = self._skipped.pop(kind, 0)
+        return f" ({skipped} more refused like it since the last line)" if skipped else ""
+
+
+class FibrationPlannerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        node_parameters.declare(self)
+        unmatched = node_parameters.unmatched(self._parameter_overrides)
+        try:
+            settings = settings_from_parameters(node_parameters.current_values(self))
+        except (InputError, ValueError) as error:
+            name = self.get_name()
+            super().destroy_node()
+            # a misspelt override is often why the others do not fit: say it on the same line
+            raise StartupError("; ".join([str(error)] + unmatched), name) from None
+        for sentence in unmatched:
+            self.get_logger().warning(sentence)
+
+        self._state = InputState(settings)
+        self._pending_validation: Settings | None = None
+        self._refusal_log = RefusalLog()
+        self._response_lock = threading.Lock()
+        self._last_response = 0.0
+        self._calls_lock = threading.Lock()
+        self._calls = 0  # ~/plan callers waiting now
+        self._change_lock = threading.Lock()
+        self._last_change = -DEBOUNCE_S  # time.monotonic() of the latest input change
+        self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
+
+        self._inputs = MutuallyExclusiveCallbackGroup()
+        self._obstacle_group = MutuallyExclusiveCallbackGroup()
+        self._service_group = ReentrantCallbackGroup()
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        trajectory_pub = self.create_publisher(JointTrajectory, "~/trajectory", 10)
+        infeasibility_pub = self.create_publisher(DiagnosticStatus, "~/infeasibility", latched)
+        markers = MarkerPublisher(self.create_publisher(MarkerArray, "~/markers", latched),
+                                  self.get_clock())
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._answers = Answers(self, self._state, self._core, trajectory_pub,
+                                infeasibility_pub, markers)
+        self._scheduler = Scheduler(self._core, self._answers.plan, self._busy,
+                                    self._answers.overdue)
+
+        # Each message is one obstacle change, so none may be dropped: keep all, and a
+        # flood pushes back on its (reliable) publisher instead of overwriting changes.
+        obstacles_qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                   reliability=ReliabilityPolicy.RELIABLE,
+                                   durability=DurabilityPolicy.TRANSIENT_LOCAL
+                                   if settings.obstacles_durability == "transient_local"
+                                   else DurabilityPolicy.VOLATILE)
+        # raw: the size is checked on the bytes, before deserializing creates a Python
+        # object per point
+        self.create_subscription(PolygonInstanceStamped, "~/obstacles", self._on_obstacle_bytes,
+                                 obstacles_qos, callback_group=self._obstacle_group, raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_joint_state,
+                                 qos_profile_sensor_data, callback_group=self._inputs)
+        self.create_subscription(PointStamped, "~/goal", self._on_goal, 10,
+                                 callback_group=self._inputs)
+        DescriptionSubscription(self, self._reject, self._state.accept)
+        self.create_service(Trigger, "~/plan", self._on_plan, callback_group=self._service_group,
+                            qos_profile=QoSProfile(depth=PLAN_QUEUE_DEPTH,
+                                                   reliability=ReliabilityPolicy.RELIABLE))
+        self.create_service(Trigger, "~/clear_obstacles", self._on_clear,
+                            callback_group=self._inputs)
+        self._debounce = self.create_timer(DEBOUNCE_S, self._on_settled,
+                                           callback_group=self._inputs)
+        self._debounce.cancel()
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+                          callback_group=self._inputs)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        # Stage workspaces for the static scene start building right away.
+        self._mark_changed("settings")
+        self.get_logger().info(
+            f"{settings.arm.n}R arm from {settings.robot.source}, "
+            f"{len(settings.static_obstacles)} static obstacles, "
+            f"goal {settings.goal}, {format_resolution(settings.resolution)}")
+
+    # ------------------------------------------------------------------ parameters
+
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        try:
+            self._pending_validation = settings_from_parameters(
+                node_parameters.current_values(self, parameters))
+        except ObstaclesFileError as error:
+            # the reason a client sees never depends on which files exist; whoever runs the
+            # node reads the full one on its console (stderr, which is not sent over DDS)
+            print(f"{self.get_name()}: refused {error}", file=sys.stderr, flush=True)
+            self.get_logger().warning(f"rejected parameters: {error.public}")
+            return SetParametersResult(successful=False, reason=error.public)
+        except (InputError, ValueError) as error:
+            self.get_logger().warning(f"rejected parameters: {error}")
+            self._state.reject("parameters", f"rejected parameters: {error}")
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        settings, self._pending_validation = self._pending_validation, None
+        self._state.accept("parameters")
+        goal_changed = any(p.name == "goal" for p in parameters)
+        self._state.apply_settings(settings, goal_changed)
+        self._mark_changed("goal" if goal_changed else "settings")
+
+    # ------------------------------------------------------------------ inputs
+
+    def _reject(self, source: str, kind: str, problem: str) -> None:
+        self._state.reject(source, problem)
+        suffix = self._refusal_log.admit(f"{source}/{kind}")
+        if suffix is not None:
+            self.get_logger().warning(problem + suffix)
+
+    def _mark_changed(self, what: str) -> None:
+        """Leading edge at once, the rest of a burst once it pauses (trailing debounce)."""
+        self._state.mark_changed(what)
+        now = time.monotonic()
+        with self._change_lock:
+            quiet = now - self._last_change >= DEBOUNCE_S
+            self._last_change = now
+            if not quiet:
+                self._debounce.reset()
+        if quiet:
+            self._schedule_changes()
+
+    def _on_obstacle_bytes(self, data: bytes) -> None:
+        limit = self._state.settings.max_polygon_points
+        size = polygon_size(data)
+        if size is not None and size[1] > limit:
+            self._reject("obstacles", "size", f"ignored obstacle: "
+                         f"{too_many_points(size[0], size[1], limit)}")
+            return
+        if size is None and len(data) > 12 * limit + OBSTACLE_OVERHEAD_BYTES:
+            self._reject("obstacles", "size", f"ignored obstacle: a message of {len(data)} "
+                         f"bytes holds more than max_polygon_points ({limit}) points")
+            return
+        self._on_obstacle(deserialize_message(data, PolygonInstanceStamped))
+
+    def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
+        settings = self._state.settings
+        try:
+            key, obstacle = obstacle_from_polygon(msg, settings.base_frame,
+                                                  settings.max_polygon_points)
+        except InputError as error:
+            self._reject("obstacles", "invalid", f"ignored obstacle: {error}")
+            return
+        refusal = self._state.apply_obstacle(key, obstacle, msg.header.stamp)
+        if refusal:
+            self._reject("obstacles", "full" if obstacle is not None else "unknown_id",
+                         refusal)
+            return
+        self._state.accept("obstacles")
+        self._mark_changed("obstacles")
+
+    def _on_goal(self, msg: PointStamped) -> None:
+        try:
+            goal = goal_from_point(msg, self._state.settings.base_frame)
+        except InputError as error:
+            self._reject("goal", "invalid", f"ignored goal: {error}")
+            return
+        self._state.accept("goal")
+        if self._state.set_goal(goal):
+            self._mark_changed("goal")
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        robot = self._state.settings.robot
+        names = robot.arm.joint_names
+        try:
+            start = start_from_joint_state(msg, names)
+        except InputError as error:
+            self._reject("joint_states", "invalid", f"ignored joint state: {error}")
+            return
+        self._state.accept("joint_states")
+        if self._state.set_start(robot.to_planner(start), ignored_joints(msg, names)):
+            self._mark_changed("start")
+
+    def _on_clear(self, request, response):
+        removed, static = self._state.clear_obstacles()
+        if removed:
+            self._mark_changed("obstacles")
+        response.success = True
+        response.message = (f"removed {removed} dynamic obstacles; {static} static obstacles "
+                            "from obstacles_file stay")
+        return response
+
+    # ------------------------------------------------------------------ planning
+
+    def _on_plan(self, request, response):
+        snapshot = self._state.snapshot(to_plan=True)
+        with self._calls_lock:
+            admitted = self._calls < MAX_CONCURRENT_CALLS
+            self._calls += admitted
+        if not admitted:
+            outcome = self._busy(snapshot, f"{MAX_CONCURRENT_CALLS} callers are already "
+                                 "waiting; try again")
+        else:
+            try:
+                # the scheduler answers within planning_timeout + grace; this only guards it
+                wait = snapshot.settings.planning_timeout + KILL_GRACE_S + 5.0
+                outcome = self._scheduler.request_plan(snapshot).result(timeout=wait)
+            except Exception as error:  # noqa: BLE001 - every caller gets an answer
+                outcome = self._busy(snapshot, f"no answer ({error!r})")
+            finally:
+                with self._calls_lock:
+                    self._calls -= 1
+        response.success = outcome.status is Status.FEASIBLE
+        response.message = (f"{outcome.message}{snapshot.goal_note()} [obstacles revision "
+                            f"{snapshot.obstacles_revision}, stamp {snapshot.obstacles_stamp}]")
+        with self._response_lock:
+            time.sleep(max(0.0, self._last_response + RESPONSE_GAP_S - time.monotonic()))
+            self._last_response = time.monotonic()
+        return response
+
+    @staticmethod
+    def _busy(snapshot, why: str) -> Outcome:
+        return Outcome.unknown("busy", f"busy: {why}", snapshot.goal,
+                               snapshot.settings.resolution)
+
+    def _on_settled(self) -> None:
+        """The debounce timer: a burst has paused. Only the timer's own callback cancels it:
+        cancelling it from another callback races the executor taking it, and rclpy then
+        raises "timer is canceled" out of spin(), which ends the node."""
+        self._debounce.cancel()
+        self._schedule_changes()
+
+    def _schedule_changes(self) -> None:
+        """Schedule the work for the inputs as they are now (cheap: a snapshot and a queue
+        entry; the scheduler's worker does the rest)."""
+        changes, auto = self._state.take_changes()
+        if not changes:
+            return  # a leading edge took them already
+        snapshot = self._state.snapshot(to_plan=auto)
+        # work that only builds stages may go on for a request that needs the same ones
+        stages = None if auto else stage_key(snapshot)
+        self._scheduler.background(
+            lambda stop: self._answers.refresh(changes, snapshot, stop), stages)
+
+    # ------------------------------------------------------------------ diagnostics
+
+    def _publish_diagnostics(self) -> None:
+        snapshot, problems, refused, ignored = self._state.report()
+        self._diagnostics_pub.publish(diagnostics_array(
+            self.get_name(), self.get_clock().now().to_msg(), snapshot, problems, refused,
+            ignored, self._answers.last_outcome, self._answers.trajectory_invalid))
+
+    def destroy_node(self):
+        self._scheduler.close()
+        return super().destroy_node()
+
+
+def _requested_name(args) -> str:
+    """The node's name as ``-r __node:=...`` sets it, for lines printed before the node exists."""
+    name = NODE_NAME
+    for token in (sys.argv if args is None else args):
+        for rule in ("__node:=", "__name:="):  # also as <node>:__node:=<name>
+            if token.startswith(rule) or f":{rule}" in token:
+                name = token.split(rule, 1)[1] or name
+    return name
+
+
+def _exit_soon(code: int) -> None:
+    """End the process after EXIT_WATCHDOG_S even if a thread is stuck (say, a callback in C
+    deserializing a huge message): interpreter exit would otherwise wait for it."""
+    def leave() -> None:
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
+    watchdog = threading.Timer(EXIT_WATCHDOG_S, leave)
+    watchdog.daemon = True
+    watchdog.start()
+
+
+def main(args=None) -> int:
+    try:
+        rclpy.init(args=args)
+    except Exception as error:  # noqa: BLE001 - e.g. malformed --ros-args: one line, exit 2
+        print(f"{_requested_name(args)}: invalid arguments: {' '.join(str(error).split())}",
+              file=sys.stderr)
+        return 2
+    try:
+        node = FibrationPlannerNode()
+    except (StartupError, ParameterException) as error:
+        # bad start-up parameters: one line, no traceback, non-zero exit
+        name = getattr(error, "node_name", None) or _requested_name(args)
+        print(f"{name}: invalid parameters: {' '.join(str(error).split())}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = MultiThreadedExecutor(num_threads=MAX_CONCURRENT_CALLS + INPUT_THREADS)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        _exit_soon(0)
+        # One SIGINT both shuts the context down (ExternalShutdownException) and raises
+        # KeyboardInterrupt a moment later, which may land here.
+        with contextlib.suppress(KeyboardInterrupt):
+            executor.shutdown(timeout_sec=EXIT_WATCHDOG_S / 2)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,285 @@
+"""The feasible side of one query, run in slices between the stage lifts.
+
+``AnswerSearch`` keeps its state across slices: the goal configurations drawn so far (new ones
+join the goal tree while the search runs), the bidirectional joint-space tree, and the
+reduced-space A*'s certified nodes (merged into the start side). The planner calls, cheapest
+first: ``direct`` (one straight joint motion onto a goal configuration), ``grow`` slices (the
+bidirectional search, drawing more goal configurations as it goes), ``guide`` once a stage chain
+is complete (stage representatives near the goal, and the lift's fiber component where it
+exists, seed new goal configurations), and ``reduced`` (A* on R_(n-1)R x S^1 inside the start's
+stage set). Every path it returns is made of certified motions inside the joint limits.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from fibration_ros.search.goal_sampler import GoalSampler
+from fibration_ros.core.joint_space import JointSpace
+from fibration_ros.core.kinematics import tip_position
+from fibration_ros.search.repair import JointSpaceRepair
+from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
+from fibration_ros.core.verify import ArmChecker
+from fibration_ros.stages.workspace import StageWorkspace
+
+# the first draw's Newton seeds (the start with k joints held, the start and noise around it,
+# random ones): 48 answered every family and trapped scene with one straight motion as 96 did,
+# in half the draw; on paper_5r and OMPL's chains, 3 seeds x 2 interleaved runs each, no slower
+FIRST_DRAW_SEEDS = 48
+DRAW_SEEDS = 24
+# goal-tree roots from the first draw and from each later one (the nearest to the start's arm)
+FIRST_ROOTS = 16
+LATER_ROOTS = 4
+# one goal draw per this much growing (s): roots keep joining without starving the trees
+# (constricted_10, 3 runs each: every 0.015 s with 48 seeds 0.65 s / 1.5 s / unknown at 3 s;
+# every 0.06 s with 24 seeds 0.80-0.86 s)
+DRAW_EVERY = 0.06
+MAX_GOAL_ROOTS = 4000
+GOAL_HINT_CELLS = 64
+# straight motions from the start are certified in chunks of these sizes, shortest first
+DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
+# a direct motion's retarget certifies this many cheaper endings (a longer path's: RETARGETS); each is
+# a long motion with its bisection. On the family scenes 4, 8 and 32 give the same lengths, 0
+# up to 3x longer ones (100R 0.08 -> 0.24 rad); 50R's polish 31 ms at 32, 18 ms at 4
+DIRECT_RETARGETS = 4
+RETARGETS = 32
+# the A* tries the goal configurations whose arms lie nearest the start's
+A_STAR_TARGETS = 64
+# shortcutting may take this share of the time spent finding the path (at least the minimum)
+SHORTCUT_SHARE = 0.25
+SHORTCUT_MIN_SECONDS = 0.01
+# a second search for a shorter path gets this share of the time the first answer took
+ALTERNATIVE_SHARE = 1.0
+# ... and at most this long (s): where the first search was slow, a second one is rarely quick
+ALTERNATIVE_MAX_SECONDS = 0.05
+# independent second searches: one found paper_5r's long class every time (5.9 rad, OMPL's
+# simplified 4.7-5.5), two find the short one (3.8 rad) for about 20 ms more
+ALTERNATIVES = 2
+
+
+def path_length(path) -> float:
+    """Sum over motions of the largest joint change."""
+    return float(np.abs(np.diff(np.asarray(path), axis=0)).max(axis=1).sum()) if len(path) > 1 else 0.0
+
+
+class AnswerSearch:
+    def __init__(self, checker: ArmChecker, goal, tolerance: float, start: np.ndarray, seed: int = 0,
+                 heuristics: dict | None = None):
+        self.checker = checker
+        self.arm = checker.scene.arm
+        self.space = JointSpace(self.arm)
+        self.goal = np.asarray(goal, dtype=float)
+        self.tolerance = tolerance
+        self.start = np.asarray(start, dtype=float)
+        self.rng = np.random.default_rng(seed)
+        self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
+        self.repair = JointSpaceRepair(checker, self.rng, space=self.space)
+        self.repair.add_start_nodes(self.start[None])
+        self.heuristics = {} if heuristics is None else heuristics
+        self._grown_since_draw = 0.0
+        self.seconds = {"goals": 0.0, "grow": 0.0, "reduced": 0.0}
+        self.a_star = {"runs": 0, "expansions": 0}
+        self.direct_tried = 0
+
+    # ---- goal configurations -------------------------------------------------------------------
+    def _draw(self, seeds: int, hints: np.ndarray | None = None, roots: int = LATER_ROOTS) -> np.ndarray:
+        """New goal configurations; the ``roots`` whose arms lie nearest the start's join the
+        goal tree (a flood of far roots would spread the goal side thin)."""
+        if len(self.sampler.found) >= MAX_GOAL_ROOTS:
+            return np.zeros((0, self.arm.n))
+        began = time.perf_counter()
+        new = self.sampler.draw(seeds, hints)
+        self.repair.add_goals(new[:roots])
+        self.seconds["goals"] += time.perf_counter() - began
+        self._grown_since_draw = 0.0
+        return new
+
+    def direct(self) -> list[np.ndarray] | None:
+        """The cheapest answer: one straight joint motion from the start onto a goal configuration."""
+        new = self._draw(FIRST_DRAW_SEEDS, roots=FIRST_ROOTS)
+        return self._direct(new)
+
+    def _direct(self, targets: np.ndarray) -> list[np.ndarray] | None:
+        if not len(targets):
+            return None
+        began = time.perf_counter()
+        ends = self.space.toward(self.start, targets)
+        # the shortest motions first, in growing chunks: a free one usually comes early, and a
+        # long blocked motion costs many bisection rounds (easy 100R: 0.42 s for all 77 at once)
+        weights = np.cumsum(self.arm.link_lengths[::-1])[::-1]
+        ends = ends[np.argsort(np.abs(ends - self.start) @ weights)]
+        first = 0
+        for size in DIRECT_CHUNKS:
+            chunk = ends[first:first + size]
+            if not len(chunk):
+                break
+            first += len(chunk)
+            self.direct_tried += len(chunk)
+            ok = self.checker.certify_motions(np.repeat(self.start[None], len(chunk), axis=0), chunk)
+            if ok.any():
+                self.seconds["grow"] += time.perf_counter() - began
+                # of the chunk's free motions, the shortest (largest joint change): retarget
+                # then rarely finds a shorter one, and it is told so (DIRECT_RETARGETS)
+                free = np.flatnonzero(ok)
+                return [self.start, chunk[free[np.argmin(np.abs(chunk[free] - self.start).max(axis=1))]]]
+        self.seconds["grow"] += time.perf_counter() - began
+        return None
+
+    # ---- slices --------------------------------------------------------------------------------
+    def grow(self, deadline: float) -> list[np.ndarray] | None:
+        """Grow the bidirectional tree until ``deadline``, drawing new goal roots as it goes."""
+        while time.monotonic() < deadline:
+            if self._grown_since_draw >= DRAW_EVERY or not len(self.sampler.found):
+                self._draw(DRAW_SEEDS)
+            began = time.perf_counter()
+            path = self.repair.grow(min(deadline, time.monotonic() + DRAW_EVERY))
+            spent = time.perf_counter() - began
+            self.seconds["grow"] += spent
+            self._grown_since_draw += spent
+            if path is not None:
+                return path
+        return None
+
+    def guide(self, tips: StageWorkspace, pivots: StageWorkspace | None) -> list[np.ndarray] | None:
+        """Seed goal configurations from what the complete stage chain knows: representatives
+        of the tip cells nearest the goal, and, where the lift keeps the start's fiber component,
+        (pivot cell, orientation) pairs of it whose link lands on the goal. Guides only: every
+        configuration they yield is checked like any other."""
+        hints = [self.representative_hints(tips)]
+        component = getattr(tips, "fiber_component", None)
+        if component is not None and pivots is not None:
+            hints.append(self._fiber_hints(component, tips, pivots))
+        hints = np.vstack(hints)
+        new = self._draw(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
+        return self._direct(new)
+
+    def representative_hints(self, tips: StageWorkspace) -> np.ndarray:
+        rows, cols = np.nonzero(tips.mask)
+        if tips.representatives is None or not len(rows):
+            return np.zeros((0, self.arm.n))
+        distance = np.linalg.norm(tips.lattice.centers(rows, cols) - self.goal, axis=1)
+        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
+        hints = tips.representative_configurations(rows[nearest], cols[nearest])
+        return hints[~np.isnan(hints).any(axis=1)]
+
+    def _fiber_hints(self, component: np.ndarray, tips: StageWorkspace, pivots: StageWorkspace) -> np.ndarray:
+        """(pivot cell of link n, orientation bin of link n) pairs in the start's component whose
+        link from the cell centre ends within a cell of the goal: the representative of the pivot
+        cell (links 1..n-1) and the bin's orientation for link n."""
+        n = self.arm.n
+        try:
+            size, _, bins = component.shape
+            rows, cols, k = np.nonzero(component)
+        except (AttributeError, ValueError):
+            return np.zeros((0, n))
+        if not len(rows) or pivots.representatives is None:
+            return np.zeros((0, n))
+        phi = -math.pi + (k + 0.5) * 2 * math.pi / bins
+        centres = pivots.lattice.centers(rows, cols)
+        ends = centres + self.arm.link_lengths[-1] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        distance = np.linalg.norm(ends - self.goal, axis=1)
+        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
+        nearest = nearest[distance[nearest] <= self.tolerance + 2 * pivots.lattice.cell]
+        proximal = pivots.representative_configurations(rows[nearest], cols[nearest])
+        last = phi[nearest] - proximal.sum(axis=1)
+        hints = np.hstack([proximal, last[:, None]])
+        return hints[~np.isnan(hints).any(axis=1)]
+
+    def reduced(self, resolution, seconds: float, deadline: float,
+                within: StageWorkspace | None) -> list[np.ndarray] | None:
+        """A* on R_(n-1)R x S^1 inside the start's stage set for ``seconds`` (after its heuristic
+        is built; not past ``deadline``); its certified tree joins the start side of the
+        bidirectional search either way."""
+        began = time.perf_counter()
+        settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
+        search = ReducedSpaceSearch(self.checker, settings, self.space, within)
+        key = (tuple(self.goal), settings.heuristic_cell, self.checker.scene.arm.link_radius)
+        heuristic = self.heuristics.get(key)
+        if heuristic is None:
+            if len(self.heuristics) >= 8:
+                self.heuristics.pop(next(iter(self.heuristics)))
+            heuristic = self.heuristics[key] = search.heuristic(self.goal)
+        found = self.sampler.found
+        if len(found) > A_STAR_TARGETS:
+            spread = np.abs(self.space.delta(self.start, found)).sum(axis=1)
+            found = found[np.argsort(spread)[:A_STAR_TARGETS]]
+        deadline = min(deadline, time.monotonic() + seconds)
+        outcome = search.run(self.start, self.goal, self.tolerance, found, deadline, heuristic)
+        configs, parents = outcome.tree
+        if len(configs) > 1:
+            self.repair.add_start_nodes(configs[1:], np.where(parents[1:] > 0, parents[1:] - 1, -1))
+        self.a_star["runs"] += 1
+        self.a_star["expansions"] += outcome.expansions
+        self.seconds["reduced"] += time.perf_counter() - began
+        return outcome.path
+
+    def alternative(self, deadline: float) -> list[np.ndarray] | None:
+        """A second, independent bidirectional search from the start to the nearest goal
+        configurations: a path in another homotopy class can be much shorter than the first
+        one found, and shortcuts cannot move a path between classes."""
+        repair = JointSpaceRepair(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space)
+        repair.add_start_nodes(self.start[None])
+        found = self.sampler.found
+        spread = np.abs(self.space.delta(self.start, found)).max(axis=1)
+        repair.add_goals(found[np.argsort(spread)[:2 * FIRST_ROOTS]])
+        began = time.perf_counter()
+        path = repair.grow(deadline)
+        self.seconds["grow"] += time.perf_counter() - began
+        return path
+
+    # ---- a shorter answer ------------------------------------------------------------------------
+    def polish(self, path: list[np.ndarray], search_seconds: float, deadline: float) -> list[np.ndarray]:
+        """The shortest of the found path and ALTERNATIVES alternative searches' paths (each
+        given as long as the first search took), each retargeted and shortcut; every motion
+        stays certified."""
+        candidates = [path]
+        if len(path) > 2:
+            for _ in range(ALTERNATIVES):
+                other = self.alternative(min(deadline, time.monotonic() + min(
+                    ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
+                candidates += [other] if other is not None else []
+        shortest = None
+        for candidate in candidates:
+            # a direct motion was already the shortest free one of its chunk
+            candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else RETARGETS)
+            if len(candidate) > 2:
+                candidate = self.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
+                    SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
+            if shortest is None or path_length(candidate) < path_length(shortest):
+                shortest = candidate
+        return shortest
+
+    def retarget(self, path: list[np.ndarray], candidates: int = RETARGETS) -> list[np.ndarray]:
+        """End the path at whichever known goal configuration makes it shortest: from each
+        waypoint, a straight motion onto each goal configuration (the path so far plus that
+        motion's largest joint change), the cheapest few certified together. A path reaches
+        the goal wherever it ends on a goal configuration, so this only shortens it."""
+        path = np.array(path, dtype=float)
+        goals = self.sampler.found
+        if not len(goals) or len(path) < 2:
+            return list(path)
+        along = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
+        ends = self.space.toward(path[:, None], goals[None])                  # (P, G, n)
+        cost = along[:, None] + np.abs(ends - path[:, None]).max(axis=2)
+        flat = np.argsort(cost, axis=None)[:candidates]
+        flat = flat[cost.ravel()[flat] < along[-1] - 1e-6]
+        if not len(flat):
+            return list(path)
+        waypoint, goal = np.divmod(flat, len(goals))
+        ok = self.checker.certify_motions(path[waypoint], ends[waypoint, goal])
+        if not ok.any():
+            return list(path)
+        best = int(np.argmax(ok))
+        return list(path[:waypoint[best] + 1]) + [ends[waypoint[best], goal[best]]]
+
+    # ---- reporting -----------------------------------------------------------------------------
+    def summary(self) -> dict:
+        start_side = self.repair.start_nodes
+        closest = float(np.linalg.norm(tip_position(self.arm.link_lengths, start_side) - self.goal, axis=1).min())
+        return {"goal_configurations": len(self.sampler.found), "goal_seeds": self.sampler.seeds_tried,
+                "goal_branches": self.sampler.branches, "direct_motions": self.direct_tried,
+                "start_tree_nodes": len(start_side), "goal_tree_nodes": self.repair.sides[1].size,
+                "closest_tip_distance": closest, "a_star": dict(self.a_star),
+                "time_s": {k: round(v, 4) for k, v in self.seconds.items()}}

@@ -1,0 +1,172 @@
+"""Goal configurations drawn continuously across the goal's self-motion manifold.
+
+The tip-at-goal configurations of a redundant arm form a manifold (one per det J branch of the
+2R base, and more pieces where obstacles cut it). A fixed handful of them can all lie where the
+start cannot go, so the sampler is called again and again while the search runs: each draw runs
+batched damped Newton from fresh seeds -- the start and small perturbations of it, stage
+representatives near the goal (hints), random points of the limit box in both det J branches,
+and null-space walks from the goal configurations found so far (moves along the manifold) --
+and returns the collision-free, in-limits configurations not close to earlier ones.
+
+The first draw also solves from the start with its first k joints held (k = 1 .. n-1): those
+links do not move at all, so a start whose base links sit in a slot a hair wider than they are
+(clearance 1e-7) still gets the goal configurations that turn only the distal joints. A free
+Newton step would move every joint a little and push those links into the slot's walls.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fibration_ros.core.joint_space import JointSpace
+from fibration_ros.core.kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
+from fibration_ros.core.verify import ArmChecker
+
+NEWTON_ITERATIONS = 40
+# a row whose tip error has not fallen by a tenth over this many iterations is given up: a seed
+# that cannot reach the goal (held joints, a singular pose) stalls, while converging ones shrink
+# their error by far more; without it the few stalled rows kept the batch iterating to the end
+STALL_WINDOW = 6
+# two goal configurations closer than this (rad, largest joint difference) count as one
+DISTINCT = 0.05
+
+
+class GoalSampler:
+    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
+                 rng: np.random.Generator):
+        self.checker, self.space, self.rng = checker, space, rng
+        self.lengths = checker.lengths
+        self.goal = np.asarray(goal, dtype=float)
+        self.tolerance = tolerance
+        self.start = np.asarray(start, dtype=float)
+        self.found = np.zeros((0, len(self.lengths)))
+        self.draws = 0
+        self.seeds_tried = 0
+
+    @property
+    def branches(self) -> dict[str, int]:
+        """How many goal configurations lie in each det J branch of the 2R base."""
+        up = int((np.sin(self.found[:, 1]) >= 0).sum())
+        return {"elbow_up": up, "elbow_down": len(self.found) - up}
+
+    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(seeds, held): held[i, j] keeps joint j of seed i where it is during the Newton."""
+        n = len(self.lengths)
+        parts = [np.zeros((0, n)) if hints is None else np.asarray(hints, dtype=float).reshape(-1, n)]
+        held = np.zeros((0, n), dtype=bool)
+        if self.draws == 0:
+            # the start with its first k joints held, k = 1 .. n-1 (first rows: see ``_newton``)
+            held = np.arange(n)[None, :] < np.arange(1, n)[:, None]
+            parts.insert(0, np.repeat(self.start[None], len(held), axis=0))
+            parts.append(self.start[None])
+            parts.append(self.start + self.rng.normal(0.0, 0.5, (count // 2, n)))
+        elif len(self.found):
+            # walks along the manifold: random null-space moves from known goal configurations
+            origin = self.found[self.rng.integers(0, len(self.found), count // 2)]
+            jacobian = point_jacobian(self.lengths, origin, n)
+            move = self.rng.normal(0.0, 0.6, origin.shape)
+            move -= np.einsum("bkj,bj->bk", damped_pseudo_inverse(jacobian, 1e-3), np.einsum("bjk,bk->bj", jacobian, move))
+            parts.append(origin + move)
+        random = self.space.sample(self.rng, max(0, count - sum(len(p) for p in parts)))
+        # both det J branches of the 2R base get seeds
+        random[1::2, 1] = -random[1::2, 1]
+        parts.append(self.space.clip(random))
+        seeds = np.vstack(parts)
+        return seeds, np.vstack([held, np.zeros((len(seeds) - len(held), n), dtype=bool)])
+
+    def draw(self, count: int = 64, hints: np.ndarray | None = None, limit: int | None = None) -> np.ndarray:
+        """New goal configurations (the nearest copies to the start, inside the limits), the
+        ones whose arm lies closest to the start's first; at most ``limit``."""
+        q, held = self._seeds(count, hints)
+        self.draws += 1
+        self.seeds_tried += len(q)
+        q = self._newton(q, held)
+        if not len(q):
+            return q
+        q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
+        q = self.space.toward(self.start, q)     # nearest copy on continuous joints
+        q, inside = self.space.into_limits(q)    # limited joints: the copy inside the limits
+        q = q[inside]
+        if len(q) and len(self.found):
+            close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
+            q = q[~close]
+        if len(q) > 1:
+            # distinct among themselves: greedily, in order, over one table of the pairs
+            close = np.abs(self.space.delta(q[None], q[:, None])).max(axis=2) < DISTINCT
+            keep = np.ones(len(q), dtype=bool)
+            for i in range(1, len(q)):
+                keep[i] = not (close[i, :i] & keep[:i]).any()
+            q = q[keep]
+        points = joint_positions(self.lengths, q)[:, 1:]
+        spread = np.abs(points - joint_positions(self.lengths, self.start)[1:]).sum(axis=(1, 2))
+        q = q[np.argsort(spread)][:limit]
+        self.found = np.vstack([self.found, q])
+        return q
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
+        tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
+        it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
+        come from one cumulative sum of the absolute angles (the general kinematics functions
+        cost 3x more here, and this runs 40 times per draw)."""
+        lengths = self.lengths
+        q = self._nearest_in_limits(q)
+        free = ~held
+        done = np.zeros(len(q), dtype=bool)
+        given_up = np.zeros(len(q), dtype=bool)
+        checkpoint = np.full(len(q), np.inf)
+        damping = 0.01 ** 2
+        for iteration in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~(done | given_up))[0]
+            if not len(live):
+                break
+            phi = np.cumsum(q[live], axis=1)
+            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
+            error_x, error_y = self.goal[0] - x.sum(axis=1), self.goal[1] - y.sum(axis=1)
+            error = np.hypot(error_x, error_y)
+            converged = error < 0.2 * self.tolerance
+            done[live[converged]] = True
+            if iteration % STALL_WINDOW == STALL_WINDOW - 1:
+                given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
+                checkpoint[live] = error
+            keep = ~converged
+            live, x, y, error_x, error_y = live[keep], x[keep], y[keep], error_x[keep], error_y[keep]
+            if not len(live):
+                break
+            # column i of J: the sum over k >= i of l_k (-sin phi_k, cos phi_k)
+            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1] * free[live]
+            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1] * free[live]
+            a = (jx * jx).sum(axis=1) + damping
+            b = (jx * jy).sum(axis=1)
+            c = (jy * jy).sum(axis=1) + damping
+            determinant = a * c - b * b
+            # step = J^T (J J^T + damping I)^-1 error
+            u = (c * error_x - b * error_y) / determinant
+            v = (a * error_y - b * error_x) / determinant
+            step = jx * u[:, None] + jy * v[:, None]
+            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+            # q is inside the box and a step is at most 0.3 rad, so the plain clip is the
+            # nearest limit (a 2 pi shift first would send a step past the lower limit to the
+            # upper one)
+            q[live] = self.space.clip(q[live] + step)
+        return q[done]
+
+    def _nearest_in_limits(self, q: np.ndarray) -> np.ndarray:
+        """Each limited angle's copy inside its limits, or else the limit nearest round the
+        circle: the copy within pi of the limits' middle, clipped (past the upper limit on that
+        copy is nearer to it than to the lower one)."""
+        if not self.space.any_limited:
+            return np.array(q, dtype=float)
+        space = self.space
+        q = space.into_limits(q)[0]
+        middle = 0.5 * (np.where(space.limited, space.lower, 0.0) + np.where(space.limited, space.upper, 0.0))
+        centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
+        outside = space.limited & ((q < space.lower) | (q > space.upper))
+        return space.clip(np.where(outside, centred, q))
+
+
+def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
+                        count: int, rng: np.random.Generator, seeds: int = 192,
+                        hints: np.ndarray | None = None) -> np.ndarray:
+    """One draw of at most ``count`` goal configurations (the closest to the start first)."""
+    sampler = GoalSampler(checker, JointSpace(checker.scene.arm), goal, tolerance, start, rng)
+    return sampler.draw(seeds, hints, limit=count)

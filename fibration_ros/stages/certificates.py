@@ -1,0 +1,143 @@
+"""Rules that prove a query infeasible for the continuous problem.
+
+Each rule rests only on sets that contain everything the arm can truly reach, and compares with a
+small margin in the safe direction. Stage 0 rules need no stage workspace; the stage rule applies
+to any R_mR: the tip is at most sum_{k>m} l_k from the tip of link m (the paper's literal
+"x_g not in R_mR" is only right for m = n).
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from shapely.geometry import Point, Polygon
+
+from fibration_ros.core.result import Certificate, Reason
+from fibration_ros.core.scene import Query, Scene, obstacle_union
+from fibration_ros.stages.workspace import StageWorkspace
+
+MARGIN = 1e-9
+_DISK_VERTICES = 64
+
+
+def _circumscribed_disk(center, radius: float) -> Polygon:
+    """A regular polygon containing the closed disk: its edges lie cos(pi / N) of its vertex
+    radius from the centre, so vertices at (radius + margin) / cos(pi / N) put them outside."""
+    angle = np.arange(_DISK_VERTICES) * (2 * math.pi / _DISK_VERTICES)
+    vertex_radius = (radius + MARGIN) / math.cos(math.pi / _DISK_VERTICES)
+    return Polygon(np.asarray(center) + vertex_radius * np.stack([np.cos(angle), np.sin(angle)], axis=1))
+
+
+def check_reach(scene: Scene, query: Query) -> Certificate | None:
+    lengths = scene.arm.link_lengths
+    total = scene.arm.total_length
+    distance = math.hypot(*query.goal)
+    if distance - query.goal_tolerance > total + MARGIN:
+        return Certificate(0, Reason.GOAL_BEYOND_REACH,
+                           {"goal_distance": distance, "total_length": total,
+                            "goal_tolerance": query.goal_tolerance},
+                           f"the goal is {distance:.3f} m from the base, the arm reaches {total:.3f} m")
+    inner = max(0.0, 2 * max(lengths) - total)
+    if distance + query.goal_tolerance < inner - MARGIN:
+        return Certificate(0, Reason.GOAL_INSIDE_INNER_REACH,
+                           {"goal_distance": distance, "inner_radius": inner,
+                            "goal_tolerance": query.goal_tolerance},
+                           f"the goal is {distance:.3f} m from the base, the tip stays {inner:.3f} m away")
+    return None
+
+
+@functools.lru_cache(maxsize=16)
+def _goal_region_sets(obstacles: tuple, grow: float, reach_radius: float):
+    """(grown obstacles, the base's part of the free reach disk or None when the base is
+    blocked): per obstacle set, not per query, as every plan of a scene asks the same."""
+    grown = obstacle_union(obstacles, grow)
+    if grown.intersects(Point(0.0, 0.0)):
+        return grown, None
+    free = _circumscribed_disk((0.0, 0.0), reach_radius).difference(grown)
+    parts = getattr(free, "geoms", [free])
+    return grown, next((p for p in parts if p.intersects(Point(0.0, 0.0))), None)
+
+
+def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
+    """Goal inside an obstacle, or in a free region of the plane cut off from the base."""
+    if not scene.obstacles:
+        return None
+    # an inner approximation of the obstacles grown by the link radius (less a margin for the
+    # overlay's rounding): "goal inside" and "goal cut off" claimed from it hold for the true set.
+    # The free set is over-approximated (an outer reach disk minus that inner set), so the
+    # base's part of it contains every point the arm can truly sweep from the base.
+    grown, base_part = _goal_region_sets(tuple(scene.obstacles), max(0.0, scene.arm.link_radius - MARGIN),
+                                         scene.arm.total_length + query.goal_tolerance)
+    goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
+    evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
+    if grown.contains(goal_disk):
+        return Certificate(0, Reason.GOAL_IN_OBSTACLE, evidence,
+                           "every tip position within the tolerance lies inside an obstacle"
+                           + (" grown by the link radius" if scene.arm.link_radius else ""))
+    if base_part is None:
+        return None  # the base is blocked: the start check reports that
+    if not base_part.intersects(goal_disk):
+        evidence["goal_to_base_region"] = float(base_part.distance(Point(query.goal)))
+        return Certificate(0, Reason.GOAL_REGION_DISCONNECTED, evidence,
+                           "obstacles separate the goal from the base in the workspace, and the "
+                           "arm is a connected curve from base to tip")
+    return None
+
+
+def check_start(contacts: np.ndarray, float_clearances: np.ndarray) -> Certificate | None:
+    """The start collides: some link certainly meets an obstacle (``ArmChecker.link_contacts``:
+    obstacles are closed, touching a polygon is contact, the convention the independent checker
+    shares; a float distance counts only beyond its rounding). A start near an obstacle that
+    neither this nor the certain clearances decide is answered unknown by the planner."""
+    if not contacts.any():
+        return None
+    link = int(np.argmax(contacts))
+    return Certificate(0, Reason.START_IN_COLLISION,
+                       {"link": link + 1, "clearance": float(float_clearances[link])},
+                       f"the start configuration collides (link {link + 1})")
+
+
+def check_stage(scene: Scene, query: Query, stage: StageWorkspace, resolution: dict) -> Certificate | None:
+    """Stage m: the goal's tolerance disk is farther than the remaining reach from every possible
+    tip of link m. R_mR is the projection of the start's component (fiber_lift), so this is also
+    the stage where the start's component stops reaching the goal."""
+    if not stage.certifiable:
+        return None   # a lift lost the start's own pair to rounding: its sets prove nothing
+    lengths = scene.arm.link_lengths
+    remaining = float(sum(lengths[stage.stage:]))
+    distance = stage.distance_to(query.goal)
+    if distance - query.goal_tolerance <= remaining + MARGIN * (1 + remaining):
+        return None
+    what = (f"R_{stage.stage}R" if stage.stage < scene.arm.n else "the possibly reachable tip positions")
+    components = stage.evidence.get("components")
+    source = ("" if components is None else
+              f" (the projection of the start's component, one of {components} "
+              + (f"in R_{stage.stage - 1}R x S^1)" if stage.stage > 2 else "of the base stage)"))
+    return Certificate(stage.stage, Reason.GOAL_OUT_OF_STAGE_REACH,
+                       {"goal_distance_to_stage_set": distance, "remaining_reach": remaining,
+                        "goal_tolerance": query.goal_tolerance, "stage_cells": stage.cell_count,
+                        **{f"stage_{name}": value for name, value in stage.evidence.items()},
+                        **resolution},
+                       f"stage {stage.stage}: the goal is {distance:.3f} m from {what}{source}, "
+                       f"farther than the remaining reach {remaining:.3f} m")
+
+
+def check_stage_disks(scene: Scene, query: Query, stage: int, points: np.ndarray, uncertainty: float,
+                      evidence: dict, source: str) -> Certificate | None:
+    """The stage rule for a set given as disks (points, uncertainty) that hold every possible
+    tip of link ``stage``: no lattice between the samples and the proof, so it costs what the
+    samples cost (the base stage's proofs before its workspaces exist). ``source`` says in
+    words what the disks cover."""
+    if not len(points):
+        return None   # nothing holds the start: only rounding can say so, claim nothing
+    remaining = float(sum(scene.arm.link_lengths[stage:]))
+    distance = max(0.0, float(np.linalg.norm(points - np.asarray(query.goal), axis=1).min()) - uncertainty)
+    if distance - query.goal_tolerance <= remaining + MARGIN * (1 + remaining):
+        return None
+    return Certificate(stage, Reason.GOAL_OUT_OF_STAGE_REACH,
+                       {"goal_distance_to_stage_set": distance, "remaining_reach": remaining,
+                        "goal_tolerance": query.goal_tolerance, "stage_samples": len(points),
+                        "stage_uncertainty": uncertainty, **evidence},
+                       f"stage {stage}: the goal is {distance:.3f} m from every possible position of "
+                       f"joint {stage + 1} ({source}), farther than the remaining reach {remaining:.3f} m")

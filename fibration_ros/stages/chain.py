@@ -1,0 +1,288 @@
+"""The stage workspaces R_1R .. R_nR of one scene, built lazily and cached.
+
+Each lift keeps only the start's component (fiber_lift), so stage m+1 depends on which component
+of R_mR x S^1 the start lies in, not only on its base component. ``StageCache`` holds the base
+occupancy per grid and, per resolution and base component, a tree of lifted stages: the children
+of a stage are its lifts for the different start components met so far. A start reuses a cached
+lift exactly when its own pair (cell of the tip of link m, bin of link m+1) lies in that lift's
+component -- components are disjoint, so that pair names the component. Moving the start within
+its components or changing the goal therefore reuses every stage; a start in another component
+at stage m shares stages 1..m and lifts the rest.
+
+``StageChain`` is one start's path through that tree, lifting one link at a time only as far as
+a query asks, so a query can stop as soon as a stage proves it infeasible.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fibration_ros.stages.base_stage import (BaseOccupancy, ComponentSamples, build_base_stage, build_occupancy, component_samples,
+                         link1_arc)
+from fibration_ros.stages.fiber_lift import lift, orientation_bin
+from fibration_ros.core.kinematics import absolute_angles, joint_positions
+from fibration_ros.stages.incremental import BlockedRows, bounding_disk, obstacle_changes
+from fibration_ros.core.scene import Scene, SceneError
+from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cell
+
+
+@dataclass
+class _Node:
+    """One stage workspace, what building it cost, and its lifts for the start components seen.
+
+    ``refined``: the same stage one level finer, restricted to this one (``StageChain``'s
+    ``within``), for the finer components seen; ``parent`` is the finer stage it was lifted from
+    (None for a finer base), ``r1`` and ``key`` a finer base's R_1R and (resolution, base component)."""
+
+    stage: StageWorkspace
+    seconds: float
+    lifts: list["_Node"] = field(default_factory=list)
+    refined: list["_Node"] = field(default_factory=list)
+    parent: "_Node | None" = None
+    r1: StageWorkspace | None = None
+    key: tuple | None = None
+
+
+class StageChain:
+    """R_1R .. R_nR for one start, built lazily so a query can stop early.
+
+    With ``within`` (the chain of the same start one level coarser) every stage is restricted
+    to that chain's stage (``StageWorkspace.within``, ``fiber_lift.allowed_children``): a local
+    refinement whose work stays inside the coarser sets, and whose sets only ever shrink. Its
+    lifts hang under the coarser chain's nodes, and one is reused only by a start whose coarser
+    chain passes through that node and whose finer chain through the lift's own parent: the
+    restriction holds for such a start as it did for the first."""
+
+    def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start, caches: dict,
+                 within: "StageChain | None" = None):
+        self.scene, self.samples, self._caches = scene, samples, caches
+        self._r1 = r1
+        self._path = [base]   # the base node (R_2R), then one lifted node per stage
+        self.within = within
+        start = np.asarray(start, dtype=float)
+        self._tips = joint_positions(scene.arm.link_lengths, start)   # tip of link m at index m
+        self._orientations = absolute_angles(start)                 # link k+1 at index k
+        self._follow_cached()
+
+    def _start_pair(self, stage: StageWorkspace) -> tuple[tuple[int, int], int]:
+        """The start's (cell of the tip of link m, bin of link m+1) for the lift of stage m."""
+        row, col = stage.lattice.index(self._tips[stage.stage])
+        return (int(row), int(col)), orientation_bin(float(self._orientations[stage.stage]), self.samples)
+
+    def _siblings(self, m: int, work: dict | None) -> list[_Node] | None:
+        """Where the lift to stage m is kept: under the coarser chain's stage m when restricted
+        (None when that stage is not built and ``work`` is None), else under the stage before."""
+        if self.within is None:
+            return self._path[-1].lifts
+        if work is None and self.within.built < m:
+            return None
+        self.within.get(m, work)
+        return self.within._path[m - 2].refined
+
+    def _follow_cached(self) -> None:
+        """Walk down the lifts already built whose component holds the start."""
+        while len(self._path) + 1 < self.scene.arm.n:
+            node = self._path[-1]
+            siblings = self._siblings(node.stage.stage + 1, None)
+            cell, bin_ = self._start_pair(node.stage)
+            child = next((c for c in siblings or () if (self.within is None or c.parent is node)
+                          and c.stage.fiber_component_holds(cell, bin_)), None)
+            if child is None:
+                return
+            self._path.append(child)
+
+    @property
+    def stages(self) -> list[StageWorkspace]:
+        self._follow_cached()   # another chain may have lifted further in the meantime
+        return [self._r1] + [node.stage for node in self._path]
+
+    @property
+    def built(self) -> int:
+        """How many stages exist already (R_1R .. R_builtR)."""
+        return len(self.stages)
+
+    @property
+    def build_seconds(self) -> float:
+        """What building these stages has cost (cached ones included: the cost of the level)."""
+        return sum(node.seconds for node in self._path)
+
+    def stage_seconds(self, m: int) -> float:
+        """What building stage m (>= 2: R_2R is the base stage) cost, 0 when not built."""
+        self._follow_cached()
+        return self._path[m - 2].seconds if 2 <= m < len(self._path) + 2 else 0.0
+
+    def get(self, m: int, work: dict) -> StageWorkspace:
+        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
+        while self.built < m:
+            node = self._path[-1]
+            siblings = self._siblings(node.stage.stage + 1, work)
+            coarser = None if self.within is None else self.within._path[node.stage.stage - 1].stage
+            began = time.perf_counter()
+            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches,
+                                within=coarser)
+            seconds = time.perf_counter() - began
+            work["time_s"][f"lift_{stage.stage}" + ("" if coarser is None else "_refined")] = seconds
+            work["stage_link_checks"] += stats.link_checks
+            child = _Node(stage, seconds, parent=node)
+            if stage.has_fiber_component:   # an uncertain lift names no component to reuse
+                siblings.append(child)
+            self._path.append(child)
+        return self.stages[m - 1]
+
+
+class StageCache:
+    """Base occupancies per grid and trees of stages per (resolution, start base component), and
+    the blocked fibers per pivot they are built from (``blocked``, kept across obstacle changes)."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.occupancy: dict[int, BaseOccupancy] = {}
+        self.bases: dict[tuple, tuple[StageWorkspace, _Node]] = {}
+        self.blocked: dict[tuple, BlockedRows] = {}
+
+    def update_obstacles(self, scene: Scene) -> dict:
+        """Move to ``scene`` (same arm, other obstacles). The blocked rows within reach of a changed
+        obstacle are updated; a stage is kept when no changed obstacle can reach it (its link from
+        any of its pivots, or its cells through the clip) and the stage it lifts is kept, the
+        rest is dropped and lifted again from the rows on the next query. Returns what the
+        change touched."""
+        if scene.arm != self.scene.arm:
+            raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
+        added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
+        touched = sum(rows.update(added, removed) for rows in self.blocked.values())
+        self.scene = scene
+        disks = [bounding_disk(o) for o in added + removed]
+        kept = {"bases_kept": 0, "stages_kept": 0, "stages_dropped": 0}
+        for grid, occupancy in list(self.occupancy.items()):
+            rebuilt = build_occupancy(scene, grid, self.blocked)   # from the updated rows: cheap
+            same = np.array_equal(rebuilt.free, occupancy.free)
+            for key in [key for key in self.bases if key[0].base_grid == grid]:
+                r1, root = self.bases[key]
+                if same and not self._base_reached(disks, root.stage.lattice, grid):
+                    kept["bases_kept"] += 1
+                    self._prune(root, disks, kept)
+                    self._drop_refined(root)
+                else:
+                    del self.bases[key]
+                    kept["stages_dropped"] += 1 + self._count(root)
+            if not same:
+                self.occupancy[grid] = rebuilt   # the same grid: labels (and so the keys) are kept
+        return {"added": len(added), "removed": len(removed), "rows_touched": touched, **kept}
+
+    def _base_reached(self, disks, lattice: Lattice, grid: int) -> bool:
+        """Can a changed obstacle (grown by the link radius, as the clip grows it) meet a cell R_1R
+        or R_2R may mark before their clip? Those cells' centres lie within l1 + l2 + the tips'
+        uncertainty h (l1 + 2 l2) + (1/sqrt2 + sqrt2) cells of the base (``build_base_stage``'s
+        marks); 2 h (l1 + l2) + 3 cells bounds that from above."""
+        arm = self.scene.arm
+        reach = sum(arm.link_lengths[:2]) * (1 + 2 * math.pi / grid) + 3 * lattice.cell
+        return any(float(np.linalg.norm(centre)) - radius - arm.link_radius <= reach for centre, radius in disks)
+
+    def _prune(self, node: _Node, disks, kept: dict) -> None:
+        """Keep the lifts of ``node`` no changed obstacle can reach, recursively; drop the rest.
+
+        A lift of stage m depends on the obstacles through link m+1's rows at stage m's pivots
+        (an obstacle matters within the link's length of a pivot) and through the clip of its
+        cells, whose centres lie within length + uncertainty + 3 cells of a pivot: an obstacle
+        (grown by the link radius) beyond that from every pivot leaves the lift as it was."""
+        if not node.lifts:
+            return
+        arm = self.scene.arm
+        stage = node.stage
+        length = arm.link_lengths[stage.stage]
+        cell = stage.lattice.cell
+        samples = node.lifts[0].stage.fiber_samples or 1
+        reach = length + cell / math.sqrt(2.0) + length * math.pi / samples + 3 * cell + arm.link_radius
+        pivots = stage.centers
+        reached = len(pivots) > 0 and any(
+            float(np.linalg.norm(pivots - centre, axis=1).min()) - radius <= reach for centre, radius in disks)
+        if reached:
+            kept["stages_dropped"] += self._count(node)
+            node.lifts.clear()
+            return
+        for child in node.lifts:
+            kept["stages_kept"] += 1
+            self._prune(child, disks, kept)
+
+    @staticmethod
+    def _drop_refined(node: _Node) -> None:
+        """Forget the refinements below a kept stage: they are rebuilt when a query needs them
+        (pruning them would have to follow two trees at once; refining is the rare case)."""
+        node.refined.clear()
+        for child in node.lifts:
+            StageCache._drop_refined(child)
+
+    @staticmethod
+    def _count(node: _Node) -> int:
+        """How many lifts hang below ``node``."""
+        return sum(1 + StageCache._count(child) for child in node.lifts)
+
+    def lattice(self, resolution) -> Lattice:
+        cell = covering_cell(self.scene.arm.total_length, resolution.lattice_cell)
+        return Lattice(cell, self.scene.arm.total_length + 2 * cell)
+
+    def base_occupancy(self, grid: int, work: dict) -> BaseOccupancy:
+        """The base grid's occupancy (built on first use; its link checks go into ``work``)."""
+        occupancy = self.occupancy.get(grid)
+        if occupancy is None:
+            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked)
+            work["stage_link_checks"] += occupancy.link_checks
+        return occupancy
+
+    def link1_arc(self, grid: int, q1: float) -> np.ndarray | None:
+        """The q1 centres of the start's arc of link 1 alone (base_stage.link1_arc), from the
+        row the occupancy of ``grid`` is built from (so it costs nothing twice)."""
+        return link1_arc(self.scene, grid, q1, self.blocked)
+
+    def base_samples(self, grid: int, start, work: dict) -> ComponentSamples | None:
+        """The start's base component as disks (no workspace lattice); None when its cell is blocked."""
+        occupancy = self.base_occupancy(grid, work)
+        return component_samples(self.scene, occupancy, occupancy.cell_of(start[0], start[1]))
+
+    def chain(self, resolution, start, work: dict, within: StageChain | None = None) -> StageChain | None:
+        """The chain of the start's components; None when the start's base cell is blocked.
+        ``within``: the same start's chain one level coarser, whose lattice and fibers nest
+        this one's (see ``nests``): the chain is restricted to it."""
+        began = time.perf_counter()
+        occupancy = self.base_occupancy(resolution.base_grid, work)
+        cell = occupancy.cell_of(start[0], start[1])
+        component = int(occupancy.components[cell])
+        if not component:
+            return None
+        if within is not None:
+            siblings = within._path[0].refined
+            root = next((node for node in siblings if node.key == (resolution, component)), None)
+            if root is None:
+                base = self._base(occupancy, cell, resolution)
+                base.r1.within(within.stages[0])
+                base.r2.within(within.stages[1])
+                seconds = time.perf_counter() - began
+                root = _Node(base.r2, seconds, r1=base.r1, key=(resolution, component))
+                siblings.append(root)
+                work["time_s"]["base_stage_refined"] = seconds
+            return StageChain(self.scene, root.r1, root, resolution.fiber_samples, start, self.blocked, within)
+        key = (resolution, component)
+        if key not in self.bases:
+            base = self._base(occupancy, cell, resolution)
+            seconds = time.perf_counter() - began
+            self.bases[key] = (base.r1, _Node(base.r2, seconds))
+            work["time_s"]["base_stage"] = seconds
+        r1, root = self.bases[key]
+        return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked)
+
+    def _base(self, occupancy: BaseOccupancy, cell, resolution):
+        base = build_base_stage(self.scene, occupancy, cell, self.lattice(resolution))
+        base.r2.evidence = {"components": int(np.count_nonzero(np.unique(occupancy.components))),
+                            "component_cells": base.cell_count, "base_grid": occupancy.grid}
+        return base
+
+    @staticmethod
+    def nests(finer, coarser) -> bool:
+        """Does every lattice cell and fiber bin of ``finer`` lie in one of ``coarser`` (cell a
+        whole fraction, bins a whole multiple)? Only then can a chain be restricted to another."""
+        ratio = coarser.lattice_cell / finer.lattice_cell
+        return (ratio >= 1 and coarser.lattice_cell == round(ratio) * finer.lattice_cell
+                and finer.fiber_samples % coarser.fiber_samples == 0)

@@ -1,0 +1,115 @@
+"""Incremental stages: what an obstacle change touches, and per-pivot blocked fibers kept across changes.
+
+Every stage set is built from rows "which of K orientations of a link from this pivot meet the
+obstacles" (``ObstacleGeometry.blocked_orientations``), the expensive part of a stage. A row is
+the OR over obstacles of each obstacle's own row (an orientation is blocked when the link meets
+some obstacle, and each obstacle is offset on its own), and it depends on an obstacle only when
+that obstacle, offset by the cache's ``grow``, comes within the link's length of the pivot. So
+``BlockedRows`` keeps the rows computed so far for one (link, pivot set, offset, sampling), and an
+obstacle change updates only the rows of pivots within reach of it:
+
+- an obstacle added can only block more: its own rows are ORed into the known affected rows;
+- an obstacle removed can only free: the known affected rows are forgotten and recomputed against
+  the remaining obstacles when a stage needs them again.
+
+A moved obstacle is a removal and an addition. Rows not within reach of any changed obstacle are
+exactly what a rebuild would compute, so the stage sets built from the cache equal a rebuild's
+(test/test_incremental_equivalence.py checks it bit for bit).
+"""
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from fibration_ros.core.geometry import ObstacleGeometry
+from fibration_ros.core.scene import Circle, Obstacle
+from fibration_ros.stages.workspace import Lattice
+
+# the reach test compares float distances: a row this close to the bound counts as affected
+REACH_MARGIN = 1e-6
+
+
+def obstacle_changes(old: tuple[Obstacle, ...], new: tuple[Obstacle, ...]) -> tuple[list, list]:
+    """(added, removed) between two obstacle tuples, as multisets (order does not matter)."""
+    before, after = Counter(old), Counter(new)
+    return list((after - before).elements()), list((before - after).elements())
+
+
+def bounding_disk(obstacle: Obstacle) -> tuple[np.ndarray, float]:
+    """A disk holding the obstacle: a circle itself, a polygon's shell around its vertex mean."""
+    if isinstance(obstacle, Circle):
+        return np.asarray(obstacle.center, dtype=float), float(obstacle.radius)
+    shell = np.asarray(obstacle.shell, dtype=float)
+    centre = shell.mean(axis=0)
+    return centre, float(np.linalg.norm(shell - centre, axis=1).max())
+
+
+class BlockedRows:
+    """Blocked orientations of one link from a fixed set of candidate pivots, computed on demand.
+
+    ``pivots`` are every pivot this cache may be asked about: an (N, 2) array (the elbow positions
+    of the base grid) or a Lattice (its cell centres, flat index row * size + col, computed when
+    needed: a fine lattice has millions). Rows are bit-packed, ``known`` says which are current.
+    ``blocked_orientations`` keyword arguments (``phase``, ``arc_margin``) are fixed per cache.
+    """
+
+    def __init__(self, pivots, length: float, samples: int, grow: float, **options):
+        if isinstance(pivots, Lattice):
+            self._lattice, count = pivots, pivots.size * pivots.size
+        else:
+            self._lattice, self._points = None, np.asarray(pivots, dtype=float).reshape(-1, 2)
+            count = len(self._points)
+        self.length, self.samples, self.grow, self.options = length, samples, grow, options
+        self.known = np.zeros(count, dtype=bool)
+        self._packed = np.zeros((count, (samples + 7) // 8), dtype=np.uint8)
+        self.computed_rows = 0   # rows computed against the obstacles so far (a work counter)
+
+    def pivots(self, index: np.ndarray) -> np.ndarray:
+        if self._lattice is None:
+            return self._points[index]
+        rows, cols = np.divmod(index, self._lattice.size)
+        return self._lattice.centers(rows, cols)
+
+    def _compute(self, obstacles, index: np.ndarray) -> np.ndarray:
+        self.computed_rows += len(index)
+        geometry = ObstacleGeometry(tuple(obstacles), self.grow)
+        return geometry.blocked_orientations(self.pivots(index), self.length, self.samples, **self.options)
+
+    def rows(self, obstacles, index: np.ndarray) -> np.ndarray:
+        """(len(index), K) bool: the rows of pivots ``index`` against ``obstacles`` (the scene's
+        current obstacles: the cache must have been told every change since it was filled)."""
+        index = np.asarray(index, dtype=np.int64)
+        missing = np.unique(index[~self.known[index]])
+        if len(missing):
+            self._packed[missing] = np.packbits(self._compute(obstacles, missing), axis=1)
+            self.known[missing] = True
+        return np.unpackbits(self._packed[index], axis=1, count=self.samples).astype(bool)
+
+    def affected(self, obstacle: Obstacle) -> np.ndarray:
+        """Indices of known rows the obstacle can change: its bounding disk, offset by ``grow``,
+        within the link's length of the pivot (a superset of the rows that really change)."""
+        centre, radius = bounding_disk(obstacle)
+        reach = self.length + radius + max(self.grow, 0.0) + REACH_MARGIN
+        known = np.nonzero(self.known)[0]
+        distance = np.linalg.norm(self.pivots(known) - centre, axis=1)
+        return known[distance <= reach]
+
+    def update(self, added, removed) -> int:
+        """Apply an obstacle change; returns how many known rows it touched."""
+        touched = 0
+        for obstacle in removed:
+            # removing can only free orientations: forget the rows, recomputed when next needed
+            index = self.affected(obstacle)
+            self.known[index] = False
+            touched += len(index)
+        for obstacle in added:
+            # adding can only block more: OR in the new obstacle's own rows
+            index = self.affected(obstacle)
+            index = index[self.known[index]]   # rows forgotten above are recomputed in full later
+            if len(index):
+                new = self._compute((obstacle,), index)
+                old = np.unpackbits(self._packed[index], axis=1, count=self.samples).astype(bool)
+                self._packed[index] = np.packbits(old | new, axis=1)
+            touched += len(index)
+        return touched

@@ -1,0 +1,112 @@
+"""``fibration-plan``: plan one scenario file from the command line.
+
+Exit status 0 for every answer (feasible, infeasible or unknown), 2 with a one-line error for bad
+input. With ``--json`` stdout holds exactly one JSON object.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import replace
+
+from fibration_ros.planner import FibrationPlanner, Resolution
+from fibration_ros.core.result import PlanResult, Status
+from fibration_ros.core.scene import Query, SceneError, load_scenario
+from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
+
+
+class _OneLineErrors(argparse.ArgumentParser):
+    """Bad arguments are bad input too: one line on stderr and exit 2, without the usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _OneLineErrors(prog="fibration-plan", description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", help="scenario YAML file (format: shared/scenarios/README.md)")
+    parser.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="override the goal")
+    parser.add_argument("--start", nargs="+", type=float, metavar="Q", help="override the start angles")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--plot", metavar="PNG", help="write a picture of the result (needs matplotlib)")
+    parser.add_argument("--time-budget", type=float, default=2.0, help="seconds before 'unknown' (2)")
+    parser.add_argument("--max-joint-velocity", type=_numbers, default=[1.0], metavar="V[,V..]",
+                        help="rad/s for timing: one value, or one per joint, comma-separated (1)")
+    parser.add_argument("--max-joint-acceleration", type=_numbers, default=None, metavar="A[,A..]",
+                        help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
+    defaults = Resolution()
+    parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
+    parser.add_argument("--lattice-cell", type=float, default=defaults.lattice_cell)
+    parser.add_argument("--fiber-samples", type=int, default=defaults.fiber_samples)
+    parser.add_argument("--search-step", type=float, default=defaults.search_step)
+    return parser
+
+
+def describe(result: PlanResult) -> str:
+    lines = [result.message]
+    times = result.stats.get("time_s", {})
+    lines.append("time: " + ", ".join(f"{name} {seconds * 1e3:.1f} ms" for name, seconds in times.items()))
+    lines.append(f"link collision checks: {result.stats.get('collision_checks', 0)} "
+                 f"(a full T^n grid at the fiber resolution: {result.stats.get('full_grid_link_checks', 0):.3g})")
+    if result.status is Status.FEASIBLE and result.trajectory is not None:
+        final = ", ".join(f"{v:.3f}" for v in result.trajectory.positions[-1])
+        lines.append(f"final joints: [{final}]")
+    if result.certificate is not None:
+        lines.append("certificate: " + json.dumps(result.certificate.to_dict()))
+    return "\n".join(lines)
+
+
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
+
+
+def _per_joint(values, option: str, n: int):
+    """A scalar, one value per joint, or None (the default); anything else is bad input."""
+    if values is None:
+        return None
+    if len(values) not in (1, n):
+        raise SceneError(f"{option} takes one value or one per joint ({n}), got {len(values)}")
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise SceneError(f"{option} must be positive and finite, got {values}")
+    return values[0] if len(values) == 1 else list(values)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    began = time.perf_counter()
+    try:
+        scenario = load_scenario(args.scenario)
+        query = scenario.query
+        query = Query(tuple(args.start) if args.start else query.start,
+                      tuple(args.goal) if args.goal else query.goal, query.goal_tolerance)
+        query.check_against(scenario.scene.arm)
+        resolution = replace(Resolution(), base_grid=args.base_grid, lattice_cell=args.lattice_cell,
+                             fiber_samples=args.fiber_samples, search_step=args.search_step)
+        planner = FibrationPlanner(scenario.scene, resolution)
+        result = planner.plan(query, time_budget=args.time_budget,
+                              max_joint_velocity=_per_joint(args.max_joint_velocity, "--max-joint-velocity",
+                                                            scenario.scene.arm.n),
+                              max_joint_acceleration=_per_joint(args.max_joint_acceleration,
+                                                                "--max-joint-acceleration", scenario.scene.arm.n))
+    except SceneError as error:
+        print(f"fibration-plan: error: {error}", file=sys.stderr)
+        return 2
+    result.stats["time_s"]["total"] = time.perf_counter() - began
+    if args.plot:
+        from fibration_ros.tools.plotting import plot_result  # matplotlib is an optional extra
+        plot_result(scenario, result, planner.stage_workspaces(query.start), args.plot)
+    if args.json:
+        print(json.dumps(result.to_json_dict()))
+    else:
+        print(f"{scenario.name}: {describe(result)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
