@@ -1,6 +1,6 @@
 import numpy as np
 
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 
 
 def test_densify_bounds_every_joint_step_and_keeps_the_waypoints():

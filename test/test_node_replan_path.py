@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.ros.inputs import START_DEVIATION_RAD, deviation, remaining_path
 from fibration_ros.core.scene import Arm, Scene, circle_obstacle
 from fibration_ros.core.verify import verify_trajectory

@@ -8,7 +8,7 @@ import pytest
 from independent_checker import check_trajectory
 
 from fibration_ros.core.kinematics import joint_positions
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.search.path_repair import corners, split_at_blocked
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Reason, Status

@@ -3,7 +3,7 @@ import time
 import numpy as np
 import pytest
 
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.core.result import Reason, Status
 from fibration_ros.core.scene import Query, SceneError, load_scenario

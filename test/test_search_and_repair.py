@@ -4,8 +4,8 @@ import time
 import numpy as np
 
 from fibration_ros.core.kinematics import tip_position
-from fibration_ros.core.lift import densify
-from fibration_ros.search.repair import JointSpaceRepair
+from fibration_ros.core.densify import densify
+from fibration_ros.search.rrt_connect import BidirectionalTree as JointSpaceRepair
 from fibration_ros.core.scene import Query, load_scenario
 from fibration_ros.search.goal_sampler import goal_configurations
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings, WorkspaceDistance
@@ -95,7 +95,8 @@ def test_a_shortcut_round_takes_every_certified_non_overlapping_shortcut():
     checker = ArmChecker(scene)
     along = np.linspace(0.0, 2.0, 41)
     path = np.stack([along, 0.3 * (np.arange(41) % 2), -0.2 * (np.arange(41) % 2)], axis=1)
-    repair = JointSpaceRepair(checker, np.random.default_rng(0))
+    from fibration_ros.search.shortcut import PathShortcutter
+    repair = PathShortcutter(checker, np.random.default_rng(0))
     shorter = repair._partial_shortcuts(path, 24)
     new_points = sum(not np.isclose(path, q).all(axis=1).any() for q in shorter)
     assert new_points >= 3   # one shortcut adds at most two

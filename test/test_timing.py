@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status, Trajectory
 from fibration_ros.core.scene import SceneError, load_scenario

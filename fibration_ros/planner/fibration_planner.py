@@ -20,7 +20,7 @@ import numpy as np
 from fibration_ros.stages import certificates
 from fibration_ros.search import path_repair
 from fibration_ros.core import verify
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.core.result import Certificate, PlanResult, Reason, Status, Trajectory
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from fibration_ros.search.answer_search import AnswerSearch

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.ros.settings import Settings
 from fibration_ros.core.scene import Obstacle, Scene
 

@@ -19,7 +19,7 @@ import numpy as np
 from fibration_ros.search.goal_sampler import GoalSampler
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import tip_position
-from fibration_ros.search.repair import JointSpaceRepair
+from fibration_ros.search.rrt_connect import BidirectionalTree
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
 from fibration_ros.core.verify import ArmChecker
 from fibration_ros.stages.workspace import StageWorkspace
@@ -75,7 +75,7 @@ class AnswerSearch:
         self.start = np.asarray(start, dtype=float)
         self.rng = np.random.default_rng(seed)
         self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
-        self.repair = JointSpaceRepair(checker, self.rng, space=self.space)
+        self.repair = BidirectionalTree(checker, self.rng, space=self.space)
         self.repair.add_start_nodes(self.start[None])
         self.heuristics = {} if heuristics is None else heuristics
         self._grown_since_draw = 0.0
@@ -219,7 +219,7 @@ class AnswerSearch:
         """A second, independent bidirectional search from the start to the nearest goal
         configurations: a path in another homotopy class can be much shorter than the first
         one found, and shortcuts cannot move a path between classes."""
-        repair = JointSpaceRepair(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space)
+        repair = BidirectionalTree(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space)
         repair.add_start_nodes(self.start[None])
         found = self.sampler.found
         spread = np.abs(self.space.delta(self.start, found)).max(axis=1)

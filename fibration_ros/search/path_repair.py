@@ -24,7 +24,7 @@ import numpy as np
 
 from fibration_ros.search.answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE, AnswerSearch
 from fibration_ros.core.kinematics import link_displacement_bounds, tip_position
-from fibration_ros.core.lift import densify
+from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:

@@ -1,4 +1,4 @@
-"""Lift: the reduced path's configurations -> a dense, unwrapped n-joint trajectory.
+"""Densify: the reduced path's configurations -> a dense, unwrapped n-joint trajectory.
 
 The search already carries a full configuration per reduced node (the branch-consistent 2R part
 and the redundant angles it reached them with) and builds each one by adding a joint step to its
