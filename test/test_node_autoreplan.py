@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from independent_checker import check_trajectory
 
 from fibration_ros.core.kinematics import joint_positions
-from fibration_ros.ros.markers import tip_path
+from fibration_ros.core.kinematics import tip_path
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status
 from fibration_ros.core.scene import Query, Scene, polygon_obstacle

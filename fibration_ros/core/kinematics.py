@@ -90,3 +90,16 @@ def rounding_bound(link_lengths, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     n = lengths.size
     return 4.0 * _UNIT_ROUNDOFF * lengths.sum() * (n * np.abs(q).sum(axis=-1) + n + 8.0)
+
+
+def tip_path(link_lengths, positions: np.ndarray, per_step: int = 8) -> np.ndarray:
+    """Tip positions along the straight joint-space steps (a curve in the plane)."""
+    positions = np.asarray(positions, dtype=float)
+    if len(positions) < 2:
+        return joint_positions(link_lengths, positions)[..., -1, :]
+    t = np.linspace(0.0, 1.0, per_step, endpoint=False)
+    steps = np.diff(positions, axis=0)
+    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(
+        -1, positions.shape[1])
+    dense = np.vstack([dense, positions[-1:]])
+    return joint_positions(link_lengths, dense)[:, -1, :]

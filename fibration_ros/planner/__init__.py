@@ -2,6 +2,7 @@
 
 ``from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches`` is the
 public import path and stays."""
-from fibration_ros.planner.fibration_planner import FibrationPlanner, Resolution, forget_shared_caches
+from fibration_ros.core.resolution import Resolution
+from fibration_ros.planner.fibration_planner import FibrationPlanner, forget_shared_caches
 
 __all__ = ["FibrationPlanner", "Resolution", "forget_shared_caches"]

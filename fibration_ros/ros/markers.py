@@ -8,7 +8,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fibration_ros.core.kinematics import joint_positions
+from fibration_ros.core.kinematics import joint_positions, tip_path
 from fibration_ros.core.scene import Arm, Obstacle
 
 _OBSTACLE_STATIC = ColorRGBA(r=0.8, g=0.1, b=0.1, a=1.0)
@@ -40,19 +40,6 @@ def _rings(obstacle: Obstacle) -> list[np.ndarray]:
     polygon = obstacle.geometry()
     rings = [polygon.exterior] + list(polygon.interiors)
     return [np.asarray(ring.coords)[:, :2] for ring in rings]
-
-
-def tip_path(link_lengths: Sequence[float], positions: np.ndarray, per_step: int = 8) -> np.ndarray:
-    """Tip positions along the straight joint-space steps (a curve in the plane)."""
-    positions = np.asarray(positions, dtype=float)
-    if len(positions) < 2:
-        return joint_positions(link_lengths, positions)[..., -1, :]
-    t = np.linspace(0.0, 1.0, per_step, endpoint=False)
-    steps = np.diff(positions, axis=0)
-    dense = (positions[:-1, None, :] + t[None, :, None] * steps[:, None, :]).reshape(
-        -1, positions.shape[1])
-    dense = np.vstack([dense, positions[-1:]])
-    return joint_positions(link_lengths, dense)[:, -1, :]
 
 
 def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],

@@ -8,7 +8,7 @@ from typing import Any, Iterable
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
-from fibration_ros.planner import Resolution
+from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status
 
 

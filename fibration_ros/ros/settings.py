@@ -13,7 +13,7 @@ from fibration_ros.ros.obstacle_messages import MAX_POLYGON_POINTS
 from fibration_ros.ros.obstacles_file import MAX_OBSTACLES_FILE_BYTES, load_static_obstacles
 from fibration_ros.ros.robot import Robot, robot_from_parameters
 from fibration_ros.ros.start_and_goal import check_goal
-from fibration_ros.planner import Resolution
+from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.scene import Arm, Obstacle, SceneError
 
 DURABILITIES = ("volatile", "transient_local")

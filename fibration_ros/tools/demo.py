@@ -35,8 +35,7 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
-    from fibration_ros.core.kinematics import joint_positions
-    from fibration_ros.ros.markers import tip_path
+    from fibration_ros.core.kinematics import joint_positions, tip_path
     from fibration_ros.core.scene import Circle
 
     arm = scenario.scene.arm
