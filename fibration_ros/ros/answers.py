@@ -11,12 +11,12 @@ import numpy as np
 
 from fibration_ros.ros.diagnostics import MarkerPublisher, hardware_id
 from fibration_ros.ros.inputs import InputState, Snapshot, remaining_path
-from fibration_ros.ros.outcome import Outcome, outcome_from_result, outcome_status
+from fibration_ros.ros.outcome import NodeReason, Outcome, outcome_from_result, outcome_status
 from fibration_ros.ros.trajectory_message import trajectory_to_msg
 from fibration_ros.ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
                                             PlanningTimeout, Preempted, VerifyJob,
                                             WorkspacesJob)
-from fibration_ros.core.result import Status
+from fibration_ros.core.result import Reason, Status
 from fibration_ros.core.scene import Query, Scene
 from fibration_ros.core.verify import Verification
 
@@ -124,7 +124,7 @@ class Answers:
         self.trajectory_invalid = ""
         revision = snapshot.obstacles_revision
         self._report(Outcome(
-            Status.FEASIBLE, "trajectory_kept", f"feasible: the last trajectory is kept: its "
+            Status.FEASIBLE, NodeReason.TRAJECTORY_KEPT, f"feasible: the last trajectory is kept: its "
             f"rest from where the arm is was re-verified against obstacles revision {revision} "
             "(no new trajectory, so the controller is not restarted)", snapshot.goal,
             snapshot.settings.resolution,
@@ -165,7 +165,7 @@ class Answers:
         part = " (its rest from where the arm is)" if from_arm else ""
         self.trajectory_invalid = (f"the last trajectory now collides{part} (segment "
                                    f"{segment}, clearance {verdict.min_clearance:.4f} m)")
-        outcome = Outcome.unknown("trajectory_invalidated",
+        outcome = Outcome.unknown(NodeReason.TRAJECTORY_INVALIDATED,
                                   self.trajectory_invalid + " after an obstacle update",
                                   snapshot.goal, snapshot.settings.resolution,
                                   {"failed_segment": segment,
@@ -188,7 +188,7 @@ class Answers:
             if not self._node.context.ok():
                 raise  # shut down mid-plan: its publications failed, nobody is left to tell
             self._node.get_logger().error(f"planner failed: {error!r}")
-            outcome = Outcome.unknown("planner_error", f"the planner raised {error!r}",
+            outcome = Outcome.unknown(NodeReason.PLANNER_ERROR, f"the planner raised {error!r}",
                                       snapshot.goal, snapshot.settings.resolution)
         if outcome is not None:
             self._report(outcome, snapshot)
@@ -223,11 +223,11 @@ class Answers:
             names = ", ".join(settings.arm.joint_names)
             refused = snapshot.joint_state_refused
             why = f"; the latest was refused: {refused}" if refused else ""
-            return Outcome.unknown("no_joint_state", "no joint state has arrived yet on "
+            return Outcome.unknown(NodeReason.NO_JOINT_STATE, "no joint state has arrived yet on "
                                    f"joint_states (needs {names}){why}", snapshot.goal,
                                    resolution)
         if snapshot.goal is None:
-            return Outcome.unknown("no_goal", "no goal yet: publish ~/goal or set the goal "
+            return Outcome.unknown(NodeReason.NO_GOAL, "no goal yet: publish ~/goal or set the goal "
                                    "parameter", None, resolution)
         query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
         robot = settings.robot
@@ -250,7 +250,7 @@ class Answers:
             return self.timeout_outcome(snapshot, f"{timeout.reached}{waited}; the planning "
                                         "process was restarted", timeout.reached)
         except PlanningFailure as failure:
-            return Outcome.unknown("planner_error", f"the planner failed: {failure}",
+            return Outcome.unknown(NodeReason.PLANNER_ERROR, f"the planner failed: {failure}",
                                    snapshot.goal, resolution)
         self._steps["plan_done"] = time.monotonic()
         self._planned_generation = snapshot.generation
@@ -262,12 +262,12 @@ class Answers:
         if result.status is Status.FEASIBLE:
             trajectory = result.trajectory
             if not verdict.ok:
-                outcome = Outcome.unknown("verification_failed", "the planner's trajectory "
+                outcome = Outcome.unknown(NodeReason.VERIFICATION_FAILED, "the planner's trajectory "
                                           f"fails verification at segment "
                                           f"{verdict.failed_segment}; nothing was published",
                                           snapshot.goal, resolution)
             elif joints := robot.outside_limits(trajectory.positions):
-                outcome = Outcome.unknown("outside_joint_limits", "the planner's trajectory "
+                outcome = Outcome.unknown(NodeReason.OUTSIDE_JOINT_LIMITS, "the planner's trajectory "
                                           f"leaves the joint limits of {', '.join(joints)}; "
                                           "nothing was published", snapshot.goal, resolution,
                                           {"joints": joints})
@@ -312,7 +312,7 @@ class Answers:
     @staticmethod
     def timeout_outcome(snapshot: Snapshot, story: str, reached: str) -> Outcome:
         return Outcome.unknown(
-            "timeout", f"planning did not finish within planning_timeout "
+            Reason.TIMEOUT, f"planning did not finish within planning_timeout "
             f"({snapshot.settings.planning_timeout:g} s); reached: {story}", snapshot.goal,
             snapshot.settings.resolution, {"reached": reached})
 

@@ -54,7 +54,7 @@ from fibration_ros.ros.inputs import InputState
 from fibration_ros.ros.obstacle_messages import (obstacle_from_polygon, polygon_size,
                                                   too_many_points)
 from fibration_ros.ros.obstacles_file import ObstaclesFileError
-from fibration_ros.ros.outcome import Outcome, format_resolution
+from fibration_ros.ros.outcome import NodeReason, Outcome, format_resolution
 from fibration_ros.ros.parameters import StartupError
 from fibration_ros.ros.robot import DescriptionSubscription
 from fibration_ros.ros.scheduler import Scheduler, stage_key
@@ -323,7 +323,7 @@ class FibrationPlannerNode(Node):
 
     @staticmethod
     def _busy(snapshot, why: str) -> Outcome:
-        return Outcome.unknown("busy", f"busy: {why}", snapshot.goal,
+        return Outcome.unknown(NodeReason.BUSY, f"busy: {why}", snapshot.goal,
                                snapshot.settings.resolution)
 
     def _on_settled(self) -> None:

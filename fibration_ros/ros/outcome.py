@@ -4,12 +4,31 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, Iterable
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.result import PlanResult, Status
+from fibration_ros.core.result import PlanResult, Reason, Status
+
+
+class NodeReason(str, Enum):
+    """Why the node answered as it did where the planner's ``Reason`` does not say: an answer
+    the planner never gave (no inputs yet, busy, its process failed) or the node's own check of
+    the planner's trajectory. The values are the words ~/plan and /diagnostics report."""
+
+    NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
+    NO_GOAL = "no_goal"                                # no goal has arrived or been set
+    BUSY = "busy"                                      # the request was not taken up
+    PLANNER_ERROR = "planner_error"                    # the planning process raised or ended
+    VERIFICATION_FAILED = "verification_failed"        # the node's verification refused it
+    OUTSIDE_JOINT_LIMITS = "outside_joint_limits"      # the trajectory leaves the joint limits
+    TRAJECTORY_KEPT = "trajectory_kept"                # feasible: the last trajectory still holds
+    TRAJECTORY_INVALIDATED = "trajectory_invalidated"  # an obstacle change blocks the trajectory
+
+    def __str__(self) -> str:
+        return self.value
 
 
 def format_resolution(resolution: Resolution) -> str:
@@ -24,7 +43,7 @@ class Outcome:
     ~/plan contract says."""
 
     status: Status
-    reason: str
+    reason: Reason | NodeReason | None
     message: str
     goal: tuple[float, float] | None
     resolution: Resolution
@@ -32,7 +51,7 @@ class Outcome:
     evidence: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def unknown(cls, reason: str, text: str, goal, resolution: Resolution,
+    def unknown(cls, reason: Reason | NodeReason, text: str, goal, resolution: Resolution,
                 evidence: dict[str, Any] | None = None) -> "Outcome":
         return cls(Status.UNKNOWN, reason, f"unknown: {text}", goal, resolution,
                    evidence=evidence or {})
@@ -44,8 +63,8 @@ class Outcome:
 
 
 def outcome_from_result(result: PlanResult, goal, resolution: Resolution) -> Outcome:
-    reason = result.reason.value if result.reason else ""
-    message = " ".join(result.message.split()) or reason
+    reason = result.reason
+    message = " ".join(result.message.split()) or (reason.value if reason else "")
     if not message.startswith(result.status.value):
         message = f"{result.status.value}: {message}"
     if result.certificate is not None:
@@ -70,7 +89,7 @@ def key_values(items: Iterable[tuple[str, Any]]) -> list[KeyValue]:
 def outcome_status(outcome: Outcome, name: str, hardware_id: str) -> DiagnosticStatus:
     """The ~/infeasibility message (and the planning entry of /diagnostics)."""
     goal = list(outcome.goal) if outcome.goal is not None else "none"
-    values = [("status", outcome.status.value), ("reason", outcome.reason or "none"),
+    values = [("status", outcome.status.value), ("reason", outcome.reason.value if outcome.reason else "none"),
               ("stage", outcome.stage if outcome.stage is not None else "none"),
               ("goal", goal), ("resolution", format_resolution(outcome.resolution))]
     values += sorted(outcome.evidence.items())
