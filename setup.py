@@ -29,7 +29,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'fibration_node = fibration_ros.ros.node:main',
+            'fibration_node = fibration_ros.ros.main:main',
             'fibration-plan = fibration_ros.tools.cli:main',
             'fibration-demo = fibration_ros.tools.demo:main',
             'fibration-figures = fibration_ros.tools.plotting:main',

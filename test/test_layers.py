@@ -89,8 +89,8 @@ def test_importing_every_module_below_ros_loads_no_rclpy():
 
 def test_the_node_process_does_not_load_numba():
     # what `ros2 run fibration_ros fibration_node` imports before it spins
-    loaded = _loaded_after("import fibration_ros.ros.node")
-    assert "fibration_ros.ros.node" in loaded
+    loaded = _loaded_after("import fibration_ros.ros.main")
+    assert "fibration_ros.ros.node" in loaded and "fibration_ros.ros.main" in loaded
     assert not {m for m in loaded if m.split(".")[0] == "numba"}
 
 

@@ -1,10 +1,10 @@
 """The ``fibration_planner`` ROS 2 node: obstacles, joint state and a goal in; a verified
 JointTrajectory or a diagnostic that says why there is none out.
 
-This module only wires the parts together: ``node_parameters`` (declarations), ``node_inputs``
-(the input state and its snapshots), ``node_scheduler`` (the worker thread in front of the
-planning process), ``node_answers`` (planning and publishing the answers) and
-``node_diagnostics`` (markers, /diagnostics).
+This module only wires the parts together: ``parameters`` (declarations), ``inputs`` (the input
+state and its snapshots), ``scheduler`` (the worker thread in front of the planning process),
+``answers`` (planning and publishing the answers) and ``diagnostics`` (markers, /diagnostics);
+``main`` starts and ends the process.
 
 Threads: input callbacks only validate and record; every planner call (stage workspaces,
 planning, re-verification) is sent by one worker thread to the planning process
@@ -22,20 +22,14 @@ of obstacles_file read the same whether or not a file exists.
 """
 from __future__ import annotations
 
-import contextlib
-import os
 import sys
 import threading
 import time
-from collections import Counter
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
@@ -56,6 +50,7 @@ from fibration_ros.ros.obstacle_messages import (obstacle_from_polygon, polygon_
 from fibration_ros.ros.obstacles_file import ObstaclesFileError
 from fibration_ros.ros.outcome import NodeReason, Outcome, format_resolution
 from fibration_ros.ros.parameters import StartupError
+from fibration_ros.ros.refusal_log import RefusalLog
 from fibration_ros.ros.robot import DescriptionSubscription
 from fibration_ros.ros.scheduler import Scheduler, stage_key
 from fibration_ros.ros.settings import Settings, settings_from_parameters
@@ -75,8 +70,6 @@ DIAGNOSTICS_PERIOD_S = 1.0
 PLAN_QUEUE_DEPTH = 1000
 # ~/plan callers waiting at once at most (each holds an executor thread); more are told busy.
 MAX_CONCURRENT_CALLS = 64
-# The executor's threads: one per waiting caller, and these for inputs, timers, parameters.
-INPUT_THREADS = 4
 # An obstacle message whose point count cannot be read from its bytes (an unknown encoding)
 # is deserialized only if no longer than its points plus this much (header, frame id).
 OBSTACLE_OVERHEAD_BYTES = 4096
@@ -84,37 +77,40 @@ OBSTACLE_OVERHEAD_BYTES = 4096
 # its last 10 samples by default, and every response of a service reaches every client of it
 # (each keeps its own), so a burst of them all at once would overflow callers' queues.
 RESPONSE_GAP_S = 0.01
-# Repeated refusals of one kind are logged at most this often (each still counts).
-REFUSAL_LOG_PERIOD_S = 5.0
-# After SIGINT the node is gone within this, even if a callback is stuck in C code.
-EXIT_WATCHDOG_S = 1.0
-
-
-class RefusalLog:
-    """Throttles refusal log lines by kind (input and what was wrong), not by exact text: a
-    burst of refused ids is one line, then one every period saying how many were left out."""
-
-    def __init__(self, period: float = REFUSAL_LOG_PERIOD_S):
-        self._period = period
-        self._lock = threading.Lock()
-        self._last: dict[str, float] = {}
-        self._skipped: Counter = Counter()
-
-    def admit(self, kind: str) -> str | None:
-        """None: skip this line; else a suffix to append (how many were skipped)."""
-        now = time.monotonic()
-        with self._lock:
-            if now - self._last.get(kind, -self._period) < self._period:
-                self._skipped[kind] += 1
-                return None
-            self._last[kind] = now
-            skipped = self._skipped.pop(kind, 0)
-        return f" ({skipped} more refused like it since the last line)" if skipped else ""
 
 
 class FibrationPlannerNode(Node):
+    """The ``fibration_planner`` node. Every ~/plan call is answered (within planning_timeout
+    and a grace period) with a message that starts with feasible, infeasible or unknown; a
+    feasible answer's trajectory was verified against the obstacles and joint limits the answer
+    names, and is published on ~/trajectory. Refused inputs are logged and reported on
+    /diagnostics, never acted on. Startup with parameters that cannot work raises StartupError."""
+
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        settings = self._startup_settings()
+        self._state = InputState(settings)
+        self._pending_validation: Settings | None = None
+        self._refusal_log = RefusalLog()
+        self._response_lock = threading.Lock()
+        self._last_response = 0.0
+        self._calls_lock = threading.Lock()
+        self._calls = 0  # ~/plan callers waiting now
+        self._change_lock = threading.Lock()
+        self._last_change = -DEBOUNCE_S  # time.monotonic() of the latest input change
+        self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
+        self._create_outputs()
+        self._create_inputs(settings)
+        # Stage workspaces for the static scene start building right away.
+        self._mark_changed("settings")
+        self.get_logger().info(
+            f"{settings.arm.n}R arm from {settings.robot.source}, "
+            f"{len(settings.static_obstacles)} static obstacles, "
+            f"goal {settings.goal}, {format_resolution(settings.resolution)}")
+
+    def _startup_settings(self) -> Settings:
+        """The parameters declared and read; refused (StartupError, the node destroyed) when
+        they cannot work, with every misspelt override named on the same line."""
         node_parameters.declare(self)
         unmatched = node_parameters.unmatched(self._parameter_overrides)
         try:
@@ -126,21 +122,10 @@ class FibrationPlannerNode(Node):
             raise StartupError("; ".join([str(error)] + unmatched), name) from None
         for sentence in unmatched:
             self.get_logger().warning(sentence)
+        return settings
 
-        self._state = InputState(settings)
-        self._pending_validation: Settings | None = None
-        self._refusal_log = RefusalLog()
-        self._response_lock = threading.Lock()
-        self._last_response = 0.0
-        self._calls_lock = threading.Lock()
-        self._calls = 0  # ~/plan callers waiting now
-        self._change_lock = threading.Lock()
-        self._last_change = -DEBOUNCE_S  # time.monotonic() of the latest input change
-        self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
-
-        self._inputs = MutuallyExclusiveCallbackGroup()
-        self._obstacle_group = MutuallyExclusiveCallbackGroup()
-        self._service_group = ReentrantCallbackGroup()
+    def _create_outputs(self) -> None:
+        """Publishers, and the parts that answer through them."""
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         trajectory_pub = self.create_publisher(JointTrajectory, "~/trajectory", 10)
@@ -153,6 +138,11 @@ class FibrationPlannerNode(Node):
         self._scheduler = Scheduler(self._core, self._answers.plan, self._busy,
                                     self._answers.overdue)
 
+    def _create_inputs(self, settings: Settings) -> None:
+        """Subscriptions, services, timers and parameter callbacks, in their callback groups."""
+        self._inputs = MutuallyExclusiveCallbackGroup()
+        self._obstacle_group = MutuallyExclusiveCallbackGroup()
+        self._service_group = ReentrantCallbackGroup()
         # Each message is one obstacle change, so none may be dropped: keep all, and a
         # flood pushes back on its (reliable) publisher instead of overwriting changes.
         obstacles_qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
@@ -181,12 +171,6 @@ class FibrationPlannerNode(Node):
                           callback_group=self._inputs)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        # Stage workspaces for the static scene start building right away.
-        self._mark_changed("settings")
-        self.get_logger().info(
-            f"{settings.arm.n}R arm from {settings.robot.source}, "
-            f"{len(settings.static_obstacles)} static obstacles, "
-            f"goal {settings.goal}, {format_resolution(settings.resolution)}")
 
     # ------------------------------------------------------------------ parameters
 
@@ -356,62 +340,3 @@ class FibrationPlannerNode(Node):
     def destroy_node(self):
         self._scheduler.close()
         return super().destroy_node()
-
-
-def _requested_name(args) -> str:
-    """The node's name as ``-r __node:=...`` sets it, for lines printed before the node exists."""
-    name = NODE_NAME
-    for token in (sys.argv if args is None else args):
-        for rule in ("__node:=", "__name:="):  # also as <node>:__node:=<name>
-            if token.startswith(rule) or f":{rule}" in token:
-                name = token.split(rule, 1)[1] or name
-    return name
-
-
-def _exit_soon(code: int) -> None:
-    """End the process after EXIT_WATCHDOG_S even if a thread is stuck (say, a callback in C
-    deserializing a huge message): interpreter exit would otherwise wait for it."""
-    def leave() -> None:
-        with contextlib.suppress(Exception):
-            sys.stdout.flush()
-            sys.stderr.flush()
-        os._exit(code)
-    watchdog = threading.Timer(EXIT_WATCHDOG_S, leave)
-    watchdog.daemon = True
-    watchdog.start()
-
-
-def main(args=None) -> int:
-    try:
-        rclpy.init(args=args)
-    except Exception as error:  # noqa: BLE001 - e.g. malformed --ros-args: one line, exit 2
-        print(f"{_requested_name(args)}: invalid arguments: {' '.join(str(error).split())}",
-              file=sys.stderr)
-        return 2
-    try:
-        node = FibrationPlannerNode()
-    except (StartupError, ParameterException) as error:
-        # bad start-up parameters: one line, no traceback, non-zero exit
-        name = getattr(error, "node_name", None) or _requested_name(args)
-        print(f"{name}: invalid parameters: {' '.join(str(error).split())}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = MultiThreadedExecutor(num_threads=MAX_CONCURRENT_CALLS + INPUT_THREADS)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        _exit_soon(0)
-        # One SIGINT both shuts the context down (ExternalShutdownException) and raises
-        # KeyboardInterrupt a moment later, which may land here.
-        with contextlib.suppress(KeyboardInterrupt):
-            executor.shutdown(timeout_sec=EXIT_WATCHDOG_S / 2)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

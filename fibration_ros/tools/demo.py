@@ -128,7 +128,7 @@ def run(output: Path, timeout: float) -> int:
     scenario = load_scenario(resolve_path(SCENARIO))
     config = resolve_path(CONFIG)
     print(f"starting fibration_node with {config}")
-    node_process = subprocess.Popen([sys.executable, "-m", "fibration_ros.ros.node", "--ros-args",
+    node_process = subprocess.Popen([sys.executable, "-m", "fibration_ros.ros.main", "--ros-args",
                                      "--params-file", str(config)])
     rclpy.init()
     node = rclpy.create_node("fibration_demo")
