@@ -16,7 +16,18 @@ from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.core.scene import Arm
 
 
+def joint_delta(a, b, limited: np.ndarray | None = None) -> np.ndarray:
+    """b - a per joint (broadcast): wrapped into [-pi, pi) on continuous joints, the plain
+    difference where ``limited`` (None: every joint continuous)."""
+    difference = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    wrapped = (difference + math.pi) % TWO_PI - math.pi
+    return wrapped if limited is None else np.where(limited, difference, wrapped)
+
+
 class JointSpace:
+    """The joint space of one arm: ``delta`` is the one meaning of "the straight motion from a
+    to b"; samples, clipping and ``into_limits`` keep points inside the limit box."""
+
     def __init__(self, arm: Arm):
         self.n = arm.n
         self.limited = arm.limited
@@ -29,9 +40,7 @@ class JointSpace:
 
     def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The straight motion's joint change from a to b (broadcast): wrapped only where continuous."""
-        difference = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
-        wrapped = (difference + math.pi) % TWO_PI - math.pi
-        return np.where(self.limited, difference, wrapped) if self.any_limited else wrapped
+        return joint_delta(a, b, self.limited if self.any_limited else None)
 
     def toward(self, reference: np.ndarray, q: np.ndarray) -> np.ndarray:
         """q's copy reached from ``reference`` by ``delta`` (the nearest copy on continuous joints)."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fibration_ros.core.densify import densify
+from fibration_ros.core.joint_space import joint_delta
 from fibration_ros.ros.settings import Settings
 from fibration_ros.core.scene import Obstacle, Scene
 
@@ -69,11 +70,9 @@ def continuous_joints(count: int, joint_limits=()) -> np.ndarray:
 
 
 def joint_differences(q, samples: np.ndarray, joint_limits=()) -> np.ndarray:
-    """q - samples per joint, wrapped into [-pi, pi) on continuous joints only."""
-    difference = np.asarray(q, dtype=float) - samples
-    continuous = continuous_joints(difference.shape[-1], joint_limits)
-    difference[..., continuous] = (difference[..., continuous] + np.pi) % (2 * np.pi) - np.pi
-    return difference
+    """q - samples per joint, wrapped into [-pi, pi) on continuous joints only (the planner's
+    ``joint_delta``, for limits given as the node's parameters give them)."""
+    return joint_delta(samples, q, ~continuous_joints(np.shape(samples)[-1], joint_limits))
 
 
 def deviation(dense: np.ndarray, q: tuple[float, ...], joint_limits=()) -> float:
