@@ -33,6 +33,9 @@ def plain(value: Any) -> Any:
 
 
 class Status(str, Enum):
+    """The three answers: feasible (a verified trajectory), infeasible (a certificate), unknown
+    (neither, within the budget)."""
+
     FEASIBLE = "feasible"
     INFEASIBLE = "infeasible"
     UNKNOWN = "unknown"
@@ -108,6 +111,10 @@ class Trajectory:
 
 @dataclass
 class PlanResult:
+    """One answer: ``trajectory`` exactly when feasible, ``certificate`` exactly when infeasible,
+    ``unknown_reason`` and ``tried`` when unknown; ``message`` is one line starting with the
+    status word."""
+
     status: Status
     joint_names: tuple[str, ...]
     trajectory: Trajectory | None = None

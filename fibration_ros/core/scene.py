@@ -137,6 +137,8 @@ def _joint_limit(limit: Any, joint: str) -> JointLimit:
 
 @dataclass(frozen=True)
 class Circle:
+    """A disk obstacle (centre and radius in m, in the planning frame)."""
+
     center: tuple[float, float]
     radius: float
     name: str = "circle"
@@ -148,6 +150,8 @@ class Circle:
 
 @dataclass(frozen=True)
 class PolygonObstacle:
+    """A polygon obstacle: one valid shell, optional holes (m, in the planning frame)."""
+
     shell: tuple[tuple[float, float], ...]
     holes: tuple[tuple[tuple[float, float], ...], ...] = ()
     name: str = "polygon"
@@ -197,6 +201,9 @@ def polygon_obstacle(shell: Any, holes: Any = (), name: str = "polygon") -> Poly
 
 @dataclass(frozen=True)
 class Scene:
+    """An arm among obstacles: what a planner plans in. Immutable and comparable, so a changed
+    scene is a new value."""
+
     arm: Arm
     obstacles: tuple[Obstacle, ...] = ()
 
@@ -211,6 +218,10 @@ class Scene:
 
 @dataclass(frozen=True)
 class Query:
+    """From ``start`` (one angle per joint, rad) to any arm whose tip lies within
+    ``goal_tolerance`` (m) of ``goal``; construction refuses non-finite values and a tolerance
+    that is not positive."""
+
     start: tuple[float, ...]
     goal: tuple[float, float]
     goal_tolerance: float = 0.02
@@ -232,6 +243,9 @@ class Query:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A scene and a query as a scenario file describes them, with the answer it expects
+    (``expect``, or None) and the file it came from."""
+
     name: str
     scene: Scene
     query: Query

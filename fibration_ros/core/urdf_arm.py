@@ -40,6 +40,9 @@ _parser_lock = threading.Lock()
 
 @dataclass(frozen=True)
 class UrdfArm:
+    """A planar chain read from a URDF: the planner's arm and the conversions between URDF joint
+    positions and the planner's relative angles."""
+
     arm: Arm                     # link lengths, the URDF's joint names, limits in planner angles
     velocity_limits: np.ndarray  # (n,) rad/s from the URDF's <limit velocity>, inf where none
     joint_offsets: np.ndarray    # (n,) rad: q_planner = q_urdf + joint_offsets

@@ -188,6 +188,9 @@ class ArmChecker:
 
 @dataclass
 class Verification:
+    """The reference check of a trajectory: ``ok`` when every point and every straight motion
+    between points keeps a positive clearance; else the first failing motion."""
+
     ok: bool
     min_clearance: float    # exact when below VERIFY_EXACT_WITHIN, a lower bound otherwise
     failed_segment: int | None

@@ -31,6 +31,8 @@ BACKGROUND_STAGES_TIMEOUT_S = 120.0
 
 @dataclass
 class LastPlan:
+    """The trajectory the node published last and the obstacle set it is known to be valid for."""
+
     scene: Scene  # the obstacle set the trajectory is known to be valid for
     positions: np.ndarray | None  # the published trajectory, None when there was none
     goal: tuple[float, float] | None = None
@@ -41,6 +43,10 @@ class LastPlan:
 
 
 class Answers:
+    """Plans and publishes the node's answers (trajectory, ~/infeasibility, markers), keeps the
+    last trajectory while it stays valid, and replans when an input change calls for it. Runs on
+    the scheduler's worker thread; ``last_outcome`` is read from others."""
+
     def __init__(self, node, state: InputState, core: PlanningProcess, trajectory_pub,
                  infeasibility_pub, markers: MarkerPublisher):
         self._node, self._state, self._core = node, state, core

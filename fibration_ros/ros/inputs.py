@@ -117,6 +117,9 @@ def stamp_text(stamp) -> str:
 
 
 class InputState:
+    """The node's inputs (settings, obstacles, start, goal) under one lock: callbacks record and
+    refuse, and ``snapshot`` copies what one planner call needs so it cannot change midway."""
+
     def __init__(self, settings: Settings):
         self._lock = threading.Lock()
         self._settings = settings

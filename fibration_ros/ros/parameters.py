@@ -16,6 +16,8 @@ from fibration_ros.ros.obstacles_file import MAX_OBSTACLES_FILE_BYTES
 
 @dataclass(frozen=True)
 class Spec:
+    """One parameter of the node: its default, description and the range ROS enforces."""
+
     name: str
     default: object  # a value, or a Parameter.Type for parameters without a default
     description: str

@@ -38,6 +38,8 @@ class PlanningFailure(Exception):
 
 @dataclass(frozen=True)
 class PlanJob:
+    """A plan (or, with ``previous_positions``, a replan) for the planning process."""
+
     scene: object
     resolution: object
     query: object
@@ -52,6 +54,8 @@ class PlanJob:
 
 @dataclass(frozen=True)
 class WorkspacesJob:
+    """The stage workspaces R_1R..R_nR of the start's base component, for the markers."""
+
     scene: object
     resolution: object
     start: tuple
@@ -59,6 +63,8 @@ class WorkspacesJob:
 
 @dataclass(frozen=True)
 class VerifyJob:
+    """A re-verification of positions among the scene's obstacles."""
+
     scene: object
     positions: object
 

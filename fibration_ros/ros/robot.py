@@ -36,6 +36,9 @@ MAX_DESCRIPTION_CHARS = 4 << 20
 
 @dataclass(frozen=True)
 class Robot:
+    """The arm the node plans for, from link_lengths or a URDF, with its velocity and acceleration
+    limits and the offsets between joint_states angles and the planner's."""
+
     arm: Arm                                # lengths, names and limits in planner angles
     velocity_limits: tuple[float, ...]      # rad/s per joint, finite
     max_joint_acceleration: float           # rad/s^2, every joint

@@ -70,6 +70,10 @@ class _Background:
 
 
 class Scheduler:
+    """The one worker thread in front of the planning process: ~/plan requests first (each answered
+    within its planning_timeout, coalesced when they ask for the same inputs), then background
+    work for input changes, which a request may preempt."""
+
     def __init__(self, core: PlanningProcess, plan: Callable, busy: Callable,
                  overdue: Callable, max_waiting: int = MAX_WAITING_PLANS):
         """``plan(snapshot, budget) -> outcome`` plans; ``busy(snapshot, why) -> outcome`` is

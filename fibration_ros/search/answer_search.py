@@ -65,6 +65,10 @@ def path_length(path) -> float:
 
 
 class AnswerSearch:
+    """The feasible side of a query, resumable in slices: a direct motion, the bidirectional tree,
+    the stage-guided seeds and the reduced-space A*. Every path it returns is made of motions its
+    checker certified; the planner verifies it again before answering."""
+
     def __init__(self, checker: ArmChecker, goal, tolerance: float, start: np.ndarray, seed: int = 0,
                  heuristics: dict | None = None):
         self.checker = checker

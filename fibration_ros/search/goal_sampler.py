@@ -31,6 +31,10 @@ DISTINCT = 0.05
 
 
 class GoalSampler:
+    """Goal configurations, drawn again and again while the search runs: each one collision-free,
+    inside the limits, with the tip within the tolerance of the goal, and not close to one found
+    before (seeds from both det J branches)."""
+
     def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
                  rng: np.random.Generator):
         self.checker, self.space, self.rng = checker, space, rng

@@ -33,6 +33,8 @@ _DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.
 
 @dataclass(frozen=True)
 class SearchSettings:
+    """The reduced-space A*'s lattice, bins and limits."""
+
     step: float = 0.05              # pivot lattice cell and step length (m)
     orientation_bins: int = 64      # fiber bins of the last link
     det_j_epsilon: float = 0.25     # max |det J_a - det J_b| / (l1 l2) along an edge
@@ -46,6 +48,8 @@ class SearchSettings:
 
 @dataclass
 class SearchOutcome:
+    """What one A* run found: a certified path or None, and the tree it certified."""
+
     path: list[np.ndarray] | None
     expansions: int
     timed_out: bool
@@ -109,6 +113,9 @@ class WorkspaceDistance:
 
 
 class ReducedSpaceSearch:
+    """Weighted A* over the last pivot's lattice and the last link's orientation bins; every edge
+    it keeps is a motion its checker certified."""
+
     def __init__(self, checker: ArmChecker, settings: SearchSettings, space: JointSpace | None = None,
                  within=None):
         """``within``: the stage R_(n-1)R of the start's component, or None. Every configuration

@@ -73,6 +73,8 @@ _FACES = ndimage.generate_binary_structure(3, 1)
 
 @dataclass
 class LiftStats:
+    """The work one lift did (pivots, orientations, free pairs, link checks)."""
+
     pivots: int
     orientations: int
     free_pairs: int

@@ -35,6 +35,8 @@ def covering_cell(reach: float, cell: float) -> float:
 
 @dataclass(frozen=True)
 class Lattice:
+    """A square lattice of cells of side ``cell`` covering [-half_extent, half_extent]^2."""
+
     cell: float
     half_extent: float   # covers [-half_extent, half_extent]^2
 
