@@ -246,8 +246,8 @@ class _PolygonSet:
         inside = (shapely.intersects_xy(polygon, a[:, 0], a[:, 1])
                   | shapely.intersects_xy(polygon, middle[:, 0], middle[:, 1]))
         # meeting no edge and not inside by the exact tests: free, though the float distance
-        # can round to 0 at 1e4 m coordinates (a start 1-2.5e-12 m from a long edge, adversary
-        # round 3): the smallest positive value keeps it free, and certifies no motion
+        # can round to 0 at 1e4 m coordinates (a start 1-2.5e-12 m from a long edge): the
+        # smallest positive value keeps it free, and certifies no motion
         return np.where(touching | inside, 0.0, np.maximum(nearest, _SMALLEST_POSITIVE))
 
 

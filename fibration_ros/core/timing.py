@@ -5,7 +5,7 @@ Why our own and not a library: the geometric path must stay the verified one. TO
 Stilman) rounds every corner with a circular blend, ruckig plans each joint between waypoints
 (its phase synchronization gives straight lines only rest-to-rest), and toppra's README announces
 the end of its Python support. On a path made of straight pieces the time-optimal answer is
-closed-form, so we compute it exactly:
+closed-form, so it is computed exactly:
 
 - A corner (consecutive segments not collinear) is passed at rest: the velocity q' = s' u jumps
   in direction at a corner unless s' = 0, and a jump needs unbounded acceleration. So every

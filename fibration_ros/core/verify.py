@@ -42,7 +42,7 @@ MIN_SWEEP = 1e-12
 FAR_MARGIN = 0.05
 # (m) a trajectory's links farther than this from a polygon's bounding circle get the distance
 # to that circle, a lower bound (the safe side); nearer ones, and so every clearance that could
-# decide a motion, are exact. The exact distance to every edge was 6x the cost on paper_5r.
+# decide a motion, are exact. The exact distance to every edge costs several times more.
 VERIFY_EXACT_WITHIN = 0.3
 
 
@@ -127,8 +127,8 @@ class ArmChecker:
         """(M, n) bool: the link certainly meets an obstacle wherever rounding put its float
         position: a point of it deeper inside than the positions' and the distance's rounding
         (``segment_contact``), or the base, which is exact, in an obstacle (exact predicates).
-        A link that only touches at its float position proves nothing (adversary round 5: a
-        vertex on joint 1's float position, 5e-18 m off the true arm)."""
+        A link that only touches at its float position proves nothing (an obstacle's vertex on
+        joint 1's float position can lie 5e-18 m off the true arm)."""
         q = np.asarray(q, dtype=float).reshape(-1, len(self.lengths))
         points = joint_positions(self.lengths, q)
         slack = np.repeat(rounding_bound(self.lengths, q), len(self.lengths)) + self.distance_rounding

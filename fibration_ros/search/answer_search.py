@@ -25,24 +25,23 @@ from fibration_ros.core.verify import ArmChecker
 from fibration_ros.stages.workspace import StageWorkspace
 
 # the first draw's Newton seeds (the start with k joints held, the start and noise around it,
-# random ones): 48 answered every family and trapped scene with one straight motion as 96 did,
-# in half the draw; on paper_5r and OMPL's chains, 3 seeds x 2 interleaved runs each, no slower
+# random ones): enough for the family and trapped scenes' one straight motion, in half the draw
+# of twice as many (docs/performance.md: goal draws)
 FIRST_DRAW_SEEDS = 48
 DRAW_SEEDS = 24
 # goal-tree roots from the first draw and from each later one (the nearest to the start's arm)
 FIRST_ROOTS = 16
 LATER_ROOTS = 4
 # one goal draw per this much growing (s): roots keep joining without starving the trees
-# (constricted_10, 3 runs each: every 0.015 s with 48 seeds 0.65 s / 1.5 s / unknown at 3 s;
-# every 0.06 s with 24 seeds 0.80-0.86 s)
+# (docs/performance.md: goal draws)
 DRAW_EVERY = 0.06
 MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
 # straight motions from the start are certified in chunks of these sizes, shortest first
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
 # a direct motion's retarget certifies this many cheaper endings (a longer path's: RETARGETS); each is
-# a long motion with its bisection. On the family scenes 4, 8 and 32 give the same lengths, 0
-# up to 3x longer ones (100R 0.08 -> 0.24 rad); 50R's polish 31 ms at 32, 18 ms at 4
+# a long motion with its bisection: a few give the lengths many give, none gives longer paths
+# (docs/performance.md: retargets)
 DIRECT_RETARGETS = 4
 RETARGETS = 32
 # the A* tries the goal configurations whose arms lie nearest the start's
@@ -54,8 +53,8 @@ SHORTCUT_MIN_SECONDS = 0.01
 ALTERNATIVE_SHARE = 1.0
 # ... and at most this long (s): where the first search was slow, a second one is rarely quick
 ALTERNATIVE_MAX_SECONDS = 0.05
-# independent second searches: one found paper_5r's long class every time (5.9 rad, OMPL's
-# simplified 4.7-5.5), two find the short one (3.8 rad) for about 20 ms more
+# independent second searches: where one keeps finding a long class of paths, two find the
+# short one for a little more time (docs/performance.md: alternatives)
 ALTERNATIVES = 2
 
 

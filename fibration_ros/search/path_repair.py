@@ -28,8 +28,8 @@ from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:
-# on paper_5r a waypoint bridges most cutting obstacles in 25-50 ms and the tree the long
-# blocked stretches in 0.11-0.17 s, while the full plan after the change took 0.5-0.75 s
+# a bridge that exists is found well within it, and a full plan costs several times more
+# (docs/performance.md: path repair)
 REPAIR_SECONDS = 0.25
 # the previous path must start at the query's start: the same pose to this (rad, any joint)
 SAME_START = 1e-9
@@ -37,9 +37,8 @@ SAME_START = 1e-9
 # its anchors plus normal noise of each spread, rad), a straight motion onto it from a kept point
 # at most VIA_REACH points before the blocked motions and one from it onto a kept point at most
 # that far after them; VIA_BATCH candidates per spread, certified together. A small obstacle
-# across the path mostly needs the arm bent a little (paper_5r: of 32 candidates at spread 0.3,
-# 4-16 bridged each blocked path tried), which is far cheaper to certify than the tree's long
-# extensions
+# across the path mostly needs the arm bent a little, which is far cheaper to certify than the
+# tree's long extensions
 VIA_SPREADS = (0.3, 0.6, 1.2, 0.6, 0.3)
 VIA_BATCH = 16
 VIA_REACH = 20

@@ -81,8 +81,7 @@ class BidirectionalTree:
         self.weights = np.cumsum(checker.lengths[::-1])[::-1]
         # an extension's weighted joint motion is at most this many arm lengths: long motions
         # are cheap to certify when free and fail fast when not, and short steps crowd the tree
-        # near the start (OMPL's corridor, constricted and horn chains: 0.4 took 1.4-1.8 s
-        # median over 6 seeds, 2.0 takes 0.4-0.6 s)
+        # near the start (docs/performance.md: the tree's step)
         self.step = step * float(checker.lengths.sum())
         self.batch = batch
         n = len(checker.lengths)

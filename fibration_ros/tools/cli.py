@@ -26,8 +26,10 @@ class _OneLineErrors(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineErrors(prog="fibration-plan", description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", help="scenario YAML file (format: shared/scenarios/README.md)")
+    parser = _OneLineErrors(prog="fibration-plan",
+                            description="Plan one scenario file: feasible, infeasible or unknown.")
+    parser.add_argument("scenario", help="scenario YAML file, e.g. config/paper_5r_scenario.yaml "
+                                         "(format: docs/scenario_format.md)")
     parser.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="override the goal")
     parser.add_argument("--start", nargs="+", type=float, metavar="Q", help="override the start angles")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
