@@ -1,4 +1,4 @@
-"""The README's troubleshooting catalogue over real DDS: every kind of bad input is refused with
+"""The troubleshooting catalogue (docs/troubleshooting.md) over real DDS: every kind of bad input is refused with
 a reason the sender can see (/diagnostics 'inputs', the parameter service's reason, the ~/plan
 message, or one line on stderr at start-up), and the node keeps its last good state.
 

@@ -25,7 +25,7 @@ from fibration_ros.core.verify import Verification
 KILL_GRACE_S = 1.0
 # Stage workspaces built ahead of any request (for the markers, and so that the next request
 # finds them) may take longer than one plan's budget: a request that needs other stages stops
-# them at once, and one that needs these answers on time anyway (node_scheduler).
+# them at once, and one that needs these answers on time anyway (scheduler).
 BACKGROUND_STAGES_TIMEOUT_S = 120.0
 
 

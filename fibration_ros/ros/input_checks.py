@@ -2,8 +2,8 @@
 
 Each check raises ``InputError`` with a one-line reason that the node logs, reports in its
 diagnostics and returns to the caller. No node state lives here, nor in the modules that use
-these checks for their messages (``node_start_and_goal``, ``node_obstacle_messages``), their
-obstacles file (``node_obstacles_file``) or their parameters (``node_settings``).
+these checks for their messages (``start_and_goal``, ``obstacle_messages``), their
+obstacles file (``obstacles_file``) or their parameters (``settings``).
 """
 from __future__ import annotations
 

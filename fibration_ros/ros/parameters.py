@@ -1,5 +1,5 @@
 """The node's parameters: what it declares (with descriptors and ranges), and reading them
-back as one dict for ``node_settings.settings_from_parameters``."""
+back as one dict for ``settings.settings_from_parameters``."""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -43,7 +43,7 @@ class Robot:
     velocity_limits: tuple[float, ...]      # rad/s per joint, finite
     max_joint_acceleration: float           # rad/s^2, every joint
     # planner angle = joint_states angle + offset (UrdfArm.to_planner); trajectories go out
-    # with the offsets taken off (node_trajectory_message.trajectory_to_msg)
+    # with the offsets taken off (trajectory_message.trajectory_to_msg)
     joint_offsets: tuple[float, ...]
     source: str                             # where the arm comes from, for /diagnostics
 

@@ -1,7 +1,7 @@
 """The node's parameters, validated as one set into ``Settings``.
 
 A set that cannot be used raises ``InputError`` (``ObstaclesFileError`` for obstacles_file) with
-a one-line reason. The parameters' declarations, defaults and ranges are in ``node_parameters``.
+a one-line reason. The parameters' declarations, defaults and ranges are in ``parameters``.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ DURABILITIES = ("volatile", "transient_local")
 class Settings:
     """The node's validated parameters: only ever replaced whole, by a set that passed."""
 
-    robot: Robot  # the arm, its limits and joint offsets (node_robot)
+    robot: Robot  # the arm, its limits and joint offsets (robot)
     base_frame: str
     obstacles_file: str
     static_obstacles: tuple[Obstacle, ...]

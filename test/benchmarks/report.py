@@ -150,13 +150,13 @@ def headline(run, args) -> list[str]:
                  and r[planner]["outcome"] != "not_run"]
     only_peer = [r["name"] for r in rows if r[planner]["solved"] and r["ours"]["outcome"] != "feasible"]
     if only_ours or only_peer:
-        lines.append(f"- Paths only we found: {len(only_ours)} scenes ({', '.join(only_ours) or 'none'}); "
+        lines.append(f"- Paths only ours found: {len(only_ours)} scenes ({', '.join(only_ours) or 'none'}); "
                      f"paths only {planner} found: {len(only_peer)} ({', '.join(only_peer) or 'none'}).")
     infeasible = [r for r in rows if r["expect"] == "infeasible"]
     if infeasible:
         proved = [r for r in infeasible if r["ours"]["verdict"] == "correct"]
         times = [_median(r["ours"]["cold"]) for r in proved]
-        lines.append(f"- Scenes known infeasible ({len(infeasible)}): we prove {len(proved)}"
+        lines.append(f"- Scenes known infeasible ({len(infeasible)}): ours proves {len(proved)}"
                      + (f", cold median {_median(times):.3f} s (max {max(times):.3f} s)" if times else "")
                      + f"; {planner} cannot answer any of them and runs to its {limit:g} s limit.")
     wrong = [r["name"] for r in rows if r["ours"]["verdict"] in ("wrong", "contradicts label")]
@@ -234,7 +234,7 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         "counted; `rejected` marks one it refused. Our `infeasible` is `correct` only where the scene is "
         "known infeasible, `unverified` where it is unlabelled.",
         "- Times are wall-clock seconds, median (min-max) over runs. Ratios are our cold median over OMPL's "
-        "median from this same run (below 1: we are faster, above 1: OMPL is faster).",
+        "median from this same run (below 1: ours is faster, above 1: OMPL is faster).",
         "",
         "## Headline",
         "",
