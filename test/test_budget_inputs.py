@@ -17,17 +17,17 @@ import shapely
 import yaml
 from shapely.geometry import Point
 
-from fibration_ros import certificates
-from fibration_ros.answer_search import GOAL_HINT_CELLS, AnswerSearch
-from fibration_ros.base_stage import _axis
-from fibration_ros.geometry import ObstacleGeometry
-from fibration_ros.goal_sampler import newton_target
-from fibration_ros.incremental import BlockedRows
+from fibration_ros.stages import certificates
+from fibration_ros.search.answer_search import GOAL_HINT_CELLS, AnswerSearch
+from fibration_ros.stages.base_stage import _axis
+from fibration_ros.core.geometry import ObstacleGeometry
+from fibration_ros.search.goal_sampler import newton_target
+from fibration_ros.stages.incremental import BlockedRows
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches
-from fibration_ros.result import Reason, Status
-from fibration_ros.scene import (Arm, Query, Scene, SceneError, base_distance_bound, circle_obstacle,
+from fibration_ros.core.result import Reason, Status
+from fibration_ros.core.scene import (Arm, Query, Scene, SceneError, base_distance_bound, circle_obstacle,
                                  load_scenario, parse_scenario, polygon_obstacle)
-from fibration_ros.verify import ArmChecker
+from fibration_ros.core.verify import ArmChecker
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "benchmarks"))

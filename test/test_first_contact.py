@@ -20,7 +20,7 @@ import pytest
 from conftest import JOINTS_5R, PlannerIO, installed_config
 from independent_checker import check_trajectory
 
-from fibration_ros.scene import load_scenario
+from fibration_ros.core.scene import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO.parent / "shared" / "scenarios"
@@ -29,7 +29,7 @@ CONFIG = REPO / "config"
 
 def plan_cli(*args, env=None, python_args=()):
     """``fibration-plan`` in a new process; (its JSON answer, its stderr)."""
-    done = subprocess.run([sys.executable, *python_args, "-m", "fibration_ros.cli", *map(str, args), "--json"],
+    done = subprocess.run([sys.executable, *python_args, "-m", "fibration_ros.tools.cli", *map(str, args), "--json"],
                           capture_output=True, text=True, timeout=300, env=env)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout), done.stderr
@@ -61,8 +61,8 @@ def test_the_cache_lives_beside_a_writable_install_and_a_changed_source_is_compi
                     ignore=shutil.ignore_patterns("__pycache__"))
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PYTHONPATH"] = str(site)
-    kernel = site / "fibration_ros" / "clearance_kernel.py"
-    where = str(site / "fibration_ros" / "__pycache__")
+    kernel = site / "fibration_ros" / "search" / "clearance_kernel.py"
+    where = str(site / "fibration_ros" / "search" / "__pycache__")
 
     def kernels():
         answer, _ = plan_cli(SCENARIOS / "paper_3r.yaml", env=env, python_args=("-P",))
@@ -149,7 +149,7 @@ def check_first_plan(io: PlannerIO, node, name: str) -> None:
 
 def paper_3r_job(budget: float):
     from fibration_ros.planner import Resolution
-    from fibration_ros.planning_process import PlanJob
+    from fibration_ros.ros.planning_process import PlanJob
 
     scenario = load_scenario(SCENARIOS / "paper_3r.yaml")
     return PlanJob(scenario.scene, Resolution(), scenario.query, budget, 1.0)
@@ -158,7 +158,7 @@ def paper_3r_job(budget: float):
 def test_a_job_sent_while_the_kernels_compile_gets_its_whole_budget(tmp_path, monkeypatch):
     """The child compiles for seconds; a job with half a second of budget, sent at once, is
     planned (its clock starts when the child is ready), and the compilation is kept."""
-    from fibration_ros.planning_process import PlanningProcess
+    from fibration_ros.ros.planning_process import PlanningProcess
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
     core = PlanningProcess()
@@ -183,8 +183,8 @@ def test_a_request_waiting_for_a_preparing_process_is_not_timed_out(tmp_path, mo
     request with a planning_timeout far shorter than the compilation is planned, not told busy."""
     from types import SimpleNamespace
 
-    from fibration_ros.node_scheduler import Scheduler
-    from fibration_ros.planning_process import PlanningProcess
+    from fibration_ros.ros.scheduler import Scheduler
+    from fibration_ros.ros.planning_process import PlanningProcess
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
     core = PlanningProcess()

@@ -1,4 +1,4 @@
-"""The README's troubleshooting catalogue over real DDS: every kind of bad input is refused with
+"""The troubleshooting catalogue (docs/troubleshooting.md) over real DDS: every kind of bad input is refused with
 a reason the sender can see (/diagnostics 'inputs', the parameter service's reason, the ~/plan
 message, or one line on stderr at start-up), and the node keeps its last good state.
 
@@ -21,7 +21,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from fibration_ros.kinematics import joint_positions
+from fibration_ros.core.kinematics import joint_positions
 
 JOINTS = ["joint1", "joint2", "joint3"]
 NAN, INF = float("nan"), float("inf")

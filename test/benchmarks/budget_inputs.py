@@ -39,7 +39,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from fibration_ros.scene import Query, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Query, load_scenario, parse_scenario  # noqa: E402
 
 PAPER_5R = {
     "robot": {"link_lengths": [1.0, 1.0, 0.8, 0.6, 0.4]},
