@@ -187,12 +187,24 @@ class QueryRun:
         context, scene, query, stats = self.context, self.scene, self.query, self.stats
         entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
 
+        chain = None
+
         def expected(m: int) -> float:
-            """A finer stage costs about REFINEMENT_COST times the coarser one (a stage not
-            built at the coarser level, or the first level, is only started before the
-            deadline): a stage that would not fit is not started, so no lift overruns the
-            budget by more than that estimate's error."""
-            return 0.0 if within is None else REFINEMENT_COST * within.stage_seconds(m)
+            """A finer stage costs about REFINEMENT_COST times the coarser one; on the first
+            level a lift costs what the one before it did, times the square root of how many
+            more cells it lifts (cost grows with the cells near obstacles, slower than with all
+            cells: the full ratio overshot 3x on a 24 m 4R arm); the first lift about what the
+            base stage cost. A stage that would not fit is not started, so no lift overruns the
+            budget by more than that estimate's error. Skipping one only leaves the answer
+            unknown."""
+            if within is not None:
+                return REFINEMENT_COST * within.stage_seconds(m)
+            if chain is None or m < 3:
+                return 0.0
+            if m == 3:
+                return chain.stage_seconds(2)
+            stages = chain.stages
+            return chain.stage_seconds(m - 1) * math.sqrt(stages[m - 2].cell_count / max(1, stages[m - 3].cell_count))
 
         if within is not None and not self.deadline.fits(expected(2)):
             self.tried.append({**entry, "outcome": f"not started: its base stage (about {expected(2):.2f} s) "
