@@ -1,5 +1,6 @@
-# Copy of ../shared/scenarios/paper_3r.yaml. paper_3r.yaml loads it as obstacles_file: the node
-# takes only its obstacles (static ones, kept by ~/clear_obstacles); fibration-plan takes all of it.
+# The paper's 3R scene in the scenario format (docs/scenario_format.md). paper_3r.yaml loads it as
+# obstacles_file: the node takes only its obstacles (static ones, kept by ~/clear_obstacles);
+# fibration-plan takes all of it.
 name: paper_3r
 description: 3R arm (l = 1.0, 1.0, 0.6) among circles, after the paper's first experiment. Feasible.
 expect: feasible

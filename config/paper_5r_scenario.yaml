@@ -1,5 +1,6 @@
-# Copy of ../shared/scenarios/paper_5r.yaml. paper_5r.yaml loads it as obstacles_file: the node
-# takes only its obstacles (static ones, kept by ~/clear_obstacles); fibration-plan takes all of it.
+# The paper's 5R scene in the scenario format (docs/scenario_format.md). paper_5r.yaml loads it as
+# obstacles_file: the node takes only its obstacles (static ones, kept by ~/clear_obstacles);
+# fibration-plan takes all of it.
 name: paper_5r
 description: 5R arm (l = 1.0, 1.0, 0.8, 0.6, 0.4) among polygons, after the paper's second experiment. Feasible.
 expect: feasible

@@ -217,15 +217,24 @@ def figures_for(scenario, outdir: Path, time_budget: float = 10.0) -> list[Path]
     return written
 
 
+def _bundled_scenarios() -> list[Path]:
+    """The scenario files the package ships (config/, in its share folder or the checkout)."""
+    from fibration_ros.ros.package_paths import resolve_path
+    try:
+        return sorted(resolve_path("package://fibration_ros/config").glob("*_scenario.yaml"))
+    except Exception:   # noqa: BLE001 - not installed anywhere: no defaults, the caller says so
+        return []
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="fibration-figures",
         description="Regenerate figures (answer, R_2R by det J, incremental stages) for scenarios.")
     parser.add_argument("outdir", type=Path, help="directory for the PNG files, e.g. docs/figures")
     parser.add_argument("scenarios", nargs="*", type=Path,
-                        help="scenario YAML files (default: every file in ../shared/scenarios)")
+                        help="scenario YAML files (default: the package's config/*_scenario.yaml)")
     args = parser.parse_args(argv)
-    files = args.scenarios or sorted((Path.cwd().parent / "shared" / "scenarios").glob("*.yaml"))
+    files = args.scenarios or _bundled_scenarios()
     if not files:
         print("fibration-figures: error: no scenario files given or found", file=sys.stderr)
         return 2
