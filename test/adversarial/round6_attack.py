@@ -57,7 +57,7 @@ sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
 from round5_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
-from fibration_ros.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
 OUT = HERE / "round6"
 
@@ -107,7 +107,7 @@ def plan(scenario, budget):
 
 # ---- float_goal -------------------------------------------------------------------------------
 def float_goal(seed: int):
-    from fibration_ros.kinematics import tip_position
+    from fibration_ros.core.kinematics import tip_position
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 6))
     scale = 10.0 ** rng.uniform(0, 3.9)
@@ -327,9 +327,9 @@ def far_graze(seed: int):
 CHILD = r"""
 import json, sys
 sys.path.insert(0, {test!r}); sys.path.insert(0, {adv!r})
-from fibration_ros import search_checker
+from fibration_ros.search import search_checker
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.scene import load_scenario
+from fibration_ros.core.scene import load_scenario
 import numpy as np
 out = []
 for path in {paths!r}:
@@ -344,7 +344,7 @@ print("RESULT" + json.dumps(out))
 
 
 def numba_off_batch(scenes, budget, counts, wrong):
-    from fibration_ros.result import Status
+    from fibration_ros.core.result import Status
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "numba.py").write_text("raise ImportError('numba blocked by round6_attack')\n")
         paths = []
@@ -377,7 +377,7 @@ def numba_off_batch(scenes, budget, counts, wrong):
         class _Result:   # the child's answer, refereed the same way
             pass
         if other["status"] == "feasible":
-            from fibration_ros.result import Trajectory
+            from fibration_ros.core.result import Trajectory
             names = scenario.scene.arm.joint_names
             traj = Trajectory.timed(names, np.asarray(other["positions"]), 1.0, None)
             res = _Result()
