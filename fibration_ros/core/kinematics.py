@@ -92,6 +92,21 @@ def rounding_bound(link_lengths, q: np.ndarray) -> np.ndarray:
     return 4.0 * _UNIT_ROUNDOFF * lengths.sum() * (n * np.abs(q).sum(axis=-1) + n + 8.0)
 
 
+def tip_surely_within(link_lengths, q: np.ndarray, goal, tolerance: float) -> np.ndarray:
+    """(...,) bool: the true tip of q (exact forward kinematics of the float angles) lies within
+    ``tolerance`` of ``goal``. The float distance must clear the tolerance by the tip's rounding
+    (``rounding_bound``) and the distance's own (16 units of roundoff of the coordinates'
+    magnitude): a float tip on the disk's float boundary may truly lie outside it (a goal disk
+    wholly beyond the arm's reach was once met that way). Errs on the side of 'not within'."""
+    lengths = np.asarray(link_lengths, dtype=float)
+    q = np.asarray(q, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    distance = np.linalg.norm(tip_position(lengths, q) - goal, axis=-1)
+    scale = lengths.sum() + np.abs(goal).max()
+    slack = rounding_bound(lengths, q) + 16.0 * _UNIT_ROUNDOFF * (scale + tolerance)
+    return distance <= tolerance - slack
+
+
 def tip_path(link_lengths, positions: np.ndarray, per_step: int = 8) -> np.ndarray:
     """Tip positions along the straight joint-space steps (a curve in the plane)."""
     positions = np.asarray(positions, dtype=float)

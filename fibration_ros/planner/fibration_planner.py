@@ -18,7 +18,7 @@ import numpy as np
 
 from fibration_ros.core import verify
 from fibration_ros.core.densify import densify
-from fibration_ros.core.kinematics import tip_position
+from fibration_ros.core.kinematics import tip_surely_within
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status, Trajectory
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
@@ -213,8 +213,8 @@ class FibrationPlanner:
         check = verify_trajectory(self.scene, positions)
         self.validity.link_checks += check.link_checks
         timings["verify"] = time.perf_counter() - verify_began
-        tip = tip_position(self.scene.arm.link_lengths, positions[-1])
-        if not check.ok or np.linalg.norm(tip - np.asarray(query.goal)) > query.goal_tolerance:
+        if not check.ok or not tip_surely_within(self.scene.arm.link_lengths, positions[-1], query.goal,
+                                                 query.goal_tolerance):
             return None
         if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
             return None   # every point inside the box: so is every straight motion between them

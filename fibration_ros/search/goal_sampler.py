@@ -18,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from fibration_ros.core.joint_space import JointSpace
-from fibration_ros.core.kinematics import damped_pseudo_inverse, joint_positions, point_jacobian, tip_position
+from fibration_ros.core.kinematics import (damped_pseudo_inverse, joint_positions, point_jacobian, tip_position,
+                                           tip_surely_within)
 from fibration_ros.core.verify import ArmChecker
 
 NEWTON_ITERATIONS = 40
@@ -126,7 +127,7 @@ class GoalSampler:
         # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
         # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
         # took a path search and its polish to a final verification that failed)
-        q = q[np.linalg.norm(tip_position(self.lengths, q) - self.goal, axis=-1) <= self.tolerance]
+        q = q[tip_surely_within(self.lengths, q, self.goal, self.tolerance)]   # the answer's own test
         if len(q) and len(self.found):
             close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
             q = q[~close]

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from fibration_ros.search.answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE, AnswerSearch
-from fibration_ros.core.kinematics import link_displacement_bounds, tip_position
+from fibration_ros.core.kinematics import link_displacement_bounds, tip_surely_within
 from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker
 
@@ -123,8 +123,7 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
         return list(corners(path)), {"outcome": "the previous path is not blocked", "points": len(path)}
     first, last = split
     prefix = path[:first + 1]
-    reaches_goal = np.linalg.norm(tip_position(search.arm.link_lengths, path[-1]) - search.goal) \
-        <= search.tolerance
+    reaches_goal = bool(tip_surely_within(search.arm.link_lengths, path[-1], search.goal, search.tolerance))
     # a suffix that does not end on the goal cannot end a path: goal configurations only then
     suffix = path[last + 1:] if reaches_goal else path[:0]
     tree = search.repair
