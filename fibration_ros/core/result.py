@@ -52,6 +52,13 @@ class Reason(str, Enum):
     START_IN_COLLISION = "start_in_collision"
     START_OUTSIDE_LIMITS = "start_outside_limits"      # a joint of the start lies outside its limits
     GOAL_OUT_OF_STAGE_REACH = "goal_out_of_stage_reach"  # stage m: goal farther than sum_{k>m} l_k
+    # pose goals: the last link collides at every goal pose
+    GOAL_LAST_LINK_BLOCKED = "goal_last_link_blocked"
+    # joint goals: the tolerance box misses the limits / collides throughout / lies outside a
+    # stage's start component
+    GOAL_OUTSIDE_LIMITS = "goal_outside_limits"
+    GOAL_IN_COLLISION = "goal_in_collision"
+    GOAL_IN_OTHER_COMPONENT = "goal_in_other_component"
     # not decided
     SEARCH_EXHAUSTED = "search_exhausted"
     TIMEOUT = "timeout"

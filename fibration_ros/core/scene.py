@@ -16,6 +16,8 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
+from fibration_ros.core.kinematics import tip_position
+
 # Coordinates beyond this are rejected: they are almost surely unit errors, and they would
 # ruin the floating-point margins the certificates rely on.
 MAX_COORDINATE = 1.0e4
@@ -232,29 +234,178 @@ class Scene:
         return tuple(o for o in self.obstacles if isinstance(o, PolygonObstacle))
 
 
+GOAL_KINDS = ("point", "pose", "joints")
+# the default tolerances of the goal kinds (the node's parameters of the same names)
+DEFAULT_GOAL_TOLERANCE = 0.02
+DEFAULT_GOAL_ORIENTATION_TOLERANCE = 0.02
+DEFAULT_GOAL_JOINT_TOLERANCE = 0.01
+
+
+def wrap_angle(angle):
+    """The angle in [-pi, pi) (broadcast)."""
+    return (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
+
+
 @dataclass(frozen=True)
 class Query:
-    """From ``start`` (one angle per joint, rad) to any arm whose tip lies within
-    ``goal_tolerance`` (m) of ``goal``; construction refuses non-finite values and a tolerance
-    that is not positive."""
+    """From ``start`` (one angle per joint, rad) to a goal of one of three kinds (``kind``):
+
+    - ``point`` (the default): any arm whose tip lies within ``goal_tolerance`` (m) of ``goal``
+      (x, y); ``Query(start, goal, tolerance)`` as always;
+    - ``pose`` (``goal_theta`` set): the tip within ``goal_tolerance`` of ``goal`` and the last
+      link's absolute angle (q_1 + .. + q_n) within ``goal_orientation_tolerance`` (rad) of
+      ``goal_theta``, modulo 2 pi (``Query.pose``);
+    - ``joints`` (``goal_joints`` set, ``goal`` None): every joint within
+      ``goal_joint_tolerance`` (rad) of its target, continuous joints modulo 2 pi
+      (``Query.joints``); a limited joint must also stay inside its limits, as everywhere.
+
+    Construction refuses non-finite values and tolerances that are not positive."""
 
     start: tuple[float, ...]
-    goal: tuple[float, float]
-    goal_tolerance: float = 0.02
+    goal: tuple[float, float] | None
+    goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
+    goal_theta: float | None = None
+    goal_orientation_tolerance: float = DEFAULT_GOAL_ORIENTATION_TOLERANCE
+    goal_joints: tuple[float, ...] | None = None
+    goal_joint_tolerance: float = DEFAULT_GOAL_JOINT_TOLERANCE
 
     def __post_init__(self) -> None:
         start = tuple(_finite(v, f"start[{i}]") for i, v in enumerate(self.start))
-        goal = _point(self.goal, "goal")
         tolerance = _finite(self.goal_tolerance, "goal_tolerance")
         if tolerance <= 0.0:
             raise SceneError(f"goal_tolerance must be positive, got {tolerance}")
+        orientation_tolerance = _finite(self.goal_orientation_tolerance, "goal_orientation_tolerance")
+        if orientation_tolerance <= 0.0:
+            raise SceneError(f"goal_orientation_tolerance must be positive, got {orientation_tolerance}")
+        joint_tolerance = _finite(self.goal_joint_tolerance, "goal_joint_tolerance")
+        if joint_tolerance <= 0.0:
+            raise SceneError(f"goal_joint_tolerance must be positive, got {joint_tolerance}")
+        joints = self.goal_joints
+        if joints is not None:
+            if self.goal is not None or self.goal_theta is not None:
+                raise SceneError("a joint-configuration goal (goal_joints) cannot also have a tip goal (goal)")
+            if not isinstance(joints, (list, tuple, np.ndarray)) or not len(joints):
+                raise SceneError(f"goal_joints must be a list of joint angles, got {joints!r}")
+            joints = tuple(_finite(v, f"goal_joints[{i}]") for i, v in enumerate(joints))
+            if max(abs(v) for v in joints) > MAX_JOINT_ANGLE:
+                raise SceneError(f"goal_joints go beyond {MAX_JOINT_ANGLE:g} rad: {list(joints)}")
+            goal = None
+        else:
+            if self.goal is None:
+                raise SceneError("a query needs a goal: a tip point, a tip pose or goal_joints")
+            goal = _point(self.goal, "goal")
+        theta = self.goal_theta
+        if theta is not None:
+            theta = _finite(theta, "goal theta")
+            if abs(theta) > MAX_JOINT_ANGLE:
+                raise SceneError(f"goal theta {theta} is beyond {MAX_JOINT_ANGLE:g} rad")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", goal)
         object.__setattr__(self, "goal_tolerance", tolerance)
+        object.__setattr__(self, "goal_theta", theta)
+        object.__setattr__(self, "goal_orientation_tolerance", orientation_tolerance)
+        object.__setattr__(self, "goal_joints", joints)
+        object.__setattr__(self, "goal_joint_tolerance", joint_tolerance)
+
+    @classmethod
+    def pose(cls, start, x: float, y: float, theta: float, goal_tolerance: float = DEFAULT_GOAL_TOLERANCE,
+             goal_orientation_tolerance: float = DEFAULT_GOAL_ORIENTATION_TOLERANCE) -> "Query":
+        """A tip-pose goal: the tip at (x, y), the last link at absolute angle ``theta``."""
+        return cls(tuple(start), (x, y), goal_tolerance, goal_theta=theta,
+                   goal_orientation_tolerance=goal_orientation_tolerance)
+
+    @classmethod
+    def joints(cls, start, goal_joints, goal_joint_tolerance: float = DEFAULT_GOAL_JOINT_TOLERANCE) -> "Query":
+        """A joint-configuration goal."""
+        return cls(tuple(start), None, goal_joints=tuple(goal_joints), goal_joint_tolerance=goal_joint_tolerance)
+
+    @property
+    def kind(self) -> str:
+        """``point``, ``pose`` or ``joints``."""
+        if self.goal_joints is not None:
+            return "joints"
+        return "point" if self.goal_theta is None else "pose"
 
     def check_against(self, arm: Arm) -> None:
         if len(self.start) != arm.n:
             raise SceneError(f"start has {len(self.start)} joint values but the arm has {arm.n}")
+        if self.goal_joints is not None and len(self.goal_joints) != arm.n:
+            raise SceneError(f"goal_joints has {len(self.goal_joints)} joint values but the arm has {arm.n}")
+
+    def tip_relaxation(self, arm: Arm) -> "Query":
+        """The point query every goal of this query satisfies: itself for a point goal, the tip
+        point and its tolerance for a pose goal, and for a joint goal the tip of the goal
+        configuration with the farthest the tip can move inside the tolerance box (turning
+        joint j by at most t moves the tip by at most t |tip - joint j| <= t (l_j + .. + l_n),
+        and the moves add up), plus 1e-9 m for rounding. Whatever proves this point query
+        infeasible proves the query infeasible: its goal set holds the query's."""
+        if self.kind == "point":
+            return self
+        if self.kind == "pose":
+            return Query(self.start, self.goal, self.goal_tolerance)
+        tip = tip_position(arm.link_lengths, np.asarray(self.goal_joints, dtype=float))
+        reach = float(np.cumsum(np.asarray(arm.link_lengths)[::-1]).sum())
+        tolerance = self.goal_joint_tolerance * reach * (1 + 1e-12) + 1e-9
+        return Query(self.start, (float(tip[0]), float(tip[1])), tolerance)
+
+    def reached(self, arm: Arm, q) -> np.ndarray:
+        """(...,) bool: does configuration ``q`` satisfy the goal (the answer's own test)?"""
+        q = np.asarray(q, dtype=float)
+        if self.kind == "joints":
+            delta = q - np.asarray(self.goal_joints)
+            delta = np.where(arm.limited, delta, wrap_angle(delta))
+            return (np.abs(delta) <= self.goal_joint_tolerance).all(axis=-1)
+        near = np.linalg.norm(tip_position(arm.link_lengths, q) - np.asarray(self.goal), axis=-1) <= self.goal_tolerance
+        if self.kind == "point":
+            return near
+        angle = np.abs(wrap_angle(q.sum(axis=-1) - self.goal_theta))
+        return near & (angle <= self.goal_orientation_tolerance)
+
+    def describe(self) -> str:
+        """The goal in words, e.g. for messages: ``goal (x, y)``, ``pose goal (x, y, theta)``,
+        ``joint goal [q1, ..]``."""
+        if self.kind == "joints":
+            return "joint goal [" + ", ".join(f"{v:g}" for v in self.goal_joints) + "]"
+        if self.kind == "pose":
+            return f"pose goal ({self.goal[0]:g}, {self.goal[1]:g}, theta {self.goal_theta:g})"
+        return f"goal ({self.goal[0]:g}, {self.goal[1]:g})"
+
+
+def parse_goal(data: dict, start: tuple) -> Query:
+    """The query of a scenario mapping: ``goal: [x, y]`` (a tip point), ``goal: {x, y, theta}``
+    (a tip pose) or ``goal_joints: [..]`` (a joint configuration), with ``goal_tolerance``,
+    ``goal_orientation_tolerance`` and ``goal_joint_tolerance``; a tolerance that does not apply
+    to the goal's kind is refused (it would be silently ignored)."""
+    has_goal, has_joints = "goal" in data, "goal_joints" in data
+    if has_goal and has_joints:
+        raise SceneError("a scenario has either 'goal' (a tip point or pose) or 'goal_joints', not both")
+    if not (has_goal or has_joints):
+        raise SceneError("scenario is missing 'goal' (or 'goal_joints')")
+    tolerances = {key: data[key] for key in ("goal_tolerance", "goal_orientation_tolerance", "goal_joint_tolerance")
+                  if key in data}
+    if has_joints:
+        for key in ("goal_tolerance", "goal_orientation_tolerance"):
+            if key in tolerances:
+                raise SceneError(f"'{key}' applies to a tip goal ('goal'), not to 'goal_joints' "
+                                 f"(use goal_joint_tolerance)")
+        joints = data["goal_joints"]
+        if not isinstance(joints, (list, tuple)):
+            raise SceneError(f"goal_joints must be a list of joint angles (rad), got {joints!r}")
+        return Query.joints(start, joints, tolerances.get("goal_joint_tolerance", DEFAULT_GOAL_JOINT_TOLERANCE))
+    if "goal_joint_tolerance" in tolerances:
+        raise SceneError("'goal_joint_tolerance' applies to 'goal_joints', not to a tip goal")
+    goal = data["goal"]
+    tolerance = tolerances.get("goal_tolerance", DEFAULT_GOAL_TOLERANCE)
+    if isinstance(goal, dict):
+        keys = set(goal)
+        if keys != {"x", "y", "theta"}:
+            raise SceneError(f"a pose goal is {{x: .., y: .., theta: ..}} (theta: the last link's absolute "
+                             f"angle, rad), got keys {sorted(map(str, keys))}")
+        return Query.pose(start, goal["x"], goal["y"], goal["theta"], tolerance,
+                          tolerances.get("goal_orientation_tolerance", DEFAULT_GOAL_ORIENTATION_TOLERANCE))
+    if "goal_orientation_tolerance" in tolerances:
+        raise SceneError("'goal_orientation_tolerance' applies to a pose goal ({x, y, theta}), not to a point goal")
+    return Query(start, goal, tolerance)
 
 
 @dataclass(frozen=True)
@@ -312,13 +463,13 @@ def parse_arm(robot: Any) -> Arm:
 def parse_scenario(data: Any, source: str = "") -> Scenario:
     if not isinstance(data, dict):
         raise SceneError("a scenario must be a YAML mapping")
-    for key in ("robot", "start", "goal"):
+    for key in ("robot", "start"):
         if key not in data:
             raise SceneError(f"scenario is missing '{key}'")
     arm = parse_arm(data["robot"])
     if not isinstance(data["start"], (list, tuple)):
         raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
-    query = Query(tuple(data["start"]), data["goal"], data.get("goal_tolerance", 0.02))
+    query = parse_goal(data, tuple(data["start"]))
     query.check_against(arm)
     expect = data.get("expect")
     if expect is not None and expect not in ("feasible", "infeasible"):

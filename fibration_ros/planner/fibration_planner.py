@@ -18,7 +18,6 @@ import numpy as np
 
 from fibration_ros.core import verify
 from fibration_ros.core.densify import densify
-from fibration_ros.core.kinematics import tip_position
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status, Trajectory
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
@@ -213,9 +212,8 @@ class FibrationPlanner:
         check = verify_trajectory(self.scene, positions)
         self.validity.link_checks += check.link_checks
         timings["verify"] = time.perf_counter() - verify_began
-        tip = tip_position(self.scene.arm.link_lengths, positions[-1])
-        if not check.ok or np.linalg.norm(tip - np.asarray(query.goal)) > query.goal_tolerance:
-            return None
+        if not check.ok or not bool(query.reached(self.scene.arm, positions[-1])):
+            return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
         if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
             return None   # every point inside the box: so is every straight motion between them
         trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
@@ -237,7 +235,8 @@ class FibrationPlanner:
         began = time.monotonic()
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}
-        if max_joint_step > 0 and time_budget > 0:
+        # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
+        if max_joint_step > 0 and time_budget > 0 and query.kind == "point":
             query.check_against(self.scene.arm)
             timing = (max_joint_velocity, max_joint_acceleration)
             with self._lock:

@@ -8,11 +8,13 @@ from fibration_ros.core.result import Certificate, PlanResult, Reason, Status
 from fibration_ros.core.scene import Arm, Query
 
 
-def infeasible(arm: Arm, certificate: Certificate) -> PlanResult:
-    """``infeasible`` with its certificate, the message naming the stage and the rule."""
+def infeasible(arm: Arm, certificate: Certificate, query: Query | None = None) -> PlanResult:
+    """``infeasible`` with its certificate, the message naming the stage and the rule (and the
+    goal's kind when it is a pose or a joint goal)."""
+    kind = "" if query is None or query.kind == "point" else f", {query.kind} goal"
     return PlanResult(Status.INFEASIBLE, arm.joint_names, certificate=certificate,
                       message=f"infeasible: {certificate.explanation} "
-                              f"[stage {certificate.stage}, {certificate.reason.value}]")
+                              f"[stage {certificate.stage}, {certificate.reason.value}{kind}]")
 
 
 def start_in_near_contact(arm: Arm, tried: list[dict], float_clearances: np.ndarray,

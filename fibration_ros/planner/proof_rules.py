@@ -13,7 +13,7 @@ from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import Certificate, Reason
 from fibration_ros.core.scene import Arm, Query, Scene
 from fibration_ros.planner.context import RunContext
-from fibration_ros.stages import certificates
+from fibration_ros.stages import certificates, goal_certificates
 
 
 def start_outside_limits(arm: Arm, start: np.ndarray) -> Certificate | None:
@@ -33,7 +33,11 @@ def start_outside_limits(arm: Arm, start: np.ndarray) -> Certificate | None:
 def link1_arc(context: RunContext, query: Query, start: np.ndarray) -> Certificate | None:
     """R_1R from link 1 alone: one link's row of the base grid, about a millisecond, and it
     proves every query whose link 1 is pinned (the base stage's component lies over it)."""
-    scene = context.scene
+    return _link1_arc_for(context, context.scene, query, start)
+
+
+def _link1_arc_for(context: RunContext, scene: Scene, query: Query, start: np.ndarray) -> Certificate | None:
+    """``link1_arc`` for ``scene``'s arm (the planner's, or a pose goal's first n-1 links)."""
     grid = context.resolution.base_grid
     lengths = scene.arm.link_lengths
     if not context.obstacles_near_link1:
@@ -56,23 +60,58 @@ def link1_arc(context: RunContext, query: Query, start: np.ndarray) -> Certifica
         f"link 1 alone turns through {len(centres)} of {grid} cells of q1 from the start")
 
 
-def stage_zero(context: RunContext, query: Query, start: np.ndarray, float_clearance: np.ndarray) -> Certificate | None:
+def stage_zero(context: RunContext, query: Query, start: np.ndarray, float_clearance: np.ndarray,
+               target: Query | None = None) -> Certificate | None:
     """Stage 0 (reach, start in collision, start outside the limits, goal region), then link 1's
     arc: the proofs that need no stage workspace, cheapest first (each only when the ones
-    before prove nothing)."""
+    before prove nothing). ``query`` is the point goal (a pose or joint goal's tip relaxation);
+    ``target``, the pose or joint goal itself, adds its own rules (``goal_rules``)."""
     scene = context.scene
     return (certificates.check_reach(scene, query)
             or certificates.check_start(context.validity.link_contacts(start)[0], float_clearance)
             or start_outside_limits(scene.arm, start)
+            or goal_zero(scene, target)
             or certificates.check_goal_region(scene, query)
-            or link1_arc(context, query, start))
+            or wrist_zero(scene, target)
+            or link1_arc(context, query, start)
+            or wrist_link1_arc(context, target, start))
+
+
+def goal_zero(scene: Scene, target: Query | None) -> Certificate | None:
+    """A joint goal outside the limits or colliding throughout its box; a pose goal's last link
+    blocked (``goal_certificates``)."""
+    if target is None or target.kind == "point":
+        return None
+    return (goal_certificates.joints_outside_limits(scene.arm, target)
+            or goal_certificates.joints_in_collision(scene, target)
+            or goal_certificates.pose_last_link_blocked(scene, target))
+
+
+def wrist_zero(scene: Scene, target: Query | None) -> Certificate | None:
+    """A pose goal's stage-0 point rules on its wrist (``goal_certificates.wrist_problem``)."""
+    problem = None if target is None else goal_certificates.wrist_problem(scene, target)
+    if problem is None:
+        return None
+    wrist_scene, wrist = problem
+    return goal_certificates.as_wrist(certificates.check_reach(wrist_scene, wrist)
+                                      or certificates.check_goal_region(wrist_scene, wrist), target, wrist)
+
+
+def wrist_link1_arc(context: RunContext, target: Query | None, start: np.ndarray) -> Certificate | None:
+    """Link 1's arc against a pose goal's wrist (link 1's arc depends on link 1 alone)."""
+    problem = None if target is None else goal_certificates.wrist_problem(context.scene, target)
+    if problem is None:
+        return None
+    wrist_scene, wrist = problem
+    return goal_certificates.as_wrist(_link1_arc_for(context, wrist_scene, wrist, start), target, wrist)
 
 
 def base_component(context: RunContext, query: Query, start: np.ndarray, stats: dict,
-                   timings: dict) -> Certificate | None:
+                   timings: dict, target: Query | None = None) -> Certificate | None:
     """R_1R and R_2R from the base component's cells as disks: the base stage's proofs at the
     cost of its occupancy, before any workspace lattice is marked (its time goes to
-    ``timings["base_occupancy"]``)."""
+    ``timings["base_occupancy"]``); for a pose goal the same against its wrist, for a joint
+    goal its (q1, q2) box against the start's component of the 2R torus."""
     scene, resolution = context.scene, context.resolution
     began = time.perf_counter()
     samples = context.stages.base_samples(resolution.base_grid, start, stats)
@@ -80,13 +119,42 @@ def base_component(context: RunContext, query: Query, start: np.ndarray, stats: 
     if samples is None:
         return None
     evidence = {"stage_component_cells": len(samples.cells), **asdict(resolution)}
+    certificate = _base_disks(scene, query, samples, evidence)
+    if certificate or target is None:
+        return certificate
+    problem = goal_certificates.wrist_problem(scene, target)
+    if problem is not None:
+        wrist_scene, wrist = problem
+        certificate = goal_certificates.as_wrist(_base_disks(wrist_scene, wrist, samples, dict(evidence)), target, wrist)
+    if certificate is None and target.kind == "joints":
+        occupancy = context.stages.base_occupancy(resolution.base_grid, stats)
+        certificate = goal_certificates.joints_base_component(
+            occupancy, occupancy.cell_of(start[0], start[1]), target, evidence)
+    return certificate
+
+
+def _base_disks(scene: Scene, query: Query, samples, evidence: dict) -> Certificate | None:
     return (certificates.check_stage_disks(scene, query, 1, samples.elbows, samples.elbow_uncertainty,
                                            evidence, "the elbows of the start's base component")
             or certificates.check_stage_disks(scene, query, 2, samples.tips, samples.tip_uncertainty,
                                               evidence, "the tips of link 2 over the start's base component"))
 
 
-def stage(scene: Scene, query: Query, workspace, resolution: Resolution) -> Certificate | None:
+def stage(scene: Scene, query: Query, workspace, resolution: Resolution,
+          target: Query | None = None) -> Certificate | None:
     """Stage m: the goal's tolerance disk is farther than the remaining reach from every
-    possible tip of link m (``certificates.check_stage``)."""
-    return certificates.check_stage(scene, query, workspace, asdict(resolution))
+    possible tip of link m (``certificates.check_stage``); for a pose goal the same for its
+    wrist at stages 1..n-1, for a joint goal its projection outside stage m's start component
+    (``goal_certificates``)."""
+    evidence = asdict(resolution)
+    certificate = certificates.check_stage(scene, query, workspace, evidence)
+    if certificate or target is None or target.kind == "point":
+        return certificate
+    problem = goal_certificates.wrist_problem(scene, target)
+    if problem is not None and workspace.stage < scene.arm.n:
+        wrist_scene, wrist = problem
+        certificate = goal_certificates.as_wrist(certificates.check_stage(wrist_scene, wrist, workspace, evidence),
+                                                 target, wrist)
+    if certificate is None and target.kind == "joints" and workspace.stage >= 3:
+        certificate = goal_certificates.joints_fiber_component(scene.arm, target, workspace, evidence)
+    return certificate

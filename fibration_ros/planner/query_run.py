@@ -69,7 +69,13 @@ class QueryRun:
     None."""
 
     def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step):
-        self.context, self.scene, self.query = context, context.scene, query
+        # ``query``: the point goal every proof and guide of the point goals reads (a pose or a
+        # joint goal's tip relaxation, whose goal set holds the goal's: its proofs hold for the
+        # goal); ``target``: the goal itself, which adds its own proofs, draws its own goal
+        # configurations and decides the answer's end (None for a point goal)
+        self.context, self.scene, self.query = context, context.scene, query.tip_relaxation(context.scene.arm)
+        self.goal_query = query
+        self.target = None if query.kind == "point" else query
         self.deadline, self.timing, self.max_joint_step = deadline, timing, max_joint_step
         self.timings: dict[str, float] = {}
         self.checks_before = context.link_checks()
@@ -97,7 +103,8 @@ class QueryRun:
     def infeasible(self, certificate: Certificate | None) -> PlanResult | None:
         if certificate is None:
             return None
-        return self.finish(outcomes.infeasible(self.scene.arm, certificate))
+        certificate.evidence.setdefault("goal_kind", self.goal_query.kind)
+        return self.finish(outcomes.infeasible(self.scene.arm, certificate, self.goal_query))
 
     def answer(self, path) -> PlanResult | None:
         """The verified trajectory of a found path (None, noted, when it fails verification)."""
@@ -108,7 +115,7 @@ class QueryRun:
         path = self.search.polish(path, search_seconds, self.deadline.at)
         self.timings["shortcut"] = time.perf_counter() - shortcut_began
         self.stats["search"] = self.search.summary()
-        result = self.context.trajectory(path, self.query, self.timing, self.max_joint_step, self.timings)
+        result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
             return None
@@ -125,7 +132,7 @@ class QueryRun:
         context, scene, query = self.context, self.scene, self.query
         float_clearance = context.validity.float_clearances(self.start)[0]
         start_clearance = context.validity.certain_clearances(float_clearance, self.start)
-        certificate = proof_rules.stage_zero(context, query, self.start, float_clearance)
+        certificate = proof_rules.stage_zero(context, query, self.start, float_clearance, self.target)
         self.timings["trivial_checks"] = self.deadline.elapsed()
         if certificate:
             return self.infeasible(certificate)
@@ -138,12 +145,12 @@ class QueryRun:
             self.base_checked = chain is not None
             for m in range(1, (chain.built if chain else 0) + 1):
                 result = self.infeasible(proof_rules.stage(scene, query, chain.get(m, self.stats),
-                                                           context.resolution))
+                                                           context.resolution, self.target))
                 if result:
                     return result
         checker = context.search_checker(float(start_clearance.min()))
         self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
-                                   heuristics=context.heuristics)
+                                   heuristics=context.heuristics, target=self.target)
         return None
 
     def base_proofs(self) -> PlanResult | None:
@@ -152,7 +159,7 @@ class QueryRun:
             return None
         self.base_checked = True
         return self.infeasible(proof_rules.base_component(self.context, self.query, self.start, self.stats,
-                                                          self.timings))
+                                                          self.timings, self.target))
 
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
@@ -221,7 +228,7 @@ class QueryRun:
             stage_began = time.perf_counter()
             stage = chain.get(m, stats)
             lift_seconds = time.perf_counter() - stage_began
-            certificate = proof_rules.stage(scene, query, stage, resolution)
+            certificate = proof_rules.stage(scene, query, stage, resolution, self.target)
             self.timings["stages"] += time.perf_counter() - stage_began
             result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, level)
             if result:

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from fibration_ros.search.goal_sampler import GoalSampler
+from fibration_ros.search.goal_sampler import GoalSampler, JointGoalSampler, PoseGoalSampler
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import tip_position
 from fibration_ros.search.rrt_connect import BidirectionalTree
@@ -69,7 +69,11 @@ class AnswerSearch:
     checker certified; the planner verifies it again before answering."""
 
     def __init__(self, checker: ArmChecker, goal, tolerance: float, start: np.ndarray, seed: int = 0,
-                 heuristics: dict | None = None):
+                 heuristics: dict | None = None, target=None):
+        """``goal``, ``tolerance``: the tip point the search steers to (for a pose or joint goal,
+        its tip relaxation: ``Query.tip_relaxation``); ``target``: the Query whose goal the
+        search must end in when that is a pose or a joint goal (its goal configurations satisfy
+        it, and so does every path's end, which is one of them)."""
         self.checker = checker
         self.arm = checker.scene.arm
         self.space = JointSpace(self.arm)
@@ -77,7 +81,15 @@ class AnswerSearch:
         self.tolerance = tolerance
         self.start = np.asarray(start, dtype=float)
         self.rng = np.random.default_rng(seed)
-        self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
+        self.kind = "point" if target is None else target.kind
+        if self.kind == "pose":
+            self.sampler = PoseGoalSampler(checker, self.space, target.goal, target.goal_tolerance, target.goal_theta,
+                                           target.goal_orientation_tolerance, self.start, self.rng)
+        elif self.kind == "joints":
+            self.sampler = JointGoalSampler(checker, self.space, target.goal_joints, target.goal_joint_tolerance,
+                                            self.start, self.rng, self.goal, tolerance)
+        else:
+            self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
         self.repair = BidirectionalTree(checker, self.rng, space=self.space)
         self.repair.add_start_nodes(self.start[None])
         self.heuristics = {} if heuristics is None else heuristics
@@ -214,7 +226,10 @@ class AnswerSearch:
                 within: StageWorkspace | None) -> list[np.ndarray] | None:
         """A* on R_(n-1)R x S^1 inside the start's stage set for ``seconds`` (after its heuristic
         is built; not past ``deadline``); its certified tree joins the start side of the
-        bidirectional search either way."""
+        bidirectional search either way. Point goals only: its paths end wherever the tip
+        reaches the goal point, which need not satisfy a pose or a joint goal."""
+        if self.kind != "point":
+            return None
         began = time.perf_counter()
         settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
         search = ReducedSpaceSearch(self.checker, settings, self.space, within)

@@ -126,7 +126,7 @@ class GoalSampler:
         # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
         # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
         # took a path search and its polish to a final verification that failed)
-        q = q[np.linalg.norm(tip_position(self.lengths, q) - self.goal, axis=-1) <= self.tolerance]
+        q = q[self.satisfied(q)]
         if len(q) and len(self.found):
             close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
             q = q[~close]
@@ -143,13 +143,19 @@ class GoalSampler:
         self.found = np.vstack([self.found, q])
         return q
 
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        """(...,) bool: the answer's own goal test on these very angles."""
+        return np.linalg.norm(tip_position(self.lengths, q) - self.goal, axis=-1) <= self.tolerance
+
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        return self._newton_on(q, held, self.lengths, self.target, self.accept)
+
+    def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
         tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
         it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
         come from one cumulative sum of the absolute angles (the general kinematics functions
         cost 3x more here, and this runs 40 times per draw)."""
-        lengths = self.lengths
         q = self._nearest_in_limits(q)
         free = ~held
         done = np.zeros(len(q), dtype=bool)
@@ -162,9 +168,9 @@ class GoalSampler:
                 break
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
-            error_x, error_y = self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1)
+            error_x, error_y = target[0] - x.sum(axis=1), target[1] - y.sum(axis=1)
             error = np.hypot(error_x, error_y)
-            converged = error < self.accept
+            converged = error < accept
             done[live[converged]] = True
             if iteration % STALL_WINDOW == STALL_WINDOW - 1:
                 given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
@@ -203,6 +209,89 @@ class GoalSampler:
         centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
         outside = space.limited & ((q < space.lower) | (q > space.upper))
         return space.clip(np.where(outside, centred, q))
+
+
+class PoseGoalSampler(GoalSampler):
+    """Goal configurations of a tip-pose goal (tip within ``tolerance`` of ``goal``, the last
+    link's absolute angle within ``orientation_tolerance`` of ``theta``): the first n-1 links'
+    Newton aims their tip at the wrist ``goal - l_n (cos theta, sin theta)``, and the last joint
+    then sets the last link's angle to theta exactly (q_n = theta - q_1 - .. - q_(n-1)), so the
+    tip misses the goal by what the wrist misses the wrist point. The seeds, limits, distinct
+    test and ordering are the point sampler's; the test is the pose's."""
+
+    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, theta: float,
+                 orientation_tolerance: float, start: np.ndarray, rng: np.random.Generator):
+        super().__init__(checker, space, goal, tolerance, start, rng)
+        self.theta, self.orientation_tolerance = float(theta), float(orientation_tolerance)
+        self.wrist = self.goal - self.lengths[-1] * np.array([np.cos(self.theta), np.sin(self.theta)])
+        self.wrist_target, self.wrist_accept = newton_target(self.lengths[:-1], self.wrist, tolerance)
+
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        angle = np.abs((np.sum(q, axis=-1) - self.theta + np.pi) % (2 * np.pi) - np.pi)
+        return super().satisfied(q) & (angle <= self.orientation_tolerance)
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        n = len(self.lengths)
+        q = np.array(q, dtype=float)
+        keep = ~held[:, :n - 1].all(axis=1)   # a seed with all of links 1..n-1 held cannot move
+        q, held = q[keep], held[keep]
+        proximal = self._newton_on_proximal(q, held)
+        if not len(proximal):
+            return np.zeros((0, n))
+        last = self.theta - proximal.sum(axis=1)
+        return np.hstack([proximal, last[:, None]])
+
+    def _newton_on_proximal(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        n = len(self.lengths)
+        # the limits of joints 1..n-1 only: the last joint is set afterwards (into_limits checks it)
+        space, self.space = self.space, _Proximal(self.space, n - 1)
+        try:
+            return self._newton_on(q[:, :n - 1], held[:, :n - 1], self.lengths[:-1], self.wrist_target,
+                                   self.wrist_accept)
+        finally:
+            self.space = space
+
+
+class _Proximal:
+    """The first ``k`` joints of a JointSpace (what the Newton reads of it)."""
+
+    def __init__(self, space: JointSpace, k: int):
+        self.limited, self.lower, self.upper = space.limited[:k], space.lower[:k], space.upper[:k]
+        self.any_limited = bool(self.limited.any())
+
+    def into_limits(self, q):
+        return JointSpace.into_limits(self, q)
+
+    def inside(self, q):
+        return JointSpace.inside(self, q)
+
+    def clip(self, q):
+        return JointSpace.clip(self, q)
+
+
+class JointGoalSampler(GoalSampler):
+    """Goal configurations of a joint goal: the target itself (the copy nearest the start on
+    continuous joints, inside the limits) when it is free, then random points of the tolerance
+    box (each tested like any goal configuration: free, inside the limits, inside the box)."""
+
+    def __init__(self, checker: ArmChecker, space: JointSpace, target, tolerance: float, start: np.ndarray,
+                 rng: np.random.Generator, tip_goal, tip_tolerance: float):
+        super().__init__(checker, space, tip_goal, tip_tolerance, start, rng)
+        self.target_q = np.asarray(target, dtype=float)
+        self.joint_tolerance = float(tolerance)
+
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        delta = self.space.delta(self.target_q, q)
+        return (np.abs(delta) <= self.joint_tolerance).all(axis=-1)
+
+    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.lengths)
+        box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
+        seeds = np.vstack([self.target_q[None], box]) if self.draws == 0 else box
+        return seeds, np.zeros(seeds.shape, dtype=bool)
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        return np.array(q, dtype=float)
 
 
 def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
