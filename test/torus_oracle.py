@@ -350,6 +350,84 @@ def decide(scenario, cells_per_joint: int = 160) -> str | None:
     return None
 
 
+def _goal_cells(scenario, N: int) -> tuple[np.ndarray, np.ndarray]:
+    """(reaching, may_reach) over the flat grid for a pose or joint goal (numpy, no planner code):
+    ``reaching`` where the closed cell holds a configuration satisfying the goal (the straight
+    motion from the cell's centre to it stays in the convex cell, free when the cell is certainly
+    free), ``may_reach`` where some configuration of the closed cell may satisfy it.
+
+    Joint goal: the target configuration's cell reaches; the closed cell [c - h, c + h] meeting
+    [target - t, target + t] on every joint (modulo 2 pi) may reach.
+    Pose goal (3R only for ``reaching``): the cells of the pose's two exact solutions (the 2R
+    inverse kinematics of links 1-2 to the wrist, then q3 = theta - q1 - q2) reach; inside a cell
+    the tip moves by at most b_n = h sum_i (l_i + .. + l_n) and the last link's angle by n h, so
+    a cell may reach when its centre's tip is within t + b_n and its angle within a + n h."""
+    arm, query = scenario.scene.arm, scenario.query
+    lengths = np.asarray(arm.link_lengths, dtype=float)
+    n, h = len(lengths), math.pi / N
+    centres = -math.pi + (np.arange(N) + 0.5) * 2 * h
+    grids = np.meshgrid(*([centres] * n), indexing="ij")
+    q = np.stack([g.ravel() for g in grids], axis=1)
+
+    def wrap(x):
+        return (x + math.pi) % (2 * math.pi) - math.pi
+
+    def cell_index(configuration):
+        return int(np.ravel_multi_index(tuple(int(((v + math.pi) % (2 * math.pi)) // (2 * h)) % N
+                                              for v in configuration), (N,) * n))
+
+    reaching = np.zeros(len(q), dtype=bool)
+    if query.kind == "joints":
+        distance = np.abs(wrap(q - np.asarray(query.goal_joints)))
+        reaching[cell_index(query.goal_joints)] = True
+        return reaching, (distance <= query.goal_joint_tolerance + h + MARGIN).all(axis=1)
+    if n == 3:
+        theta = query.goal_theta
+        wrist = np.asarray(query.goal) - lengths[2] * np.array([math.cos(theta), math.sin(theta)])
+        cosine = (wrist @ wrist - lengths[0] ** 2 - lengths[1] ** 2) / (2 * lengths[0] * lengths[1])
+        if abs(cosine) <= 1:
+            for q2 in (math.acos(cosine), -math.acos(cosine)):
+                q1 = math.atan2(wrist[1], wrist[0]) - math.atan2(lengths[1] * math.sin(q2),
+                                                                  lengths[0] + lengths[1] * math.cos(q2))
+                reaching[cell_index((q1, q2, theta - q1 - q2))] = True
+    phi = np.cumsum(q, axis=1)
+    tip = np.stack([(lengths * np.cos(phi)).sum(axis=1), (lengths * np.sin(phi)).sum(axis=1)], axis=1)
+    tip_distance = np.hypot(*(tip - np.asarray(query.goal)).T)
+    angle = np.abs(wrap(phi[:, -1] - query.goal_theta))
+    tip_bound = h * sum(lengths[i:].sum() for i in range(n))
+    may = ((tip_distance <= query.goal_tolerance + tip_bound + MARGIN)
+           & (angle <= query.goal_orientation_tolerance + n * h + MARGIN))
+    return reaching, may
+
+
+def decide_goal(scenario, cells_per_joint: int = 128) -> str | None:
+    """``decide`` for a pose or a joint goal (``Query.kind``): is the goal set in the start's
+    component? "feasible" when a face-connected path of certainly free cells joins the start's
+    cell to a free cell whose centre satisfies the goal; "infeasible" when the start's component
+    of not-certainly-blocked cells holds no cell that may; None otherwise and with joint limits."""
+    arm, query = scenario.scene.arm, scenario.query
+    if query.kind == "point":
+        return decide(scenario, cells_per_joint)
+    if any(limit is not None for limit in arm.joint_limits):
+        return None
+    n, N = arm.n, cells_per_joint
+    from fibration_ros.core.scene import Scenario
+    relaxed = Scenario(scenario.name, scenario.scene, query.tip_relaxation(arm))   # the tip bits are replaced below
+    status = _cell_status(relaxed, N) & np.uint8(BLOCKED | FREE)
+    reaching, may = _goal_cells(scenario, N)
+    status |= np.where(reaching & ((status & FREE) != 0), REACHING, 0).astype(np.uint8)
+    status |= np.where(may & ((status & BLOCKED) == 0), MAY_REACH, 0).astype(np.uint8)
+    start = int(np.ravel_multi_index(
+        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start), (N,) * n))
+    if status[start] & FREE and _nb_component_holds(status, n, N, start, FREE, True, REACHING, SEEN_FREE):
+        return "feasible"
+    if status[start] & BLOCKED:
+        return None
+    if not _nb_component_holds(status, n, N, start, BLOCKED, False, MAY_REACH, SEEN_OPEN):
+        return "infeasible"
+    return None
+
+
 # ---- seeded 3R scenes for the tests (and benchmarks) that hold the planner against the oracle ----
 
 def _scenario(name, lengths, obstacles, start, goal, tolerance=0.02):

@@ -30,7 +30,19 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Plan one scenario file: feasible, infeasible or unknown.")
     parser.add_argument("scenario", help="scenario YAML file, e.g. config/paper_5r_scenario.yaml "
                                          "(format: docs/scenario_format.md)")
-    parser.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), help="override the goal")
+    goals = parser.add_mutually_exclusive_group()
+    goals.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"),
+                       help="override the goal with a tip point (m)")
+    goals.add_argument("--goal-pose", nargs=3, type=float, metavar=("X", "Y", "THETA"),
+                       help="override the goal with a tip pose: tip at (X, Y) m, the last link's absolute angle THETA rad")
+    goals.add_argument("--goal-joints", nargs="+", type=float, metavar="Q",
+                       help="override the goal with a joint configuration (rad, one per joint)")
+    parser.add_argument("--goal-tolerance", type=float, metavar="M",
+                        help="tip distance (m) for point and pose goals (the scenario's, else 0.02)")
+    parser.add_argument("--goal-orientation-tolerance", type=float, metavar="RAD",
+                        help="last-link angle (rad) for pose goals (the scenario's, else 0.02)")
+    parser.add_argument("--goal-joint-tolerance", type=float, metavar="RAD",
+                        help="per joint (rad) for joint goals (the scenario's, else 0.01)")
     parser.add_argument("--start", nargs="+", type=float, metavar="Q", help="override the start angles")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="PNG", help="write a picture of the result (needs matplotlib)")
@@ -63,6 +75,16 @@ def describe(result: PlanResult) -> str:
     return "\n".join(lines)
 
 
+def goal_dict(query: Query) -> dict:
+    """The goal as the JSON answer states it: its kind and values."""
+    if query.kind == "joints":
+        return {"kind": "joints", "joints": list(query.goal_joints), "goal_joint_tolerance": query.goal_joint_tolerance}
+    goal = {"kind": query.kind, "x": query.goal[0], "y": query.goal[1], "goal_tolerance": query.goal_tolerance}
+    if query.kind == "pose":
+        goal.update(theta=query.goal_theta, goal_orientation_tolerance=query.goal_orientation_tolerance)
+    return goal
+
+
 def _numbers(text: str) -> list[float]:
     try:
         return [float(part) for part in text.split(",")]
@@ -81,6 +103,39 @@ def _per_joint(values, option: str, n: int):
     return values[0] if len(values) == 1 else list(values)
 
 
+def goal_query(query: Query, args) -> Query:
+    """The scenario's query with the command line's start, goal (of any kind) and tolerances.
+    A goal option replaces the scenario's goal with one of its kind; a tolerance option sets
+    that tolerance (the scenario's, else the default, otherwise); a tolerance of a kind the goal
+    is not is refused, as in a scenario file."""
+    start = tuple(args.start) if args.start else query.start
+    tolerance = query.goal_tolerance if args.goal_tolerance is None else args.goal_tolerance
+    orientation = (query.goal_orientation_tolerance if args.goal_orientation_tolerance is None
+                   else args.goal_orientation_tolerance)
+    joint = query.goal_joint_tolerance if args.goal_joint_tolerance is None else args.goal_joint_tolerance
+    if args.goal:
+        kind = "point"
+    elif args.goal_pose:
+        kind = "pose"
+    elif args.goal_joints:
+        kind = "joints"
+    else:
+        kind = query.kind
+    given = {"--goal-tolerance": args.goal_tolerance, "--goal-orientation-tolerance": args.goal_orientation_tolerance,
+             "--goal-joint-tolerance": args.goal_joint_tolerance}
+    applies = {"point": ("--goal-tolerance",), "pose": ("--goal-tolerance", "--goal-orientation-tolerance"),
+               "joints": ("--goal-joint-tolerance",)}[kind]
+    for option, value in given.items():
+        if value is not None and option not in applies:
+            raise SceneError(f"{option} does not apply to a {kind} goal")
+    if kind == "joints":
+        return Query.joints(start, args.goal_joints or query.goal_joints, joint)
+    if kind == "pose":
+        x, y, theta = args.goal_pose or (*query.goal, query.goal_theta)
+        return Query.pose(start, x, y, theta, tolerance, orientation)
+    return Query(start, tuple(args.goal) if args.goal else query.goal, tolerance)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     # the kernels first, outside the plan's clock and budget (seconds on a first run, when
@@ -89,9 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     began = time.perf_counter()
     try:
         scenario = load_scenario(args.scenario)
-        query = scenario.query
-        query = Query(tuple(args.start) if args.start else query.start,
-                      tuple(args.goal) if args.goal else query.goal, query.goal_tolerance)
+        query = goal_query(scenario.query, args)
         query.check_against(scenario.scene.arm)
         resolution = replace(Resolution(), base_grid=args.base_grid, lattice_cell=args.lattice_cell,
                              fiber_samples=args.fiber_samples, search_step=args.search_step)
@@ -111,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         from fibration_ros.tools.plotting import plot_result  # matplotlib is an optional extra
         plot_result(scenario, result, planner.stage_workspaces(query.start), args.plot)
     if args.json:
-        print(json.dumps(result.to_json_dict()))
+        print(json.dumps({**result.to_json_dict(), "goal": goal_dict(query)}))
     else:
         print(f"{scenario.name}: {describe(result)}")
     return 0

@@ -36,7 +36,8 @@ def _draw_scene(ax, scenario, goal=None, tolerance=None):
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path as MplPath
 
-    scene, query = scenario.scene, scenario.query
+    scene = scenario.scene
+    query = scenario.query.tip_relaxation(scene.arm)   # a pose or joint goal: its tip disk
     for obstacle in scene.obstacles:
         if isinstance(obstacle, Circle):
             ax.add_patch(CirclePatch(obstacle.center, obstacle.radius, color="0.35", zorder=2))
@@ -142,7 +143,8 @@ def plot_result(scenario, result, stages, path, snapshots: int = 7) -> None:
 
             # The goal is out of stage reach: this disk, the positions of joint m+1 from which the
             # remaining links could reach the goal, misses the stage's reachable set.
-            ax.add_patch(CirclePatch(scenario.query.goal, remaining + scenario.query.goal_tolerance,
+            relaxed = scenario.query.tip_relaxation(scene.arm)
+            ax.add_patch(CirclePatch(relaxed.goal, remaining + relaxed.goal_tolerance,
                                      fill=False, ec="darkorange", ls="--", lw=1.5, zorder=6,
                                      label=f"where joint {m + 1} would have to be"))
             title = (f"{scenario.name}: infeasible at stage {m}\n({certificate.reason.value}): "
