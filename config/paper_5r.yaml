@@ -11,6 +11,8 @@
     obstacles_file: package://fibration_ros/config/paper_5r_scenario.yaml
     goal: [-2.2, -1.6]
     goal_tolerance: 0.02
+    goal_orientation_tolerance: 0.02   # rad, for ~/goal_pose
+    goal_joint_tolerance: 0.01         # rad per joint, for ~/goal_joints
     base_grid: 256
     lattice_cell: 0.04
     fiber_samples: 64

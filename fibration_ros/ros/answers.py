@@ -12,6 +12,7 @@ import numpy as np
 from fibration_ros.ros.diagnostics import MarkerPublisher, hardware_id
 from fibration_ros.ros.inputs import InputState, Snapshot, remaining_path
 from fibration_ros.ros.outcome import NodeReason, Outcome, outcome_from_result, outcome_status
+from fibration_ros.ros.start_and_goal import goal_kind, goal_query
 from fibration_ros.ros.trajectory_message import trajectory_to_msg
 from fibration_ros.ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
                                             PlanningTimeout, Preempted, VerifyJob,
@@ -233,9 +234,12 @@ class Answers:
                                    f"joint_states (needs {names}){why}", snapshot.goal,
                                    resolution)
         if snapshot.goal is None:
-            return Outcome.unknown(NodeReason.NO_GOAL, "no goal yet: publish ~/goal or set the goal "
-                                   "parameter", None, resolution)
-        query = Query(snapshot.start, snapshot.goal, settings.goal_tolerance)
+            return Outcome.unknown(NodeReason.NO_GOAL, "no goal yet: publish ~/goal, ~/goal_pose or "
+                                   "~/goal_joints, or set the goal parameter", None, resolution)
+        if goal_kind(snapshot.goal) == "joints" and len(snapshot.goal) != settings.arm.n:
+            return Outcome.unknown(NodeReason.NO_GOAL, f"the joint goal has {len(snapshot.goal)} joints but the "
+                                   f"arm now has {settings.arm.n}: publish ~/goal_joints again", None, resolution)
+        query = goal_query(snapshot.start, snapshot.goal, settings)
         robot = settings.robot
         # an automatic replan for an arm on a trajectory the obstacles now block: the core
         # repairs what is left of it before it plans anew

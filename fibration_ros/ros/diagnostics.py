@@ -7,6 +7,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fibration_ros.ros.inputs import Snapshot
 from fibration_ros.ros.markers import markers_msg
 from fibration_ros.ros.outcome import Outcome, format_resolution, key_values, outcome_status
+from fibration_ros.ros.start_and_goal import goal_kind
 
 
 class MarkerPublisher:
@@ -21,7 +22,7 @@ class MarkerPublisher:
         # Repeated requests on unchanged inputs give the same picture: building and sending
         # tens of thousands of workspace cells again would only cost time (latched anyway).
         key = (snapshot.scene, settings.resolution, settings.base_frame,
-               settings.goal_tolerance, snapshot.start, snapshot.goal, len(workspaces),
+               settings.goal_tolerance, snapshot.start, goal_kind(snapshot.goal), snapshot.goal, len(workspaces),
                None if positions is None else positions.tobytes())
         if key == self._key:
             return
@@ -66,6 +67,7 @@ def diagnostics_array(node_name: str, stamp, snapshot: Snapshot, problems: list[
         values=key_values([
             ("start", list(snapshot.start) if snapshot.start else "none"),
             ("goal", list(snapshot.goal) if snapshot.goal else "none"),
+            ("goal_kind", goal_kind(snapshot.goal) if snapshot.goal else "none"),
             ("static_obstacles", len(snapshot.settings.static_obstacles)),
             ("dynamic_obstacles", len(snapshot.dynamic)),
             ("obstacles_revision", snapshot.obstacles_revision),

@@ -16,6 +16,7 @@ import numpy as np
 from fibration_ros.core.densify import densify
 from fibration_ros.core.joint_space import joint_delta
 from fibration_ros.ros.settings import Settings
+from fibration_ros.ros.start_and_goal import describe_goal
 from fibration_ros.core.scene import Obstacle, Scene
 
 # How far (rad, any joint) the measured start may be from the planned path before the last
@@ -30,7 +31,7 @@ class Snapshot:
     settings: Settings
     dynamic: tuple[Obstacle, ...]
     start: tuple[float, ...] | None
-    goal: tuple[float, float] | None
+    goal: tuple[float, ...] | None   # (x, y), a PoseGoal or a JointGoal (start_and_goal)
     # which obstacle set this is: the count of accepted obstacle changes, and the header stamp
     # of the latest accepted ~/obstacles message ("none" before any)
     obstacles_revision: int
@@ -55,9 +56,11 @@ class Snapshot:
         """Which goal an answer is for, and whether a newer goal message was refused."""
         if self.goal is None:
             return ""
-        note = f"; planned for goal [{self.goal[0]:g}, {self.goal[1]:g}]"
+        note = f"; planned for {describe_goal(self.goal)}"
         if self.goal_refused:
-            note += (", the previous one: the newest ~/goal message was refused "
+            topic = self.goal_refused.split(":", 1)[0].replace("ignored ", "~/")
+            topic = topic if topic in ("~/goal", "~/goal_pose", "~/goal_joints") else "~/goal"
+            note += (f", the previous one: the newest {topic} message was refused "
                      f"({self.goal_refused})")
         return note
 

@@ -1,6 +1,8 @@
-"""The ~/markers picture for RViz: obstacles, stage workspaces, goal, start pose, tip path."""
+"""The ~/markers picture for RViz: obstacles, stage workspaces, goal (a disk, a pose's arrow or a
+joint goal's arm), start pose, tip path."""
 from __future__ import annotations
 
+import math
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -42,6 +44,36 @@ def _rings(obstacle: Obstacle) -> list[np.ndarray]:
     return [np.asarray(ring.coords)[:, :2] for ring in rings]
 
 
+def _goal_markers(frame_id: str, stamp, arm: Arm, goal, goal_tolerance: float, line: float) -> list[Marker]:
+    """The goal: a point as a disk of its tolerance; a pose as that disk and an arrow from the
+    wrist to the tip along theta (the last link's length, so it shows where the last link must
+    lie); a joint goal as the goal arm (links and joints, in the goal colour)."""
+    if goal is None:
+        return []
+    kind = getattr(goal, "kind", "point")
+    if kind == "joints":
+        if len(goal) != arm.n:
+            return []
+        joints = joint_positions(arm.link_lengths, np.asarray(goal, dtype=float))
+        links = _marker(frame_id, stamp, "goal", 0, Marker.LINE_STRIP, _GOAL, max(line, 2 * arm.link_radius))
+        links.points = _points(joints, z=0.01)
+        spheres = _marker(frame_id, stamp, "goal", 1, Marker.SPHERE_LIST, _GOAL, 3 * line)
+        spheres.points = _points(joints, z=0.01)
+        return [links, spheres]
+    disk = _marker(frame_id, stamp, "goal", 0, Marker.CYLINDER, _GOAL, 2 * goal_tolerance)
+    disk.scale.z = 0.01
+    disk.pose.position.x, disk.pose.position.y = goal[0], goal[1]
+    if kind != "pose":
+        return [disk]
+    theta, length = goal[2], arm.link_lengths[-1]
+    tip = np.array([goal[0], goal[1]])
+    wrist = tip - length * np.array([math.cos(theta), math.sin(theta)])
+    arrow = _marker(frame_id, stamp, "goal", 1, Marker.ARROW, _GOAL, line)
+    arrow.scale.x, arrow.scale.y, arrow.scale.z = 2 * line, 4 * line, 6 * line   # shaft, head width, head
+    arrow.points = _points([wrist, tip], z=0.01)
+    return [disk, arrow]
+
+
 def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
                 dynamic: Sequence[Obstacle], start: Sequence[float] | None,
                 goal: tuple[float, float] | None, goal_tolerance: float,
@@ -68,11 +100,7 @@ def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
         marker.points = _points(workspace.centers, z=-0.01 * workspace.stage)
         marker.colors = [BRANCH_COLORS[int(b)] for b in workspace.branch]
         markers.append(marker)
-    if goal is not None:
-        marker = _marker(frame_id, stamp, "goal", 0, Marker.CYLINDER, _GOAL, 2 * goal_tolerance)
-        marker.scale.z = 0.01
-        marker.pose.position.x, marker.pose.position.y = goal
-        markers.append(marker)
+    markers += _goal_markers(frame_id, stamp, arm, goal, goal_tolerance, line)
     if start is not None:
         joints = joint_positions(arm.link_lengths, np.asarray(start, dtype=float))
         marker = _marker(frame_id, stamp, "arm_start", 0, Marker.LINE_STRIP, _ARM,

@@ -28,7 +28,7 @@ import time
 from concurrent.futures import TimeoutError as FutureTimeout
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
+from geometry_msgs.msg import PointStamped, PolygonInstanceStamped, PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -55,8 +55,8 @@ from fibration_ros.ros.refusal_log import RefusalLog
 from fibration_ros.ros.robot import DescriptionSubscription
 from fibration_ros.ros.scheduler import Scheduler, stage_key
 from fibration_ros.ros.settings import Settings, settings_from_parameters
-from fibration_ros.ros.start_and_goal import (goal_from_point, ignored_joints,
-                                               start_from_joint_state)
+from fibration_ros.ros.start_and_goal import (JointGoal, goal_from_joint_state, goal_from_point, goal_from_pose,
+                                               ignored_joints, start_from_joint_state)
 from fibration_ros.ros.planning_process import PlanningProcess
 from fibration_ros.core.result import Status
 
@@ -161,6 +161,11 @@ class FibrationPlannerNode(Node):
                                  qos_profile_sensor_data, callback_group=self._inputs)
         self.create_subscription(PointStamped, "~/goal", self._on_goal, 10,
                                  callback_group=self._inputs)
+        # the newest accepted goal of any kind is the goal
+        self.create_subscription(PoseStamped, "~/goal_pose", self._on_goal_pose, 10,
+                                 callback_group=self._inputs)
+        self.create_subscription(JointState, "~/goal_joints", self._on_goal_joints, 10,
+                                 callback_group=self._inputs)
         DescriptionSubscription(self, self._reject, self._state.accept)
         self._start_planning_process()
         self.create_service(Trigger, "~/clear_obstacles", self._on_clear,
@@ -253,6 +258,29 @@ class FibrationPlannerNode(Node):
         except InputError as error:
             self._reject("goal", "invalid", f"ignored goal: {error}")
             return
+        self._state.accept("goal")
+        if self._state.set_goal(goal):
+            self._mark_changed("goal")
+
+    def _on_goal_pose(self, msg: PoseStamped) -> None:
+        try:
+            goal = goal_from_pose(msg, self._state.settings.base_frame)
+        except InputError as error:
+            self._reject("goal", "invalid_pose", f"ignored goal_pose: {error}")
+            return
+        self._accept_goal(goal)
+
+    def _on_goal_joints(self, msg: JointState) -> None:
+        robot = self._state.settings.robot
+        try:
+            # in the joint states' angles (a URDF's), planned in the planner's, as the start
+            goal = JointGoal(robot.to_planner(goal_from_joint_state(msg, robot.arm.joint_names)))
+        except InputError as error:
+            self._reject("goal", "invalid_joints", f"ignored goal_joints: {error}")
+            return
+        self._accept_goal(goal)
+
+    def _accept_goal(self, goal) -> None:
         self._state.accept("goal")
         if self._state.set_goal(goal):
             self._mark_changed("goal")

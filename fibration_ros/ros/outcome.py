@@ -11,6 +11,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Reason, Status
+from fibration_ros.ros.start_and_goal import goal_kind
 
 
 class NodeReason(str, Enum):
@@ -45,7 +46,7 @@ class Outcome:
     status: Status
     reason: Reason | NodeReason | None
     message: str
-    goal: tuple[float, float] | None
+    goal: tuple[float, ...] | None   # (x, y), a PoseGoal or a JointGoal
     resolution: Resolution
     stage: int | None = None
     evidence: dict[str, Any] = field(default_factory=dict)
@@ -89,9 +90,10 @@ def key_values(items: Iterable[tuple[str, Any]]) -> list[KeyValue]:
 def outcome_status(outcome: Outcome, name: str, hardware_id: str) -> DiagnosticStatus:
     """The ~/infeasibility message (and the planning entry of /diagnostics)."""
     goal = list(outcome.goal) if outcome.goal is not None else "none"
+    kind = goal_kind(outcome.goal) if outcome.goal is not None else "none"
     values = [("status", outcome.status.value), ("reason", outcome.reason.value if outcome.reason else "none"),
               ("stage", outcome.stage if outcome.stage is not None else "none"),
-              ("goal", goal), ("resolution", format_resolution(outcome.resolution))]
-    values += sorted(outcome.evidence.items())
+              ("goal", goal), ("goal_kind", kind), ("resolution", format_resolution(outcome.resolution))]
+    values += sorted((k, v) for k, v in outcome.evidence.items() if k != "goal_kind")
     return DiagnosticStatus(level=outcome.level, name=name, message=outcome.message,
                             hardware_id=hardware_id, values=key_values(values))

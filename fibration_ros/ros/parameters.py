@@ -64,6 +64,10 @@ PARAMETERS = (
          "sets another", "2 entries, or empty for none"),
     Spec("goal_tolerance", 0.02, "the final tip must be within this of the goal (m)",
          floating_range=(0.001, 1.0)),
+    Spec("goal_orientation_tolerance", 0.02, "a pose goal's last link must end within this of its "
+         "angle (rad)", floating_range=(0.001, 3.14)),
+    Spec("goal_joint_tolerance", 0.01, "a joint goal's joints must each end within this of "
+         "their targets (rad)", floating_range=(0.0001, 1.0)),
     Spec("base_grid", 256, "cells per side of the base stage's grid",
          integer_range=(32, 2048)),
     Spec("lattice_cell", 0.04, "workspace lattice cell size (m)",

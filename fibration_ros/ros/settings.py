@@ -36,6 +36,9 @@ class Settings:
     max_obstacles: int
     max_polygon_points: int
     max_obstacles_file_bytes: int
+    # the pose goal's last-link angle (rad) and the joint goal's per-joint tolerance (rad)
+    goal_orientation_tolerance: float = 0.02
+    goal_joint_tolerance: float = 0.01
 
     @property
     def arm(self) -> Arm:
@@ -61,6 +64,13 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
     tolerance = finite_number(values["goal_tolerance"], "goal_tolerance")
     if tolerance <= 0.0:
         raise InputError(f"goal_tolerance must be positive, got {tolerance}")
+    orientation_tolerance = finite_number(values.get("goal_orientation_tolerance", 0.02),
+                                          "goal_orientation_tolerance")
+    if orientation_tolerance <= 0.0:
+        raise InputError(f"goal_orientation_tolerance must be positive, got {orientation_tolerance}")
+    joint_tolerance = finite_number(values.get("goal_joint_tolerance", 0.01), "goal_joint_tolerance")
+    if joint_tolerance <= 0.0:
+        raise InputError(f"goal_joint_tolerance must be positive, got {joint_tolerance}")
     durability = values["obstacles_durability"]
     if durability not in DURABILITIES:
         raise InputError(f"obstacles_durability must be one of {list(DURABILITIES)}, "
@@ -85,7 +95,8 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                     auto_replan=bool(values["auto_replan"]),
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles, max_polygon_points=max_points,
-                    max_obstacles_file_bytes=max_bytes)
+                    max_obstacles_file_bytes=max_bytes, goal_orientation_tolerance=orientation_tolerance,
+                    goal_joint_tolerance=joint_tolerance)
 
 
 def _positive_int(value: Any, name: str) -> int:

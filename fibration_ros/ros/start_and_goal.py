@@ -1,13 +1,90 @@
 """The query's two ends as the node receives them: the start from joint_states
-(sensor_msgs/JointState), the goal from ~/goal (geometry_msgs/PointStamped) or the goal
-parameter. A refusal raises ``InputError`` saying which field and why."""
+(sensor_msgs/JointState), the goal from ~/goal (geometry_msgs/PointStamped, a tip point),
+~/goal_pose (geometry_msgs/PoseStamped, a tip pose), ~/goal_joints (sensor_msgs/JointState, a
+joint configuration) or the goal parameter (a point). A refusal raises ``InputError`` saying
+which field and why.
+
+A point goal is the plain pair (x, y), as before; a pose goal is a ``PoseGoal`` (x, y, theta)
+and a joint goal a ``JointGoal`` (one angle per joint). Each compares equal only to a goal of
+its own kind, so a change of kind is a change of goal (``goal_kind``, ``goal_query``)."""
 from __future__ import annotations
 
 import math
 from typing import Any, Sequence
 
 from fibration_ros.ros.input_checks import InputError, check_frame, finite_number
-from fibration_ros.core.scene import MAX_COORDINATE
+from fibration_ros.core.scene import MAX_COORDINATE, MAX_JOINT_ANGLE, Query
+
+# a quaternion is a pure rotation about z when its x and y parts are within this of zero
+# (after normalizing): about 2e-6 rad of tilt, far below any planar arm's mechanics
+QUATERNION_TILT = 1e-6
+QUATERNION_NORM = 1e-3   # |q| may be off 1 by this (float32 publishers), no more
+
+
+class PoseGoal(tuple):
+    """A tip-pose goal (x, y, theta): the tip at (x, y) in base_frame, the last link's absolute
+    angle theta (rad)."""
+
+    kind = "pose"
+
+    def __new__(cls, x: float, y: float, theta: float):
+        return super().__new__(cls, (float(x), float(y), float(theta)))
+
+    def __eq__(self, other):
+        return type(other) is PoseGoal and tuple.__eq__(self, other)
+
+    def __ne__(self, other):
+        return not self == other
+
+    def __hash__(self):
+        return hash(("pose", tuple(self)))
+
+    def __repr__(self):
+        return f"PoseGoal{tuple.__repr__(self)}"
+
+
+class JointGoal(tuple):
+    """A joint-configuration goal: one angle (rad) per joint of the arm, in its joint order."""
+
+    kind = "joints"
+
+    def __new__(cls, positions):
+        return super().__new__(cls, tuple(float(v) for v in positions))
+
+    def __eq__(self, other):
+        return type(other) is JointGoal and tuple.__eq__(self, other)
+
+    def __ne__(self, other):
+        return not self == other
+
+    def __hash__(self):
+        return hash(("joints", tuple(self)))
+
+    def __repr__(self):
+        return f"JointGoal{tuple.__repr__(self)}"
+
+
+def goal_kind(goal) -> str:
+    """``point``, ``pose`` or ``joints`` (a plain pair is a point goal)."""
+    return getattr(goal, "kind", "point")
+
+
+def describe_goal(goal) -> str:
+    """The goal in an answer's words: ``goal [x, y]``, ``pose goal [x, y, theta]``,
+    ``joint goal [q1, ..]``."""
+    values = "[" + ", ".join(f"{v:g}" for v in goal) + "]"
+    return {"point": "goal ", "pose": "pose goal ", "joints": "joint goal "}[goal_kind(goal)] + values
+
+
+def goal_query(start, goal, settings) -> Query:
+    """The planning query for a goal of any kind, with the settings' tolerance of that kind."""
+    kind = goal_kind(goal)
+    if kind == "pose":
+        return Query.pose(start, goal[0], goal[1], goal[2], settings.goal_tolerance,
+                          settings.goal_orientation_tolerance)
+    if kind == "joints":
+        return Query.joints(start, tuple(goal), settings.goal_joint_tolerance)
+    return Query(start, goal, settings.goal_tolerance)
 
 
 def check_goal(x: Any, y: Any, what: str) -> tuple[float, float]:
@@ -21,6 +98,54 @@ def goal_from_point(msg, base_frame: str) -> tuple[float, float]:
     """geometry_msgs/PointStamped -> planar goal (z is ignored: the arm is planar)."""
     check_frame(msg.header.frame_id, base_frame, "goal")
     return check_goal(msg.point.x, msg.point.y, "goal")
+
+
+def goal_from_pose(msg, base_frame: str) -> PoseGoal:
+    """geometry_msgs/PoseStamped -> tip-pose goal: the position's x, y (z ignored, as for a
+    point goal) and theta = the yaw of an orientation that is a pure rotation about z (the
+    tool frame's x axis along the last link). A quaternion that tilts the frame out of the
+    plane, or is not of unit length (within QUATERNION_NORM; all zeros, the message's default,
+    included), is refused with the reason: the planar arm cannot take it, and guessing a yaw
+    from it would plan for a pose nobody asked for."""
+    check_frame(msg.header.frame_id, base_frame, "goal_pose")
+    x, y = check_goal(msg.pose.position.x, msg.pose.position.y, "goal_pose position")
+    q = msg.pose.orientation
+    qx, qy, qz, qw = (finite_number(v, f"goal_pose orientation {name}")
+                      for v, name in ((q.x, "x"), (q.y, "y"), (q.z, "z"), (q.w, "w")))
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if abs(norm - 1.0) > QUATERNION_NORM:
+        raise InputError(f"goal_pose orientation is not a unit quaternion (|q| = {norm:.6g}); "
+                         "a rotation about z by theta is (0, 0, sin(theta/2), cos(theta/2))")
+    if math.hypot(qx, qy) / norm > QUATERNION_TILT:
+        raise InputError(f"goal_pose orientation ({qx:g}, {qy:g}, {qz:g}, {qw:g}) is not a pure rotation "
+                         "about z: the arm is planar, its tool can only turn about the z axis")
+    theta = 2.0 * math.atan2(qz, qw)
+    theta = (theta + math.pi) % (2 * math.pi) - math.pi
+    return PoseGoal(x, y, theta)
+
+
+def goal_from_joint_state(msg, joint_names: Sequence[str]) -> JointGoal:
+    """sensor_msgs/JointState -> joint goal, matched by name; every joint of the arm must be
+    present (extra joints are ignored), velocities and efforts are not read."""
+    if not msg.name:
+        raise InputError("goal_joints message is empty (no joint names)")
+    if len(msg.position) != len(msg.name):
+        raise InputError(f"goal_joints has {len(msg.name)} names but {len(msg.position)} positions")
+    index: dict[str, int] = {}
+    for i, name in enumerate(msg.name):
+        if name in index:
+            raise InputError(f"goal_joints names joint '{name}' twice")
+        index[name] = i
+    missing = [name for name in joint_names if name not in index]
+    if missing:
+        raise InputError(f"goal_joints lacks joints {missing} (it has {list(msg.name)}; every arm joint "
+                         f"is needed: {list(joint_names)})")
+    goal = tuple(float(msg.position[index[name]]) for name in joint_names)
+    if not all(math.isfinite(v) for v in goal):
+        raise InputError(f"goal_joints has non-finite positions for {list(joint_names)}: {list(goal)}")
+    if max(abs(v) for v in goal) > MAX_JOINT_ANGLE:
+        raise InputError(f"goal_joints go beyond {MAX_JOINT_ANGLE:g} rad: {list(goal)}")
+    return JointGoal(goal)
 
 
 def start_from_joint_state(msg, joint_names: Sequence[str]) -> tuple[float, ...]:
