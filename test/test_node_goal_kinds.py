@@ -165,3 +165,31 @@ def test_the_tolerance_parameters_are_declared(io, probe):
     response = probe.call(GetParameters, io.name("get_parameters"),
                           GetParameters.Request(names=["goal_orientation_tolerance", "goal_joint_tolerance"]))
     assert [v.double_value for v in response.values] == [0.02, 0.01]
+
+
+def _set_parameter(io, name, value):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    (result,) = io.probe.call(SetParameters, io.name("set_parameters"), request).results
+    return result
+
+
+def test_auto_replan_replans_on_each_goal_kind(io):
+    """Last in the module: it leaves auto_replan on. A new pose goal and a new joint goal each
+    bring a verified trajectory without a ~/plan call."""
+    assert _set_parameter(io, "auto_replan", True).successful
+    try:
+        for publish, check in [
+                (lambda: io.set_joints(JOINTS, GOAL_JOINTS),
+                 lambda q: np.abs(_wrap(q - np.asarray(GOAL_JOINTS))).max() <= 0.01),
+                (lambda: io.set_pose(*POSE),
+                 lambda q: abs(_wrap(_tip_and_angle(q)[1] - POSE[2])) <= 0.02
+                 and np.linalg.norm(_tip_and_angle(q)[0] - POSE[:2]) <= 0.02)]:
+            mark = io.trajectories.mark()
+            publish()
+            msg = io.trajectories.wait_for(lambda m: check(trajectory_positions(m)[-1]), timeout=30.0, after=mark)
+            assert check(trajectory_positions(msg)[-1])
+    finally:
+        _set_parameter(io, "auto_replan", False)

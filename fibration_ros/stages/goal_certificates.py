@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.core.kinematics import joint_positions
@@ -81,10 +82,13 @@ def _grown(scene: Scene, reach: float):
 
 
 def _blocked_point(grown, points: np.ndarray, radii: np.ndarray) -> int | None:
-    """The first point whose closed disk (of its radius) lies inside ``grown``, or None."""
-    for i, (point, radius) in enumerate(zip(points, radii)):
-        if grown.contains(_circumscribed_disk(point, float(radius))):
-            return i
+    """The first point whose closed disk (of its radius) lies inside ``grown``, or None. Only
+    points inside ``grown`` can have their disk inside it: one vectorized test picks them, so a
+    free configuration costs no disk test at all."""
+    inside = shapely.contains_xy(grown, points[:, 0], points[:, 1])
+    for i in np.flatnonzero(inside):
+        if grown.contains(_circumscribed_disk(points[i], float(radii[i]))):
+            return int(i)
     return None
 
 
