@@ -231,15 +231,55 @@ class PoseGoalSampler(GoalSampler):
         return super().satisfied(q) & (angle <= self.orientation_tolerance)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """Both solvers from every seed (after the first draw): the pose's own Newton (tip and angle, every free joint
+        taking its least share of the turn, so the arm near the start stays near it) and the
+        wrist's (links 1..n-1 onto the wrist, the last joint taking the whole turn)."""
         n = len(self.lengths)
         q = np.array(q, dtype=float)
+        whole = self._pose_newton(q.copy(), held)
+        if self.draws <= 1:
+            # the first draw (the direct motion's): the least turns from the start only, at
+            # half the cost; the wrist's solutions join from the next draw on
+            return whole
         keep = ~held[:, :n - 1].all(axis=1)   # a seed with all of links 1..n-1 held cannot move
         q, held = q[keep], held[keep]
         proximal = self._newton_on_proximal(q, held)
         if not len(proximal):
-            return np.zeros((0, n))
+            return whole
         last = self.theta - proximal.sum(axis=1)
-        return np.hstack([proximal, last[:, None]])
+        return np.vstack([whole, np.hstack([proximal, last[:, None]])])
+
+    def _pose_newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """Batched damped Newton on the pose's three equations (tip x, y and the last link's
+        angle, whose Jacobian row is 1 for every free joint); the rows that reach it (the tip
+        within a fifth of the tolerance, the angle within a fifth of its tolerance)."""
+        lengths = self.lengths
+        q = self._nearest_in_limits(q)
+        free = (~held).astype(float)
+        done = np.zeros(len(q), dtype=bool)
+        damping = 0.01 ** 2
+        for _ in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~done)[0]
+            if not len(live):
+                break
+            phi = np.cumsum(q[live], axis=1)
+            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
+            error = np.stack([self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1),
+                              (self.theta - phi[:, -1] + np.pi) % (2 * np.pi) - np.pi], axis=1)
+            converged = ((np.hypot(error[:, 0], error[:, 1]) < self.accept)
+                         & (np.abs(error[:, 2]) < 0.2 * self.orientation_tolerance))
+            done[live[converged]] = True
+            keep = ~converged
+            live, x, y, error = live[keep], x[keep], y[keep], error[keep]
+            if not len(live):
+                break
+            jacobian = np.stack([-np.cumsum(y[:, ::-1], axis=1)[:, ::-1], np.cumsum(x[:, ::-1], axis=1)[:, ::-1],
+                                 np.ones_like(x)], axis=1) * free[live][:, None, :]
+            system = jacobian @ jacobian.transpose(0, 2, 1) + damping * np.eye(3)
+            step = np.einsum("bkj,bk->bj", jacobian, np.linalg.solve(system, error[:, :, None])[:, :, 0])
+            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+            q[live] = self.space.clip(q[live] + step)
+        return q[done]
 
     def _newton_on_proximal(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         n = len(self.lengths)
