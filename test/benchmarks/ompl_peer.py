@@ -9,7 +9,8 @@
   step) between neighbours, end state first and then coarse to fine. Sampled, not proved: every
   path OMPL returns counts only after the independent checker accepts it.
 - Goal: the tip within the goal tolerance, as a GoalSampleableRegion whose samples come from
-  inverse kinematics, so RRTConnect grows its second tree from goal configurations.
+  inverse kinematics, so RRTConnect grows its second tree from goal configurations; a pose goal
+  likewise (PoseIKGoal: IK of links 1..n-1 onto the wrist), a joint goal as a GoalState.
 - After the first solution, `PathSimplifier.simplifyMax` (what MoveIt does to OMPL's paths by
   default); first-solution time and solution-plus-simplification time are reported apart.
 - Scenes with joint limits are not run: SO(2) has no bounds (an interval space would be a
@@ -139,6 +140,71 @@ class IKGoal(ob.GoalSampleableRegion):
             state[i].value = value
 
 
+class PoseIKGoal(ob.GoalSampleableRegion):
+    """A tip pose: the tip within the tolerance of the goal and the last link's absolute angle
+    within the orientation tolerance of theta. Samples: an angle theta' within 0.9 of the
+    orientation tolerance, then an exact IK sample of links 1..n-1 onto the wrist
+    goal - l_n u(theta') (IKGoal's sampler, its target drawn in 0.9 of the tolerance disk), and
+    the last joint turning link n to theta'. The distance is the tolerance times the larger of
+    the two errors' fractions of their tolerances, so the threshold is met exactly inside both."""
+
+    def __init__(self, si, lengths, goal, tolerance, theta, orientation_tolerance, rng: np.random.Generator):
+        super().__init__(si)
+        self.setThreshold(tolerance)
+        self.lengths = list(lengths)
+        self.goal = np.asarray(goal, dtype=float)
+        self.theta, self.orientation_tolerance = float(theta), float(orientation_tolerance)
+        self.rng = rng
+        self.wrist = IKGoal(si, self.lengths[:-1], self.goal, tolerance, rng)
+
+    def distanceGoal(self, state):  # noqa: N802
+        n = len(self.lengths)
+        x = y = angle = 0.0
+        for i, value in enumerate(_values(state, n)):
+            angle += value
+            x += self.lengths[i] * math.cos(angle)
+            y += self.lengths[i] * math.sin(angle)
+        miss = math.hypot(x - self.goal[0], y - self.goal[1])
+        turn = abs((angle - self.theta + math.pi) % (2 * math.pi) - math.pi)
+        return self.getThreshold() * max(miss / self.getThreshold(), turn / self.orientation_tolerance)
+
+    def maxSampleCount(self):  # noqa: N802
+        return 10 ** 9
+
+    def sampleGoal(self, state):  # noqa: N802
+        for _ in range(10000):
+            theta = self.theta + self.rng.uniform(-0.9, 0.9) * self.orientation_tolerance
+            self.wrist.goal = self.goal - self.lengths[-1] * np.array([math.cos(theta), math.sin(theta)])
+            angles = self.wrist.sample_angles()
+            if angles is not None:
+                break
+        else:
+            angles = [0.0] * (len(self.lengths) - 1)
+        last = theta - sum(angles)
+        for i, value in enumerate(list(angles) + [(last + math.pi) % (2 * math.pi) - math.pi]):
+            state[i].value = value
+
+
+def _goal(si, space, scene: Scene, query: Query, seed: int):
+    """OMPL's goal for a query of any kind: IKGoal (a tip point), PoseIKGoal (a tip pose), or a
+    GoalState with the joint tolerance as threshold (the compound SO(2) distance is the sum of
+    the joints' distances, so within it every joint is within the tolerance)."""
+    rng = np.random.default_rng(seed)
+    if query.kind == "pose":
+        return PoseIKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance, query.goal_theta,
+                          query.goal_orientation_tolerance, rng)
+    if query.kind == "joints":
+        goal = ob.GoalState(si)
+        state = space.allocState()
+        for i, value in enumerate(query.goal_joints):
+            state[i].value = value
+        space.enforceBounds(state)
+        goal.setState(state)
+        goal.setThreshold(query.goal_joint_tolerance)
+        return goal
+    return IKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance, rng)
+
+
 @dataclass
 class PeerRun:
     planner: str
@@ -192,8 +258,7 @@ def plan(scene: Scene, query: Query, planner: str, time_limit: float, seed: int)
         start[i].value = value
     space.enforceBounds(start)  # OMPL's SO(2) lives in [-pi, pi); we restore the start's winding
     setup.setStartState(start)
-    setup.setGoal(IKGoal(si, scene.arm.link_lengths, query.goal, query.goal_tolerance,
-                         np.random.default_rng(seed)))
+    setup.setGoal(_goal(si, space, scene, query, seed))
     setup.setPlanner(PLANNERS[planner](si))
     setup.setup()
     began = time.perf_counter()
