@@ -107,6 +107,12 @@ def tip_surely_within(link_lengths, q: np.ndarray, goal, tolerance: float) -> np
     return distance <= tolerance - slack
 
 
+def angle_rounding(magnitude) -> np.ndarray:
+    """Bound (rad) on the rounding of a float sum or difference of angles whose magnitudes add up
+    to ``magnitude``, wrapped into (-pi, pi]: an angle test clears its tolerance by this."""
+    return 8.0 * _UNIT_ROUNDOFF * (np.asarray(magnitude, dtype=float) + 2.0 * np.pi)
+
+
 def tip_path(link_lengths, positions: np.ndarray, per_step: int = 8) -> np.ndarray:
     """Tip positions along the straight joint-space steps (a curve in the plane)."""
     positions = np.asarray(positions, dtype=float)

@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from fibration_ros.core.joint_space import JointSpace
-from fibration_ros.core.kinematics import (damped_pseudo_inverse, joint_positions, point_jacobian, tip_position,
-                                           tip_surely_within)
+from fibration_ros.core.kinematics import (angle_rounding, damped_pseudo_inverse, joint_positions, point_jacobian,
+                                           tip_position, tip_surely_within)
 from fibration_ros.core.verify import ArmChecker
 
 NEWTON_ITERATIONS = 40
@@ -127,7 +127,7 @@ class GoalSampler:
         # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
         # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
         # took a path search and its polish to a final verification that failed)
-        q = q[tip_surely_within(self.lengths, q, self.goal, self.tolerance)]   # the answer's own test
+        q = q[self.satisfied(q)]
         if len(q) and len(self.found):
             close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
             q = q[~close]
@@ -144,13 +144,19 @@ class GoalSampler:
         self.found = np.vstack([self.found, q])
         return q
 
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        """(...,) bool: the answer's own goal test on these very angles (``Query.reached``)."""
+        return tip_surely_within(self.lengths, q, self.goal, self.tolerance)
+
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        return self._newton_on(q, held, self.lengths, self.target, self.accept)
+
+    def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
         tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
         it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
         come from one cumulative sum of the absolute angles (the general kinematics functions
         cost 3x more here, and this runs 40 times per draw)."""
-        lengths = self.lengths
         q = self._nearest_in_limits(q)
         free = ~held
         done = np.zeros(len(q), dtype=bool)
@@ -163,9 +169,9 @@ class GoalSampler:
                 break
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
-            error_x, error_y = self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1)
+            error_x, error_y = target[0] - x.sum(axis=1), target[1] - y.sum(axis=1)
             error = np.hypot(error_x, error_y)
-            converged = error < self.accept
+            converged = error < accept
             done[live[converged]] = True
             if iteration % STALL_WINDOW == STALL_WINDOW - 1:
                 given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
@@ -204,6 +210,131 @@ class GoalSampler:
         centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
         outside = space.limited & ((q < space.lower) | (q > space.upper))
         return space.clip(np.where(outside, centred, q))
+
+
+class PoseGoalSampler(GoalSampler):
+    """Goal configurations of a tip-pose goal (tip within ``tolerance`` of ``goal``, the last
+    link's absolute angle within ``orientation_tolerance`` of ``theta``): the first n-1 links'
+    Newton aims their tip at the wrist ``goal - l_n (cos theta, sin theta)``, and the last joint
+    then sets the last link's angle to theta exactly (q_n = theta - q_1 - .. - q_(n-1)), so the
+    tip misses the goal by what the wrist misses the wrist point. The seeds, limits, distinct
+    test and ordering are the point sampler's; the test is the pose's."""
+
+    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, theta: float,
+                 orientation_tolerance: float, start: np.ndarray, rng: np.random.Generator):
+        super().__init__(checker, space, goal, tolerance, start, rng)
+        self.theta, self.orientation_tolerance = float(theta), float(orientation_tolerance)
+        self.wrist = self.goal - self.lengths[-1] * np.array([np.cos(self.theta), np.sin(self.theta)])
+        self.wrist_target, self.wrist_accept = newton_target(self.lengths[:-1], self.wrist, tolerance)
+
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        angle = np.abs((np.sum(q, axis=-1) - self.theta + np.pi) % (2 * np.pi) - np.pi)
+        slack = angle_rounding(q.shape[-1] * np.abs(q).sum(axis=-1) + abs(self.theta))
+        return super().satisfied(q) & (angle <= self.orientation_tolerance - slack)
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """Both solvers from every seed (after the first draw): the pose's own Newton (tip and angle, every free joint
+        taking its least share of the turn, so the arm near the start stays near it) and the
+        wrist's (links 1..n-1 onto the wrist, the last joint taking the whole turn)."""
+        n = len(self.lengths)
+        q = np.array(q, dtype=float)
+        whole = self._pose_newton(q.copy(), held)
+        if self.draws <= 1:
+            # the first draw (the direct motion's): the least turns from the start only, at
+            # half the cost; the wrist's solutions join from the next draw on
+            return whole
+        keep = ~held[:, :n - 1].all(axis=1)   # a seed with all of links 1..n-1 held cannot move
+        q, held = q[keep], held[keep]
+        proximal = self._newton_on_proximal(q, held)
+        if not len(proximal):
+            return whole
+        last = self.theta - proximal.sum(axis=1)
+        return np.vstack([whole, np.hstack([proximal, last[:, None]])])
+
+    def _pose_newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """Batched damped Newton on the pose's three equations (tip x, y and the last link's
+        angle, whose Jacobian row is 1 for every free joint); the rows that reach it (the tip
+        within a fifth of the tolerance, the angle within a fifth of its tolerance)."""
+        lengths = self.lengths
+        q = self._nearest_in_limits(q)
+        free = (~held).astype(float)
+        done = np.zeros(len(q), dtype=bool)
+        damping = 0.01 ** 2
+        for _ in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~done)[0]
+            if not len(live):
+                break
+            phi = np.cumsum(q[live], axis=1)
+            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
+            error = np.stack([self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1),
+                              (self.theta - phi[:, -1] + np.pi) % (2 * np.pi) - np.pi], axis=1)
+            converged = ((np.hypot(error[:, 0], error[:, 1]) < self.accept)
+                         & (np.abs(error[:, 2]) < 0.2 * self.orientation_tolerance))
+            done[live[converged]] = True
+            keep = ~converged
+            live, x, y, error = live[keep], x[keep], y[keep], error[keep]
+            if not len(live):
+                break
+            jacobian = np.stack([-np.cumsum(y[:, ::-1], axis=1)[:, ::-1], np.cumsum(x[:, ::-1], axis=1)[:, ::-1],
+                                 np.ones_like(x)], axis=1) * free[live][:, None, :]
+            system = jacobian @ jacobian.transpose(0, 2, 1) + damping * np.eye(3)
+            step = np.einsum("bkj,bk->bj", jacobian, np.linalg.solve(system, error[:, :, None])[:, :, 0])
+            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+            q[live] = self.space.clip(q[live] + step)
+        return q[done]
+
+    def _newton_on_proximal(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        n = len(self.lengths)
+        # the limits of joints 1..n-1 only: the last joint is set afterwards (into_limits checks it)
+        space, self.space = self.space, _Proximal(self.space, n - 1)
+        try:
+            return self._newton_on(q[:, :n - 1], held[:, :n - 1], self.lengths[:-1], self.wrist_target,
+                                   self.wrist_accept)
+        finally:
+            self.space = space
+
+
+class _Proximal:
+    """The first ``k`` joints of a JointSpace (what the Newton reads of it)."""
+
+    def __init__(self, space: JointSpace, k: int):
+        self.limited, self.lower, self.upper = space.limited[:k], space.lower[:k], space.upper[:k]
+        self.any_limited = bool(self.limited.any())
+
+    def into_limits(self, q):
+        return JointSpace.into_limits(self, q)
+
+    def inside(self, q):
+        return JointSpace.inside(self, q)
+
+    def clip(self, q):
+        return JointSpace.clip(self, q)
+
+
+class JointGoalSampler(GoalSampler):
+    """Goal configurations of a joint goal: the target itself (the copy nearest the start on
+    continuous joints, inside the limits) when it is free, then random points of the tolerance
+    box (each tested like any goal configuration: free, inside the limits, inside the box)."""
+
+    def __init__(self, checker: ArmChecker, space: JointSpace, target, tolerance: float, start: np.ndarray,
+                 rng: np.random.Generator, tip_goal, tip_tolerance: float):
+        super().__init__(checker, space, tip_goal, tip_tolerance, start, rng)
+        self.target_q = np.asarray(target, dtype=float)
+        self.joint_tolerance = float(tolerance)
+
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        delta = self.space.delta(self.target_q, q)
+        slack = angle_rounding(np.abs(q) + np.abs(self.target_q))
+        return (np.abs(delta) <= self.joint_tolerance - slack).all(axis=-1)
+
+    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.lengths)
+        box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
+        seeds = np.vstack([self.target_q[None], box]) if self.draws == 0 else box
+        return seeds, np.zeros(seeds.shape, dtype=bool)
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        return np.array(q, dtype=float)
 
 
 def goal_configurations(checker: ArmChecker, goal: np.ndarray, tolerance: float, start: np.ndarray,
