@@ -150,15 +150,17 @@ class FibrationPlanner:
         return self._stages
 
     # ---- stage workspaces -------------------------------------------------------------------
-    def stage_workspaces(self, start, resolution: Resolution | None = None) -> list[StageWorkspace]:
-        """R_1R .. R_nR for the start's base component (for plots and diagnostics)."""
+    def stage_workspaces(self, start, resolution: Resolution | None = None,
+                         upto: int | None = None) -> list[StageWorkspace]:
+        """R_1R .. R_nR (R_uptoR) for the start's base component (for plots and diagnostics);
+        built once, so building them stage by stage costs what building them at once does."""
         work = {"time_s": {}, "stage_link_checks": 0}
         with self._lock:
             chain = self.stages.chain(resolution or self.resolution, start, work)
             self._resolutions_built.add(resolution or self.resolution)
             if chain is None:
                 return []
-            return [chain.get(m, work) for m in range(1, self.scene.arm.n + 1)]
+            return [chain.get(m, work) for m in range(1, (upto or self.scene.arm.n) + 1)]
 
     @property
     def link_checks(self) -> int:
@@ -179,8 +181,11 @@ class FibrationPlanner:
 
     # ---- planning ---------------------------------------------------------------------------
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
-             max_joint_step: float = 0.05, max_joint_acceleration=None) -> PlanResult:
-        """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint."""
+             max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0) -> PlanResult:
+        """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
+        ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts);
+        the search is sliced by time, so on a machine whose speed varies the same seed can
+        still give another path."""
         query.check_against(self.scene.arm)
         limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
         if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
@@ -190,13 +195,13 @@ class FibrationPlanner:
         timing = (max_joint_velocity, max_joint_acceleration)
         prepare_seconds = prepare_search()   # before the clock: a cost of the process, not of this plan
         with self._lock:
-            result = self._plan(query, time_budget, timing, max_joint_step)
+            result = self._plan(query, time_budget, timing, max_joint_step, seed)
         if prepare_seconds:
             result.stats.setdefault("time_s", {})["prepare"] = prepare_seconds
         return result
 
-    def _plan(self, query: Query, time_budget, timing, max_joint_step) -> PlanResult:
-        return QueryRun(self._run_context(), query, Deadline(time_budget), timing, max_joint_step).run()
+    def _plan(self, query: Query, time_budget, timing, max_joint_step, seed: int = 0) -> PlanResult:
+        return QueryRun(self._run_context(), query, Deadline(time_budget), timing, max_joint_step, seed).run()
 
     def _run_context(self) -> RunContext:
         """What a query run may use of this planner (under the planner's lock)."""
@@ -226,7 +231,7 @@ class FibrationPlanner:
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
                max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
-               repair_seconds: float | None = None) -> PlanResult:
+               repair_seconds: float | None = None, seed: int = 0) -> PlanResult:
         """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
         goal, planned among ``previous_obstacles``, None: unknown): first its repair
         (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
@@ -252,10 +257,10 @@ class FibrationPlanner:
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
                         lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
-                        max_joint_step, min(repair_seconds, time_budget / 2))
+                        max_joint_step, min(repair_seconds, time_budget / 2), seed)
                     if result is not None:
                         return result
             time_budget = max(time_budget / 2, time_budget - (time.monotonic() - began))
-        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration)
+        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed)
         result.stats["repair"] = done
         return result

@@ -68,9 +68,11 @@ class QueryRun:
     a step it expects to end past the deadline, and every step returns the answer it found or
     None."""
 
-    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step):
+    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step,
+                 seed: int = 0):
         self.context, self.scene, self.query = context, context.scene, query
         self.deadline, self.timing, self.max_joint_step = deadline, timing, max_joint_step
+        self.seed = seed   # the search's random draws
         self.timings: dict[str, float] = {}
         self.checks_before = context.link_checks()
         self.stats: dict = {"time_s": self.timings, "stage_link_checks": 0, "resolution": asdict(context.resolution)}
@@ -143,7 +145,7 @@ class QueryRun:
                     return result
         checker = context.search_checker(float(start_clearance.min()))
         self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
-                                   heuristics=context.heuristics)
+                                   seed=self.seed, heuristics=context.heuristics)
         return None
 
     def base_proofs(self) -> PlanResult | None:

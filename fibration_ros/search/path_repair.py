@@ -150,14 +150,15 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
 
 
 def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecker, heuristics: dict,
-           answer, max_joint_step: float, seconds: float) -> tuple[object | None, dict]:
+           answer, max_joint_step: float, seconds: float, seed: int = 0) -> tuple[object | None, dict]:
     """The verified answer through a repaired previous path (``answer(path, timings)``: the
     planner's verification, a PlanResult or None), or None within about ``seconds``; and what
     was done (for the result's stats, or the fallback's)."""
     began = time.perf_counter()
     deadline = time.monotonic() + seconds
     start = np.asarray(query.start, dtype=float)
-    search = AnswerSearch(search_checker, query.goal, query.goal_tolerance, start, heuristics=heuristics)
+    search = AnswerSearch(search_checker, query.goal, query.goal_tolerance, start, seed=seed,
+                          heuristics=heuristics)
     path, done = bridge(search, split_checker, previous, max_joint_step, deadline)
     timings = {"repair": time.perf_counter() - began}
     if path is None:

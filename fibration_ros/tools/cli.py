@@ -39,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="rad/s for timing: one value, or one per joint, comma-separated (1)")
     parser.add_argument("--max-joint-acceleration", type=_numbers, default=None, metavar="A[,A..]",
                         help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the search's random draws (0): the same scenario and seed "
+                             "give the same answer on a machine of steady speed")
     defaults = Resolution()
     parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
     parser.add_argument("--lattice-cell", type=float, default=defaults.lattice_cell)
@@ -100,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
                               max_joint_velocity=_per_joint(args.max_joint_velocity, "--max-joint-velocity",
                                                             scenario.scene.arm.n),
                               max_joint_acceleration=_per_joint(args.max_joint_acceleration,
-                                                                "--max-joint-acceleration", scenario.scene.arm.n))
+                                                                "--max-joint-acceleration", scenario.scene.arm.n),
+                              seed=args.seed)
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2
