@@ -11,6 +11,7 @@ import numpy as np
 
 from fibration_ros.ros.diagnostics import MarkerPublisher, hardware_id
 from fibration_ros.ros.inputs import InputState, Snapshot, remaining_path
+from fibration_ros.ros.scheduler import stage_key
 from fibration_ros.ros.outcome import NodeReason, Outcome, outcome_from_result, outcome_status
 from fibration_ros.ros.trajectory_message import trajectory_to_msg
 from fibration_ros.ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
@@ -62,6 +63,15 @@ class Answers:
         self._blocked_rest: tuple | None = None
         # time.monotonic() of the steps of the refresh now running (for its log line)
         self._steps: dict[str, float] = {}
+        # (what they were built for, the stage workspaces): the markers' last ones, reused
+        # while scene, resolution and start stay (no job, no transfer of their cells)
+        self._built: tuple | None = None
+        # (inputs, (result, verdict)): the latest decided answer, given again for the very
+        # same inputs (seed included), so that two identical calls agree
+        self._decided: tuple | None = None
+        # background(run, stages, markers=True) and requests_waiting(), set by the node once
+        # its scheduler exists: an answer's markers are built after its caller is answered
+        self.schedule = None
 
     def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:
         """After inputs settle: re-check the last trajectory, then replan or just prepare.
@@ -82,10 +92,16 @@ class Answers:
             elif snapshot.settings.auto_replan and ready:
                 if snapshot.generation != self._planned_generation:  # not answered already
                     self.plan(snapshot, superseded_drops=True, stop=stop)
+            elif snapshot.start is not None and self.schedule is not None:
+                # the stage workspaces and their markers, as an answer's are: after a pause,
+                # yielding to requests (the stages still build ahead of the next request)
+                self.schedule.background(
+                    lambda stop, yielding: self._publish_markers(
+                        snapshot, None, max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop,
+                        yielding), stage_key(snapshot), markers=True)
             elif snapshot.start is not None:
-                self.markers.publish(snapshot, self._core.run(
-                    WorkspacesJob(snapshot.scene, snapshot.settings.resolution, snapshot.start),
-                    max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop))
+                self.markers.publish(snapshot, self._workspaces(
+                    snapshot, max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop))
             else:
                 self.markers.publish(snapshot, ())
         except Preempted:
@@ -179,15 +195,18 @@ class Answers:
         self._report(outcome, snapshot)
 
     def plan(self, snapshot: Snapshot, budget: float | None = None,
-             superseded_drops: bool = False, stop=None) -> Outcome | None:
+             superseded_drops: bool = False, stop=None, claim=None) -> Outcome | None:
         """Plan within ``budget`` s (planning_timeout when None) and report. An automatic
         replan whose inputs changed meanwhile is dropped: the replan for the newer inputs is
         already scheduled, and a controller should not start moving along a path to an old
-        goal or around old obstacles."""
+        goal or around old obstacles. ``claim()`` (a ~/plan request's) is asked right before
+        anything is published: when it says no (its caller gave up), nothing is, and this
+        returns None. The markers follow as background work, after the caller is answered."""
         began = time.monotonic()
         self._markers_due = None
+        self._steps["began"] = began
         try:
-            outcome = self._plan(snapshot, budget, superseded_drops, stop)
+            outcome = self._plan(snapshot, budget, superseded_drops, stop, claim)
         except Preempted:
             raise
         except Exception as error:  # noqa: BLE001 - a core failure is an answer, not a crash
@@ -196,32 +215,93 @@ class Answers:
             self._node.get_logger().error(f"planner failed: {error!r}")
             outcome = Outcome.unknown(NodeReason.PLANNER_ERROR, f"the planner raised {error!r}",
                                       snapshot.goal, snapshot.settings.resolution)
+        if outcome is not None and claim is not None and not claim():
+            return None   # its caller gave up on it: nothing goes out
         if outcome is not None:
             self._report(outcome, snapshot)
+        if claim is not None and outcome is not None:
+            self._log_timing(snapshot, outcome)
         if self._markers_due is not None:
-            # the plan's time and grace bound the markers' stage workspaces too: a ~/plan
-            # caller waits for them, and is answered within planning_timeout + grace
-            left = (snapshot.settings.planning_timeout if budget is None else budget) \
-                + KILL_GRACE_S - (time.monotonic() - began)
-            self._publish_markers(*self._markers_due, max(0.05, left), stop)
+            due, self._markers_due = self._markers_due, None
+            if self.schedule is None:   # no scheduler (tests driving this directly)
+                self._publish_markers(*due, BACKGROUND_STAGES_TIMEOUT_S, stop, lambda: False)
+            else:
+                self.schedule.background(
+                    lambda stop, yielding: self._publish_markers(
+                        *due, BACKGROUND_STAGES_TIMEOUT_S, stop, yielding),
+                    (due[0].scene, due[0].settings.resolution), markers=True)
         return outcome
 
-    def _publish_markers(self, snapshot: Snapshot, positions, timeout: float, stop) -> None:
+    def _log_timing(self, snapshot: Snapshot, outcome: Outcome) -> None:
+        """Where a ~/plan answer's time went (debug level): from the call (its snapshot) to
+        the worker, the plan job in the planning process and the core's share of it, and
+        publishing; the caller's future is set right after."""
+        steps, now = self._steps, time.monotonic()
+
+        def ms(begin, end) -> str:
+            return f"{(end - begin) * 1000:.1f} ms"
+
+        sent, done = steps.get("plan_sent"), steps.get("plan_done")
+        parts = [f"waiting {ms(snapshot.taken_at, steps['began'])}"]
+        if sent is not None and done is not None and done >= sent:
+            parts.append(f"plan job {ms(sent, done)}")
+            core = steps.get("core", {})
+            parts += [f"core {name} {core[name] * 1000:.1f} ms" for name in
+                      ("total", "node_verify") if name in core]
+            parts.append(f"publishing {ms(done, now)}")
+        elif steps.get("decided"):
+            parts.append(f"the same inputs' decided answer given again {ms(steps['began'], now)}")
+        parts.append(f"answered {ms(snapshot.taken_at, now)} after the call")
+        self._node.get_logger().debug(f"plan timing: {', '.join(parts)}")
+
+    def _workspaces(self, snapshot: Snapshot, timeout: float, stop, yielding=None) -> tuple:
+        """The stage workspaces of the snapshot's start component, for the markers: the last
+        ones again while scene, resolution and start stay, else from the planning process;
+        with ``yielding``, built one lift per job, stopping (Preempted) between them while a
+        request waits (the ones built stay in the planning process's planner)."""
+        key = (snapshot.scene, snapshot.settings.resolution, snapshot.start)
+        if self._built is not None and self._built[0] == key:
+            return self._built[1]
+        deadline = time.monotonic() + timeout
+        if yielding is not None:
+            for upto in range(1, snapshot.settings.arm.n):
+                if yielding():
+                    raise Preempted(0.0, f"the markers yield to a request after R_{upto - 1}R")
+                if self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                                snapshot.start, upto),
+                                  max(0.05, deadline - time.monotonic()), stop) < upto:
+                    break   # the start cell is blocked: no stage at all
+            if yielding():
+                raise Preempted(0.0, "the markers yield to a request")
+        built = self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                             snapshot.start), max(0.05, deadline - time.monotonic()),
+                               stop)
+        self._built = (key, built)
+        return built
+
+    def _publish_markers(self, snapshot: Snapshot, positions, timeout: float, stop,
+                         yielding) -> None:
         """The markers of an answer already given: its stage workspaces, or none if they
-        cannot be had in time (the answer stands either way)."""
-        self._markers_due = None
+        cannot be had in time (the answer stands either way). Runs after the caller was
+        answered; ``yielding()`` true means a request waits: this stops between its steps
+        (Preempted, so the scheduler runs it again unless a newer answer's come first)."""
+        if yielding():
+            raise Preempted(0.0, "the markers yield to a request")
         try:
-            built = self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
-                                                 snapshot.start), timeout, stop)
+            built = self._workspaces(snapshot, timeout, stop, yielding)
+        except Preempted:
+            raise
         except (PlanningTimeout, PlanningFailure) as error:
             if not self._node.context.ok():
                 return
             self._node.get_logger().warning(f"markers without stage workspaces: {error}")
             built = ()
+        if yielding():
+            raise Preempted(0.0, "the markers yield to a request")
         self.markers.publish(snapshot, built, positions)
 
     def _plan(self, snapshot: Snapshot, budget: float | None, superseded_drops: bool,
-              stop) -> Outcome | None:
+              stop, claim=None) -> Outcome | None:
         settings = snapshot.settings
         budget = settings.planning_timeout if budget is None else budget
         resolution = settings.resolution
@@ -241,13 +321,29 @@ class Answers:
         # repairs what is left of it before it plans anew
         previous, planned_among = self._blocked_rest if superseded_drops and \
             self._blocked_rest is not None else (None, None)
-        self._steps["plan_sent"] = time.monotonic()
+        # the very inputs of the latest decided answer (feasible or infeasible) get it again:
+        # it was verified (or proved) for exactly these, and the caller can reproduce it
+        inputs = (snapshot.scene, settings, snapshot.start, snapshot.goal,
+                  snapshot.obstacles_revision, snapshot.obstacles_stamp)
+        self._steps.pop("plan_sent", None)
+        self._steps.pop("plan_done", None)
+        self._steps["decided"] = False
         try:
-            result, verdict = self._core.run(
-                PlanJob(snapshot.scene, resolution, query, budget,
-                        robot.velocity_limits, robot.max_joint_acceleration,
-                        previous, planned_among),
-                budget + KILL_GRACE_S, stop)
+            if previous is None and self._decided is not None and self._decided[0] == inputs:
+                result, verdict = self._decided[1]
+                self._steps["decided"] = True
+            else:
+                self._steps["plan_sent"] = time.monotonic()
+                result, verdict = self._core.run(
+                    PlanJob(snapshot.scene, resolution, query, budget,
+                            robot.velocity_limits, robot.max_joint_acceleration,
+                            previous, planned_among, seed=settings.seed),
+                    budget + KILL_GRACE_S, stop)
+                self._steps["plan_done"] = time.monotonic()
+                self._steps["core"] = result.stats.get("time_s", {})
+                if previous is None and (result.status is Status.INFEASIBLE or (
+                        result.status is Status.FEASIBLE and verdict is not None and verdict.ok)):
+                    self._decided = (inputs, (result, verdict))
         except Preempted:
             raise
         except PlanningTimeout as timeout:
@@ -258,7 +354,6 @@ class Answers:
         except PlanningFailure as failure:
             return Outcome.unknown(NodeReason.PLANNER_ERROR, f"the planner failed: {failure}",
                                    snapshot.goal, resolution)
-        self._steps["plan_done"] = time.monotonic()
         self._planned_generation = snapshot.generation
         if superseded_drops and snapshot.generation != self._state.generation:
             self._node.get_logger().info("dropped an automatic replan: its inputs changed "
@@ -279,6 +374,8 @@ class Answers:
                                           {"joints": joints})
             else:
                 positions = trajectory.positions
+                if claim is not None and not claim():
+                    return None   # its caller gave up on it: nothing goes out
                 self._trajectory_pub.publish(trajectory_to_msg(trajectory, settings.base_frame,
                                                                robot.joint_offsets))
                 outcome = outcome_from_result(result, snapshot.goal, resolution)

@@ -10,11 +10,14 @@ from fibration_ros.ros.outcome import Outcome, format_resolution, key_values, ou
 
 
 class MarkerPublisher:
-    """~/markers, sent only when the picture changed."""
+    """~/markers, sent only when the picture changed. The stage workspaces' markers (tens of
+    thousands of cells) are built once per set of workspaces and reused while it stays, so a
+    new trajectory among the same stages costs only its own markers."""
 
     def __init__(self, publisher, clock):
         self._publisher, self._clock = publisher, clock
         self._key = None  # what the latest ~/markers showed
+        self._cells: tuple | None = None  # (workspaces, frame, their markers)
 
     def publish(self, snapshot: Snapshot, workspaces, positions=None) -> None:
         settings = snapshot.settings
@@ -26,10 +29,23 @@ class MarkerPublisher:
         if key == self._key:
             return
         self._key = key
-        self._publisher.publish(markers_msg(
-            settings.base_frame, self._clock.now().to_msg(), settings.arm,
-            settings.static_obstacles, snapshot.dynamic, snapshot.start, snapshot.goal,
-            settings.goal_tolerance, workspaces, positions))
+        stamp = self._clock.now().to_msg()
+        message = markers_msg(settings.base_frame, stamp, settings.arm,
+                              settings.static_obstacles, snapshot.dynamic, snapshot.start,
+                              snapshot.goal, settings.goal_tolerance, (), positions)
+        if workspaces:
+            if self._cells is None or self._cells[0] is not workspaces \
+                    or self._cells[1] != settings.base_frame:
+                cells = markers_msg(settings.base_frame, stamp, settings.arm, (), (), None, None,
+                                    settings.goal_tolerance, workspaces).markers[1:]
+                self._cells = (workspaces, settings.base_frame, cells)
+            cells = self._cells[2]
+            for marker in cells:
+                marker.header.stamp = stamp
+            # after the obstacles, before goal, arm and path: markers_msg's own order
+            first = 1 + sum(1 for m in message.markers[1:] if m.ns.startswith("obstacles_"))
+            message.markers = message.markers[:first] + list(cells) + message.markers[first:]
+        self._publisher.publish(message)
 
 
 def hardware_id(snapshot: Snapshot) -> str:

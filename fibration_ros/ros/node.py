@@ -25,7 +25,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from concurrent.futures import TimeoutError as FutureTimeout
+from concurrent.futures import CancelledError, TimeoutError as FutureTimeout
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
@@ -139,7 +139,8 @@ class FibrationPlannerNode(Node):
         self._answers = Answers(self, self._state, self._core, trajectory_pub,
                                 infeasibility_pub, markers)
         self._scheduler = Scheduler(self._core, self._answers.plan, self._busy,
-                                    self._answers.overdue)
+                                    self._answers.overdue, claims=True)
+        self._answers.schedule = self._scheduler
 
     def _create_inputs(self, settings: Settings) -> None:
         """Subscriptions, services, timers and parameter callbacks, in their callback groups."""
@@ -327,6 +328,9 @@ class FibrationPlannerNode(Node):
                 # the planning process prepares); this only guards it
                 outcome = self._await(self._scheduler.request_plan(snapshot),
                                       snapshot.settings.planning_timeout + KILL_GRACE_S + 5.0)
+            except CancelledError:   # a caller sharing its plan gave up on it: nothing went out
+                outcome = self._busy(snapshot, "no answer: a caller of the same plan gave up "
+                                     "on it, so nothing was published for it; try again")
             except Exception as error:  # noqa: BLE001 - every caller gets an answer
                 outcome = self._busy(snapshot, f"no answer ({error!r})")
             finally:
@@ -342,7 +346,9 @@ class FibrationPlannerNode(Node):
 
     def _await(self, future, seconds: float):
         """future.result(), waiting ``seconds`` plus whatever the planning process spends
-        preparing meanwhile (TimeoutError past that)."""
+        preparing meanwhile. Past that it gives up on the future (TimeoutError) only if it can
+        still cancel it: once the worker claimed it, its answer is being published, and this
+        waits for it, so the caller hears what went out."""
         began, prepared = time.monotonic(), self._core.preparation_clock()
         while True:
             left = began + seconds + self._core.preparation_clock() - prepared - time.monotonic()
@@ -350,7 +356,9 @@ class FibrationPlannerNode(Node):
                 return future.result(timeout=max(0.0, min(left, 1.0)))
             except FutureTimeout:
                 if left <= 1.0:
-                    raise
+                    if future.cancel():
+                        raise
+                    return future.result()   # claimed: publishing, then set at once
 
     @staticmethod
     def _busy(snapshot, why: str) -> Outcome:

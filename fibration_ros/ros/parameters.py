@@ -81,6 +81,9 @@ PARAMETERS = (
          "volatile or transient_local", read_only=True),
     Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",
          floating_range=(0.05, 600.0)),
+    Spec("seed", 0, "seed of the search's random draws: the same inputs and seed give the "
+         "same trajectory (the node gives a decided answer again for the very same inputs)",
+         integer_range=(0, 2**31 - 1)),
     Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
          integer_range=(1, 100000)),
     Spec("max_polygon_points", MAX_POLYGON_POINTS, "points per ~/obstacles polygon and per "

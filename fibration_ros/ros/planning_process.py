@@ -57,6 +57,7 @@ class PlanJob:
     # previous_obstacles: the planner first repairs it (FibrationPlanner.replan)
     previous_positions: object = None
     previous_obstacles: object = None
+    seed: int = 0   # the search's random draws (FibrationPlanner.plan)
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,9 @@ class WorkspacesJob:
     scene: object
     resolution: object
     start: tuple
+    # build only R_1R..R_uptoR and answer how many were built (None: all, and answer them):
+    # the markers build them stage by stage, so a request waits at most one lift
+    upto: int | None = None
 
 
 @dataclass(frozen=True)
@@ -155,13 +159,17 @@ class PlanningProcess:
             error = "the planning process ended while it was starting"
         with self._lock:
             if self._process is process:
+                # the time went to preparing whether or not it ended ready: a caller's clock
+                # stopped for it, and must not jump back when a child dies while preparing
                 elapsed = time.monotonic() - self._started_at
+                self._prepared_s += elapsed
                 if error is None:
-                    self._prepared_s += elapsed
                     self.preparation, self.prepare_seconds = message[1], elapsed
                 else:
                     self._start_error = error
-        ready.set()
+            # set under the lock: preparation_clock() never sees the elapsed time both added
+            # and still ongoing (the clock would run 'elapsed' ahead, then jump back)
+            ready.set()
 
     def wait_ready(self) -> None:
         """Start a child if there is none and wait until it is ready (PlanningFailure if it
@@ -259,7 +267,10 @@ def _serve(conn) -> None:
         key = (scene, resolution)
         return planner
 
-    def workspaces(scene, resolution, start):
+    def workspaces(scene, resolution, start, upto=None):
+        if upto is not None:
+            conn.send(("progress", f"building the stage workspaces R_1R..R_{upto}R"))
+            return len(planner_for(scene, resolution).stage_workspaces(start, upto=upto))
         conn.send(("progress", "building the stage workspaces R_1R..R_nR"))
         built = planner_for(scene, resolution).stage_workspaces(start)
         cells = ", ".join(str(w.cell_count) for w in built) or "none: the start cell is blocked"
@@ -290,10 +301,12 @@ def _serve(conn) -> None:
                 limits = dict(max_joint_velocity=job.max_joint_velocity,
                               max_joint_acceleration=job.max_joint_acceleration)
                 if job.previous_positions is None:
-                    result = planner.plan(job.query, time_budget=job.time_budget, **limits)
+                    result = planner.plan(job.query, time_budget=job.time_budget,
+                                          seed=job.seed, **limits)
                 else:
                     result = planner.replan(job.query, job.previous_positions, job.time_budget,
-                                            previous_obstacles=job.previous_obstacles, **limits)
+                                            previous_obstacles=job.previous_obstacles,
+                                            seed=job.seed, **limits)
                 verdict = None
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))
@@ -303,7 +316,7 @@ def _serve(conn) -> None:
                 result.stats.setdefault("time_s", {}).update(timings)
                 answer = (result, verdict)
             elif isinstance(job, WorkspacesJob):
-                answer = workspaces(job.scene, job.resolution, job.start)
+                answer = workspaces(job.scene, job.resolution, job.start, job.upto)
             else:
                 answer = verify_trajectory(job.scene, job.positions)
         except Exception as error:  # noqa: BLE001 - reported to the node, which answers unknown

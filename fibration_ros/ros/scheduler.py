@@ -20,12 +20,21 @@ grace, whatever else is queued:
   share one plan and one answer, whether the first is still waiting or already running;
 - a request gets what is left of its planning_timeout when its turn comes; at most
   ``max_waiting`` distinct requests wait, and one beyond that, or one whose time ran out while
-  it waited, is answered ``unknown: busy`` at once. Nobody is dropped.
+  it waited, is answered ``unknown: busy`` at once. Nobody is dropped;
+- a request's answer is decided once: whoever publishes for it (the worker, its trajectory or
+  status; the watcher, its timeout status) first claims its future
+  (``Future.set_running_or_notify_cancel``), and the caller's own guard may only give up on a
+  future it can still cancel (``Future.cancel``, false once claimed). So a caller is told
+  feasible exactly when its trajectory went out, never unknown about a published one;
+- the markers of an answer (its stage workspaces, tens of thousands of cells) come after the
+  caller's future is set, as background work of their own that a waiting request goes before:
+  they yield between their steps, and only one set of markers (the newest) is ever due.
 """
 from __future__ import annotations
 
 import math
 import threading
+from concurrent.futures import CancelledError, InvalidStateError
 import time
 from collections import deque
 from concurrent.futures import Future
@@ -43,6 +52,11 @@ MIN_BUDGET_S = 0.05
 # it: stopping means killing the planning process (its caches lost, a restart to pay), which
 # costs more than the usual short rebuild.
 PREEMPT_GRACE_S = 0.5
+# An answer's markers wait this long after it: rclpy converts their tens of thousands of cells
+# holding the GIL (0.25-0.5 s on a loaded 2-core machine), which would hold up the response
+# still to be sent, and the next call of a burst; a request within it drops them (the newest
+# answer's markers follow once the calls pause).
+MARKERS_DELAY_S = 0.3
 
 
 def plan_key(snapshot: Snapshot) -> tuple:
@@ -69,12 +83,40 @@ class _Request:
         """Its deadline with the time the core spent preparing since it arrived added."""
         return self.deadline + core.preparation_clock() - self.prepared_mark
 
+    def claim(self) -> bool:
+        """May its answer go out? True once this request's future is claimed for publishing
+        (then nobody can cancel it); False when its caller gave up on it first."""
+        return claim(self.future)
+
+
+def claim(future: Future) -> bool:
+    """Claim a future for publishing its answer (idempotent): False if it was cancelled."""
+    if future.running() or future.done():   # claimed already (set_running_... would log)
+        return not future.cancelled()
+    try:
+        return future.set_running_or_notify_cancel()
+    except RuntimeError:   # claimed or set meanwhile (only the worker and watcher claim)
+        return not future.cancelled()
+
+
+def settle(future: Future, outcome=None, error: BaseException | None = None) -> None:
+    """Set a future's outcome unless its caller gave up on it (cancelled) or it is set."""
+    try:
+        if error is not None:
+            future.set_exception(error)
+        else:
+            future.set_result(outcome)
+    except InvalidStateError:
+        pass
+
 
 @dataclass(eq=False)
 class _Background:
     run: Callable  # run(stop): stop() is the time.monotonic() at which it must stop
     stages: tuple | None  # the stage key it builds, None when it is not just that
     stop_at: float = math.inf
+    markers: bool = False  # the markers of an answer already given: it yields to requests
+    not_before: float = 0.0  # time.monotonic() before which it does not start
 
 
 class Scheduler:
@@ -83,15 +125,18 @@ class Scheduler:
     work for input changes, which a request may preempt."""
 
     def __init__(self, core: PlanningProcess, plan: Callable, busy: Callable,
-                 overdue: Callable, max_waiting: int = MAX_WAITING_PLANS):
+                 overdue: Callable, max_waiting: int = MAX_WAITING_PLANS, claims: bool = False):
         """``plan(snapshot, budget) -> outcome`` plans; ``busy(snapshot, why) -> outcome`` is
         the answer for a request that gets no plan; ``overdue(snapshot, reached) -> outcome``
-        for one whose time ran out while its stage workspaces were being built."""
+        for one whose time ran out while its stage workspaces were being built. ``claims``:
+        ``plan`` takes ``claim=`` (``_Request.claim``), asked before it publishes anything."""
         self._core, self._plan, self._busy, self._overdue = core, plan, busy, overdue
+        self._claims = claims
         self._max_waiting = max_waiting
         self._condition = threading.Condition()
         self._requests: deque[_Request] = deque()
         self._background: deque[_Background] = deque()
+        self._markers: _Background | None = None  # the newest answer's markers, when due
         self._running: _Request | _Background | None = None
         self._closed = False
         self._thread = threading.Thread(target=self._work, name="fibration_planning",
@@ -125,26 +170,45 @@ class Scheduler:
             self._condition.notify_all()
         return request.future
 
-    def background(self, run: Callable, stages: tuple | None = None) -> None:
+    def background(self, run: Callable, stages: tuple | None = None,
+                   markers: bool = False) -> None:
+        """Queue ``run(stop)``; ``markers``: an answer's markers, run when nothing else waits
+        (only the newest), ``run(stop, yielding)`` with ``yielding()`` true while a request
+        waits, to be checked between its steps."""
         with self._condition:
             if not self._closed:
-                self._background.append(_Background(run, stages))
+                if markers:
+                    self._markers = _Background(run, stages, markers=True,
+                                                not_before=time.monotonic() + MARKERS_DELAY_S)
+                else:
+                    self._background.append(_Background(run, stages))
                 self._condition.notify_all()  # the worker and the watcher wait on it
+
+    def requests_waiting(self) -> bool:
+        return bool(self._requests)
 
     def _work(self) -> None:
         while True:
             with self._condition:
                 while not (self._requests or self._background or self._closed):
-                    self._condition.wait()
+                    if self._markers is None:
+                        self._condition.wait()
+                        continue
+                    wait = self._markers.not_before - time.monotonic()
+                    if wait <= 0:
+                        break
+                    self._condition.wait(wait)
                 if self._closed:
                     return
                 if self._requests:
                     job = self._requests.popleft()
-                else:
+                elif self._background:
                     # only the newest background work: it is for the inputs as they are now,
                     # and checks the last trajectory against the newest obstacles
                     job = self._background.pop()
                     self._background.clear()
+                else:
+                    job, self._markers = self._markers, None
                 self._running = job
             try:
                 if isinstance(job, _Request):
@@ -173,6 +237,8 @@ class Scheduler:
                     self._condition.wait(max(0.005, nearest - now))
                     continue
             for request in due:
+                if not request.claim():
+                    continue   # its caller gave up on it: nothing may be published for it
                 try:
                     if isinstance(running, _Background) \
                             and running.stages == stage_key(request.snapshot):
@@ -182,11 +248,13 @@ class Scheduler:
                                              "other plan requests until its planning_timeout "
                                              "was over; try again")
                 except BaseException as error:  # noqa: BLE001 - the caller must hear of it
-                    request.future.set_exception(error)
+                    settle(request.future, error=error)
                     continue
-                request.future.set_result(outcome)
+                settle(request.future, outcome)
 
     def _answer(self, request: _Request) -> None:
+        if request.future.cancelled():
+            return   # its caller gave up on it before its turn
         try:
             self._core.wait_ready()   # not charged: the deadline moves with the preparation
         except Exception:   # noqa: BLE001 - the plan reports the failure to start
@@ -199,19 +267,31 @@ class Scheduler:
                                      "behind other plan requests, which used up its "
                                      "planning_timeout; try again")
             else:
-                outcome = self._plan(request.snapshot, budget)
+                # the plan claims the request (request.claim) before it publishes anything
+                outcome = (self._plan(request.snapshot, budget, claim=request.claim)
+                           if self._claims else self._plan(request.snapshot, budget))
         except BaseException as error:  # noqa: BLE001 - the caller must hear of it
-            request.future.set_exception(error)
+            settle(request.future, error=error)
             return
-        request.future.set_result(outcome)
+        if outcome is None:   # nothing went out: its caller gave up on it first
+            settle(request.future, error=CancelledError())
+            return
+        settle(request.future, outcome)
 
     def _run_background(self, job: _Background) -> None:
         try:
-            job.run(lambda: job.stop_at)
+            if job.markers:
+                job.run(lambda: job.stop_at, self.requests_waiting)
+            else:
+                job.run(lambda: job.stop_at)
         except Preempted:
             with self._condition:
                 job.stop_at = math.inf
-                if not self._background:  # else newer work replaces it
+                if job.markers:
+                    if self._markers is None:   # else newer markers replace these
+                        job.not_before = time.monotonic() + MARKERS_DELAY_S
+                        self._markers = job
+                elif not self._background:  # else newer work replaces it
                     self._background.append(job)  # after the requests that stopped it
 
     def close(self) -> None:
@@ -220,12 +300,12 @@ class Scheduler:
             self._closed = True
             waiting, self._requests = list(self._requests), deque()
             self._background.clear()
+            self._markers = None
             self._condition.notify_all()
         self._core.close()
         self._thread.join(timeout=2.0)
         self._watcher.join(timeout=1.0)
         for request in waiting:
-            if not request.future.done():
-                request.future.set_result(self._busy(request.snapshot,
-                                                     "the node is shutting down"))
+            if request.claim():
+                settle(request.future, self._busy(request.snapshot, "the node is shutting down"))
         self._core.discard()

@@ -36,6 +36,7 @@ class Settings:
     max_obstacles: int
     max_polygon_points: int
     max_obstacles_file_bytes: int
+    seed: int = 0  # the search's random draws
 
     @property
     def arm(self) -> Arm:
@@ -85,7 +86,16 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                     auto_replan=bool(values["auto_replan"]),
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles, max_polygon_points=max_points,
-                    max_obstacles_file_bytes=max_bytes)
+                    max_obstacles_file_bytes=max_bytes,
+                    seed=_seed(values.get("seed", 0)))
+
+
+def _seed(value: Any) -> int:
+    if value is None:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**31:
+        raise InputError(f"seed must be an integer in [0, 2^31), got {value!r}")
+    return value
 
 
 def _positive_int(value: Any, name: str) -> int:
