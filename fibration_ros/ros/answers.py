@@ -69,8 +69,8 @@ class Answers:
         # (inputs, (result, verdict)): the latest decided answer, given again for the very
         # same inputs (seed included), so that two identical calls agree
         self._decided: tuple | None = None
-        # background(run, stages, markers=True) and requests_waiting(), set by the node once
-        # its scheduler exists: an answer's markers are built after its caller is answered
+        # the scheduler (its background(run, stages, markers=True)), set by the node once it
+        # exists: an answer's markers are built after its caller is answered
         self.schedule = None
 
     def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:

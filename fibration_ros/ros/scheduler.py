@@ -27,8 +27,8 @@ grace, whatever else is queued:
   future it can still cancel (``Future.cancel``, false once claimed). So a caller is told
   feasible exactly when its trajectory went out, never unknown about a published one;
 - the markers of an answer (its stage workspaces, tens of thousands of cells) come after the
-  caller's future is set, as background work of their own that a waiting request goes before:
-  they yield between their steps, and only one set of markers (the newest) is ever due.
+  caller's future is set, as background work of their own that waiting requests and input
+  changes go before: they yield between their steps, and only the newest markers are due.
 """
 from __future__ import annotations
 
@@ -174,7 +174,7 @@ class Scheduler:
                    markers: bool = False) -> None:
         """Queue ``run(stop)``; ``markers``: an answer's markers, run when nothing else waits
         (only the newest), ``run(stop, yielding)`` with ``yielding()`` true while a request
-        waits, to be checked between its steps."""
+        or other background work waits, to be checked between its steps."""
         with self._condition:
             if not self._closed:
                 if markers:
@@ -184,8 +184,10 @@ class Scheduler:
                     self._background.append(_Background(run, stages))
                 self._condition.notify_all()  # the worker and the watcher wait on it
 
-    def requests_waiting(self) -> bool:
-        return bool(self._requests)
+    def work_waiting(self) -> bool:
+        """A request or newer background work waits: the markers now running yield to it
+        (a change of inputs makes them stale, and its own work brings new ones)."""
+        return bool(self._requests or self._background)
 
     def _work(self) -> None:
         while True:
@@ -281,7 +283,7 @@ class Scheduler:
     def _run_background(self, job: _Background) -> None:
         try:
             if job.markers:
-                job.run(lambda: job.stop_at, self.requests_waiting)
+                job.run(lambda: job.stop_at, self.work_waiting)
             else:
                 job.run(lambda: job.stop_at)
         except Preempted:
