@@ -1,0 +1,175 @@
+"""What the node adds to a plan: a warm ~/plan over DDS against the same query planned
+in-process by a fresh planner (issue 24's target: the node within 2x the core).
+
+Starts the venv's ``fibration_node`` on config/paper_5r.yaml (at debug level for the node's
+logger, so it logs where each answer's time went) in a domain of its own, streams the scenario's
+start as the joint state, waits for the first answer (the planning process warm after it), then
+makes --calls sequential ~/plan calls with one client and times each from the call to its
+response, twice: with the same seed each time (the node gives the very same inputs' decided
+answer again, so these calls agree), and with seed k for call k (set with ``ros2 param set``'s
+service before the call, and waited for: each call plans). Then, in this process (its kernels
+prepared first, not timed), plans the same query with the same seeds, each with a fresh
+FibrationPlanner (stage workspaces built anew), and prints medians and worst cases, the ratio
+of the planning calls to it, and the medians of the node's own breakdown (``plan timing:``
+debug lines: waiting for the worker, the plan job, the core's share of it, publishing, until
+the caller's future was set).
+
+    .venv/bin/python test/benchmarks/node_latency.py [--calls 25] [--timeout 5.0]
+
+Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
+"""
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "test"))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+from conftest import PlannerIO, Probe  # noqa: E402
+
+from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
+from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search  # noqa: E402
+
+JOINTS = [f"joint{i}" for i in range(1, 6)]
+# the node's debug line for each answer (answers.Answers.plan)
+TIMING_LINE = re.compile(r"plan timing: (.*)$", re.M)
+
+
+def summary(values: list[float]) -> str:
+    return (f"median {statistics.median(values) * 1000:.0f} ms, worst {max(values) * 1000:.0f} ms "
+            f"over {len(values)}")
+
+
+def call(client, timeout: float = 30.0):
+    from std_srvs.srv import Trigger
+
+    done = threading.Event()
+    began = time.monotonic()
+    future = client.call_async(Trigger.Request())
+    future.add_done_callback(lambda _: done.set())
+    if not done.wait(timeout):
+        return None, time.monotonic() - began
+    return future.result(), time.monotonic() - began
+
+
+PART = re.compile(r"^(.*?) ([\d.]+) ms")
+
+
+def node_breakdown(log: str) -> list[str]:
+    steps: dict[str, list[float]] = {}
+    for match in TIMING_LINE.finditer(log):
+        for part in match.group(1).split(", "):
+            found = PART.match(part)
+            if found:
+                steps.setdefault(found.group(1), []).append(float(found.group(2)))
+    return [f"  {name}: median {statistics.median(v):.1f} ms, worst {max(v):.1f} ms"
+            for name, v in steps.items()]
+
+
+def calls(client, io, count: int) -> tuple[list[float], list[int]]:
+    times, points = [], []
+    for _ in range(count):
+        mark = io.trajectories.mark()
+        response, seconds = call(client)
+        if response is None or not response.success:
+            print(f"  not feasible: {response.message if response else 'no answer'}")
+            continue
+        times.append(seconds)
+        points.append(len(io.trajectories.wait_for(after=mark, timeout=5.0).points))
+    return times, points
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=int, default=25)
+    parser.add_argument("--timeout", type=float, default=5.0, help="the node's planning_timeout")
+    options = parser.parse_args()
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+    from domain_coordinator import domain_id as reserve
+
+    scenario = load_scenario(REPO / "config" / "paper_5r_scenario.yaml")
+    query = Query(scenario.query.start, (-2.2, -1.6), 0.02)   # config/paper_5r.yaml's goal
+    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    with reserve() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
+        log_path = Path(f"/tmp/node_latency_{os.getpid()}.log")
+        log = open(log_path, "w")
+        node = subprocess.Popen([str(Path(sys.executable).parent / "fibration_node"),
+                                 "--ros-args", "--params-file", str(REPO / "config" / "paper_5r.yaml"),
+                                 "-p", f"planning_timeout:={options.timeout}",
+                                 "--log-level", "fibration_planner:=debug"],
+                                env=env, stdout=log, stderr=subprocess.STDOUT)
+        probe = Probe(domain)
+        try:
+            io = PlannerIO(probe, JOINTS)
+            io.set_start(query.start)
+            client = probe.node.create_client(Trigger, "/fibration_planner/plan")
+            if not client.wait_for_service(timeout_sec=180.0):
+                print("~/plan was not offered within 180 s")
+                return 1
+            first, seconds = call(client, 60.0)
+            print(f"first call (the planning process's planner cold): {seconds * 1000:.0f} ms: "
+                  f"{first.message if first else 'no answer'}")
+            same, same_points = calls(client, io, options.calls)
+            print(f"node ~/plan, the same inputs and seed each call: {summary(same)} "
+                  f"(trajectory points {sorted(set(same_points))})")
+            setter = probe.node.create_client(SetParameters, "/fibration_planner/set_parameters")
+            assert setter.wait_for_service(timeout_sec=10.0)
+            times, points = [], []
+            for seed in range(1, options.calls + 1):
+                request = SetParameters.Request(parameters=[
+                    Parameter("seed", value=seed).to_parameter_msg()])
+                done = threading.Event()
+                setter.call_async(request).add_done_callback(lambda _: done.set())
+                done.wait(10.0)
+                # the settings change's background work (no stage to build; the markers
+                # again, which rclpy converts holding the GIL for 0.2-0.5 s) ends first
+                time.sleep(1.0)
+                t, p = calls(client, io, 1)
+                times += t
+                points += p
+            print(f"node ~/plan over DDS, warm, sequential, seed k for call k (each plans): "
+                  f"{summary(times)} (trajectory points {min(points)}-{max(points)})")
+            log.flush()
+            time.sleep(0.3)
+            lines = node_breakdown(log_path.read_text())
+            if lines:
+                print("in the node (medians of its 'plan timing' debug lines):")
+                print("\n".join(lines))
+        finally:
+            probe.close()
+            node.send_signal(signal.SIGINT)
+            node.wait(timeout=15)
+    prepare_search()
+    local = []
+    # (a planner from before the seed argument plans with its fixed seed: for before/after runs)
+    seeded = "seed" in inspect.signature(FibrationPlanner.plan).parameters
+    for seed in range(1, options.calls + 1):
+        began = time.perf_counter()
+        result = FibrationPlanner(scenario.scene, Resolution()).plan(
+            query, time_budget=options.timeout, max_joint_velocity=1.0, max_joint_acceleration=2.0,
+            **({"seed": seed} if seeded else {}))
+        local.append(time.perf_counter() - began)
+        assert result.trajectory is not None, result.message
+    print(f"in-process, fresh planner each: {summary(local)}")
+    print(f"ratio node / in-process: median {statistics.median(times) / statistics.median(local):.1f}x, "
+          f"worst {max(times) / max(local):.1f}x")
+    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
