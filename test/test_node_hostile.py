@@ -150,9 +150,13 @@ def test_waiting_requests_are_answered_on_time_while_stages_build(io, paper5):
     messages = [f.result().message for f in futures]
     late = {i: answers[i] - sent[i] for i in answers if answers[i] - sent[i] > PLANNING_TIMEOUT + MARGIN_S}
     assert not late, late
-    assert all(m.startswith("unknown") for m in messages)
-    assert any("busy" in m for m in messages), messages
-    assert any(f"planning_timeout ({PLANNING_TIMEOUT:g} s); reached: building the stage workspaces" in m
+    # the fine stages are built for the markers one lift per job, and every request goes
+    # before the next lift: each is planned (its cheap searches need no stage) or, when a
+    # lift it waits for overruns its time, answered unknown saying so; never busy for nothing
+    assert all(m.startswith(("feasible", "unknown")) for m in messages), messages
+    assert not any("no answer" in m for m in messages), messages
+    assert all(m.startswith("feasible") or "busy" in m or
+               f"planning_timeout ({PLANNING_TIMEOUT:g} s); reached: building the stage workspaces" in m
                for m in messages), messages
 
     # back to coarse stages: a request preempts the fine rebuild and plans in time
