@@ -68,7 +68,8 @@ class QueryRun:
     a step it expects to end past the deadline, and every step returns the answer it found or
     None."""
 
-    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step):
+    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step,
+                 seed: int = 0):
         # ``query``: the point goal every proof and guide of the point goals reads (a pose or a
         # joint goal's tip relaxation, whose goal set holds the goal's: its proofs hold for the
         # goal); ``target``: the goal itself, which adds its own proofs, draws its own goal
@@ -77,6 +78,7 @@ class QueryRun:
         self.goal_query = query
         self.target = None if query.kind == "point" else query
         self.deadline, self.timing, self.max_joint_step = deadline, timing, max_joint_step
+        self.seed = seed   # the search's random draws
         self.timings: dict[str, float] = {}
         self.checks_before = context.link_checks()
         self.stats: dict = {"time_s": self.timings, "stage_link_checks": 0, "resolution": asdict(context.resolution)}
@@ -150,7 +152,7 @@ class QueryRun:
                     return result
         checker = context.search_checker(float(start_clearance.min()))
         self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
-                                   heuristics=context.heuristics, target=self.target)
+                                   seed=self.seed, heuristics=context.heuristics, target=self.target)
         return None
 
     def base_proofs(self) -> PlanResult | None:

@@ -39,6 +39,7 @@ class Settings:
     # the pose goal's last-link angle (rad) and the joint goal's per-joint tolerance (rad)
     goal_orientation_tolerance: float = 0.02
     goal_joint_tolerance: float = 0.01
+    seed: int = 0  # the search's random draws
 
     @property
     def arm(self) -> Arm:
@@ -96,7 +97,15 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles, max_polygon_points=max_points,
                     max_obstacles_file_bytes=max_bytes, goal_orientation_tolerance=orientation_tolerance,
-                    goal_joint_tolerance=joint_tolerance)
+                    goal_joint_tolerance=joint_tolerance, seed=_seed(values.get("seed", 0)))
+
+
+def _seed(value: Any) -> int:
+    if value is None:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**31:
+        raise InputError(f"seed must be an integer in [0, 2^31), got {value!r}")
+    return value
 
 
 def _positive_int(value: Any, name: str) -> int:
