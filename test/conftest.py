@@ -374,6 +374,34 @@ class PlannerIO:
         return self._plan_client.call_async(Trigger.Request())
 
 
+def fresh_call(probe: "Probe", index: int, timeout: float = 60.0, prefix: str = "client",
+               node: str = "/fibration_planner"):
+    """One ~/plan call from a client node of its own, spun by an executor of its own (a node
+    destroyed while a shared executor spins it can kill that executor's thread): (response or
+    None, seconds)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+
+    client_node = rclpy.create_node(f"{prefix}_{index}", context=probe.context)
+    executor = SingleThreadedExecutor(context=probe.context)
+    executor.add_node(client_node)
+    client = client_node.create_client(Trigger, f"{node}/plan")
+    try:
+        if not client.wait_for_service(timeout_sec=60.0):
+            return None, float("nan")
+        began = time.monotonic()
+        future = client.call_async(Trigger.Request())
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            return None, time.monotonic() - began
+        return future.result(), time.monotonic() - began
+    finally:
+        executor.shutdown()
+        client_node.destroy_client(client)
+        client_node.destroy_node()
+
+
 def square(cx: float, cy: float, half: float):
     return [(cx - half, cy - half), (cx + half, cy - half), (cx + half, cy + half),
             (cx - half, cy + half)]

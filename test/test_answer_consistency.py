@@ -9,8 +9,7 @@ import time
 from concurrent.futures import CancelledError
 
 import pytest
-from conftest import PlannerIO, installed_config, planning_process_pid
-from std_srvs.srv import Trigger
+from conftest import PlannerIO, fresh_call, installed_config, planning_process_pid
 
 from fibration_ros.ros.scheduler import Scheduler, claim
 
@@ -95,32 +94,6 @@ def test_claim_is_idempotent_and_false_after_cancel():
     assert not claim(cancelled)
 
 
-def fresh_call(probe, index: int, timeout: float = 60.0):
-    """One ~/plan call from a client node of its own, spun by an executor of its own (a node
-    destroyed while a shared executor spins it can kill that executor's thread): (response or
-    None, seconds)."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from std_srvs.srv import Trigger
-
-    node = rclpy.create_node(f"consistency_client_{index}", context=probe.context)
-    executor = SingleThreadedExecutor(context=probe.context)
-    executor.add_node(node)
-    client = node.create_client(Trigger, "/fibration_planner/plan")
-    try:
-        if not client.wait_for_service(timeout_sec=60.0):
-            return None, float("nan")
-        began = time.monotonic()
-        future = client.call_async(Trigger.Request())
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        if not future.done():
-            return None, time.monotonic() - began
-        return future.result(), time.monotonic() - began
-    finally:
-        executor.shutdown()
-        node.destroy_client(client)
-        node.destroy_node()
-
 
 def test_a_trajectory_goes_out_exactly_when_a_caller_is_told_success(start_node, ros_install,
                                                                       probe, paper):
@@ -159,7 +132,7 @@ def test_a_trajectory_goes_out_exactly_when_a_caller_is_told_success(start_node,
         answers = [None] * (3 if k % 2 else 1)
 
         def one(i, index):
-            answers[i] = fresh_call(probe, index)[0]
+            answers[i] = fresh_call(probe, index, prefix="consistency_client")[0]
         threads = [threading.Thread(target=one, args=(i, 10 * k + i)) for i in range(len(answers))]
         for thread in threads:
             thread.start()

@@ -38,36 +38,10 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "test"))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from conftest import PlannerIO, Probe, planning_process_pid  # noqa: E402
+from conftest import PlannerIO, Probe, fresh_call, planning_process_pid  # noqa: E402
 
 from fibration_ros.core.scene import load_scenario  # noqa: E402
 
-
-def fresh_call(probe: Probe, index: int, timeout: float):
-    """One ~/plan call from a client node of its own, spun by an executor of its own (a node
-    destroyed while a shared executor spins it can kill that executor's thread): (response or
-    None, seconds)."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from std_srvs.srv import Trigger
-
-    node = rclpy.create_node(f"stress_client_{index}", context=probe.context)
-    executor = SingleThreadedExecutor(context=probe.context)
-    executor.add_node(node)
-    client = node.create_client(Trigger, "/fibration_planner/plan")
-    try:
-        if not client.wait_for_service(timeout_sec=60.0):
-            return None, float("nan")
-        began = time.monotonic()
-        future = client.call_async(Trigger.Request())
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        if not future.done():
-            return None, time.monotonic() - began
-        return future.result(), time.monotonic() - began
-    finally:
-        executor.shutdown()
-        node.destroy_client(client)
-        node.destroy_node()
 
 
 def kill_planning_process(node_pid: int) -> bool:
@@ -143,7 +117,7 @@ def main() -> int:
                 answers: list = [None] * count
 
                 def one(i: int, index: int) -> None:
-                    answers[i] = fresh_call(probe, index, late_after + 30.0)
+                    answers[i] = fresh_call(probe, index, late_after + 30.0, prefix="stress_client")
                 threads = [threading.Thread(target=one, args=(i, index + i)) for i in range(count)]
                 index += count
                 for thread in threads:

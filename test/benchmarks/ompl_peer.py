@@ -49,6 +49,17 @@ def _values(state, n: int) -> list[float]:
     return [state[i].value for i in range(n)]
 
 
+def _tip_pose(lengths, state) -> tuple[float, float, float]:
+    """The tip (x, y) and the last link's absolute angle of an OMPL state (plain floats: the
+    goal's distance is asked once per sample)."""
+    x = y = angle = 0.0
+    for i, value in enumerate(_values(state, len(lengths))):
+        angle += value
+        x += lengths[i] * math.cos(angle)
+        y += lengths[i] * math.sin(angle)
+    return x, y, angle
+
+
 class BatchedMotionValidator(ob.MotionValidator):
     """One compiled call per motion; the motion is OMPL's: each joint the short way round."""
 
@@ -87,12 +98,7 @@ class IKGoal(ob.GoalSampleableRegion):
                                    and distance + 0.9 * tolerance >= self.inner[0]) else 0
 
     def distanceGoal(self, state):  # noqa: N802
-        n = len(self.lengths)
-        x = y = angle = 0.0
-        for i, value in enumerate(_values(state, n)):
-            angle += value
-            x += self.lengths[i] * math.cos(angle)
-            y += self.lengths[i] * math.sin(angle)
+        x, y, _ = _tip_pose(self.lengths, state)
         return math.hypot(x - self.goal[0], y - self.goal[1])
 
     def maxSampleCount(self):  # noqa: N802
@@ -158,12 +164,7 @@ class PoseIKGoal(ob.GoalSampleableRegion):
         self.wrist = IKGoal(si, self.lengths[:-1], self.goal, tolerance, rng)
 
     def distanceGoal(self, state):  # noqa: N802
-        n = len(self.lengths)
-        x = y = angle = 0.0
-        for i, value in enumerate(_values(state, n)):
-            angle += value
-            x += self.lengths[i] * math.cos(angle)
-            y += self.lengths[i] * math.sin(angle)
+        x, y, angle = _tip_pose(self.lengths, state)
         miss = math.hypot(x - self.goal[0], y - self.goal[1])
         turn = abs((angle - self.theta + math.pi) % (2 * math.pi) - math.pi)
         return self.getThreshold() * max(miss / self.getThreshold(), turn / self.orientation_tolerance)
