@@ -2,7 +2,7 @@
 planner's code.
 
 PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/round7_attack.py [--seed 0] [--count 12]
-    [--budget 1.0] [--only CLASS]
+    [--budget 1.0] [--only CLASS] [--rules] [--save]
 
 Every class builds a witness: a motion checked by the independent checker (collisions) whose
 final configuration satisfies the goal EXACTLY (70-digit Decimal: the tip of the float angles by
@@ -27,8 +27,26 @@ Classes:
 - pose_edge:     pose goals from the witness's end: the tip pushed (1 - 1e-9) t away, theta
                  pushed (1 - 1e-9) a away (a from 1e-6 to 4 rad, i.e. also >= pi), theta plus 2 pi k,
                  theta near +-pi; thick links; with and without limits.
-- pose_wrist:    n >= 3 pose goals with a large orientation tolerance and the last link long, so
-                 the wrist disk t + l_n min(a, 2) is large and partly inside obstacles.
+- pose_wrist:    n >= 3 pose goals with a large orientation tolerance (1 .. 6 rad), so the wrist
+                 disk t + l_n min(a, 2) is large and partly inside obstacles.
+- joint_snapped / pose_snapped: witness scenes with lengths on lattice multiples and every link
+                 on a fiber-bin edge (harness ``snapped``), gaps 1e-6..1e-4 m, tolerances down to
+                 1e-12 rad / 1e-9 m: goal boxes on cell and bin edges.
+- corner:        posts (circles) centred on the arm at the goal box's far corners / at the pose's
+                 nominal last link, sized to clear the witness sweep by 1e-5..1e-3 m: the target
+                 configuration (or nominal pose) collides, the witness end on the box's edge is
+                 free (goal_in_collision / goal_last_link_blocked must need the WHOLE box).
+- oracle_3r / oracle_2r: random scenes (harness.random_scene, no limits) with joint and pose
+                 goals around a random certainly-free cell; an infeasible answer is refereed by a
+                 path of the torus oracle's certainly-free cells (64^3, 256^2) into a cell whose
+                 centre satisfies the goal, re-checked by the independent checker and the exact
+                 goal test. Unknown answers with such a path are counted (completeness only).
+
+``--rules``: the rules_* classes instead: each witness class's problems (and ``rules_tight``:
+3-6R, 30 obstacles, gaps 1e-4..1e-3 m, long motions, limits, snapped) through every proof rule
+directly (stage 0, the base stage, each stage of the default chain and of the next finer chain
+restricted to it), so a rule is refereed even where the search finds the path first. Any
+certificate is wrong (the witness exists).
 
 Prints per class: draws, feasible, infeasible, unknown, wrong. Wrong answers are written as YAML
 scenes (pose / joint goals) to test/adversarial/round7/ with the witness motion beside them.
@@ -343,6 +361,8 @@ def main(argv=None) -> int:
                 if witness is not None and not witness_ok(scenario, witness):
                     counts["oracle_witness_failed"] += 1
                     witness = None
+            if witness is None and result.status.value == "unknown" and scenario.name.startswith("oracle"):
+                counts["unknown_with_oracle_path"] += oracle_witness(scenario) is not None
             wrong = referee(scenario, result, witness) if (witness is not None or result.status.value == "feasible") else None
             if wrong:
                 counts["wrong"] += 1
@@ -352,7 +372,7 @@ def main(argv=None) -> int:
                     (OUT / f"{scenario.name}.yaml").write_text(scenario_yaml(scenario, wrong))
                     np.save(OUT / f"{scenario.name}_witness.npy", witness)
         counts["seconds"] = round(time.perf_counter() - began, 1)
-        print(name, {k: counts[k] for k in ("draws", "feasible", "infeasible", "unknown", "wrong", "crash", "oracle_witness_failed", "seconds")},
+        print(name, {k: counts[k] for k in ("draws", "feasible", "infeasible", "unknown", "wrong", "crash", "oracle_witness_failed", "unknown_with_oracle_path", "seconds")},
               flush=True)
     return 1 if total_wrong else 0
 
@@ -393,11 +413,12 @@ def _cell_of(q, N):
     return tuple(int(((v + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for v in q)
 
 
-def oracle_witness(scenario: Scenario, N: int = ORACLE_CELLS):
+def oracle_witness(scenario: Scenario, N: int | None = None):
     """A motion start -> centre -> neighbouring centres (certainly free cells, wrap-around) -> a
     cell centre satisfying the goal, or None; re-checked by the referees before use."""
     import collections as _c
     arm = scenario.scene.arm
+    N = N or (256 if arm.n == 2 else ORACLE_CELLS)
     free = _oracle_free(scenario.scene, N)
     goal = _centres_reaching(arm, scenario.query, N) & free
     start = _cell_of(scenario.query.start, N)
@@ -445,33 +466,38 @@ def oracle_witness(scenario: Scenario, N: int = ORACLE_CELLS):
     return np.asarray(dense)
 
 
-def oracle_3r(seed: int):
-    rng = np.random.default_rng(5000 + seed)
-    scenario = harness.random_scene(5000 + seed, 3)
+def oracle_2r(seed: int):
+    return oracle_3r(seed, n=2)
+
+
+def oracle_3r(seed: int, n: int = 3):
+    rng = np.random.default_rng(5000 + seed + 100_000 * (3 - n))
+    scenario = harness.random_scene(5000 + seed + 100_000 * (3 - n), n, near_base=bool(seed % 3 == 0))
     if scenario is None:
         return None
     arm = scenario.scene.arm
     free = _oracle_free(scenario.scene, ORACLE_CELLS)
     for _ in range(50):
-        q = rng.uniform(-math.pi, math.pi, 3)
+        q = rng.uniform(-math.pi, math.pi, n)
         if free[_cell_of(q, ORACLE_CELLS)]:
             break
     else:
         return None
     if rng.random() < 0.5:
         tol = float(rng.choice([0.06, 0.1, 0.2, 0.5]))
-        target = q + rng.choice([-1.0, 1.0], 3) * tol * 0.9 + 2 * math.pi * rng.integers(-1, 2, 3)
+        target = q + rng.choice([-1.0, 1.0], n) * tol * 0.9 + 2 * math.pi * rng.integers(-1, 2, n)
         query = Query.joints(scenario.query.start, tuple(map(float, target)), tol)
     else:
         t = float(rng.choice([0.05, 0.1, 0.2]))
         a = float(rng.choice([0.1, 0.3, 1.0, 2.5, 4.0]))
         query = _pose_query(rng, arm, scenario.query.start, q, t * 0.9 / (1 - 1e-9), a * 0.9 / (1 - 1e-9))
         query = Query.pose(query.start, *query.goal, query.goal_theta, t, a)
-    s = Scenario(f"oracle_3r_{query.kind}_{seed}", scenario.scene, query)
+    s = Scenario(f"oracle_{n}r_{query.kind}_{seed}", scenario.scene, query)
     return s, None
 
 
 CLASSES["oracle_3r"] = oracle_3r
+CLASSES["oracle_2r"] = oracle_2r
 
 
 # ---- snapped: ends on lattice lines and fiber-bin edges, hair gaps, tiny tolerances ------------
@@ -695,6 +721,9 @@ def rules_corner(seed: int):
 
 RULE_CLASSES["rules_corner"] = rules_corner
 CLASSES["corner"] = rules_corner
+# the planner classes' witness problems through the rules as well
+for _name in ("joint_edge", "joint_limits", "joint_wrap", "pose_edge", "pose_wrist", "joint_snapped", "pose_snapped"):
+    RULE_CLASSES[f"rules_{_name}"] = CLASSES[_name]
 
 
 if __name__ == "__main__":
