@@ -9,6 +9,7 @@ the goal at the start's own float tip with tolerances from 1e-300 to 1e-12 m.
 from __future__ import annotations
 
 import dataclasses
+import re
 import sys
 from pathlib import Path
 
@@ -44,3 +45,19 @@ def test_a_goal_at_the_starts_own_float_tip(tolerance):
     query = Query(scenario.query.start, tuple(float(v) for v in tip), tolerance)
     result = FibrationPlanner(scenario.scene).plan(query, time_budget=0.5)
     assert round6_attack.referee(dataclasses.replace(scenario, query=query), result) is None
+
+
+CRASHES = sorted((HERE / "adversarial" / "round7").glob("crash_*.yaml"))
+
+
+@pytest.mark.parametrize("path", CRASHES, ids=[p.stem for p in CRASHES])
+def test_a_tolerance_too_large_for_the_geometry_is_refused_with_the_reason(path):
+    """Tolerances of 1e300 m or rad once overflowed the joint goal's tip relaxation or made GEOS
+    raise inside the goal-region certificate; they are bad input, refused when read."""
+    from fibration_ros.core.scene import MAX_TOLERANCE, SceneError
+
+    with pytest.raises(SceneError, match=re.escape(f"at most {MAX_TOLERANCE:g}")):
+        load_scenario(path)
+    for key in ("goal_tolerance", "goal_orientation_tolerance", "goal_joint_tolerance"):
+        with pytest.raises(SceneError, match=key):
+            Query((0.0, 0.0), (1.0, 0.0), **{key: 1e200})

@@ -31,6 +31,18 @@ class SceneError(ValueError):
     """Invalid scene, obstacle or query; the message says what and where."""
 
 
+# A tolerance beyond this is refused: far larger ones overflow the goal region's geometry (GEOS
+# fails near 1e200 m) and the joint goal's tip relaxation, and none means more than "anywhere".
+MAX_TOLERANCE = 1e6
+
+
+def _tolerance(value: Any, what: str, unit: str) -> float:
+    tolerance = _finite(value, what)
+    if not 0.0 < tolerance <= MAX_TOLERANCE:
+        raise SceneError(f"{what} must be positive and at most {MAX_TOLERANCE:g} {unit}, got {tolerance}")
+    return tolerance
+
+
 def _finite(value: Any, what: str) -> float:
     try:
         number = float(value)
@@ -271,15 +283,9 @@ class Query:
 
     def __post_init__(self) -> None:
         start = tuple(_finite(v, f"start[{i}]") for i, v in enumerate(self.start))
-        tolerance = _finite(self.goal_tolerance, "goal_tolerance")
-        if tolerance <= 0.0:
-            raise SceneError(f"goal_tolerance must be positive, got {tolerance}")
-        orientation_tolerance = _finite(self.goal_orientation_tolerance, "goal_orientation_tolerance")
-        if orientation_tolerance <= 0.0:
-            raise SceneError(f"goal_orientation_tolerance must be positive, got {orientation_tolerance}")
-        joint_tolerance = _finite(self.goal_joint_tolerance, "goal_joint_tolerance")
-        if joint_tolerance <= 0.0:
-            raise SceneError(f"goal_joint_tolerance must be positive, got {joint_tolerance}")
+        tolerance = _tolerance(self.goal_tolerance, "goal_tolerance", "m")
+        orientation_tolerance = _tolerance(self.goal_orientation_tolerance, "goal_orientation_tolerance", "rad")
+        joint_tolerance = _tolerance(self.goal_joint_tolerance, "goal_joint_tolerance", "rad")
         joints = self.goal_joints
         if joints is not None:
             if self.goal is not None or self.goal_theta is not None:
@@ -346,6 +352,9 @@ class Query:
         tip = tip_position(arm.link_lengths, np.asarray(self.goal_joints, dtype=float))
         reach = float(np.cumsum(np.asarray(arm.link_lengths)[::-1]).sum())
         tolerance = self.goal_joint_tolerance * reach * (1 + 1e-12) + 1e-9
+        # no tip lies farther than twice the arm's length from the goal configuration's tip: a
+        # larger disk holds no more goals
+        tolerance = min(tolerance, 2.0 * arm.total_length * (1 + 1e-12) + 1e-9)
         return Query(self.start, (float(tip[0]), float(tip[1])), tolerance)
 
     def reached(self, arm: Arm, q) -> np.ndarray:
