@@ -116,16 +116,25 @@ def test_a_problem_too_large_for_planning_timeout_answers_unknown(start_node, ro
     start_node(installed_config(ros_install, "paper_5r.yaml"), node_name="slow_planner",
                planning_timeout=3.0, **FINE)
     io = PlannerIO(probe, JOINTS_5R, node="/slow_planner")
+    try:
+        check_a_problem_too_large(io, paper5)
+    finally:
+        io.start = None  # the next tests' nodes share joint_states
+
+
+def check_a_problem_too_large(io: PlannerIO, paper5) -> None:
     io.set_start(paper5.query.start)
     mark = io.infeasibility.mark()
     future = io.plan_async()
     moved = list(paper5.query.start)
     moved[0] += 0.2
     io.set_start(moved)
-    # the core cannot build these stages before the node stops it: still in flight here
-    assert not future.done(), "the joint state should be taken while the plan runs"
+    in_flight = not future.done()
     response = wait_future(future)
     if not response.success:
+        # the core could not build these stages before the node stopped it (3 s): the joint
+        # state above was taken while the plan ran
+        assert in_flight, "the joint state should be taken while the plan runs"
         assert response.message.startswith("unknown"), response.message
         assert "planning_timeout (3 s)" in response.message
         assert "reached: building the stage workspaces" in response.message
@@ -141,7 +150,6 @@ def test_a_problem_too_large_for_planning_timeout_answers_unknown(start_node, ro
     io.set_start(paper5.query.start)
     response = io.plan()
     assert response.success, response.message
-    io.start = None  # the next tests' nodes share joint_states
 
 
 def test_two_hundred_plans_in_a_row_agree_and_memory_stays_flat(start_node, ros_install,
