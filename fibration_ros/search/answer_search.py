@@ -82,12 +82,13 @@ class AnswerSearch:
         self.start = np.asarray(start, dtype=float)
         self.rng = np.random.default_rng(seed)
         self.kind = "point" if target is None else target.kind
+        reached = None if target is None else (lambda q: target.reached(self.arm, q))   # the answer's own test
         if self.kind == "pose":
             self.sampler = PoseGoalSampler(checker, self.space, target.goal, target.goal_tolerance, target.goal_theta,
-                                           target.goal_orientation_tolerance, self.start, self.rng)
+                                           target.goal_orientation_tolerance, self.start, self.rng, reached)
         elif self.kind == "joints":
             self.sampler = JointGoalSampler(checker, self.space, target.goal_joints, target.goal_joint_tolerance,
-                                            self.start, self.rng, self.goal, tolerance)
+                                            self.start, self.rng, self.goal, tolerance, reached)
         else:
             self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
         self.repair = BidirectionalTree(checker, self.rng, space=self.space)

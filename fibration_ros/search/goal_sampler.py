@@ -18,8 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from fibration_ros.core.joint_space import JointSpace
-from fibration_ros.core.kinematics import (angle_rounding, damped_pseudo_inverse, joint_positions, point_jacobian,
-                                           tip_position, tip_surely_within)
+from fibration_ros.core.kinematics import damped_pseudo_inverse, joint_positions, point_jacobian, tip_surely_within
 from fibration_ros.core.verify import ArmChecker
 
 NEWTON_ITERATIONS = 40
@@ -69,8 +68,11 @@ class GoalSampler:
     before (seeds from both det J branches)."""
 
     def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, reached=None):
+        """``reached(q)``: the goal's own test (``Query.reached``) for a pose or joint goal;
+        None: the tip within ``tolerance`` of ``goal``."""
         self.checker, self.space, self.rng = checker, space, rng
+        self._reached = reached
         self.lengths = checker.lengths
         self.goal = np.asarray(goal, dtype=float)
         self.tolerance = tolerance
@@ -146,6 +148,8 @@ class GoalSampler:
 
     def satisfied(self, q: np.ndarray) -> np.ndarray:
         """(...,) bool: the answer's own goal test on these very angles (``Query.reached``)."""
+        if self._reached is not None:
+            return self._reached(q)
         return tip_surely_within(self.lengths, q, self.goal, self.tolerance)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
@@ -221,16 +225,11 @@ class PoseGoalSampler(GoalSampler):
     test and ordering are the point sampler's; the test is the pose's."""
 
     def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, theta: float,
-                 orientation_tolerance: float, start: np.ndarray, rng: np.random.Generator):
-        super().__init__(checker, space, goal, tolerance, start, rng)
+                 orientation_tolerance: float, start: np.ndarray, rng: np.random.Generator, reached):
+        super().__init__(checker, space, goal, tolerance, start, rng, reached)
         self.theta, self.orientation_tolerance = float(theta), float(orientation_tolerance)
         self.wrist = self.goal - self.lengths[-1] * np.array([np.cos(self.theta), np.sin(self.theta)])
         self.wrist_target, self.wrist_accept = newton_target(self.lengths[:-1], self.wrist, tolerance)
-
-    def satisfied(self, q: np.ndarray) -> np.ndarray:
-        angle = np.abs((np.sum(q, axis=-1) - self.theta + np.pi) % (2 * np.pi) - np.pi)
-        slack = angle_rounding(q.shape[-1] * np.abs(q).sum(axis=-1) + abs(self.theta))
-        return super().satisfied(q) & (angle <= self.orientation_tolerance - slack)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         """Both solvers from every seed (after the first draw): the pose's own Newton (tip and angle, every free joint
@@ -317,15 +316,10 @@ class JointGoalSampler(GoalSampler):
     box (each tested like any goal configuration: free, inside the limits, inside the box)."""
 
     def __init__(self, checker: ArmChecker, space: JointSpace, target, tolerance: float, start: np.ndarray,
-                 rng: np.random.Generator, tip_goal, tip_tolerance: float):
-        super().__init__(checker, space, tip_goal, tip_tolerance, start, rng)
+                 rng: np.random.Generator, tip_goal, tip_tolerance: float, reached):
+        super().__init__(checker, space, tip_goal, tip_tolerance, start, rng, reached)
         self.target_q = np.asarray(target, dtype=float)
         self.joint_tolerance = float(tolerance)
-
-    def satisfied(self, q: np.ndarray) -> np.ndarray:
-        delta = self.space.delta(self.target_q, q)
-        slack = angle_rounding(np.abs(q) + np.abs(self.target_q))
-        return (np.abs(delta) <= self.joint_tolerance - slack).all(axis=-1)
 
     def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.lengths)
