@@ -54,7 +54,7 @@ def test_a_future_claimed_for_publishing_cannot_be_given_up_and_a_cancelled_one_
         return f"feasible {snapshot.name}"
 
     scheduler = Scheduler(IdleCore(), plan, lambda s, why: f"busy {why}",
-                          lambda s, reached: "overdue", claims=True)
+                          lambda s, reached: "overdue")
     try:
         running = scheduler.request_plan(Snap("a"))
         waiting = scheduler.request_plan(Snap("b"))

@@ -189,7 +189,11 @@ def test_a_request_waiting_for_a_preparing_process_is_not_timed_out(tmp_path, mo
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
     core = PlanningProcess()
     core.start()
-    scheduler = Scheduler(core, lambda snapshot, budget: ("planned", core.run(paper_3r_job(budget), budget + 1.0)),
+
+    def plan(snapshot, budget, claim):
+        return ("planned", core.run(paper_3r_job(budget), budget + 1.0)) if claim() else None
+
+    scheduler = Scheduler(core, plan,
                           lambda snapshot, why: ("busy", why), lambda snapshot, reached: ("overdue", reached))
     try:
         assert core.preparing

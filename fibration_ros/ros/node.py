@@ -139,7 +139,7 @@ class FibrationPlannerNode(Node):
         self._answers = Answers(self, self._state, self._core, trajectory_pub,
                                 infeasibility_pub, markers)
         self._scheduler = Scheduler(self._core, self._answers.plan, self._busy,
-                                    self._answers.overdue, claims=True)
+                                    self._answers.overdue)
         self._answers.schedule = self._scheduler
 
     def _create_inputs(self, settings: Settings) -> None:

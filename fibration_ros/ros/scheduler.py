@@ -34,10 +34,9 @@ from __future__ import annotations
 
 import math
 import threading
-from concurrent.futures import CancelledError, InvalidStateError
 import time
 from collections import deque
-from concurrent.futures import Future
+from concurrent.futures import CancelledError, Future, InvalidStateError
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -125,13 +124,13 @@ class Scheduler:
     work for input changes, which a request may preempt."""
 
     def __init__(self, core: PlanningProcess, plan: Callable, busy: Callable,
-                 overdue: Callable, max_waiting: int = MAX_WAITING_PLANS, claims: bool = False):
-        """``plan(snapshot, budget) -> outcome`` plans; ``busy(snapshot, why) -> outcome`` is
-        the answer for a request that gets no plan; ``overdue(snapshot, reached) -> outcome``
-        for one whose time ran out while its stage workspaces were being built. ``claims``:
-        ``plan`` takes ``claim=`` (``_Request.claim``), asked before it publishes anything."""
+                 overdue: Callable, max_waiting: int = MAX_WAITING_PLANS):
+        """``plan(snapshot, budget, claim) -> outcome`` plans, asking ``claim()``
+        (``_Request.claim``) before it publishes anything and answering None when it says no;
+        ``busy(snapshot, why) -> outcome`` is the answer for a request that gets no plan;
+        ``overdue(snapshot, reached) -> outcome`` for one whose time ran out while its stage
+        workspaces were being built."""
         self._core, self._plan, self._busy, self._overdue = core, plan, busy, overdue
-        self._claims = claims
         self._max_waiting = max_waiting
         self._condition = threading.Condition()
         self._requests: deque[_Request] = deque()
@@ -270,8 +269,7 @@ class Scheduler:
                                      "planning_timeout; try again")
             else:
                 # the plan claims the request (request.claim) before it publishes anything
-                outcome = (self._plan(request.snapshot, budget, claim=request.claim)
-                           if self._claims else self._plan(request.snapshot, budget))
+                outcome = self._plan(request.snapshot, budget, claim=request.claim)
         except BaseException as error:  # noqa: BLE001 - the caller must hear of it
             settle(request.future, error=error)
             return
