@@ -21,7 +21,26 @@ QUATERNION_TILT = 1e-6
 QUATERNION_NORM = 1e-3   # |q| may be off 1 by this (float32 publishers), no more
 
 
-class PoseGoal(tuple):
+class _KindOfGoal(tuple):
+    """A goal of one kind (``kind``): equal only to a goal of its own kind, so a change of kind
+    is a change of goal even where the numbers agree."""
+
+    kind = ""
+
+    def __eq__(self, other):
+        return type(other) is type(self) and tuple.__eq__(self, other)
+
+    def __ne__(self, other):
+        return not self == other
+
+    def __hash__(self):
+        return hash((self.kind, tuple(self)))
+
+    def __repr__(self):
+        return f"{type(self).__name__}{tuple.__repr__(self)}"
+
+
+class PoseGoal(_KindOfGoal):
     """A tip-pose goal (x, y, theta): the tip at (x, y) in base_frame, the last link's absolute
     angle theta (rad)."""
 
@@ -30,38 +49,14 @@ class PoseGoal(tuple):
     def __new__(cls, x: float, y: float, theta: float):
         return super().__new__(cls, (float(x), float(y), float(theta)))
 
-    def __eq__(self, other):
-        return type(other) is PoseGoal and tuple.__eq__(self, other)
 
-    def __ne__(self, other):
-        return not self == other
-
-    def __hash__(self):
-        return hash(("pose", tuple(self)))
-
-    def __repr__(self):
-        return f"PoseGoal{tuple.__repr__(self)}"
-
-
-class JointGoal(tuple):
+class JointGoal(_KindOfGoal):
     """A joint-configuration goal: one angle (rad) per joint of the arm, in its joint order."""
 
     kind = "joints"
 
     def __new__(cls, positions):
         return super().__new__(cls, tuple(float(v) for v in positions))
-
-    def __eq__(self, other):
-        return type(other) is JointGoal and tuple.__eq__(self, other)
-
-    def __ne__(self, other):
-        return not self == other
-
-    def __hash__(self):
-        return hash(("joints", tuple(self)))
-
-    def __repr__(self):
-        return f"JointGoal{tuple.__repr__(self)}"
 
 
 def goal_kind(goal) -> str:
@@ -127,22 +122,8 @@ def goal_from_pose(msg, base_frame: str) -> PoseGoal:
 def goal_from_joint_state(msg, joint_names: Sequence[str]) -> JointGoal:
     """sensor_msgs/JointState -> joint goal, matched by name; every joint of the arm must be
     present (extra joints are ignored), velocities and efforts are not read."""
-    if not msg.name:
-        raise InputError("goal_joints message is empty (no joint names)")
-    if len(msg.position) != len(msg.name):
-        raise InputError(f"goal_joints has {len(msg.name)} names but {len(msg.position)} positions")
-    index: dict[str, int] = {}
-    for i, name in enumerate(msg.name):
-        if name in index:
-            raise InputError(f"goal_joints names joint '{name}' twice")
-        index[name] = i
-    missing = [name for name in joint_names if name not in index]
-    if missing:
-        raise InputError(f"goal_joints lacks joints {missing} (it has {list(msg.name)}; every arm joint "
-                         f"is needed: {list(joint_names)})")
-    goal = tuple(float(msg.position[index[name]]) for name in joint_names)
-    if not all(math.isfinite(v) for v in goal):
-        raise InputError(f"goal_joints has non-finite positions for {list(joint_names)}: {list(goal)}")
+    goal = _positions_by_name(msg, joint_names, "goal_joints", check_arrays=False,
+                              needed=f"; every arm joint is needed: {list(joint_names)}")
     if max(abs(v) for v in goal) > MAX_JOINT_ANGLE:
         raise InputError(f"goal_joints go beyond {MAX_JOINT_ANGLE:g} rad: {list(goal)}")
     return JointGoal(goal)
@@ -154,29 +135,37 @@ def start_from_joint_state(msg, joint_names: Sequence[str]) -> tuple[float, ...]
     The message's own rule is that every array has one entry per name, or is empty: a message
     that breaks it pairs names and values in a way its sender did not mean, so it is refused
     whole, even when only velocity or effort is off."""
+    return _positions_by_name(msg, joint_names, "joint_states", check_arrays=True)
+
+
+def _positions_by_name(msg, joint_names: Sequence[str], what: str, check_arrays: bool,
+                       needed: str = "") -> tuple[float, ...]:
+    """The positions of ``joint_names`` in a JointState, refused (InputError naming ``what``)
+    when it is empty, its positions (and with ``check_arrays`` its non-empty velocities and
+    efforts) are not one per name, a name repeats, a joint is missing or a position is not
+    finite."""
     if not msg.name:
-        raise InputError("joint_states message is empty (no joint names)")
+        raise InputError(f"{what} message is empty (no joint names)")
     if len(msg.position) != len(msg.name):
-        raise InputError(f"joint_states has {len(msg.name)} names but "
-                         f"{len(msg.position)} positions")
-    for field_name in ("velocity", "effort"):
+        raise InputError(f"{what} has {len(msg.name)} names but {len(msg.position)} positions")
+    for field_name in ("velocity", "effort") if check_arrays else ():
         values = getattr(msg, field_name)
         if len(values) and len(values) != len(msg.name):
-            raise InputError(f"joint_states has {len(msg.name)} names but {len(values)} "
+            raise InputError(f"{what} has {len(msg.name)} names but {len(values)} "
                              f"{field_name} entries")
     index: dict[str, int] = {}
     for i, name in enumerate(msg.name):
         if name in index:
-            raise InputError(f"joint_states names joint '{name}' twice")
+            raise InputError(f"{what} names joint '{name}' twice")
         index[name] = i
     missing = [name for name in joint_names if name not in index]
     if missing:
-        raise InputError(f"joint_states lacks joints {missing} (it has {list(msg.name)})")
-    start = tuple(float(msg.position[index[name]]) for name in joint_names)
-    if not all(math.isfinite(v) for v in start):
-        raise InputError(f"joint_states has non-finite positions for {list(joint_names)}: "
-                         f"{list(start)}")
-    return start
+        raise InputError(f"{what} lacks joints {missing} (it has {list(msg.name)}{needed})")
+    positions = tuple(float(msg.position[index[name]]) for name in joint_names)
+    if not all(math.isfinite(v) for v in positions):
+        raise InputError(f"{what} has non-finite positions for {list(joint_names)}: "
+                         f"{list(positions)}")
+    return positions
 
 
 def ignored_joints(msg, joint_names: Sequence[str]) -> list[str]:
