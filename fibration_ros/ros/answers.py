@@ -19,7 +19,7 @@ from fibration_ros.ros.planning_process import (PlanJob, PlanningFailure, Planni
                                             PlanningTimeout, Preempted, VerifyJob,
                                             WorkspacesJob)
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import Query, Scene
+from fibration_ros.core.scene import Scene
 from fibration_ros.core.verify import Verification
 
 # The core answers on its own once its budget is spent; past this much more, the planning

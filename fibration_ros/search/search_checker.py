@@ -4,9 +4,10 @@ the compiled loops of ``clearance_kernel``.
 The search evaluates many small batches (an extension, a bisection round, a shortcut), where
 numpy's per-call overhead costs more than the arithmetic. The kernel's touch test and inside
 count are floating point (a point within ~1e-12 m of an edge can land on the wrong side, so a
-free start can be called inside by the even-odd count), so only the search uses it, where either error costs time, never soundness: every returned trajectory is
-verified by ``verify_trajectory`` with the reference checker, and the planner's validity
-checks and certificates use the reference checker too.
+free start can be called inside by the even-odd count), so only the search uses it, where
+either error costs time, never soundness: every returned trajectory is verified by
+``verify_trajectory`` with the reference checker, and the planner's validity checks and
+certificates use the reference checker too.
 
 Preparing the kernels (loading them from numba's cache, or compiling them: seconds on a first
 run) is a cost of the process, not of a plan: ``prepare`` does it once, and the planner calls it

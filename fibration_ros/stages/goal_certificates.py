@@ -226,10 +226,9 @@ def joints_base_component(occupancy: BaseOccupancy, start_cell: tuple[int, int],
     return Certificate(2, Reason.GOAL_IN_OTHER_COMPONENT,
                        {"goal_kind": "joints", "goal_joint_tolerance": tol, "start_component": component,
                         "goal_components": others, "goal_cells": int(box.size), **evidence},
-                       f"stage 2: the goal's (q1, q2) lies in "
-                       + (f"another component of the 2R torus ({len(others)} other)" if others else
-                          "cells where links 1-2 certainly collide")
-                       + " than the start's")
+                       "stage 2: the goal's (q1, q2) lies "
+                       + (f"in another component of the 2R torus than the start's ({len(others)} other)"
+                          if others else "only in cells where links 1-2 certainly collide"))
 
 
 def joints_fiber_component(arm: Arm, query: Query, stage: StageWorkspace, evidence: dict) -> Certificate | None:
