@@ -1,4 +1,4 @@
-"""Adversary round 3 (this session's planning-core changes), the fast deterministic part of
+"""Adversarial attack on the planning core, the fast deterministic part of
 test/adversarial/run_round3.py: every test fails on a wrong answer the generators find.
 
 - the box-filtered exact touch test against the all-pairs test (bit for bit) and rational

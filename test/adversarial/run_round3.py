@@ -1,4 +1,4 @@
-"""Adversary round 3: this session's changes to the planning core.
+"""Adversarial attack on the planning core: exact geometry, the search checker, verification, updates.
 
 PYTHONPATH=$PWD /work/main/.venv/bin/python test/adversarial/run_round3.py [--scale 1.0] [--only geometry,crossing,verify,updates,replan,repro]
 
@@ -13,8 +13,8 @@ test/adversarial/found/):
   identical with the all-pairs touch test.
 - crossing: the planner's validity checker (which decides the start-collision certificate)
   against exact rational point-in-polygon for the base (a link's first endpoint) beside long
-  polygon edges; ``SearchChecker``'s misses there are counted (it was the validity checker for
-  part of this session, until this attack found a wrong start_in_collision; see round3/).
+  polygon edges; ``SearchChecker``'s misses there are counted (it is not the validity checker:
+  as one, this attack found it giving a wrong start_in_collision; see round3/).
 - verify: ``verify_trajectory`` (bounding-circle lower bounds beyond 0.3 m) against the
   independent checker and against the exact-everywhere verification, on random trajectories
   grazing polygons (gaps 1e-12 .. 1e-3 m), long slivers with large bounding circles, polygons
@@ -190,7 +190,7 @@ def attack_touch(rng, count: int, exact_count: int, counts) -> list[str]:
             counts["touch_missed_contact_vs_exact"] += 1
             if float(np.abs(pairs[i]).max()) < 1e-150:
                 # products of coordinate differences underflow to 0, taken as an exact 0 (the
-                # same in _segments_touch: not this session's); links are never this small
+                # same in _segments_touch); links are never this small
                 counts["touch_missed_contact_subnormal_scale"] += 1
             elif len(wrong) < 6:
                 wrong.append(f"touch False but exact True for {pairs[i].tolist()}")
@@ -307,7 +307,7 @@ def attack_clearance_identity(rng, scenes: int, counts) -> list[str]:
     return wrong
 
 
-# ==== part 2: the search checker's inside test (the planner's validity since this session) ========
+# ==== part 2: the search checker's inside test =====================================================
 def crossing_case(rng):
     """A triangle with a long edge passing within ~1e-12 m of the base (exact rational side known),
     and a 2R start whose link 1 points away from it: (scene, start, exact signed distance)."""
@@ -332,8 +332,8 @@ def attack_crossing(rng, count: int, counts, out=None) -> list[str]:
     """A start whose exact clearance exceeds the independent checker's 1e-12 m rounding band must
     not get the start-collision certificate from the planner's validity clearances (that is a
     wrong infeasible); within the positions' rounding_bound it may be called not certainly free
-    (an unknown answer, counted). The search checker (the validity for part of this
-    session, until this attack) may: it only steers the search; its misses are counted."""
+    (an unknown answer, counted). The search checker may: it only steers the search; its
+    misses are counted."""
     wrong = []
     for _ in range(count):
         made = crossing_case(rng)
