@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 
@@ -178,7 +176,7 @@ def test_goal_configurations_and_search_stay_inside_the_limits():
     arm = Arm((1.0, 0.8, 0.6, 0.4), joint_limits=((-0.5, 3.5), (-2.0, 2.0), None, (-1.0, 1.0)))
     scene = Scene(arm, (circle_obstacle((0.0, 1.9), 0.3),))
     search = AnswerSearch(ArmChecker(scene, 0.002), (-1.2, -1.5), 0.02, np.array([3.3, 0.2, 0.1, 0.0]))
-    path = search.direct() or search.grow(time.monotonic() + 10.0)
+    path = search.direct() or search.grow(search.clock.now() + 10.0)
     assert path is not None
     found = search.sampler.found
     assert len(found) and (found[:, [0, 1, 3]] >= arm.lower[[0, 1, 3]]).all()

@@ -1,5 +1,4 @@
 """The reduced-space A* and the joint-space repair return certified, continuous paths."""
-import time
 
 import numpy as np
 
@@ -37,7 +36,7 @@ def test_reduced_space_search_path_is_a_valid_trajectory():
     scenario = load_scenario(f"{SCENARIOS}/paper_3r.yaml")
     checker = ArmChecker(scenario.scene)
     outcome = ReducedSpaceSearch(checker, SearchSettings()).run(
-        np.array(scenario.query.start), np.array(scenario.query.goal), 0.02, np.zeros((0, 3)), time.monotonic() + 20)
+        np.array(scenario.query.start), np.array(scenario.query.goal), 0.02, np.zeros((0, 3)), 20.0)
     assert outcome.path is not None and outcome.nodes == len(outcome.tree[0]) > 1
     report = check_trajectory(scenario.scene, scenario.query, np.array(outcome.path))
     assert report.ok, report.detail
@@ -51,7 +50,7 @@ def test_repair_finds_a_path_and_shortcutting_keeps_it_valid():
     rng = np.random.default_rng(0)
     targets = goal_configurations(checker, np.array(query.goal), 0.02, start, 16, rng)
     repair = JointSpaceRepair(checker, rng)
-    path = repair.run((start[None], None), targets, time.monotonic() + 30)
+    path = repair.run((start[None], None), targets, 30.0)
     assert path is not None
     for candidate in (path, repair.shortcut(path)):
         # long straight motions are fine; densified, no joint steps by pi or more between points

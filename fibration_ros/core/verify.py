@@ -100,6 +100,11 @@ class ArmChecker:
         # clearances farther than this from an obstacle may be lower bounds (cheaper, still sound)
         self.exact_within = exact_within
         self.link_checks = 0
+        # obstacles (circles, polygons and polygon edges) measured against links: the work
+        # clock's count (core/work_clock); here every link meets every obstacle of the set
+        self.obstacle_tests = 0
+        self._tests_per_link = (len(self.obstacles.edges) + len(self.obstacles.circle_centers)
+                                + len(self.obstacles.polygons))
         # a float distance is off by a few roundoffs of the coordinates' magnitude (1e-12 m beside
         # an edge whose ends lie 1e4 m out): taken off the certain clearances with the positions'
         self.distance_rounding = DISTANCE_ROUNDING * (float(self.lengths.sum())
@@ -113,6 +118,7 @@ class ArmChecker:
         a = points[:, :-1].reshape(-1, 2)
         b = points[:, 1:].reshape(-1, 2)
         self.link_checks += len(a)
+        self.obstacle_tests += len(a) * self._tests_per_link
         if self.obstacles.empty:
             return np.full(q.shape, self.far_clearance - self.radius)
         # exact_within is on the clearance, the link radius taken off: a bound is used only where

@@ -1,37 +1,54 @@
 """A query's time budget as one object, in the spirit of OMPL's PlannerTerminationCondition: the
-run asks it whether time is left, whether a step of a given cost still fits, and for the
-absolute time a slice must end by, instead of each step doing its own clock arithmetic."""
+run asks it whether time is left, whether a step of a given cost still fits, and for the end a
+slice must stop at, instead of each step doing its own clock arithmetic.
+
+Its time is a ``WorkClock``'s (core/work_clock): nominal seconds counted from the work done, so
+the same query and seed get the same schedule, and the same answer, on any machine at any load.
+The budget also holds in wall time: the clock's wall limit is the budget, and a run is over at
+whichever comes first.
+"""
 from __future__ import annotations
 
 import time
 
+from fibration_ros.core.work_clock import WorkClock
+
 
 class Deadline:
-    """``budget`` seconds from construction. ``at`` is the end on ``time.monotonic()``'s clock
-    (what the searches take as their deadline); ``elapsed`` is measured with ``perf_counter``,
-    as the run's timings are."""
+    """``budget`` seconds from construction, on ``clock`` (which starts at 0, so ``at`` is the
+    budget) and on the wall. ``elapsed`` is the wall time spent (the run's reported timings);
+    ``spent`` the work clock's."""
 
     def __init__(self, budget: float):
         self.budget = budget
         self._began = time.perf_counter()
-        self.at = time.monotonic() + budget
+        self.clock = WorkClock(budget)
+        self.at = budget
 
     def elapsed(self) -> float:
-        """Seconds since the budget began."""
+        """Wall seconds since the budget began."""
         return time.perf_counter() - self._began
 
+    def spent(self) -> float:
+        """Nominal seconds of work since the budget began."""
+        return self.clock.now()
+
     def remaining(self) -> float:
-        """Seconds left (negative once the deadline has passed)."""
-        return self.at - time.monotonic()
+        """Nominal seconds left (negative once the deadline has passed)."""
+        return self.at - self.clock.now()
 
     def passed(self) -> bool:
-        """The deadline has come."""
-        return time.monotonic() >= self.at
+        """The deadline has come, on the work clock or on the wall."""
+        return not self.clock.before(self.at)
 
     def fits(self, seconds: float) -> bool:
-        """A step of about ``seconds`` would end by the deadline."""
-        return time.monotonic() + seconds <= self.at
+        """A step of about ``seconds`` (nominal) would end by the deadline, on both clocks."""
+        return self.clock.now() + seconds <= self.at and self.clock.wall_fits(seconds)
 
     def within(self, seconds: float) -> float:
         """The end of a slice of ``seconds`` from now, never past the deadline."""
-        return min(self.at, time.monotonic() + seconds)
+        return min(self.at, self.clock.now() + seconds)
+
+    def charge(self, seconds: float) -> None:
+        """Count ``seconds`` of nominal work done outside the clock's metered calls (a stage)."""
+        self.clock.charge(seconds)

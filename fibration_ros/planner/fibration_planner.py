@@ -182,9 +182,11 @@ class FibrationPlanner:
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
              max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0) -> PlanResult:
         """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
-        ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts);
-        the search is sliced by time, so on a machine whose speed varies the same seed can
-        still give another path."""
+        ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
+        The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
+        query and seed give the same answer and trajectory on every call, on any machine, with
+        its stages cached or not; only a run the wall-clock budget cuts short (an ``unknown``,
+        or an answer found in its last slice) can differ."""
         query.check_against(self.scene.arm)
         limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
         if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
@@ -237,11 +239,11 @@ class FibrationPlanner:
         verified as every answer is; when that yields no verified trajectory, ``plan`` with the
         rest of the budget (a colliding start, or arguments plan() refuses, go to it at once)."""
         prepare_search()   # before the clock, as in plan()
-        began = time.monotonic()
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}
         # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
         if max_joint_step > 0 and time_budget > 0 and query.kind == "point":
+            repair_seconds = min(repair_seconds, time_budget / 2)
             query.check_against(self.scene.arm)
             timing = (max_joint_velocity, max_joint_acceleration)
             with self._lock:
@@ -256,10 +258,12 @@ class FibrationPlanner:
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
                         lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
-                        max_joint_step, min(repair_seconds, time_budget / 2), seed)
+                        max_joint_step, repair_seconds, seed)
                     if result is not None:
                         return result
-            time_budget = max(time_budget / 2, time_budget - (time.monotonic() - began))
+            # what the repair was allowed, not what it took: the plan's budget, and so its
+            # answer, is the same on every run
+            time_budget -= repair_seconds
         result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed)
         result.stats["repair"] = done
         return result

@@ -7,7 +7,9 @@ guide the search, and finer chains follow while the budget allows. When neither 
 trajectory nor a proof comes, the answer is ``unknown`` with what each level left undecided.
 
 The proofs are ``proof_rules`` (each a Certificate or None), the answers ``outcomes``; this
-module only schedules them against the ``Deadline``.
+module only schedules them against the ``Deadline``, whose clock counts work (core/work_clock):
+every slice and every decision below is in nominal seconds, so the same scene, query and seed
+take the same steps and give the same answer on every run, cached stages or not.
 """
 from __future__ import annotations
 
@@ -25,11 +27,12 @@ from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
 from fibration_ros.search.answer_search import AnswerSearch
-from fibration_ros.stages.chain import StageCache
+from fibration_ros.stages.chain import BASE_CELL_SECONDS, StageCache
 from fibration_ros.stages.workspace import StageWorkspace
 
-# the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS) once a
-# chain is complete (docs/performance.md: the search slices)
+# (all times here are nominal seconds of the work clock, about wall seconds on the reference
+# machine) the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS)
+# once a chain is complete (docs/performance.md: the search slices)
 SEARCH_SHARE = 0.3
 SEARCH_SECONDS = 0.03
 # bidirectional slices before the base stage and right after it (at most this share of the budget)
@@ -95,6 +98,7 @@ class QueryRun:
     # ---- answers ---------------------------------------------------------------------------
     def finish(self, result: PlanResult) -> PlanResult:
         self.timings["total"] = self.deadline.elapsed()
+        self.stats["work_clock_s"] = self.deadline.spent()   # the schedule's time (core/work_clock)
         context = self.context
         self.stats["collision_checks"] = self.stats["stage_link_checks"] + context.link_checks() - self.checks_before
         n, samples = self.scene.arm.n, context.resolution.fiber_samples
@@ -112,7 +116,7 @@ class QueryRun:
         """The verified trajectory of a found path (None, noted, when it fails verification)."""
         if path is None:
             return None
-        search_seconds = self.deadline.elapsed()
+        search_seconds = self.deadline.spent()
         shortcut_began = time.perf_counter()
         path = self.search.polish(path, search_seconds, self.deadline.at)
         self.timings["shortcut"] = time.perf_counter() - shortcut_began
@@ -151,8 +155,8 @@ class QueryRun:
                 if result:
                     return result
         checker = context.search_checker(float(start_clearance.min()))
-        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start,
-                                   seed=self.seed, heuristics=context.heuristics, target=self.target)
+        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start, seed=self.seed,
+                                   heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
         return None
 
     def base_proofs(self) -> PlanResult | None:
@@ -196,32 +200,20 @@ class QueryRun:
         context, scene, query, stats = self.context, self.scene, self.query, self.stats
         entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
 
-        chain = None
-
-        def expected(m: int) -> float:
-            """A finer stage costs about REFINEMENT_COST times the coarser one; on the first
-            level a lift costs what the one before it did, times the square root of how many
-            more cells it lifts (cost grows with the cells near obstacles, slower than with all
-            cells: the full ratio overshot 3x on a 24 m 4R arm); the first lift about what the
-            base stage cost. A stage that would not fit is not started, so no lift overruns the
-            budget by more than that estimate's error. Skipping one only leaves the answer
-            unknown."""
-            if within is not None:
-                return REFINEMENT_COST * within.stage_seconds(m)
-            if chain is None or m < 3:
-                return 0.0
-            if m == 3:
-                return chain.stage_seconds(2)
-            stages = chain.stages
-            return chain.stage_seconds(m - 1) * math.sqrt(stages[m - 2].cell_count / max(1, stages[m - 3].cell_count))
-
-        if within is not None and not self.deadline.fits(expected(2)):
-            self.tried.append({**entry, "outcome": f"not started: its base stage (about {expected(2):.2f} s) "
+        # a finer base stage costs about REFINEMENT_COST times the coarser one; a lift's nominal
+        # cost is known from the stage it lifts (chain.stage_seconds). A stage that would not
+        # fit is not started, cached or not (the same schedule either way); skipping one only
+        # leaves the answer unknown.
+        base_seconds = (REFINEMENT_COST * within.stage_seconds(2) if within is not None
+                        else BASE_CELL_SECONDS * resolution.base_grid ** 2)
+        if within is not None and not self.deadline.fits(base_seconds):
+            self.tried.append({**entry, "outcome": f"not started: its base stage (about {base_seconds:.2f} s) "
                                                    f"would overrun the budget"})
             return None, False, None
         stage_began = time.perf_counter()
         chain = context.stages.chain(resolution, self.start, stats, within=within)
         context.resolutions_built.add(resolution)
+        self.deadline.charge(base_seconds)
         self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
         if chain is None:
             # the exact check said the start is free, yet its whole cell counts as blocked:
@@ -229,22 +221,23 @@ class QueryRun:
             self.tried.append({**entry, "outcome": "start cell blocked"})
             return None, False, None
         for m in range(1, scene.arm.n + 1):
-            lifting = chain.built < m
+            lift_seconds = chain.stage_seconds(m) if m >= 3 else 0.0
             # a lift is the unit of stage work that can be skipped when the budget is gone
-            if lifting and not self.deadline.fits(expected(m)):
+            if m >= 3 and not self.deadline.fits(lift_seconds):
                 stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-                built = f"R_1R..R_{chain.built}R of R_{scene.arm.n}R"
+                built = f"R_1R..R_{m - 1}R of R_{scene.arm.n}R"
                 outcome = (f"time ran out after building {built}" if not self.deadline.fits(0.0) else
-                           f"stopped after building {built}: the next lift (about {expected(m):.2f} s) "
+                           f"stopped after building {built}: the next lift (about {lift_seconds:.2f} s) "
                            f"would overrun the budget")
-                self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages), "outcome": outcome})
+                self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages[:m - 1]),
+                                   "outcome": outcome})
                 return None, False, chain
             stage_began = time.perf_counter()
             stage = chain.get(m, stats)
-            lift_seconds = time.perf_counter() - stage_began
+            self.deadline.charge(lift_seconds)
             certificate = proof_rules.stage(scene, query, stage, resolution, self.target)
             self.timings["stages"] += time.perf_counter() - stage_began
-            result = self.infeasible(certificate) or self._slice_after(m, lifting, lift_seconds, level)
+            result = self.infeasible(certificate) or self._slice_after(m, lift_seconds, level)
             if result:
                 return result, False, chain
         stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
@@ -254,14 +247,15 @@ class QueryRun:
                                "outcome": "no verified path in the time given"})
         return result, refine, chain
 
-    def _slice_after(self, m: int, lifting: bool, lift_seconds: float, attempt: int) -> PlanResult | None:
-        """The search slice that follows stage m's proof attempt."""
+    def _slice_after(self, m: int, lift_seconds: float, attempt: int) -> PlanResult | None:
+        """The search slice that follows stage m's proof attempt (its lift's nominal cost
+        ``lift_seconds``, cached or not)."""
         if m == 2 and self.first_slice:
             # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
             # before the first search slice
             self.first_slice = False
             return self.grow(min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget))
-        if lifting and m > 2:
+        if m > 2:
             share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
             return self.grow(max(MIN_SLICE_SECONDS, share * lift_seconds))
         return None
@@ -312,5 +306,5 @@ class QueryRun:
                 return result
         summary = self.search.summary()
         self.stats["search"] = summary
-        timed_out = self.deadline.remaining() <= 1e-3
+        timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
         return self.finish(outcomes.unknown(self.scene.arm, self.tried, summary, timed_out))

@@ -22,6 +22,8 @@ from fibration_ros.core.kinematics import tip_position
 from fibration_ros.search.rrt_connect import BidirectionalTree
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.work_clock import (DRAW_SECONDS, NEWTON_ITERATION_SECONDS, NEWTON_SECONDS, MeteredChecker,
+                                           WorkClock)
 from fibration_ros.stages.workspace import StageWorkspace
 
 # the first draw's Newton seeds (the start with k joints held, the start and noise around it,
@@ -32,8 +34,8 @@ DRAW_SEEDS = 24
 # goal-tree roots from the first draw and from each later one (the nearest to the start's arm)
 FIRST_ROOTS = 16
 LATER_ROOTS = 4
-# one goal draw per this much growing (s): roots keep joining without starving the trees
-# (docs/performance.md: goal draws)
+# one goal draw per this much growing (nominal s, see work_clock): roots keep joining without
+# starving the trees (docs/performance.md: goal draws)
 DRAW_EVERY = 0.06
 MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
@@ -66,14 +68,18 @@ def path_length(path) -> float:
 class AnswerSearch:
     """The feasible side of a query, resumable in slices: a direct motion, the bidirectional tree,
     the stage-guided seeds and the reduced-space A*. Every path it returns is made of motions its
-    checker certified; the planner verifies it again before answering."""
+    checker certified; the planner verifies it again before answering. Every deadline it takes
+    is on ``clock``, which its work is charged to (see work_clock): the same query, seed and
+    schedule give the same path."""
 
     def __init__(self, checker: ArmChecker, goal, tolerance: float, start: np.ndarray, seed: int = 0,
-                 heuristics: dict | None = None, target=None):
+                 heuristics: dict | None = None, target=None, clock: WorkClock | None = None):
         """``goal``, ``tolerance``: the tip point the search steers to (for a pose or joint goal,
         its tip relaxation: ``Query.tip_relaxation``); ``target``: the Query whose goal the
         search must end in when that is a pose or a joint goal (its goal configurations satisfy
         it, and so does every path's end, which is one of them)."""
+        self.clock = clock or WorkClock()
+        checker = MeteredChecker(checker, self.clock)
         self.checker = checker
         self.arm = checker.scene.arm
         self.space = JointSpace(self.arm)
@@ -91,7 +97,7 @@ class AnswerSearch:
                                             self.start, self.rng, self.goal, tolerance, reached)
         else:
             self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
-        self.repair = BidirectionalTree(checker, self.rng, space=self.space)
+        self.repair = BidirectionalTree(checker, self.rng, space=self.space, clock=self.clock)
         self.repair.add_start_nodes(self.start[None])
         self.heuristics = {} if heuristics is None else heuristics
         self._grown_since_draw = 0.0
@@ -106,7 +112,11 @@ class AnswerSearch:
         if len(self.sampler.found) >= MAX_GOAL_ROOTS:
             return np.zeros((0, self.arm.n))
         began = time.perf_counter()
-        new = self.sampler.draw(seeds, hints)
+        sampler = self.sampler
+        iterations, steps = sampler.newton_iterations, sampler.newton_work
+        new = sampler.draw(seeds, hints)
+        self.clock.charge(DRAW_SECONDS + NEWTON_ITERATION_SECONDS * (sampler.newton_iterations - iterations)
+                          + NEWTON_SECONDS * (sampler.newton_work - steps))
         self.repair.add_goals(new[:roots])
         self.seconds["goals"] += time.perf_counter() - began
         self._grown_since_draw = 0.0
@@ -146,14 +156,14 @@ class AnswerSearch:
     # ---- slices --------------------------------------------------------------------------------
     def grow(self, deadline: float) -> list[np.ndarray] | None:
         """Grow the bidirectional tree until ``deadline``, drawing new goal roots as it goes."""
-        while time.monotonic() < deadline:
+        clock = self.clock
+        while clock.before(deadline):
             if self._grown_since_draw >= DRAW_EVERY or not len(self.sampler.found):
                 self._draw(DRAW_SEEDS)
-            began = time.perf_counter()
-            path = self.repair.grow(min(deadline, time.monotonic() + DRAW_EVERY))
-            spent = time.perf_counter() - began
-            self.seconds["grow"] += spent
-            self._grown_since_draw += spent
+            began, work_began = time.perf_counter(), clock.now()
+            path = self.repair.grow(min(deadline, clock.now() + DRAW_EVERY))
+            self.seconds["grow"] += time.perf_counter() - began
+            self._grown_since_draw += clock.now() - work_began
             if path is not None:
                 return path
         return None
@@ -233,7 +243,7 @@ class AnswerSearch:
             return None
         began = time.perf_counter()
         settings = SearchSettings(step=resolution.search_step, orientation_bins=resolution.orientation_bins)
-        search = ReducedSpaceSearch(self.checker, settings, self.space, within)
+        search = ReducedSpaceSearch(self.checker, settings, self.space, within, self.clock)
         key = (tuple(self.goal), settings.heuristic_cell, self.checker.scene.arm.link_radius)
         heuristic = self.heuristics.get(key)
         if heuristic is None:
@@ -244,7 +254,7 @@ class AnswerSearch:
         if len(found) > A_STAR_TARGETS:
             spread = np.abs(self.space.delta(self.start, found)).sum(axis=1)
             found = found[np.argsort(spread)[:A_STAR_TARGETS]]
-        deadline = min(deadline, time.monotonic() + seconds)
+        deadline = min(deadline, self.clock.now() + seconds)
         outcome = search.run(self.start, self.goal, self.tolerance, found, deadline, heuristic)
         configs, parents = outcome.tree
         if len(configs) > 1:
@@ -258,7 +268,8 @@ class AnswerSearch:
         """A second, independent bidirectional search from the start to the nearest goal
         configurations: a path in another homotopy class can be much shorter than the first
         one found, and shortcuts cannot move a path between classes."""
-        repair = BidirectionalTree(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space)
+        repair = BidirectionalTree(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space,
+                                   clock=self.clock)
         repair.add_start_nodes(self.start[None])
         found = self.sampler.found
         spread = np.abs(self.space.delta(self.start, found)).max(axis=1)
@@ -276,7 +287,7 @@ class AnswerSearch:
         candidates = [path]
         if len(path) > 2:
             for _ in range(ALTERNATIVES):
-                other = self.alternative(min(deadline, time.monotonic() + min(
+                other = self.alternative(min(deadline, self.clock.now() + min(
                     ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
                 candidates += [other] if other is not None else []
         shortest = None
@@ -284,7 +295,7 @@ class AnswerSearch:
             # a direct motion was already the shortest free one of its chunk
             candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else RETARGETS)
             if len(candidate) > 2:
-                candidate = self.repair.shortcut(candidate, min(deadline, time.monotonic() + max(
+                candidate = self.repair.shortcut(candidate, min(deadline, self.clock.now() + max(
                     SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
             if shortest is None or path_length(candidate) < path_length(shortest):
                 shortest = candidate

@@ -79,14 +79,17 @@ def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
 
 
 @_compiled
-def _link_clearance(ax, ay, bx, by, edges, first_edge, bounds, circles, far):
-    """Distance from link ab to the obstacles (no radius taken off), at most ``far``."""
+def _link_clearance(ax, ay, bx, by, edges, first_edge, bounds, circles, far, tally):
+    """Distance from link ab to the obstacles (no radius taken off), at most ``far``; adds the
+    circles, bounding circles and edges it measured to ``tally[0]`` (the work clock's count)."""
     best = far
+    tally[0] += circles.shape[0] + bounds.shape[0]
     for c in range(circles.shape[0]):
         best = min(best, _point_segment(circles[c, 0], circles[c, 1], ax, ay, bx, by) - circles[c, 2])
     for p in range(bounds.shape[0]):
         if _point_segment(bounds[p, 0], bounds[p, 1], ax, ay, bx, by) - bounds[p, 2] >= best:
             continue   # its bounding circle is farther than what was found: so is the polygon
+        tally[0] += first_edge[p + 1] - first_edge[p]
         nearest, inside = math.inf, False
         for e in range(first_edge[p], first_edge[p + 1]):
             x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
@@ -99,30 +102,32 @@ def _link_clearance(ax, ay, bx, by, edges, first_edge, bounds, circles, far):
 
 
 @_compiled
-def _configuration(q, lengths, edges, first_edge, bounds, circles, far, radius, out):
+def _configuration(q, lengths, edges, first_edge, bounds, circles, far, radius, out, tally):
     x = y = phi = 0.0
     for k in range(lengths.shape[0]):
         phi += q[k]
         nx, ny = x + lengths[k] * math.cos(phi), y + lengths[k] * math.sin(phi)
-        out[k] = _link_clearance(x, y, nx, ny, edges, first_edge, bounds, circles, far) - radius
+        out[k] = _link_clearance(x, y, nx, ny, edges, first_edge, bounds, circles, far, tally) - radius
         x, y = nx, ny
 
 
 @_compiled
-def arm_clearances(q, lengths, edges, first_edge, bounds, circles, far, radius):
-    """(M, n) clearance of each link of each configuration q[m] (the link radius taken off)."""
+def arm_clearances(q, lengths, edges, first_edge, bounds, circles, far, radius, tally):
+    """(M, n) clearance of each link of each configuration q[m] (the link radius taken off);
+    the obstacle tests it made are added to ``tally[0]``."""
     out = np.empty(q.shape)
     for m in range(q.shape[0]):
-        _configuration(q[m], lengths, edges, first_edge, bounds, circles, far, radius, out[m])
+        _configuration(q[m], lengths, edges, first_edge, bounds, circles, far, radius, out[m], tally)
     return out
 
 
 @_compiled
 def certify_motions(qa, qb, clear_a, clear_b, reach, lengths, edges, first_edge, bounds, circles, far, radius,
-                    min_interval, near_end_share, min_sweep):
+                    min_interval, near_end_share, min_sweep, tally):
     """(M,) bool: qa[m] -> qb[m] certified by ``verify.ArmChecker.certify_motions``' rule (an
     interval [t0, t1] holds when c_k(t0) + c_k(t1) > D_k (t1 - t0) for every link, else it is
-    halved; too short an interval fails the motion), and how many configurations it evaluated."""
+    halved; too short an interval fails the motion), and how many configurations it evaluated;
+    the obstacle tests it made are added to ``tally[0]``."""
     count, n = qa.shape
     ok = np.zeros(count, dtype=np.bool_)
     starts, ends = np.empty(_STACK), np.empty(_STACK)
@@ -156,7 +161,7 @@ def certify_motions(qa, qb, clear_a, clear_b, reach, lengths, edges, first_edge,
             mid = 0.5 * (t0 + t1)
             for k in range(n):
                 mid_q[k] = qa[m, k] + mid * (qb[m, k] - qa[m, k])
-            _configuration(mid_q, lengths, edges, first_edge, bounds, circles, far, radius, mid_c)
+            _configuration(mid_q, lengths, edges, first_edge, bounds, circles, far, radius, mid_c, tally)
             evaluated += 1
             if (mid_c <= 0.0).any():
                 holds = False
@@ -176,5 +181,6 @@ def warm_up() -> None:
     nothing for it (numba resolves the functions per argument types, not per values)."""
     q, lengths, reach = np.zeros((1, 2)), np.ones(2), np.ones((2, 2))
     empty = (np.zeros((0, 4)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.0)
-    clear = arm_clearances(q, lengths, *empty)
-    certify_motions(q, q + 0.1, clear, clear, reach, lengths, *empty, 1.0 / 4096, 0.125, 1e-12)
+    tally = np.zeros(1, dtype=np.int64)
+    clear = arm_clearances(q, lengths, *empty, tally)
+    certify_motions(q, q + 0.1, clear, clear, reach, lengths, *empty, 1.0 / 4096, 0.125, 1e-12, tally)

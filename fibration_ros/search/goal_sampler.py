@@ -81,6 +81,9 @@ class GoalSampler:
         self.found = np.zeros((0, len(self.lengths)))
         self.draws = 0
         self.seeds_tried = 0
+        # the draws' cost (see work_clock): Newton iterations, and (row, joint) pairs they stepped
+        self.newton_iterations = 0
+        self.newton_work = 0
 
     @property
     def branches(self) -> dict[str, int]:
@@ -171,6 +174,8 @@ class GoalSampler:
             live = np.nonzero(~(done | given_up))[0]
             if not len(live):
                 break
+            self.newton_iterations += 1
+            self.newton_work += len(live) * q.shape[1]
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
             error_x, error_y = target[0] - x.sum(axis=1), target[1] - y.sum(axis=1)
@@ -263,6 +268,8 @@ class PoseGoalSampler(GoalSampler):
             live = np.nonzero(~done)[0]
             if not len(live):
                 break
+            self.newton_iterations += 1
+            self.newton_work += len(live) * q.shape[1]
             phi = np.cumsum(q[live], axis=1)
             x, y = lengths * np.cos(phi), lengths * np.sin(phi)
             error = np.stack([self.target[0] - x.sum(axis=1), self.target[1] - y.sum(axis=1),

@@ -26,6 +26,7 @@ from fibration_ros.search.answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SH
 from fibration_ros.core.kinematics import link_displacement_bounds, tip_surely_within
 from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.work_clock import WorkClock
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:
 # a bridge that exists is found well within it, and a full plan costs several times more
@@ -86,7 +87,7 @@ def via_bridge(checker: ArmChecker, search: AnswerSearch, path: np.ndarray, firs
     rng, space, end = search.rng, search.space, len(path) - 1
     along = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
     for spread in VIA_SPREADS:
-        if time.monotonic() > deadline:
+        if not search.clock.before(deadline):
             break
         before = np.maximum(0, first - rng.integers(0, VIA_REACH, VIA_BATCH))
         after = np.minimum(end, last + 1 + rng.integers(0, VIA_REACH, VIA_BATCH))
@@ -141,7 +142,8 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
         goal_side = tree.sides[1]
         goal_side.add(suffix, np.append(np.arange(goal_side.size + 1, goal_side.size + len(suffix)), -1))
         # the chains alone first: goal configurations cost a draw, and the suffix leads there
-        found = tree.grow(min(deadline, time.monotonic() + 0.5 * (deadline - time.monotonic())))
+        now = search.clock.now()
+        found = tree.grow(now + 0.5 * (deadline - now))
         if found is not None:
             return found, {**done, "outcome": "bridged by the tree"}
     found = search.grow(deadline)
@@ -154,10 +156,13 @@ def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecke
     planner's verification, a PlanResult or None), or None within about ``seconds``; and what
     was done (for the result's stats, or the fallback's)."""
     began = time.perf_counter()
-    deadline = time.monotonic() + seconds
+    # the repair's steps are scheduled on its work clock (the same previous path, obstacles and
+    # seed give the same repair), within ``seconds`` of the wall clock too
+    clock = WorkClock(seconds)
+    deadline = seconds
     start = np.asarray(query.start, dtype=float)
     search = AnswerSearch(search_checker, query.goal, query.goal_tolerance, start, seed=seed,
-                          heuristics=heuristics)
+                          heuristics=heuristics, clock=clock)
     path, done = bridge(search, split_checker, previous, max_joint_step, deadline)
     timings = {"repair": time.perf_counter() - began}
     if path is None:
@@ -167,8 +172,8 @@ def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecke
     if len(search.sampler.found):
         path = np.asarray(search.retarget(list(path)))
     if len(path) > 2:
-        path = search.repair.shortcut(list(path), time.monotonic() + max(
-            SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * timings["repair"]))
+        path = search.repair.shortcut(list(path), clock.now() + max(
+            SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * clock.now()))
     timings["shortcut"] = time.perf_counter() - shortcut_began
     result = answer(path, timings)
     if result is None:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +26,7 @@ from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
 from fibration_ros.core.scene import base_distance_bound
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.work_clock import EXPANSION_SECONDS, WorkClock
 from fibration_ros.stages.workspace import covering_cell
 
 _DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4])
@@ -124,11 +124,13 @@ class ReducedSpaceSearch:
     it keeps is a motion its checker certified."""
 
     def __init__(self, checker: ArmChecker, settings: SearchSettings, space: JointSpace | None = None,
-                 within=None):
+                 within=None, clock: WorkClock | None = None):
         """``within``: the stage R_(n-1)R of the start's component, or None. Every configuration
         reachable from the start has its last pivot in that set (it over-approximates), so
-        successors outside it are dropped without losing any reachable one."""
+        successors outside it are dropped without losing any reachable one. ``clock``: what
+        deadlines are on (see work_clock)."""
         self.checker = checker
+        self.clock = clock or WorkClock()
         self.settings = settings
         self.space = space or JointSpace(checker.scene.arm)
         self.within = within
@@ -176,10 +178,11 @@ class ReducedSpaceSearch:
             return SearchOutcome(path, expansions, timed_out, attempts, (np.array(configs), np.array(parents)))
 
         while heap:
-            if time.monotonic() > deadline:
+            if not self.clock.before(deadline):
                 return outcome(None, timed_out=True)
             batch = [heapq.heappop(heap)[2] for _ in range(min(settings.batch, len(heap)))]
             expansions += len(batch)
+            self.clock.charge(EXPANSION_SECONDS * len(batch))
             q = np.array([configs[node] for node in batch])
             points = joint_positions(self.lengths, q)
             distance = np.linalg.norm(points[:, -1] - goal, axis=1)

@@ -12,12 +12,11 @@ so the whole tree stays inside the limits. The path it finds is shortened by
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.work_clock import NEAREST_SECONDS, WorkClock
 from fibration_ros.search.shortcut import SHORTCUT_PAIRS, SHORTCUT_ROUNDS, PathShortcutter
 
 
@@ -70,12 +69,14 @@ class _Tree:
 class BidirectionalTree:
     """RRT-Connect between the start side and the goal roots, in slices: ``grow`` returns a
     path of certified straight motions from the start (node 0) to a goal root, or None at the
-    deadline with both trees kept for the next slice. Every node lies inside the joint limits."""
+    deadline (on ``clock``: see work_clock) with both trees kept for the next slice. Every node
+    lies inside the joint limits."""
 
     def __init__(self, checker: ArmChecker, rng: np.random.Generator, step: float = 2.0, batch: int = 16,
-                 space: JointSpace | None = None):
+                 space: JointSpace | None = None, clock: WorkClock | None = None):
         self.checker = checker
         self.rng = rng
+        self.clock = clock or WorkClock()
         self.space = space or JointSpace(checker.scene.arm)
         # weights: moving joint i by d moves the arm by at most d * (chain length beyond joint i)
         self.weights = np.cumsum(checker.lengths[::-1])[::-1]
@@ -88,7 +89,7 @@ class BidirectionalTree:
         self.sides = [_Tree(n), _Tree(n)]
         self._grow = 0
         self.rounds = 0
-        self.shortcutter = PathShortcutter(checker, rng, self.space)
+        self.shortcutter = PathShortcutter(checker, rng, self.space, self.clock)
 
     # ---- the trees ------------------------------------------------------------------------------
     def add_start_nodes(self, q: np.ndarray, parents: np.ndarray | None = None) -> None:
@@ -116,6 +117,7 @@ class BidirectionalTree:
         return np.abs(self.space.delta(a, b)) @ self.weights
 
     def _nearest(self, tree: _Tree, samples: np.ndarray) -> np.ndarray:
+        self.clock.charge(NEAREST_SECONDS * tree.q.size * len(samples))
         distance = np.abs(self.space.delta(tree.q[None], samples[:, None, :])) @ self.weights
         return np.argmin(distance, axis=1)
 
@@ -138,7 +140,7 @@ class BidirectionalTree:
         sides = self.sides
         if not sides[0].size:
             return None
-        while time.monotonic() < deadline:
+        while self.clock.before(deadline):
             self.rounds += 1
             if not sides[1].size:
                 self._grow = 0

@@ -115,6 +115,7 @@ class SearchChecker(ArmChecker):
         self._reach = np.ascontiguousarray(chain_reach(self.lengths))
         # the kernel never sees inf: the far bound is finite, or larger than any clearance can be
         self._far = float(min(self.far_clearance, 1e300))
+        self._tally = np.zeros(1, dtype=np.int64)   # the kernels' obstacle tests (obstacle_tests)
 
     def _obstacle_arrays(self) -> tuple:
         return self.lengths, self._edges, self._first_edge, self._bounds, self._circles, self._far, self.radius
@@ -122,7 +123,9 @@ class SearchChecker(ArmChecker):
     def link_clearances(self, q: np.ndarray) -> np.ndarray:
         q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(self.lengths))
         self.link_checks += q.size
-        return clearance_kernel.arm_clearances(q, *self._obstacle_arrays())
+        clearances = clearance_kernel.arm_clearances(q, *self._obstacle_arrays(), self._tally)
+        self.obstacle_tests = int(self._tally[0])
+        return clearances
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
                         clear_b: np.ndarray | None = None) -> np.ndarray:
@@ -132,6 +135,7 @@ class SearchChecker(ArmChecker):
         clear_b = self.link_clearances(qb) if clear_b is None else np.ascontiguousarray(clear_b, dtype=float)
         ok, evaluated = clearance_kernel.certify_motions(
             qa, qb, clear_a.reshape(qa.shape), clear_b.reshape(qb.shape), self._reach, *self._obstacle_arrays(),
-            MIN_INTERVAL, NEAR_END_SHARE, MIN_SWEEP)
+            MIN_INTERVAL, NEAR_END_SHARE, MIN_SWEEP, self._tally)
         self.link_checks += evaluated * len(self.lengths)
+        self.obstacle_tests = int(self._tally[0])
         return ok

@@ -7,12 +7,12 @@ is the sum over motions of the largest joint change.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.work_clock import WorkClock
 
 # partial shortcutting: rounds of this many random pairs certified together, stopping after
 # IDLE_ROUNDS rounds in a row that saved less than MIN_ROUND_SAVING of the length
@@ -30,12 +30,15 @@ def _length(path: np.ndarray) -> float:
 
 class PathShortcutter:
     """Shortens a path of certified motions; every motion of the result is certified by the
-    checker, the path ends where it ended, and limited joints stay inside their limits."""
+    checker, the path ends where it ended, and limited joints stay inside their limits.
+    Deadlines are on ``clock`` (see work_clock)."""
 
-    def __init__(self, checker: ArmChecker, rng: np.random.Generator, space: JointSpace | None = None):
+    def __init__(self, checker: ArmChecker, rng: np.random.Generator, space: JointSpace | None = None,
+                 clock: WorkClock | None = None):
         self.checker = checker
         self.rng = rng
         self.space = space or JointSpace(checker.scene.arm)
+        self.clock = clock or WorkClock()
 
     def shortcut(self, path: list[np.ndarray], deadline: float | None = None, rounds: int = SHORTCUT_ROUNDS,
                  batch: int = SHORTCUT_PAIRS) -> list[np.ndarray]:
@@ -54,7 +57,7 @@ class PathShortcutter:
         path = self._drop_vertices(np.array(path, dtype=float), deadline)
         idle = 0
         for _ in range(rounds):
-            if len(path) < 3 or idle >= IDLE_ROUNDS or time.monotonic() > deadline:
+            if len(path) < 3 or idle >= IDLE_ROUNDS or not self.clock.before(deadline):
                 break
             before = _length(path)
             shorter = self._partial_shortcuts(path, batch)
@@ -69,7 +72,7 @@ class PathShortcutter:
         kept = [0]
         while kept[-1] < len(path) - 1:
             here = kept[-1]
-            if time.monotonic() > deadline:   # out of time: the rest stays as it is
+            if not self.clock.before(deadline):   # out of time: the rest stays as it is
                 kept.extend(range(here + 1, len(path)))
                 break
             later = np.arange(here + 1, len(path))

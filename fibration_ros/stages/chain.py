@@ -29,16 +29,25 @@ from fibration_ros.core.scene import Scene, SceneError
 from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cell
 
 
+# a stage's nominal cost (s, see core/work_clock), about its wall time on the reference machine
+# (docs/performance.md: the work clock): a lift's fixed part and its part per (pivot cell,
+# orientation) pair; the base stage's per cell of its torus grid. Nominal, not measured: a plan
+# schedules the same whether its stages were built just now, cached, or rebuilt after an
+# obstacle change.
+LIFT_SECONDS = 3e-3
+LIFT_PAIR_SECONDS = 5e-8
+BASE_CELL_SECONDS = 2.5e-7
+
+
 @dataclass
 class _Node:
-    """One stage workspace, what building it cost, and its lifts for the start components seen.
+    """One stage workspace and its lifts for the start components seen.
 
     ``refined``: the same stage one level finer, restricted to this one (``StageChain``'s
     ``within``), for the finer components seen; ``parent`` is the finer stage it was lifted from
     (None for a finer base), ``r1`` and ``key`` a finer base's R_1R and (resolution, base component)."""
 
     stage: StageWorkspace
-    seconds: float
     lifts: list["_Node"] = field(default_factory=list)
     refined: list["_Node"] = field(default_factory=list)
     parent: "_Node | None" = None
@@ -57,8 +66,8 @@ class StageChain:
     restriction holds for such a start as it did for the first."""
 
     def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start, caches: dict,
-                 within: "StageChain | None" = None):
-        self.scene, self.samples, self._caches = scene, samples, caches
+                 base_grid: int, within: "StageChain | None" = None):
+        self.scene, self.samples, self._caches, self.base_grid = scene, samples, caches, base_grid
         self._r1 = r1
         self._path = [base]   # the base node (R_2R), then one lifted node per stage
         self.within = within
@@ -106,13 +115,18 @@ class StageChain:
 
     @property
     def build_seconds(self) -> float:
-        """What building these stages has cost (cached ones included: the cost of the level)."""
-        return sum(node.seconds for node in self._path)
+        """The nominal cost of the stages built (cached ones included: the cost of the level)."""
+        return sum(self.stage_seconds(m) for m in range(2, self.built + 1))
 
     def stage_seconds(self, m: int) -> float:
-        """What building stage m (>= 2: R_2R is the base stage) cost, 0 when not built."""
-        self._follow_cached()
-        return self._path[m - 2].seconds if 2 <= m < len(self._path) + 2 else 0.0
+        """Stage m's nominal cost (see LIFT_SECONDS), known before it is built: the base stage's
+        (m = 2), or the lift of R_(m-1)R once that is built (else 0)."""
+        if m == 2:
+            return BASE_CELL_SECONDS * self.base_grid ** 2
+        stages = self.stages
+        if 3 <= m <= len(stages) + 1:
+            return LIFT_SECONDS + LIFT_PAIR_SECONDS * stages[m - 2].cell_count * self.samples
+        return 0.0
 
     def get(self, m: int, work: dict) -> StageWorkspace:
         """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
@@ -126,7 +140,7 @@ class StageChain:
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}" + ("" if coarser is None else "_refined")] = seconds
             work["stage_link_checks"] += stats.link_checks
-            child = _Node(stage, seconds, parent=node)
+            child = _Node(stage, parent=node)
             if stage.has_fiber_component:   # an uncertain lift names no component to reuse
                 siblings.append(child)
             self._path.append(child)
@@ -260,18 +274,20 @@ class StageCache:
                 base.r1.within(within.stages[0])
                 base.r2.within(within.stages[1])
                 seconds = time.perf_counter() - began
-                root = _Node(base.r2, seconds, r1=base.r1, key=(resolution, component))
+                root = _Node(base.r2, r1=base.r1, key=(resolution, component))
                 siblings.append(root)
                 work["time_s"]["base_stage_refined"] = seconds
-            return StageChain(self.scene, root.r1, root, resolution.fiber_samples, start, self.blocked, within)
+            return StageChain(self.scene, root.r1, root, resolution.fiber_samples, start, self.blocked,
+                              resolution.base_grid, within)
         key = (resolution, component)
         if key not in self.bases:
             base = self._base(occupancy, cell, resolution)
             seconds = time.perf_counter() - began
-            self.bases[key] = (base.r1, _Node(base.r2, seconds))
+            self.bases[key] = (base.r1, _Node(base.r2))
             work["time_s"]["base_stage"] = seconds
         r1, root = self.bases[key]
-        return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked)
+        return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked,
+                          resolution.base_grid)
 
     def _base(self, occupancy: BaseOccupancy, cell, resolution):
         base = build_base_stage(self.scene, occupancy, cell, self.lattice(resolution))

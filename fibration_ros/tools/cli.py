@@ -52,8 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-joint-acceleration", type=_numbers, default=None, metavar="A[,A..]",
                         help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
     parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the search's random draws (0): the same scenario and seed "
-                             "give the same answer on a machine of steady speed")
+                        help="seed of the search's random draws (0): the same scenario, options and "
+                             "seed give the same answer and trajectory on every run")
     defaults = Resolution()
     parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
     parser.add_argument("--lattice-cell", type=float, default=defaults.lattice_cell)
