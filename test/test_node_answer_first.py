@@ -1,4 +1,5 @@
-"""The caller first, then the pictures; and reproducible answers (real node over DDS)."""
+"""The caller first, then the pictures; and reproducible answers, in one node and across node
+processes (real node over DDS)."""
 from __future__ import annotations
 
 import threading
@@ -52,6 +53,23 @@ def test_two_identical_calls_with_the_same_seed_give_the_same_trajectory(start_n
     io.set_start(paper.query.start)
     trajectories = []
     for _ in range(2):
+        mark = io.trajectories.mark()
+        response = io.plan()
+        assert response.success, response.message
+        trajectories.append(trajectory_positions(io.trajectories.wait_for(after=mark)))
+    assert trajectories[0].shape == trajectories[1].shape
+    assert np.array_equal(trajectories[0], trajectories[1])
+
+
+def test_two_node_processes_with_the_same_inputs_and_seed_publish_the_same_trajectory(
+        start_node, ros_install, probe, paper5):
+    """Across processes, where no answer is reused: the plan's work clock, not the wall, decides
+    its schedule (the default 5R config, whose query needs the search)."""
+    trajectories = []
+    for name in ("first_process", "second_process"):
+        start_node(installed_config(ros_install, "paper_5r.yaml"), node_name=name)
+        io = PlannerIO(probe, [f"joint{i}" for i in range(1, 6)], node=f"/{name}")
+        io.set_start(paper5.query.start)
         mark = io.trajectories.mark()
         response = io.plan()
         assert response.success, response.message

@@ -16,13 +16,13 @@ from fibration_ros.core.work_clock import WorkClock
 
 class Deadline:
     """``budget`` seconds from construction, on ``clock`` (which starts at 0, so ``at`` is the
-    budget) and on the wall. ``elapsed`` is the wall time spent (the run's reported timings);
-    ``spent`` the work clock's."""
+    budget) and on the wall (``wall_budget`` seconds when given). ``elapsed`` is the wall time
+    spent (the run's reported timings); ``spent`` the work clock's."""
 
-    def __init__(self, budget: float):
+    def __init__(self, budget: float, wall_budget: float | None = None):
         self.budget = budget
         self._began = time.perf_counter()
-        self.clock = WorkClock(budget)
+        self.clock = WorkClock(budget if wall_budget is None else wall_budget)
         self.at = budget
 
     def elapsed(self) -> float:

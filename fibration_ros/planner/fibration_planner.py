@@ -180,13 +180,17 @@ class FibrationPlanner:
 
     # ---- planning ---------------------------------------------------------------------------
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
-             max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0) -> PlanResult:
+             max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0,
+             wall_budget: float | None = None) -> PlanResult:
         """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
         ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
-        query and seed give the same answer and trajectory on every call, on any machine, with
-        its stages cached or not; only a run the wall-clock budget cuts short (an ``unknown``,
-        or an answer found in its last slice) can differ."""
+        query, seed and ``time_budget`` give the same answer and trajectory on every call, on
+        any machine, with its stages cached or not; only a run the wall clock cuts short (an
+        ``unknown``, or an answer found in its last slice) can differ. ``wall_budget``: the
+        wall seconds the run may take when fewer than ``time_budget`` (a caller that waited
+        passes what is left): the schedule stays ``time_budget``'s, so the answer does too
+        unless the wall ends the run first."""
         query.check_against(self.scene.arm)
         limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
         if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
@@ -195,14 +199,17 @@ class FibrationPlanner:
                              "must be positive")
         timing = (max_joint_velocity, max_joint_acceleration)
         prepare_seconds = prepare_search()   # before the clock: a cost of the process, not of this plan
+        wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
         with self._lock:
-            result = self._plan(query, time_budget, timing, max_joint_step, seed)
+            result = self._plan(query, time_budget, timing, max_joint_step, seed, wall)
         if prepare_seconds:
             result.stats.setdefault("time_s", {})["prepare"] = prepare_seconds
         return result
 
-    def _plan(self, query: Query, time_budget, timing, max_joint_step, seed: int = 0) -> PlanResult:
-        return QueryRun(self._run_context(), query, Deadline(time_budget), timing, max_joint_step, seed).run()
+    def _plan(self, query: Query, time_budget, timing, max_joint_step, seed: int = 0,
+              wall_budget: float | None = None) -> PlanResult:
+        return QueryRun(self._run_context(), query, Deadline(time_budget, wall_budget), timing, max_joint_step,
+                        seed).run()
 
     def _run_context(self) -> RunContext:
         """What a query run may use of this planner (under the planner's lock)."""
@@ -231,14 +238,17 @@ class FibrationPlanner:
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
                max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
-               repair_seconds: float | None = None, seed: int = 0) -> PlanResult:
+               repair_seconds: float | None = None, seed: int = 0, wall_budget: float | None = None) -> PlanResult:
         """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
         goal, planned among ``previous_obstacles``, None: unknown): first its repair
         (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
         for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
         verified as every answer is; when that yields no verified trajectory, ``plan`` with the
-        rest of the budget (a colliding start, or arguments plan() refuses, go to it at once)."""
+        rest of the budget (a colliding start, or arguments plan() refuses, go to it at once).
+        ``wall_budget`` as in ``plan``."""
         prepare_search()   # before the clock, as in plan()
+        began = time.monotonic()
+        wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}
         # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
@@ -258,12 +268,13 @@ class FibrationPlanner:
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
                         lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
-                        max_joint_step, repair_seconds, seed)
+                        max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
                     if result is not None:
                         return result
             # what the repair was allowed, not what it took: the plan's budget, and so its
             # answer, is the same on every run
             time_budget -= repair_seconds
-        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed)
+        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed,
+                           wall_budget=max(1e-3, wall - (time.monotonic() - began)))
         result.stats["repair"] = done
         return result

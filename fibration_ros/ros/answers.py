@@ -341,7 +341,8 @@ class Answers:
                 result, verdict = self._core.run(
                     PlanJob(snapshot.scene, resolution, query, budget,
                             robot.velocity_limits, robot.max_joint_acceleration,
-                            previous, planned_among, seed=settings.seed),
+                            previous, planned_among, seed=settings.seed,
+                            scheduled_budget=settings.planning_timeout),
                     budget + KILL_GRACE_S, stop)
                 self._steps["plan_done"] = time.monotonic()
                 self._steps["core"] = result.stats.get("time_s", {})

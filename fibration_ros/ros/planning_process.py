@@ -58,6 +58,9 @@ class PlanJob:
     previous_positions: object = None
     previous_obstacles: object = None
     seed: int = 0   # the search's random draws (FibrationPlanner.plan)
+    # the budget the run is scheduled for (planning_timeout) when ``time_budget`` is less (what
+    # is left after waiting): the same inputs keep the same answer (FibrationPlanner.plan)
+    scheduled_budget: float | None = None
 
 
 @dataclass(frozen=True)
@@ -300,13 +303,14 @@ def _serve(conn) -> None:
                            "and searching"))
                 limits = dict(max_joint_velocity=job.max_joint_velocity,
                               max_joint_acceleration=job.max_joint_acceleration)
+                budgets = dict(time_budget=max(job.time_budget, job.scheduled_budget or 0.0),
+                               wall_budget=job.time_budget)
                 if job.previous_positions is None:
-                    result = planner.plan(job.query, time_budget=job.time_budget,
-                                          seed=job.seed, **limits)
+                    result = planner.plan(job.query, seed=job.seed, **budgets, **limits)
                 else:
-                    result = planner.replan(job.query, job.previous_positions, job.time_budget,
+                    result = planner.replan(job.query, job.previous_positions,
                                             previous_obstacles=job.previous_obstacles,
-                                            seed=job.seed, **limits)
+                                            seed=job.seed, **budgets, **limits)
                 verdict = None
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))

@@ -151,14 +151,16 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
 
 
 def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecker, heuristics: dict,
-           answer, max_joint_step: float, seconds: float, seed: int = 0) -> tuple[object | None, dict]:
+           answer, max_joint_step: float, seconds: float, seed: int = 0,
+           wall_seconds: float | None = None) -> tuple[object | None, dict]:
     """The verified answer through a repaired previous path (``answer(path, timings)``: the
     planner's verification, a PlanResult or None), or None within about ``seconds``; and what
     was done (for the result's stats, or the fallback's)."""
     began = time.perf_counter()
     # the repair's steps are scheduled on its work clock (the same previous path, obstacles and
-    # seed give the same repair), within ``seconds`` of the wall clock too
-    clock = WorkClock(seconds)
+    # seed give the same repair), within ``seconds`` (``wall_seconds`` when given) of the wall
+    # clock too
+    clock = WorkClock(seconds if wall_seconds is None else wall_seconds)
     deadline = seconds
     start = np.asarray(query.start, dtype=float)
     search = AnswerSearch(search_checker, query.goal, query.goal_tolerance, start, seed=seed,
