@@ -67,8 +67,12 @@ def stage_zero(context: RunContext, query: Query, start: np.ndarray, float_clear
     before prove nothing). ``query`` is the point goal (a pose or joint goal's tip relaxation);
     ``target``, the pose or joint goal itself, adds its own rules (``goal_rules``)."""
     scene = context.scene
+    # a start certainly free cannot certainly touch: the exact contact test (milliseconds of
+    # predicates per plan) runs only for a start the certain clearances leave in doubt
+    surely_free = bool((context.validity.certain_clearances(float_clearance, start) > 0).all())
     return (certificates.check_reach(scene, query)
-            or certificates.check_start(context.validity.link_contacts(start)[0], float_clearance)
+            or (None if surely_free else certificates.check_start(context.validity.link_contacts(start)[0],
+                                                                  float_clearance))
             or start_outside_limits(scene.arm, start)
             or goal_zero(scene, target)
             or certificates.check_goal_region(scene, query)

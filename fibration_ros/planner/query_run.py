@@ -116,6 +116,8 @@ class QueryRun:
         """The verified trajectory of a found path (None, noted, when it fails verification)."""
         if path is None:
             return None
+        # when the search had its first path (raw, as a sampling planner's first solution)
+        self.timings.setdefault("first_path", self.deadline.elapsed())
         search_seconds = self.deadline.spent()
         shortcut_began = time.perf_counter()
         path = self.search.polish(path, search_seconds, self.deadline.at)

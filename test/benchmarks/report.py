@@ -135,6 +135,16 @@ def headline(run, args) -> list[str]:
                      f"{max(first):.2f}); "
                      + (f"OMPL's first solution is faster on {len(faster)} of {len(both)}."
                         if faster else "ours is faster on all of them."))
+        raw = [(r, r["ours"]["split"]["first_path"] / _median(_solved_times(r[planner])))
+               for r in both if r["ours"].get("split")]
+        if raw:
+            behind = [r["name"] for r, x in raw if x > 1]
+            lines.append(f"- Our search's first path (raw, as RRTConnect's first solution, before the polish and "
+                         f"the verification every answer of ours gets): a median {_median(x for _, x in raw):.2f} "
+                         f"times {planner}'s first-solution time; "
+                         + (f"{planner} is faster on {len(behind)} of {len(raw)} ({', '.join(behind)}); where "
+                            f"the time goes: 'Where our first answer's time goes' below."
+                            if behind else "ours is faster on all of them."))
         slower_total = sum(x > 1 for x in total)
         lines.append(f"- Against {planner}'s solution plus simplifyMax: a median {_median(total):.2f} times its "
                      f"time (range {min(total):.2f}-{max(total):.2f}); "
@@ -146,6 +156,14 @@ def headline(run, args) -> list[str]:
         if dr:
             lines.append(f"- Path duration after our timing ({vel:g} rad/s, {acc:g} rad/s^2), ours over OMPL's "
                          f"simplified path: median {_median(dr):.2f} (range {min(dr):.2f}-{max(dr):.2f}).")
+        lengths = [(r["name"], r["ours"]["quality"]["length"] / _peer_quality(r[planner], "simplified")["length"])
+                   for r in both if _peer_quality(r[planner], "simplified")["length"] > 0]
+        if lengths:
+            longer = [f"{name} {x:.2f}" for name, x in lengths if x > 1.0]
+            lines.append(f"- Path length, ours over OMPL's simplified path: median {_median(x for _, x in lengths):.2f} "
+                         f"(range {min(x for _, x in lengths):.2f}-{max(x for _, x in lengths):.2f}); "
+                         + (f"longer on {len(longer)} of {len(lengths)}: {', '.join(longer)}."
+                            if longer else "never longer."))
     only_ours = [r["name"] for r in rows if r["ours"]["outcome"] == "feasible" and not r[planner]["solved"]
                  and r[planner]["outcome"] != "not_run"]
     only_peer = [r["name"] for r in rows if r[planner]["solved"] and r["ours"]["outcome"] != "feasible"]
@@ -265,6 +283,27 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         lines.append(f"| {r['name']} | {r['class']} | {r['n']} | {r['expect'] or '-'} | {_ours_outcome(r['ours'])} | "
                      f"{_t(r['ours']['cold'])} | {_t(r['ours']['warm'])} | " + " | ".join(cells)
                      + f" | {g['outcome']} | {_t(g.get('times', []))} |")
+    lines += [
+        "",
+        "## Where our first answer's time goes",
+        "",
+        f"Feasible scenes both solve, where {planner}'s first solution comes before our answer: our cold "
+        "answer's median time (s) split into the search's first raw path (of it, the goal draws' Newton "
+        "and any stage work), the polish (two alternative searches, retargets, shortcutting), densifying "
+        "and the reference verification, and the rest (timing, the result).",
+        "",
+        f"| scene | n | ours cold | first path | of it goal draws | of it stages | polish | verify | rest "
+        f"| {planner} first solution | {planner} + simplifyMax |",
+        "| --- " * 11 + "|",
+    ]
+    for r in rows:
+        ratio, parts = _ratio(r, peers[0]), r["ours"].get("split")
+        if ratio is None or ratio <= 1 or not parts:
+            continue
+        lines.append(f"| {r['name']} | {r['n']} | {_median(r['ours']['cold']):.3f} | {parts['first_path']:.3f} | "
+                     f"{parts['goal_draws']:.3f} | {parts['stages']:.3f} | {parts['polish']:.3f} | "
+                     f"{parts['verify']:.3f} | {parts['rest']:.3f} | {_median(_solved_times(r[peers[0]])):.3f} | "
+                     f"{_median(_total_times(r[peers[0]])):.3f} |")
     lines += [
         "",
         "## Path quality",

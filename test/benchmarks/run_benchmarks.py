@@ -84,8 +84,22 @@ def verdict(expect: str | None, outcome: str) -> str:
     return "unanswered"
 
 
+def split(result) -> dict:
+    """Where a cold feasible answer's time went (s): until the search's first raw path, the
+    polish (alternatives, retargets, shortcuts), densifying and verification, the rest (timing,
+    the result)."""
+    times = result.stats.get("time_s", {})
+    if "first_path" not in times:
+        return {}
+    parts = {"first_path": times["first_path"], "goal_draws": result.stats.get("search", {}).get("time_s", {}).get(
+        "goals", 0.0), "stages": times.get("stages", 0.0) + times.get("base_occupancy", 0.0),
+        "polish": times.get("shortcut", 0.0), "verify": times.get("lift", 0.0) + times.get("verify", 0.0)}
+    parts["rest"] = max(0.0, times["total"] - parts["first_path"] - parts["polish"] - parts["verify"])
+    return parts
+
+
 def run_ours(scenario, runs: int, budget: float) -> dict:
-    cold, warm = [], []
+    cold, warm, splits = [], [], []
     for _ in range(runs):
         forget_shared_caches()   # cold: nothing of an earlier run's scene is reused
         began = time.perf_counter()
@@ -93,6 +107,7 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
         result = planner.plan(scenario.query, time_budget=budget, max_joint_velocity=VELOCITY,
                               max_joint_acceleration=ACCELERATION)
         cold.append(time.perf_counter() - began)
+        splits.append(split(result))
         if result.status.value == "unknown":
             break  # an unknown spent the whole budget; repeating it (or a warm query) repeats that
         began = time.perf_counter()
@@ -101,6 +116,8 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
         warm.append(time.perf_counter() - began)
     entry = {"outcome": result.status.value, "cold": cold, "warm": warm,
              "link_checks": result.stats.get("collision_checks", 0)}
+    if all(splits):
+        entry["split"] = {key: statistics.median(s[key] for s in splits) for key in splits[0]}
     if result.trajectory is not None:
         entry["quality"] = quality(scenario, result.trajectory.positions)
         if not entry["quality"]["accepted"]:
