@@ -22,10 +22,10 @@ from fibration_ros.core.result import Status  # noqa: E402
 from fibration_ros.core.scene import load_scenario  # noqa: E402
 
 COARSE = Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16, search_step=0.1, orientation_bins=16)
-# round2/: the second adversary's hard cases (none wrong), refereed per link (a base link 1e-9 m
+# hair_gaps/: hard cases of hair-thin gaps (none wrong), refereed per link (a base link 1e-9 m
 # from a vertex that never moves is beyond the whole-arm bound)
 REPRODUCERS = sorted((Path(__file__).resolve().parent / "adversarial").glob("*.yaml")) \
-    + sorted((Path(__file__).resolve().parent / "adversarial" / "round2").glob("*.yaml"))
+    + sorted((Path(__file__).resolve().parent / "adversarial" / "hair_gaps").glob("*.yaml"))
 
 WITNESS_CLASSES = {
     "thick_3r": dict(n=3),

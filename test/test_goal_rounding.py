@@ -1,7 +1,7 @@
 """A feasible answer's final tip lies within the goal's tolerance for the exact forward
 kinematics of its float angles, not only for the float ones.
 
-The reproducers (test/adversarial/round6/) are starts whose float tip sits on the goal disk's
+The reproducers (test/adversarial/float_goal/) are starts whose float tip sits on the goal disk's
 float boundary while the true tip lies 1e-16..2e-13 m outside; in three the disk lies wholly
 beyond the arm's reach, so no answer but infeasible or unknown is right. Generated cases put
 the goal at the start's own float tip with tolerances from 1e-300 to 1e-12 m.
@@ -19,13 +19,13 @@ import pytest
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "adversarial"))
 
-import round6_attack  # noqa: E402
+import attack_budgets  # noqa: E402
 
 from fibration_ros.core.kinematics import tip_position  # noqa: E402
 from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
-REPRODUCERS = sorted((HERE / "adversarial" / "round6").glob("*.yaml"))
+REPRODUCERS = sorted((HERE / "adversarial" / "float_goal").glob("*.yaml"))
 SCENARIOS = HERE.parents[0].parent / "shared" / "scenarios"
 
 
@@ -33,8 +33,8 @@ SCENARIOS = HERE.parents[0].parent / "shared" / "scenarios"
 def test_no_feasible_answer_whose_true_tip_misses_the_goal(path):
     scenario = load_scenario(path)
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=1.0)
-    assert round6_attack.referee(scenario, result) is None
-    if round6_attack.goal_disk_beyond_reach(scenario):
+    assert attack_budgets.referee(scenario, result) is None
+    if attack_budgets.goal_disk_beyond_reach(scenario):
         assert result.status.value != "feasible"
 
 
@@ -44,10 +44,10 @@ def test_a_goal_at_the_starts_own_float_tip(tolerance):
     tip = tip_position(scenario.scene.arm.link_lengths, np.asarray(scenario.query.start))
     query = Query(scenario.query.start, tuple(float(v) for v in tip), tolerance)
     result = FibrationPlanner(scenario.scene).plan(query, time_budget=0.5)
-    assert round6_attack.referee(dataclasses.replace(scenario, query=query), result) is None
+    assert attack_budgets.referee(dataclasses.replace(scenario, query=query), result) is None
 
 
-CRASHES = sorted((HERE / "adversarial" / "round7").glob("crash_*.yaml"))
+CRASHES = sorted((HERE / "adversarial" / "goal_kinds").glob("crash_*.yaml"))
 
 
 @pytest.mark.parametrize("path", CRASHES, ids=[p.stem for p in CRASHES])

@@ -113,7 +113,7 @@ def test_reproducers_are_solved_and_independently_verified(name):
 def test_a_thick_link_flush_against_a_wall_is_no_proof_but_a_link_into_it_is():
     """A thick link's contact is a float distance against its radius: flush (computed clearance
     exactly 0) is within that distance's rounding, so neither free nor colliding is proved (the
-    adversary's round 4 had a computed -7.9e-14 m that was +2.6e-13 m exactly); 1e-6 m into
+    an adversarial case had a computed -7.9e-14 m that was +2.6e-13 m exactly); 1e-6 m into
     the wall is a collision."""
     scenario = load_scenario(HERE / "adversarial" / "thick_link_hair_gap_2r.yaml")
     scene = scenario.scene
@@ -188,13 +188,13 @@ def test_random_near_contact_answers_survive_the_referees(n, gap):
             assert verdict == "infeasible", (result.certificate, harness.scenario_yaml(scenario))
 
 
-ROUND4 = sorted((HERE / "adversarial" / "round4").glob("r4_vertex_on_link_*.yaml"))
+VERTEX_ON_LINK = sorted((HERE / "adversarial" / "thick_rounding").glob("vertex_on_link_*.yaml"))
 
 
 def _vertex_on_link(seed: int):
     """A triangle with a vertex on a link of the start at its float coordinates, the goal at the
     start's own tip: the clearance is 0 up to rounding, where only "unknown" or "collides" is
-    safe to say (adversary round 4's two reproducers are of this kind)."""
+    safe to say (test/adversarial/thick_rounding/'s two vertex reproducers are of this kind)."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 5))
     lengths = tuple(rng.uniform(0.3, 60.0, n) if seed % 2 else rng.uniform(0.4, 1.0, n))
@@ -211,7 +211,7 @@ def _vertex_on_link(seed: int):
     return parse_scenario(data)
 
 
-@pytest.mark.parametrize("path", ROUND4, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", VERTEX_ON_LINK, ids=lambda p: p.stem)
 def test_a_start_within_rounding_of_contact_is_not_called_free(path):
     scenario = load_scenario(path)
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.5)
@@ -291,7 +291,7 @@ def _thick_tip_beside_a_far_feature(rng) -> Scenario:
                     Query((0.0, 0.0), (0.97, 0.0), 0.05))
 
 
-@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "round4").glob("r4_thick_*.yaml")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "thick_rounding").glob("thick_*.yaml")), ids=lambda p: p.stem)
 def test_thick_link_rounding_reproducers_get_no_answer_exact_arithmetic_rejects(path):
     scenario = load_scenario(path)
     excess = _exact_excess(scenario.scene, scenario.query.start)
@@ -317,7 +317,7 @@ def test_generated_thick_links_beside_far_features_get_no_answer_exact_arithmeti
 def test_a_vertex_on_a_joints_float_position_is_no_proof_either_way():
     """A triangle whose vertex is exactly a joint's float position, opening away from both links
     there: the float arm only touches it, and the true arm lies up to the positions' rounding
-    off, free or inside (adversary round 5: 5e-18 m free, answered start_in_collision)."""
+    off, free or inside (test/adversarial/float_touch/: 5e-18 m free, once answered start_in_collision)."""
     from fibration_ros.core.scene import Arm, PolygonObstacle, Query
     rng = np.random.default_rng(21)
     for _ in range(40):
@@ -341,8 +341,8 @@ def test_a_vertex_on_a_joints_float_position_is_no_proof_either_way():
         assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.START_IN_NEAR_CONTACT, result.message
 
 
-@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "round5").glob("r5_*.yaml")), ids=lambda p: p.stem)
-def test_round5_reproducers_are_not_called_colliding(path):
+@pytest.mark.parametrize("path", sorted((HERE / "adversarial" / "float_touch").glob("float_touch_*.yaml")), ids=lambda p: p.stem)
+def test_float_touch_reproducers_are_not_called_colliding(path):
     # the true arm is free (60-digit positions, in the file's description): no collision proof
     scenario = load_scenario(path)
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=0.5)

@@ -1,4 +1,4 @@
-"""Generators and referees for the second adversary round: joint limits at awkward places,
+"""Generators and referees: joint limits at awkward places,
 stage certificates at the reach boundary, incremental obstacle updates, URDF arms.
 
 The referees are the harness's (independent checker, limit box, timing; the limit-aware grid

@@ -1,6 +1,6 @@
-"""Adversary round 4b: targeted geometric edge cases, each answer refereed independently.
+"""Targeted geometric edge cases, each answer refereed independently.
 
-PYTHONPATH=$PWD nice -n 10 .venv/bin/python test/adversarial/run_round4b.py \
+PYTHONPATH=$PWD nice -n 10 .venv/bin/python test/adversarial/attack_edge_cases.py \
     [--count 20] [--only caged_poly,limit_touch,limit_wall,vertex_gap,pocket_thick,huge_slot,thick_long_edge]
     [--budget 3]
 
@@ -32,7 +32,7 @@ import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
-OUT = HERE / "round4"
+OUT = HERE / "thick_rounding"
 
 
 def fk(lengths, q):
@@ -429,7 +429,7 @@ def thick_long_edge(count, seed, counts, total, trials=40000):
         made += 1
         counts["scenes"] += 1
         query = Query((0.0, 0.0), (0.97, 0.0), 0.05)
-        scenario = Scenario(f"r4_thick_long_edge_{seed}_{made}", scene, query)
+        scenario = Scenario(f"thick_long_edge_{seed}_{made}", scene, query)
         result = FibrationPlanner(scene).plan(query, time_budget=2.0)
         status = result.status.value
         counts[status] += 1
@@ -482,7 +482,7 @@ def main(argv=None):
                 counts["start_not_free"] += 1
                 continue
             made += 1
-            scenario = Scenario(f"r4_{kind}_{args.seed}_{made}", scene,
+            scenario = Scenario(f"{kind}_{args.seed}_{made}", scene,
                                 Query(tuple(map(float, start)), tuple(map(float, goal)), float(tol)))
             try:
                 result = FibrationPlanner(scene).plan(scenario.query, time_budget=args.budget)

@@ -1,11 +1,11 @@
-"""Adversary round 4: the compiled search checker, connected-lift infeasibility proofs (with
+"""The compiled search checker, connected-lift infeasibility proofs (with
 refinement), and incremental obstacle updates.
 
-PYTHONPATH=$PWD nice -n 10 .venv/bin/python test/adversarial/run_round4.py \
+PYTHONPATH=$PWD nice -n 10 .venv/bin/python test/adversarial/attack_checker_lifts.py \
     [--scale 1.0] [--seed 4] [--only kernel,flow,plans,oracle,limits,updates]
 
 Parts (each prints its counts; a WRONG line names a wrong answer and its scene is saved under
-test/adversarial/round4/ with the wrong answer as its description):
+test/adversarial/thick_rounding/ with the wrong answer as its description):
 - kernel: ``SearchChecker`` (numba, float even-odd count) against the reference ``ArmChecker``
   (shapely inside test) and the independent checker's verdict on configurations of adversarial
   scenes (base and links on / beside long polygon edges, vertices on links, collinear edges,
@@ -55,13 +55,13 @@ from fibration_ros.core.verify import ArmChecker  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
 import torus_oracle  # noqa: E402
 
-ROUND4 = HERE / "round4"
+THICK_ROUNDING = HERE / "thick_rounding"
 SMALL = Resolution(base_grid=96, lattice_cell=0.06, fiber_samples=32, search_step=0.1, orientation_bins=32)
 
 
 def record(name, wrong, counts, scenario, witness=None):
-    ROUND4.mkdir(exist_ok=True)
-    harness.record_wrong(ROUND4, name, wrong, counts, scenario, witness)
+    THICK_ROUNDING.mkdir(exist_ok=True)
+    harness.record_wrong(THICK_ROUNDING, name, wrong, counts, scenario, witness)
 
 
 def tip(lengths, q):
@@ -218,7 +218,7 @@ def attack_kernel(rng, count, counts, plan_budget=1.0, plan_share=0.3):
         if not (kernel_wrong_at_start or rng.random() < plan_share):
             continue
         query = Query(tuple(map(float, start)), tuple(map(float, goal)), tolerance)
-        scenario = Scenario(f"r4_{kind}_{i}", scene, query)
+        scenario = Scenario(f"{kind}_{i}", scene, query)
         try:
             result = FibrationPlanner(scene).plan(query, time_budget=plan_budget)
         except Exception as error:   # noqa: BLE001

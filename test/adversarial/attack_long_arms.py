@@ -1,7 +1,7 @@
-"""Round 5: long arms (links 20-500 m) in caged / trapped scenes, planner vs the torus oracle on
+"""Long arms (links 20-500 m) in caged / trapped scenes, planner vs the torus oracle on
 the unscaled and scaled scene (scale-invariant truth), and the planner's time against its budget.
 
-PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/round5_long.py [--count 4]
+PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/attack_long_arms.py [--count 4]
 """
 from __future__ import annotations
 
@@ -18,12 +18,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
-import run_round4b as r4b  # noqa: E402
+import attack_edge_cases as edge_cases  # noqa: E402
 import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
-OUT = HERE / "round5"
+OUT = HERE / "float_touch"
 
 
 def scaled(scenario, s):
@@ -47,8 +47,8 @@ def bases(count, seed):
     rng = np.random.default_rng(55 + seed)
     made = 0
     while made < count:
-        scene, start, goal, tol = r4b.caged_poly(rng)
-        if r4b.start_free(scene, start) > 1e-6:
+        scene, start, goal, tol = edge_cases.caged_poly(rng)
+        if edge_cases.start_free(scene, start) > 1e-6:
             made += 1
             out.append(Scenario(f"caged_poly_{seed}_{made}", scene,
                                 Query(tuple(map(float, start)), tuple(map(float, goal)), float(tol))))
@@ -89,7 +89,7 @@ def main():
                 counts["overrun"] += 1
                 print(f"  OVERRUN {sc.name} {dt:.1f}s", flush=True)
             if st == "feasible":
-                ok, detail, worst = r4b.dense_check(sc.scene, sc.query, res.trajectory.positions)
+                ok, detail, worst = edge_cases.dense_check(sc.scene, sc.query, res.trajectory.positions)
                 if not ok:
                     problem = f"feasible but dense check: {detail}"
             elif st == "infeasible" and oracle == "feasible":

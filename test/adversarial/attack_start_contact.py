@@ -1,8 +1,8 @@
-"""Round 5: the start's contact certificate (ArmChecker.link_contacts / link_clearances) against
+"""The start's contact certificate (ArmChecker.link_contacts / link_clearances) against
 the truth: the real forward kinematics of the float joint values (60-digit Decimal cos/sin) and
 60-digit distances to the obstacles' float coordinates (touching is contact: closed obstacles).
 
-PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/round5_contact.py [--trials 3000]
+PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/attack_start_contact.py [--trials 3000]
 
 Wrong: link_contacts says contact (-> infeasible start_in_collision) for a truly free start, or
 link_clearances > 0 (certainly free) for a truly colliding link. Disagreements are then planned
@@ -28,7 +28,7 @@ from fibration_ros.core.verify import ArmChecker  # noqa: E402
 from fibration_ros.core.kinematics import joint_positions  # noqa: E402
 
 getcontext().prec = 70
-OUT = HERE / "round5"
+OUT = HERE / "float_touch"
 PI = D("3.14159265358979323846264338327950288419716939937510582097494459230781640628620899863")
 
 
@@ -240,7 +240,7 @@ def main():
             planned += 0 if bad else 1
             tipq = joint_positions(np.asarray(scene.arm.link_lengths), q[None])[0][-1]
             tol = 1e-3 * sum(scene.arm.link_lengths)
-            name = f"r5_{kind}_{args.seed}_{trial}"
+            name = f"{kind}_{args.seed}_{trial}"
             sc = Scenario(name, scene, Query(tuple(map(float, q)), tuple(map(float, tipq)), tol))
             res = FibrationPlanner(scene).plan(sc.query, time_budget=1.0)
             st = res.status.value

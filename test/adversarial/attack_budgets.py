@@ -1,8 +1,8 @@
-"""Round 6: the budget changes (obstacles out of reach pruned, long arms, rounding about the
+"""The budget changes (obstacles out of reach pruned, long arms, rounding about the
 foot of the perpendicular, the numpy fallback without numba) against referees that share none of
 the planner's code.
 
-PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/round6_attack.py [--seed 0] [--count 12]
+PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/attack_budgets.py [--seed 0] [--count 12]
     [--budget 1.0] [--only CLASS]
 
 Classes (each draws ``--count`` scenes from ``--seed``):
@@ -31,7 +31,7 @@ Classes (each draws ``--count`` scenes from ``--seed``):
                 answer feasible and the other infeasible, or any answer wrong by the referees.
 
 Prints per class: draws, feasible, infeasible, unknown, wrong. Wrong answers are written as
-YAML scenes to test/adversarial/round6/.
+YAML scenes to test/adversarial/float_goal/.
 """
 from __future__ import annotations
 
@@ -55,11 +55,11 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
-from round5_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
+from attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
-OUT = HERE / "round6"
+OUT = HERE / "float_goal"
 
 
 # ---- referees ---------------------------------------------------------------------------------
@@ -346,7 +346,7 @@ print("RESULT" + json.dumps(out))
 def numba_off_batch(scenes, budget, counts, wrong):
     from fibration_ros.core.result import Status
     with tempfile.TemporaryDirectory() as tmp:
-        (Path(tmp) / "numba.py").write_text("raise ImportError('numba blocked by round6_attack')\n")
+        (Path(tmp) / "numba.py").write_text("raise ImportError('numba blocked by attack_budgets')\n")
         paths = []
         for i, (scenario, _) in enumerate(scenes):
             path = Path(tmp) / f"s{i}.yaml"
@@ -415,7 +415,7 @@ def main(argv=None):
     parser.add_argument("--count", type=int, default=12)
     parser.add_argument("--budget", type=float, default=1.0)
     parser.add_argument("--only", default="")
-    parser.add_argument("--save", action="store_true", help="write wrong answers' scenes to round6/")
+    parser.add_argument("--save", action="store_true", help="write wrong answers' scenes to float_goal/")
     args = parser.parse_args(argv)
     all_wrong = []
     for name in [*CLASSES, "numba_off"]:

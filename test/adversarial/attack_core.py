@@ -1,6 +1,6 @@
 """Adversarial attack on the planning core: exact geometry, the search checker, verification, updates.
 
-PYTHONPATH=$PWD /work/main/.venv/bin/python test/adversarial/run_round3.py [--scale 1.0] [--only geometry,crossing,verify,updates,replan,repro]
+PYTHONPATH=$PWD /work/main/.venv/bin/python test/adversarial/attack_core.py [--scale 1.0] [--only geometry,crossing,verify,updates,replan,repro]
 
 Parts (each prints its counts; a WRONG line names a wrong answer, and its scene is saved under
 test/adversarial/found/):
@@ -14,7 +14,7 @@ test/adversarial/found/):
 - crossing: the planner's validity checker (which decides the start-collision certificate)
   against exact rational point-in-polygon for the base (a link's first endpoint) beside long
   polygon edges; ``SearchChecker``'s misses there are counted (it is not the validity checker:
-  as one, this attack found it giving a wrong start_in_collision; see round3/).
+  as one, this attack found it giving a wrong start_in_collision; see checker_crossing/).
 - verify: ``verify_trajectory`` (bounding-circle lower bounds beyond 0.3 m) against the
   independent checker and against the exact-everywhere verification, on random trajectories
   grazing polygons (gaps 1e-12 .. 1e-3 m), long slivers with large bounding circles, polygons
@@ -23,7 +23,7 @@ test/adversarial/found/):
 - updates: planners updated with a random mix of deferred and eager updates, plans and replans,
   against a fresh planner per set (answers refereed, stage sets equal).
 - replan: a planned trajectory cut by a new obstacle, replanned (repair) and refereed.
-- repro: the reproducers in round3/.
+- repro: the reproducers in checker_crossing/.
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.core.verify import ArmChecker, verify_trajectory  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
 
-ROUND3 = HERE / "round3"
+CHECKER_CROSSING = HERE / "checker_crossing"
 FOUND = HERE / "found"
 
 
@@ -515,7 +515,7 @@ def attack_verify(rng, count: int, counts, out=None, seconds: float = 4.0) -> li
             counts["verify_WRONG_ok"] += 1
             wrong.append(f"verify ok but the independent checker: {referee.detail}")
             if out is not None:
-                harness.record_wrong(out, f"round3_verify_{case}", wrong[-1], counts, Scenario(f"round3_verify_{case}", scene, query), positions)
+                harness.record_wrong(out, f"core_verify_{case}", wrong[-1], counts, Scenario(f"core_verify_{case}", scene, query), positions)
         elif verdict.ok and not referee.ok:
             counts["verify_ok_referee_graze"] += 1   # below the referee's resolution; looked at per link below
         if verdict.ok and not exact.ok:
@@ -579,7 +579,7 @@ def attack_updates(seeds, counts, budget=0.4, steps=5, out=None) -> list[str]:
                 if problem:
                     wrong.append(f"{here.name} {who}: {problem}")
                     if out is not None:
-                        harness.record_wrong(out, f"round3_{here.name}_{who}", problem, counts, here, witness)
+                        harness.record_wrong(out, f"core_{here.name}_{who}", problem, counts, here, witness)
             if mine.status.value == "feasible":
                 previous, previous_set = mine.trajectory.positions, obstacles
             # now the stages: a deferred update catches up here; must equal the fresh planner's
@@ -638,7 +638,7 @@ def attack_replan(seeds, counts, budget=1.0, out=None) -> list[str]:
 
 
 # ==== reproducers ==================================================================================
-def repro_crossing(path=ROUND3 / "search_checker_crossing_2r.yaml", budget=5.0):
+def repro_crossing(path=CHECKER_CROSSING / "search_checker_crossing_2r.yaml", budget=5.0):
     """(wrong or None, answer): the start is free (exact rational distance > 1e-12 m and the
     independent checker's verdict), so "infeasible: start in collision" is wrong; the one-point
     trajectory [start] reaches the goal (its own tip) and passes the independent checker."""
@@ -691,7 +691,7 @@ def main(argv=None):
         elif part == "repro":
             problem, result = repro_crossing()
             counts["repro_cases"] += 1
-            wrong = [f"round3/search_checker_crossing_2r.yaml: {problem}"] if problem else []
+            wrong = [f"checker_crossing/search_checker_crossing_2r.yaml: {problem}"] if problem else []
         else:
             raise SystemExit(f"unknown part {part}")
         harness.report_part(part, wrong, counts, began)

@@ -1,7 +1,7 @@
-"""Round 7: the pose and joint-configuration goals against referees that share none of the
+"""The pose and joint-configuration goals against referees that share none of the
 planner's code.
 
-PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/round7_attack.py [--seed 0] [--count 12]
+PYTHONPATH=$PWD nice -n 19 .venv/bin/python test/adversarial/attack_goal_kinds.py [--seed 0] [--count 12]
     [--budget 1.0] [--only CLASS] [--rules] [--save]
 
 Every class builds a witness: a motion checked by the independent checker (collisions) whose
@@ -49,7 +49,7 @@ restricted to it), so a rule is refereed even where the search finds the path fi
 certificate is wrong (the witness exists).
 
 Prints per class: draws, feasible, infeasible, unknown, wrong. Wrong answers are written as YAML
-scenes (pose / joint goals) to test/adversarial/round7/ with the witness motion beside them.
+scenes (pose / joint goals) to test/adversarial/goal_kinds/ with the witness motion beside them.
 """
 from __future__ import annotations
 
@@ -68,12 +68,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
-from round5_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
+from attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene  # noqa: E402
 
 getcontext().prec = 80
-OUT = HERE / "round7"
+OUT = HERE / "goal_kinds"
 PI = D("3.14159265358979323846264338327950288419716939937510582097494459230781640628620899")
 TWO_PI = 2 * PI
 
@@ -328,7 +328,7 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=12)
     parser.add_argument("--budget", type=float, default=1.0)
     parser.add_argument("--only", default="")
-    parser.add_argument("--save", action="store_true", help="write wrong answers to round7/")
+    parser.add_argument("--save", action="store_true", help="write wrong answers to goal_kinds/")
     parser.add_argument("--rules", action="store_true", help="run the proof rules directly (rules_* classes)")
     args = parser.parse_args(argv)
     OUT.mkdir(exist_ok=True)
