@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.core.joint_space import JointSpace
+from fibration_ros.core.joint_space import JointSpace, joint_delta
 from fibration_ros.core.kinematics import damped_pseudo_inverse, joint_positions, point_jacobian, tip_surely_within
 from fibration_ros.core.verify import ArmChecker
 
@@ -134,11 +134,11 @@ class GoalSampler:
         # took a path search and its polish to a final verification that failed)
         q = q[self.satisfied(q)]
         if len(q) and len(self.found):
-            close = (np.abs(self.space.delta(self.found[None], q[:, None])).max(axis=2) < DISTINCT).any(axis=1)
+            close = self._close(self.found, q).any(axis=1)
             q = q[~close]
         if len(q) > 1:
             # distinct among themselves: greedily, in order, over one table of the pairs
-            close = np.abs(self.space.delta(q[None], q[:, None])).max(axis=2) < DISTINCT
+            close = self._close(q, q)
             keep = np.ones(len(q), dtype=bool)
             for i in range(1, len(q)):
                 keep[i] = not (close[i, :i] & keep[:i]).any()
@@ -148,6 +148,22 @@ class GoalSampler:
         q = q[np.argsort(spread)][:limit]
         self.found = np.vstack([self.found, q])
         return q
+
+    def _close(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(len(b), len(a)) bool: b[i] within DISTINCT of a[j] on every joint (by ``delta``).
+        Joint by joint, on the pairs still close: most pairs part on the first joints, where the
+        whole (pairs x joints) table cost a 100R draw 16 ms."""
+        close = np.zeros((len(b), len(a)), dtype=bool)
+        rows, cols = (index.ravel() for index in np.indices(close.shape))
+        limited = self.space.limited if self.space.any_limited else None
+        for k in range(a.shape[1]):
+            if not len(rows):
+                return close
+            step = joint_delta(a[cols, k], b[rows, k], None if limited is None else limited[k])
+            near = np.abs(step) < DISTINCT
+            rows, cols = rows[near], cols[near]
+        close[rows, cols] = True
+        return close
 
     def satisfied(self, q: np.ndarray) -> np.ndarray:
         """(...,) bool: the answer's own goal test on these very angles (``Query.reached``)."""
