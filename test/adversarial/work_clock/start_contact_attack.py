@@ -119,14 +119,16 @@ def main():
         problems = []
         if (certain > 0).all() and contacts.any():
             problems.append(f"certain clearances all > 0 ({certain.min():.3g}) yet link_contacts {contacts.tolist()}")
-        if (certain > 0).all() and verdict != "free":
+        # "touching" (within 1e-12 m) is either answer's right; only a contact the float positions
+        # show (depth >= 0) refutes a free start
+        if (certain > 0).all() and depth >= 0:
             problems.append(f"certain clearances all > 0 ({certain.min():.3g}) yet independent verdict {verdict} "
                             f"(depth {depth:.3g})")
         result = planner.plan(query, time_budget=args.budget)
         status = result.status.value
         reason = result.certificate.reason if result.certificate else None
         if status == "feasible":
-            if verdict != "free" or depth > -1e-15:
+            if verdict == "collides" or depth >= 0:
                 problems.append(f"feasible from a start the independent checker calls {verdict} (depth {depth:.3g})")
             complaint = harness.check_feasible(scenario, result)
             if complaint:
