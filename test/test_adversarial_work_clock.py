@@ -1,11 +1,11 @@
 """Attacks on the work-clock schedule (core/work_clock), the tally argument of the compiled
 clearance kernel, and stage_zero's skip of the exact start-contact test.
 
-DEFECT (fails): ``test_defect_budget_holds_among_thousands_of_circles`` — plan(time_budget=1)
-on an 8R arm among 3,506 small circles returns after about 6 s of wall time: after the chain
-completes, the reduced-space A*'s heuristic (reduced_space.heuristic: points_inside over its
-5 cm lattice) is built unmetered and without any wall check (4.5 s), started with the budget
-not yet used up. The other tests guard claims that held."""
+``test_budget_holds_among_thousands_of_circles``: plan(time_budget=1) on an 8R arm among 3,506
+small circles took about 6 s of wall time, 4.5 s of it in the reduced-space A*'s heuristic
+(points_inside over its lattice held a points x circles table, and the build was charged to no
+clock); points_inside now finds the pairs with a k-d tree, and the heuristic is charged and
+skipped where the wall budget cannot hold it. The other tests guard claims that held."""
 from __future__ import annotations
 
 import importlib.util
@@ -32,10 +32,9 @@ WORK = HERE / "adversarial" / "work_clock"
 SLACK = 0.5   # the budget-holds check's allowance (s), generous for a loaded 2-core machine
 
 
-def test_defect_budget_holds_among_thousands_of_circles():
-    """DEFECT: observed wall ~6.3 s (time_s.total 6.31, work_clock_s 0.47) for a 1 s budget;
-    expected <= budget + SLACK. 12816ca (wall-clock schedule) overran the same way (4.8 s on 2 s):
-    the unbounded step is the heuristic build, which neither clock meters."""
+def test_budget_holds_among_thousands_of_circles():
+    """Within budget + SLACK (it took about 6.3 s on a 1 s budget, and 4.8 s on 2 s under the
+    wall-clock schedule before the work clock: the heuristic's build was unbounded)."""
     scenario = load_scenario(WORK / "lift_circles_8r.yaml")
     prepare_search()
     planner = FibrationPlanner(scenario.scene)

@@ -309,8 +309,16 @@ class ObstacleGeometry:
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         inside = np.zeros(len(points), dtype=bool)
         if len(self.circle_radii):
-            distance = np.linalg.norm(points[:, None, :] - self.circle_centers[None], axis=-1)
-            inside |= (distance <= self.circle_radii).any(axis=1)
+            # the (point, circle) pairs a k-d tree finds within the largest radius (plus a
+            # relative margin over its rounding), then the same exact test on those alone:
+            # the whole table took 4.5 s and gigabytes for 65,536 points and 3,506 circles
+            scale = float(np.abs(points).max(initial=0.0) + np.abs(self.circle_centers).max())
+            reach = float(self.circle_radii.max()) * (1 + 1e-9) + 1e-12 * (1.0 + scale)
+            pairs = cKDTree(points).sparse_distance_matrix(cKDTree(self.circle_centers), reach,
+                                                            output_type="ndarray")
+            point, circle = pairs["i"], pairs["j"]
+            distance = np.linalg.norm(points[point] - self.circle_centers[circle], axis=1)
+            inside[point[distance <= self.circle_radii[circle]]] = True
         return inside | self._exact.contains_points(points)
 
     def coordinate_scale(self) -> float:

@@ -23,7 +23,8 @@ import time
 # is most of a tree round's), each link placed, each obstacle (circle, bounding circle, polygon
 # edge) measured against a link (the checker's ``obstacle_tests``), each (node, joint,
 # sample) a nearest-node query compares, a goal draw's fixed cost, each of its Newton
-# iterations and each (seed, joint) they step, each A* expansion
+# iterations and each (seed, joint) they step, each A* expansion, each cell of the A*'s
+# heuristic lattice (its obstacle test, graph and Dijkstra: about 1 us a cell)
 CALL_SECONDS = 6e-5
 LINK_CHECK_SECONDS = 1.5e-7
 OBSTACLE_TEST_SECONDS = 1.5e-8
@@ -32,6 +33,7 @@ DRAW_SECONDS = 5e-4
 NEWTON_ITERATION_SECONDS = 5e-5
 NEWTON_SECONDS = 1.5e-7
 EXPANSION_SECONDS = 1.5e-5
+HEURISTIC_CELL_SECONDS = 1e-6
 
 
 class WorkClock:

@@ -41,9 +41,12 @@ class Deadline:
         """The deadline has come, on the work clock or on the wall."""
         return not self.clock.before(self.at)
 
-    def fits(self, seconds: float) -> bool:
-        """A step of about ``seconds`` (nominal) would end by the deadline, on both clocks."""
-        return self.clock.now() + seconds <= self.at and self.clock.wall_fits(seconds)
+    def fits(self, seconds: float, wall_seconds: float | None = None) -> bool:
+        """A step of about ``seconds`` (nominal) would end by the deadline, on both clocks;
+        ``wall_seconds``: what it is expected to take on the wall, when that is known apart
+        (a stage's measured cost: nominal costs do not see how obstacles weigh on it)."""
+        wall = seconds if wall_seconds is None else max(seconds, wall_seconds)
+        return self.clock.now() + seconds <= self.at and self.clock.wall_fits(wall)
 
     def within(self, seconds: float) -> float:
         """The end of a slice of ``seconds`` from now, never past the deadline."""

@@ -225,7 +225,7 @@ class QueryRun:
         for m in range(1, scene.arm.n + 1):
             lift_seconds = chain.stage_seconds(m) if m >= 3 else 0.0
             # a lift is the unit of stage work that can be skipped when the budget is gone
-            if m >= 3 and not self.deadline.fits(lift_seconds):
+            if m >= 3 and not self.deadline.fits(lift_seconds, self._wall_estimate(chain, within, m)):
                 stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
                 built = f"R_1R..R_{m - 1}R of R_{scene.arm.n}R"
                 outcome = (f"time ran out after building {built}" if not self.deadline.fits(0.0) else
@@ -248,6 +248,23 @@ class QueryRun:
             self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages),
                                "outcome": "no verified path in the time given"})
         return result, refine, chain
+
+    @staticmethod
+    def _wall_estimate(chain, within, m: int) -> float:
+        """What lifting stage m is expected to take on the wall, from what the stages before it
+        took (0 where already built): a finer stage about REFINEMENT_COST times the coarser
+        one; on the first level the lift before it times the square root of how many more cells
+        it lifts (the full ratio overshot 3x on a 24 m 4R arm), the first lift about the base
+        stage. Only the wall-side check reads it, so it decides alone only where the wall
+        budget is short, the one case where the schedule may differ between runs."""
+        if chain.built >= m:
+            return 0.0
+        if within is not None:
+            return REFINEMENT_COST * within.measured_seconds(m)
+        if m == 3:
+            return chain.measured_seconds(2)
+        stages = chain.stages
+        return chain.measured_seconds(m - 1) * math.sqrt(stages[m - 2].cell_count / max(1, stages[m - 3].cell_count))
 
     def _slice_after(self, m: int, lift_seconds: float, attempt: int) -> PlanResult | None:
         """The search slice that follows stage m's proof attempt (its lift's nominal cost

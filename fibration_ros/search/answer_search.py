@@ -22,8 +22,8 @@ from fibration_ros.core.kinematics import tip_position
 from fibration_ros.search.rrt_connect import BidirectionalTree
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
 from fibration_ros.core.verify import ArmChecker
-from fibration_ros.core.work_clock import (DRAW_SECONDS, NEWTON_ITERATION_SECONDS, NEWTON_SECONDS, MeteredChecker,
-                                           WorkClock)
+from fibration_ros.core.work_clock import (DRAW_SECONDS, HEURISTIC_CELL_SECONDS, NEWTON_ITERATION_SECONDS,
+                                           NEWTON_SECONDS, MeteredChecker, WorkClock)
 from fibration_ros.stages.workspace import StageWorkspace
 
 # the first draw's Newton seeds (the start with k joints held, the start and noise around it,
@@ -246,6 +246,10 @@ class AnswerSearch:
         search = ReducedSpaceSearch(self.checker, settings, self.space, within, self.clock)
         key = (tuple(self.goal), settings.heuristic_cell, self.checker.scene.arm.link_radius)
         heuristic = self.heuristics.get(key)
+        cost = HEURISTIC_CELL_SECONDS * search.heuristic_cells()
+        if heuristic is None and not self.clock.wall_fits(cost):
+            return None   # it looks at no deadline while it is built
+        self.clock.charge(cost)   # built now or kept from an earlier query: the same schedule
         if heuristic is None:
             if len(self.heuristics) >= 8:
                 self.heuristics.pop(next(iter(self.heuristics)))

@@ -145,6 +145,12 @@ class ReducedSpaceSearch:
         branch = det_j(self.lengths[0], self.lengths[1], q[:, 1]) >= 0
         return list(zip(cells[:, 0].tolist(), cells[:, 1].tolist(), bins.tolist(), branch.tolist()))
 
+    def heuristic_cells(self) -> int:
+        """How many lattice cells ``heuristic`` builds (what it costs, before it is built)."""
+        reach = float(self.lengths.sum())
+        cell = covering_cell(reach, self.settings.heuristic_cell, HEURISTIC_MAX_SIDE)
+        return int(math.ceil(2 * (reach + 2 * cell) / cell)) ** 2
+
     def heuristic(self, goal: np.ndarray) -> WorkspaceDistance:
         # the heuristic's lattice covers the reach disk plus two cells: obstacles beyond it
         # (by a bound that errs low) hold none of its centres and are not compiled

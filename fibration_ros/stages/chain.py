@@ -41,13 +41,15 @@ BASE_CELL_SECONDS = 2.5e-7
 
 @dataclass
 class _Node:
-    """One stage workspace and its lifts for the start components seen.
+    """One stage workspace, the wall seconds building it took, and its lifts for the start
+    components seen.
 
     ``refined``: the same stage one level finer, restricted to this one (``StageChain``'s
     ``within``), for the finer components seen; ``parent`` is the finer stage it was lifted from
     (None for a finer base), ``r1`` and ``key`` a finer base's R_1R and (resolution, base component)."""
 
     stage: StageWorkspace
+    seconds: float = 0.0
     lifts: list["_Node"] = field(default_factory=list)
     refined: list["_Node"] = field(default_factory=list)
     parent: "_Node | None" = None
@@ -118,6 +120,12 @@ class StageChain:
         """The nominal cost of the stages built (cached ones included: the cost of the level)."""
         return sum(self.stage_seconds(m) for m in range(2, self.built + 1))
 
+    def measured_seconds(self, m: int) -> float:
+        """What building stage m (>= 2) took on the wall when it was built (0 when not built):
+        the wall-side estimate of the next lift, never the schedule's (see stage_seconds)."""
+        self._follow_cached()
+        return self._path[m - 2].seconds if 2 <= m < len(self._path) + 2 else 0.0
+
     def stage_seconds(self, m: int) -> float:
         """Stage m's nominal cost (see LIFT_SECONDS), known before it is built: the base stage's
         (m = 2), or the lift of R_(m-1)R once that is built (else 0)."""
@@ -140,7 +148,7 @@ class StageChain:
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}" + ("" if coarser is None else "_refined")] = seconds
             work["stage_link_checks"] += stats.link_checks
-            child = _Node(stage, parent=node)
+            child = _Node(stage, seconds, parent=node)
             if stage.has_fiber_component:   # an uncertain lift names no component to reuse
                 siblings.append(child)
             self._path.append(child)
@@ -274,7 +282,7 @@ class StageCache:
                 base.r1.within(within.stages[0])
                 base.r2.within(within.stages[1])
                 seconds = time.perf_counter() - began
-                root = _Node(base.r2, r1=base.r1, key=(resolution, component))
+                root = _Node(base.r2, seconds, r1=base.r1, key=(resolution, component))
                 siblings.append(root)
                 work["time_s"]["base_stage_refined"] = seconds
             return StageChain(self.scene, root.r1, root, resolution.fiber_samples, start, self.blocked,
@@ -283,7 +291,7 @@ class StageCache:
         if key not in self.bases:
             base = self._base(occupancy, cell, resolution)
             seconds = time.perf_counter() - began
-            self.bases[key] = (base.r1, _Node(base.r2))
+            self.bases[key] = (base.r1, _Node(base.r2, seconds))
             work["time_s"]["base_stage"] = seconds
         r1, root = self.bases[key]
         return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked,
