@@ -118,6 +118,28 @@ def _fail(detail: str, clearance: float = -math.inf) -> CheckReport:
     return CheckReport(False, detail, clearance)
 
 
+def _goal_miss(arm, query: Query, last: np.ndarray) -> str | None:
+    """Why the last point misses the goal (None when it meets it): every joint within the joint
+    tolerance (the short way round on continuous joints) for a joint goal; the tip within the
+    tolerance, and for a pose goal the last link's absolute angle too."""
+    if query.kind == "joints":
+        difference = last - np.asarray(query.goal_joints, dtype=float)
+        wrapped = (difference + math.pi) % (2 * math.pi) - math.pi
+        worst = float(np.abs(np.where(np.asarray(arm.limited), difference, wrapped)).max())
+        return (None if worst <= query.goal_joint_tolerance else
+                f"final configuration is {worst:.4g} rad from the joint goal (tolerance {query.goal_joint_tolerance})")
+    tip = joint_positions(arm.link_lengths, last)[-1]
+    miss = float(np.hypot(*(tip - np.asarray(query.goal))))
+    if miss > query.goal_tolerance:
+        return f"final tip is {miss:.4f} m from the goal (tolerance {query.goal_tolerance})"
+    if query.kind == "pose":
+        turn = abs((float(last.sum()) - query.goal_theta + math.pi) % (2 * math.pi) - math.pi)
+        if turn > query.goal_orientation_tolerance:
+            return (f"final last-link angle is {turn:.4g} rad from the pose goal's "
+                    f"(tolerance {query.goal_orientation_tolerance})")
+    return None
+
+
 def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: float = 0.0,
                      max_point_step: float = 0.002, min_point_step: float = 1e-13) -> CheckReport:
     """Check a joint-space polyline against the scenario contract; see the module docstring.
@@ -139,10 +161,9 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
         row, joint = np.unravel_index(np.abs(steps).argmax(), steps.shape)
         return _fail(f"joint {joint + 1} jumps by {steps[row, joint]:.3f} rad between points "
                      f"{row} and {row + 1} (not unwrapped)")
-    tip = joint_positions(arm.link_lengths, q[-1])[-1]
-    miss = float(np.hypot(*(tip - np.asarray(query.goal))))
-    if miss > query.goal_tolerance:
-        return _fail(f"final tip is {miss:.4f} m from the goal (tolerance {query.goal_tolerance})")
+    goal_miss = _goal_miss(arm, query, q[-1])
+    if goal_miss:
+        return _fail(goal_miss)
 
     clearance = Clearance(scene)
     if not len(steps):
@@ -208,7 +229,7 @@ def check_trajectory(scene: Scene, query: Query, positions, samples_per_rad: flo
         uncovered = left_c + right_c <= gap
         pending = uncovered.any(axis=1)
     return CheckReport(True, f"{len(q)} points, {len(samples) + refinements} configurations "
-                             f"checked, min clearance {min_seen:.4f} m, tip {miss:.4f} m from goal",
+                             f"checked, min clearance {min_seen:.4f} m, goal met",
                        min_seen)
 
 

@@ -83,6 +83,23 @@ def test_stopping_short_of_the_goal_is_rejected():
     assert not report.ok and "goal" in report.detail
 
 
+def test_a_joint_goal_is_met_only_within_its_tolerance_on_every_joint():
+    scene, end = Scene(ARM, (FAR,)), SWEEP[-1]
+    assert check_trajectory(scene, Query.joints(tuple(SWEEP[0]), tuple(end + 0.005), 0.01), SWEEP).ok
+    # a whole turn away is the same pose on continuous joints: met
+    assert check_trajectory(scene, Query.joints(tuple(SWEEP[0]), tuple(end + [0, 2 * math.pi, 0]), 0.01), SWEEP).ok
+    report = check_trajectory(scene, Query.joints(tuple(SWEEP[0]), tuple(end + [0, 0, 0.05]), 0.01), SWEEP)
+    assert not report.ok and "joint goal" in report.detail
+
+
+def test_a_pose_goal_needs_the_last_link_angle_too():
+    scene, end = Scene(ARM, (FAR,)), SWEEP[-1]
+    x, y = tip(end)
+    assert check_trajectory(scene, Query.pose(tuple(SWEEP[0]), x, y, float(end.sum()) + 0.01, 0.02, 0.02), SWEEP).ok
+    report = check_trajectory(scene, Query.pose(tuple(SWEEP[0]), x, y, float(end.sum()) + 0.1, 0.02, 0.02), SWEEP)
+    assert not report.ok and "pose goal" in report.detail
+
+
 def test_touching_counts_as_collision_because_obstacles_are_closed():
     straight = np.zeros((2, 3))
     straight[1, 0] = 1e-3  # a tiny step, so the first configuration decides

@@ -46,19 +46,21 @@ def test_a_caller_is_answered_before_the_markers_stage_workspaces_are_built(
     assert time.monotonic() > answered
 
 
+def planned(io: PlannerIO) -> np.ndarray:
+    """The positions of the trajectory one successful ~/plan call publishes."""
+    mark = io.trajectories.mark()
+    response = io.plan()
+    assert response.success, response.message
+    return trajectory_positions(io.trajectories.wait_for(after=mark))
+
+
 def test_two_identical_calls_with_the_same_seed_give_the_same_trajectory(start_node, ros_install,
                                                                         probe, paper):
     start_node(installed_config(ros_install, "paper_3r.yaml"), node_name="seeded", seed=7)
     io = PlannerIO(probe, JOINTS, node="/seeded")
     io.set_start(paper.query.start)
-    trajectories = []
-    for _ in range(2):
-        mark = io.trajectories.mark()
-        response = io.plan()
-        assert response.success, response.message
-        trajectories.append(trajectory_positions(io.trajectories.wait_for(after=mark)))
-    assert trajectories[0].shape == trajectories[1].shape
-    assert np.array_equal(trajectories[0], trajectories[1])
+    first, second = planned(io), planned(io)
+    assert first.shape == second.shape and np.array_equal(first, second)
 
 
 def test_two_node_processes_with_the_same_inputs_and_seed_publish_the_same_trajectory(
@@ -70,9 +72,6 @@ def test_two_node_processes_with_the_same_inputs_and_seed_publish_the_same_traje
         start_node(installed_config(ros_install, "paper_5r.yaml"), node_name=name)
         io = PlannerIO(probe, [f"joint{i}" for i in range(1, 6)], node=f"/{name}")
         io.set_start(paper5.query.start)
-        mark = io.trajectories.mark()
-        response = io.plan()
-        assert response.success, response.message
-        trajectories.append(trajectory_positions(io.trajectories.wait_for(after=mark)))
+        trajectories.append(planned(io))
     assert trajectories[0].shape == trajectories[1].shape
     assert np.array_equal(trajectories[0], trajectories[1])

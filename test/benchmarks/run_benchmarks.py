@@ -289,8 +289,10 @@ def main(argv=None) -> int:
         row["ours"] = run_ours(scenario, 1 if n > MANY_LINKS else args.runs, args.budget)
         for planner in args.planners:
             row[planner] = run_ompl(scenario, planner, runs, args.ompl_time, 1000 * len(rows))
-        # the grid BFS only where it is cheap (n = 3: 0.1 s); 4R costs 10-20 s a scene
-        row["grid"] = run_grid(scenario) if n <= 3 else {"outcome": "not run", "cells": GRID_N ** n}
+        # the grid BFS only where it is cheap (n = 3: 0.1 s; 4R costs 10-20 s a scene), and for
+        # point goals (it searches for a cell whose tip lies near the goal point)
+        cheap = n <= 3 and scenario.query.kind == "point"
+        row["grid"] = run_grid(scenario) if cheap else {"outcome": "not run", "cells": GRID_N ** n}
         rows.append(row)
         peer = row[args.planners[0]]
         print(f"{scenario.name:26s} n={n:3d} {row['expect'] or '?':10s} ours {row['ours']['outcome']:10s} "
