@@ -296,14 +296,27 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         f"| {planner} first solution | {planner} + simplifyMax |",
         "| --- " * 11 + "|",
     ]
+    behind = []
     for r in rows:
         ratio, parts = _ratio(r, peers[0]), r["ours"].get("split")
         if ratio is None or ratio <= 1 or not parts:
             continue
+        behind.append((r, parts))
         lines.append(f"| {r['name']} | {r['n']} | {_median(r['ours']['cold']):.3f} | {parts['first_path']:.3f} | "
                      f"{parts['goal_draws']:.3f} | {parts['stages']:.3f} | {parts['polish']:.3f} | "
                      f"{parts['verify']:.3f} | {parts['rest']:.3f} | {_median(_solved_times(r[peers[0]])):.3f} | "
                      f"{_median(_total_times(r[peers[0]])):.3f} |")
+    if behind:
+        def share(key, within="total"):
+            return _median(parts[key] / (_median(r["ours"]["cold"]) if within == "total" else parts[within])
+                           for r, parts in behind)
+        gaps = [_median(r["ours"]["cold"]) / _median(_solved_times(r[peers[0]])) for r, _ in behind]
+        lines += ["", f"On these {len(behind)} scenes our answer takes a median {_median(gaps):.2f} times "
+                  f"{peers[0]}'s first solution (up to {max(gaps):.2f}). Of our time, a median "
+                  f"{100 * share('first_path'):.0f}% goes to the first path (of that, "
+                  f"{100 * share('goal_draws', 'first_path'):.0f}% to the goal draws' Newton) and "
+                  f"{100 * share('polish'):.0f}% to the polish, which buys the shorter path; "
+                  f"{peers[0]}'s first solution is neither shortened nor verified under continuous motion."]
     lines += [
         "",
         "## Path quality",
