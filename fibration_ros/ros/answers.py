@@ -64,8 +64,8 @@ class Answers:
         self._blocked_rest: tuple | None = None
         # time.monotonic() of the steps of the refresh now running (for its log line)
         self._steps: dict[str, float] = {}
-        # (what they were built for, the stage workspaces): the markers' last ones, reused
-        # while scene, resolution and start stay (no job, no transfer of their cells)
+        # (what they were built for, their StageCells): the markers' last stage workspaces,
+        # reused while scene, resolution and start stay (no job, no transfer)
         self._built: tuple | None = None
         # (inputs, (result, verdict)): the latest decided answer, given again for the very
         # same inputs (seed included), so that two identical calls agree
@@ -256,10 +256,11 @@ class Answers:
         self._node.get_logger().debug(f"plan timing: {', '.join(parts)}")
 
     def _workspaces(self, snapshot: Snapshot, timeout: float, stop, yielding=None) -> tuple:
-        """The stage workspaces of the snapshot's start component, for the markers: the last
-        ones again while scene, resolution and start stay, else from the planning process;
-        with ``yielding``, built one lift per job, stopping (Preempted) between them while a
-        request waits (the ones built stay in the planning process's planner)."""
+        """The stage workspaces of the snapshot's start component (StageCells), for the
+        markers: the last ones again while scene, resolution and start stay, else from the
+        planning process; with ``yielding``, built one lift per job, stopping (Preempted)
+        between them while a request waits (the ones built stay in the planning process's
+        planner)."""
         key = (snapshot.scene, snapshot.settings.resolution, snapshot.start)
         if self._built is not None and self._built[0] == key:
             return self._built[1]

@@ -11,9 +11,9 @@ from fibration_ros.ros.start_and_goal import goal_kind
 
 
 class MarkerPublisher:
-    """~/markers, sent only when the picture changed. The stage workspaces' markers (tens of
-    thousands of cells) are built once per set of workspaces and reused while it stays, so a
-    new trajectory among the same stages costs only its own markers."""
+    """~/markers, sent only when the picture changed. The stage workspaces' markers (thousands
+    of triangles) are built once per set of workspaces and reused while it stays, so a new
+    trajectory among the same stages costs only its own markers."""
 
     def __init__(self, publisher, clock):
         self._publisher, self._clock = publisher, clock
@@ -23,7 +23,7 @@ class MarkerPublisher:
     def publish(self, snapshot: Snapshot, workspaces, positions=None) -> None:
         settings = snapshot.settings
         # Repeated requests on unchanged inputs give the same picture: building and sending
-        # tens of thousands of workspace cells again would only cost time (latched anyway).
+        # the workspaces' triangles again would only cost time (latched anyway).
         key = (snapshot.scene, settings.resolution, settings.base_frame,
                settings.goal_tolerance, snapshot.start, goal_kind(snapshot.goal), snapshot.goal, len(workspaces),
                None if positions is None else positions.tobytes())

@@ -28,6 +28,14 @@ def _points(xy: Iterable[Sequence[float]], z: float = 0.0) -> list[Point]:
     return [Point(x=float(x), y=float(y), z=z) for x, y in xy]
 
 
+def _triangles(rectangles: np.ndarray, z: float) -> list[Point]:
+    """Two triangles per rectangle (x0, x1, y0, y1), counter-clockwise seen from +z."""
+    x0, x1, y0, y1 = np.asarray(rectangles, dtype=float).T
+    xs = np.stack([x0, x1, x1, x0, x1, x0], axis=1).ravel().tolist()
+    ys = np.stack([y0, y0, y1, y0, y1, y1], axis=1).ravel().tolist()
+    return [Point(x=x, y=y, z=z) for x, y in zip(xs, ys)]
+
+
 def _marker(frame_id: str, stamp, ns: str, marker_id: int, kind: int, color: ColorRGBA,
             width: float) -> Marker:
     marker = Marker(ns=ns, id=marker_id, type=kind, action=Marker.ADD, color=color)
@@ -78,7 +86,8 @@ def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
                 dynamic: Sequence[Obstacle], start: Sequence[float] | None,
                 goal: tuple[float, float] | None, goal_tolerance: float,
                 workspaces: Sequence[Any] = (), path: np.ndarray | None = None) -> MarkerArray:
-    """Everything the planner knows, for RViz; the first marker clears the previous picture."""
+    """Everything the planner knows, for RViz; the first marker clears the previous picture.
+    ``workspaces``: the stages' StageCells (planning_process)."""
     clear = Marker(action=Marker.DELETEALL)
     clear.header.frame_id = frame_id
     markers = [clear]
@@ -92,13 +101,18 @@ def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
                 marker.points = _points(ring)
                 markers.append(marker)
                 ring_id += 1
-    for workspace in workspaces:
-        # one namespace per stage so RViz can toggle them; cubes sized like the lattice cells
-        marker = _marker(frame_id, stamp, f"stage_{workspace.stage}_workspace", 0,
-                         Marker.CUBE_LIST, BRANCH_COLORS[0], float(workspace.cell_size))
-        marker.scale.z = 0.001
-        marker.points = _points(workspace.centers, z=-0.01 * workspace.stage)
-        marker.colors = [BRANCH_COLORS[int(b)] for b in workspace.branch]
+    for cells in workspaces:
+        # one namespace per stage so RViz can toggle them; the cells merged into rectangles
+        # (StageCells), as rclpy's conversion costs per point: one cube per cell held the
+        # node's GIL for 0.2-0.5 s on paper_5r, the rectangles' triangles about 12 ms
+        marker = _marker(frame_id, stamp, f"stage_{cells.stage}_workspace", 0,
+                         Marker.TRIANGLE_LIST, BRANCH_COLORS[0], 1.0)
+        points, colors = [], []
+        for branch, rectangles in cells.rectangles.items():
+            triangles = _triangles(rectangles, -0.01 * cells.stage)
+            points += triangles
+            colors += [BRANCH_COLORS[branch]] * len(triangles)
+        marker.points, marker.colors = points, colors
         markers.append(marker)
     markers += _goal_markers(frame_id, stamp, arm, goal, goal_tolerance, line)
     if start is not None:

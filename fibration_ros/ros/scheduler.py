@@ -26,7 +26,7 @@ grace, whatever else is queued:
   (``Future.set_running_or_notify_cancel``), and the caller's own guard may only give up on a
   future it can still cancel (``Future.cancel``, false once claimed). So a caller is told
   feasible exactly when its trajectory went out, never unknown about a published one;
-- the markers of an answer (its stage workspaces, tens of thousands of cells) come after the
+- the markers of an answer (its stage workspaces, built one lift per job) come after the
   caller's future is set, as background work of their own that waiting requests and input
   changes go before: they yield between their steps, and only the newest markers are due.
 """
@@ -51,10 +51,10 @@ MIN_BUDGET_S = 0.05
 # it: stopping means killing the planning process (its caches lost, a restart to pay), which
 # costs more than the usual short rebuild.
 PREEMPT_GRACE_S = 0.5
-# An answer's markers wait this long after it: rclpy converts their tens of thousands of cells
-# holding the GIL (0.25-0.5 s on a loaded 2-core machine), which would hold up the response
-# still to be sent, and the next call of a burst; a request within it drops them (the newest
-# answer's markers follow once the calls pause).
+# An answer's markers wait this long after it: their stage workspaces take the planning
+# process 0.2-0.6 s of lifts (paper_5r, a loaded 2-core machine), and the next call of a burst
+# would wait for the lift under way; a request within it drops them (the newest answer's
+# markers follow once the calls pause).
 MARKERS_DELAY_S = 0.3
 
 
