@@ -279,7 +279,10 @@ def diagnostic_values(status) -> dict[str, str]:
 class PlannerIO:
     """Subscriptions and publishers for one node under test, with a joint state stream."""
 
-    def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner"):
+    def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner",
+                 markers: bool = True):
+        """``markers``: subscribe to ~/markers (the node builds its pictures only for a
+        subscriber)."""
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
         from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
@@ -301,7 +304,8 @@ class PlannerIO:
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.infeasibility = probe.subscribe(DiagnosticStatus, node + "/infeasibility", statuses)
         self.diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
-        self.markers = probe.subscribe(MarkerArray, node + "/markers", latched)
+        self.markers = probe.subscribe(MarkerArray, node + "/markers", latched) if markers \
+            else None
         self._goal = probe.publisher(PointStamped, node + "/goal")
         # as the node's subscription: every obstacle change arrives, a flood is slowed down
         self._obstacles = probe.publisher(PolygonInstanceStamped, node + "/obstacles",

@@ -44,6 +44,16 @@ class LastPlan:
     verified_from: int = 0
 
 
+@dataclass(frozen=True, eq=False)
+class Picture:
+    """What ~/markers is to show: the inputs, the trajectory's positions (None: none), and
+    whether with the start's stage workspaces (built in the planning process)."""
+
+    snapshot: Snapshot
+    positions: np.ndarray | None
+    stages: bool
+
+
 class Answers:
     """Plans and publishes the node's answers (trajectory, ~/infeasibility, markers), keeps the
     last trajectory while it stays valid, and replans when an input change calls for it. Runs on
@@ -67,11 +77,13 @@ class Answers:
         # (what they were built for, their StageCells): the markers' last stage workspaces,
         # reused while scene, resolution and start stay (no job, no transfer)
         self._built: tuple | None = None
+        # the latest picture for ~/markers, sent or (nobody watching) not
+        self._picture: Picture | None = None
         # (inputs, (result, verdict)): the latest decided answer, given again for the very
         # same inputs (seed included), so that two identical calls agree
         self._decided: tuple | None = None
         # the scheduler (its background(run, stages, markers=True)), set by the node once it
-        # exists: an answer's markers are built after its caller is answered
+        # exists, before any input: an answer's markers are built after its caller is answered
         self.schedule = None
 
     def refresh(self, changes: set[str], snapshot: Snapshot, stop=None) -> None:
@@ -89,22 +101,14 @@ class Answers:
                 # trajectory, without stage workspaces: those of the old set would be wrong,
                 # and building the new ones (often longer than an obstacle's next move) would
                 # hold up the answer to that move. The next plan brings them back.
-                self.markers.publish(snapshot, (), self._last.positions)
+                self._show(Picture(snapshot, self._last.positions, stages=False))
             elif snapshot.settings.auto_replan and ready:
                 if snapshot.generation != self._planned_generation:  # not answered already
                     self.plan(snapshot, superseded_drops=True, stop=stop)
-            elif snapshot.start is not None and self.schedule is not None:
-                # the stage workspaces and their markers, as an answer's are: after a pause,
-                # yielding to requests (the stages still build ahead of the next request)
-                self.schedule.background(
-                    lambda stop, yielding: self._publish_markers(
-                        snapshot, None, max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop,
-                        yielding), stage_key(snapshot), markers=True)
-            elif snapshot.start is not None:
-                self.markers.publish(snapshot, self._workspaces(
-                    snapshot, max(timeout, BACKGROUND_STAGES_TIMEOUT_S), stop))
             else:
-                self.markers.publish(snapshot, ())
+                # with a start, its stage workspaces as an answer's are (the stages then
+                # also build ahead of the next request)
+                self._show(Picture(snapshot, None, stages=snapshot.start is not None))
         except Preempted:
             raise
         except Exception as error:  # noqa: BLE001 - the node must outlive a core failure
@@ -224,14 +228,32 @@ class Answers:
             self._log_timing(snapshot, outcome)
         if self._markers_due is not None:
             due, self._markers_due = self._markers_due, None
-            if self.schedule is None:   # no scheduler (tests driving this directly)
-                self._publish_markers(*due, BACKGROUND_STAGES_TIMEOUT_S, stop, lambda: False)
-            else:
-                self.schedule.background(
-                    lambda stop, yielding: self._publish_markers(
-                        *due, BACKGROUND_STAGES_TIMEOUT_S, stop, yielding),
-                    (due[0].scene, due[0].settings.resolution), markers=True)
+            self._show(Picture(*due, stages=True))
         return outcome
+
+    def _show(self, picture: Picture) -> None:
+        """Make ``picture`` what ~/markers shows: without stage workspaces at once, with them
+        as background work after a pause that yields to requests and input changes (the
+        scheduler's markers). Nothing is built or sent while ~/markers has no subscriber; one
+        that appears gets the latest picture at once (``resend``)."""
+        self._picture = picture
+        if not self.markers.watched:
+            return
+        if picture.stages:
+            self.schedule.background(lambda stop, yielding: self._publish_markers(
+                picture, stop, yielding), stage_key(picture.snapshot), markers=True)
+        else:
+            self.markers.publish(picture.snapshot, (), picture.positions)
+
+    def resend(self) -> None:
+        """A subscriber appeared on ~/markers: the latest picture as soon as the worker is
+        free, built now if nobody was watching when it was made (a latched topic's new
+        subscriber expects the picture of now). Called from the executor."""
+        picture = self._picture
+        if picture is not None:
+            self.schedule.background(lambda stop, yielding: self._publish_markers(
+                picture, stop, yielding), stage_key(picture.snapshot), markers=True,
+                delay=0.0)
 
     def _log_timing(self, snapshot: Snapshot, outcome: Outcome) -> None:
         """Where a ~/plan answer's time went (debug level): from the call (its snapshot) to
@@ -255,52 +277,56 @@ class Answers:
         parts.append(f"answered {ms(snapshot.taken_at, now)} after the call")
         self._node.get_logger().debug(f"plan timing: {', '.join(parts)}")
 
-    def _workspaces(self, snapshot: Snapshot, timeout: float, stop, yielding=None) -> tuple:
+    def _workspaces(self, snapshot: Snapshot, timeout: float, stop, yielding) -> tuple:
         """The stage workspaces of the snapshot's start component (StageCells), for the
         markers: the last ones again while scene, resolution and start stay, else from the
-        planning process; with ``yielding``, built one lift per job, stopping (Preempted)
-        between them while a request waits (the ones built stay in the planning process's
-        planner)."""
+        planning process, built one lift per job, stopping (Preempted) between them while a
+        request waits (the ones built stay in the planning process's planner)."""
         key = (snapshot.scene, snapshot.settings.resolution, snapshot.start)
         if self._built is not None and self._built[0] == key:
             return self._built[1]
         deadline = time.monotonic() + timeout
-        if yielding is not None:
-            for upto in range(1, snapshot.settings.arm.n):
-                if yielding():
-                    raise Preempted(0.0, f"the markers yield to a request after R_{upto - 1}R")
-                if self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
-                                                snapshot.start, upto),
-                                  max(0.05, deadline - time.monotonic()), stop) < upto:
-                    break   # the start cell is blocked: no stage at all
+        for upto in range(1, snapshot.settings.arm.n):
             if yielding():
-                raise Preempted(0.0, "the markers yield to a request")
+                raise Preempted(0.0, f"the markers yield to a request after R_{upto - 1}R")
+            if self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
+                                            snapshot.start, upto),
+                              max(0.05, deadline - time.monotonic()), stop) < upto:
+                break   # the start cell is blocked: no stage at all
+        if yielding():
+            raise Preempted(0.0, "the markers yield to a request")
         built = self._core.run(WorkspacesJob(snapshot.scene, snapshot.settings.resolution,
                                              snapshot.start), max(0.05, deadline - time.monotonic()),
                                stop)
         self._built = (key, built)
         return built
 
-    def _publish_markers(self, snapshot: Snapshot, positions, timeout: float, stop,
-                         yielding) -> None:
+    def _publish_markers(self, picture: Picture, stop, yielding) -> None:
         """The markers of an answer already given: its stage workspaces, or none if they
         cannot be had in time (the answer stands either way). Runs after the caller was
         answered; ``yielding()`` true means a request waits: this stops between its steps
-        (Preempted, so the scheduler runs it again unless a newer answer's come first)."""
+        (Preempted, so the scheduler runs it again unless a newer answer's come first). A
+        picture made since (a kept trajectory's, sent at once) replaces this one: drawing
+        this later would show an older obstacle set over it."""
+        if picture is not self._picture or not self.markers.watched:
+            return
         if yielding():
             raise Preempted(0.0, "the markers yield to a request")
-        try:
-            built = self._workspaces(snapshot, timeout, stop, yielding)
-        except Preempted:
-            raise
-        except (PlanningTimeout, PlanningFailure) as error:
-            if not self._node.context.ok():
-                return
-            self._node.get_logger().warning(f"markers without stage workspaces: {error}")
-            built = ()
-        if yielding():
-            raise Preempted(0.0, "the markers yield to a request")
-        self.markers.publish(snapshot, built, positions)
+        snapshot, built = picture.snapshot, ()
+        if picture.stages:
+            timeout = max(snapshot.settings.planning_timeout + KILL_GRACE_S,
+                          BACKGROUND_STAGES_TIMEOUT_S)
+            try:
+                built = self._workspaces(snapshot, timeout, stop, yielding)
+            except Preempted:
+                raise
+            except (PlanningTimeout, PlanningFailure) as error:
+                if not self._node.context.ok():
+                    return
+                self._node.get_logger().warning(f"markers without stage workspaces: {error}")
+            if yielding():
+                raise Preempted(0.0, "the markers yield to a request")
+        self.markers.publish(snapshot, built, picture.positions)
 
     def _plan(self, snapshot: Snapshot, budget: float | None, superseded_drops: bool,
               stop, claim=None) -> Outcome | None:

@@ -20,6 +20,11 @@ class MarkerPublisher:
         self._key = None  # what the latest ~/markers showed
         self._cells: tuple | None = None  # (workspaces, frame, their markers)
 
+    @property
+    def watched(self) -> bool:
+        """Does anyone subscribe to ~/markers (RViz, a recorder)? Pictures are made only then."""
+        return self._publisher.get_subscription_count() > 0
+
     def publish(self, snapshot: Snapshot, workspaces, positions=None) -> None:
         settings = snapshot.settings
         # Repeated requests on unchanged inputs give the same picture: building and sending

@@ -31,6 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PolygonInstanceStamped, PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
@@ -104,7 +105,7 @@ class FibrationPlannerNode(Node):
         self._core = PlanningProcess()  # used by the worker thread; closed at shutdown
         self._create_outputs()
         self._create_inputs(settings)
-        # Stage workspaces for the static scene start building right away.
+        # the first picture for ~/markers: the static scene
         self._mark_changed("settings")
         self.get_logger().info(
             f"{settings.arm.n}R arm from {settings.robot.source}, "
@@ -133,7 +134,10 @@ class FibrationPlannerNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         trajectory_pub = self.create_publisher(JointTrajectory, "~/trajectory", 10)
         infeasibility_pub = self.create_publisher(DiagnosticStatus, "~/infeasibility", latched)
-        markers = MarkerPublisher(self.create_publisher(MarkerArray, "~/markers", latched),
+        # a new subscriber of ~/markers gets the latest picture, which nobody may have watched
+        matched = PublisherEventCallbacks(matched=self._on_markers_matched)
+        markers = MarkerPublisher(self.create_publisher(MarkerArray, "~/markers", latched,
+                                                        event_callbacks=matched),
                                   self.get_clock())
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._answers = Answers(self, self._state, self._core, trajectory_pub,
@@ -411,6 +415,10 @@ class FibrationPlannerNode(Node):
         stages = None if auto else stage_key(snapshot)
         self._scheduler.background(
             lambda stop: self._answers.refresh(changes, snapshot, stop), stages)
+
+    def _on_markers_matched(self, status) -> None:
+        if status.current_count_change > 0:
+            self._answers.resend()
 
     # ------------------------------------------------------------------ diagnostics
 

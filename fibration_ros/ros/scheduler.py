@@ -170,15 +170,16 @@ class Scheduler:
         return request.future
 
     def background(self, run: Callable, stages: tuple | None = None,
-                   markers: bool = False) -> None:
+                   markers: bool = False, delay: float = MARKERS_DELAY_S) -> None:
         """Queue ``run(stop)``; ``markers``: an answer's markers, run when nothing else waits
-        (only the newest), ``run(stop, yielding)`` with ``yielding()`` true while a request
-        or other background work waits, to be checked between its steps."""
+        (only the newest) and ``delay`` s have passed, ``run(stop, yielding)`` with
+        ``yielding()`` true while a request or other background work waits, to be checked
+        between its steps."""
         with self._condition:
             if not self._closed:
                 if markers:
                     self._markers = _Background(run, stages, markers=True,
-                                                not_before=time.monotonic() + MARKERS_DELAY_S)
+                                                not_before=time.monotonic() + delay)
                 else:
                     self._background.append(_Background(run, stages))
                 self._condition.notify_all()  # the worker and the watcher wait on it
