@@ -3,6 +3,7 @@ the process. Exits 2 with one line on stderr for arguments or parameters that ca
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import sys
 import threading
@@ -45,6 +46,11 @@ def _spin(node: FibrationPlannerNode) -> None:
     """Spin until SIGINT or an external shutdown, then leave within EXIT_WATCHDOG_S."""
     executor = MultiThreadedExecutor(num_threads=MAX_CONCURRENT_CALLS + INPUT_THREADS)
     executor.add_node(node)
+    # what start-up made (the modules of rclpy, numpy, shapely and the core: about 60,000
+    # objects) stays out of the collector's full scans, which took 45-95 ms each holding the
+    # GIL while a message or an answer waited; its garbage is collected first, once
+    gc.collect()
+    gc.freeze()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

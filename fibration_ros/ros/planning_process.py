@@ -17,6 +17,7 @@ away half done. ``preparation_clock`` lets callers take the preparing time off t
 from __future__ import annotations
 
 import contextlib
+import gc
 import multiprocessing
 import signal
 import threading
@@ -330,7 +331,13 @@ def _serve(conn) -> None:
     # ready once the search's kernels are prepared (about 0.4 s from numba's cache, seconds
     # when they compile): no job's budget pays for them
     from fibration_ros.search import search_checker
-    conn.send(("ready", search_checker.prepare().describe()))
+    preparation = search_checker.prepare().describe()
+    # the imports and kernels (about 120,000 objects, 78,000 of them from preparing the
+    # kernels) stay out of the collector's full scans: one took about 0.1 s, in the middle of
+    # whichever job it fell on; their garbage is collected first, once
+    gc.collect()
+    gc.freeze()
+    conn.send(("ready", preparation))
     while True:
         try:
             job = conn.recv()
