@@ -316,9 +316,10 @@ class PlannerIO:
         self.start = None
         self.extra_joints = {}
         # like a robot driver: the joint state streams whether or not anyone listens
-        probe.node.create_timer(0.05, self._publish_joint_state)
+        probe.node.create_timer(0.05, self.publish_joint_state)
 
-    def _publish_joint_state(self) -> None:
+    def publish_joint_state(self) -> None:
+        """One joint state now (the stream sends one every 50 ms)."""
         from sensor_msgs.msg import JointState
 
         if self.start is None:

@@ -1,7 +1,8 @@
 """Topic-driven replanning latency over real DDS (issue 14's targets), with a client node.
 
 Starts the venv's ``fibration_node`` on config/paper_5r.yaml with auto_replan, in a domain of its
-own, and prints:
+own, waits until it offers ~/plan (its planning process ready), and prints:
+- the first trajectory: from the first joint state to the trajectory (the node's first plan);
 - a small square moved every --period s between two places far from the trajectory (both
   checked clear of it by the independent checker), --moves times: from each obstacle message to
   the node's answer for it (the kept-trajectory status naming that obstacle revision, or a new
@@ -13,16 +14,26 @@ own, and prints:
   input callback (message -> the change's snapshot, and the publication -> its arrival), the
   wait for the worker, the re-check of the old trajectory (the warning), the plan job, and
   within it the core's steps (update_obstacles, the repair, shortcut, verification, the
-  planning process's own check of the timed trajectory).
+  planning process's own check of the timed trajectory); the first cut after the start also
+  on its own;
+- the arm put off its trajectory (a joint state elsewhere, --jumps times): from the joint
+  state to the new trajectory, a plan from scratch as the first one was.
 
-    .venv/bin/python test/benchmarks/node_replan.py [--moves 20] [--cuts 5] [--period 0.5]
-        [--timeout 5.0]
+The client subscribes to ~/markers as RViz would (the node builds its pictures, stage
+workspaces included, only for a subscriber); --no-markers leaves it unsubscribed. The client
+collects its own garbage only in the quiet spells between changes: a full collection of
+everything it received held its GIL for 0.1-0.3 s, and fell between a message and the answer's
+arrival.
+
+    .venv/bin/python test/benchmarks/node_replan.py [--moves 20] [--cuts 5] [--jumps 5]
+        [--period 0.5] [--timeout 5.0] [--no-markers]
 
 Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
 """
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import re
 import signal
@@ -39,6 +50,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from conftest import PlannerIO, Probe, diagnostic_values, square, trajectory_positions  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
 from test_node_autoreplan import blocker_on  # noqa: E402
 
 from fibration_ros.core.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
@@ -47,32 +59,55 @@ JOINTS = [f"joint{i}" for i in range(1, 6)]
 MOVING, CUTTING = 7, 1
 HALF = 0.08
 CANDIDATES = [(2.6, 2.2), (2.4, 2.5), (-2.5, 2.3), (-2.3, 2.6), (2.8, -1.8), (3.0, -1.5)]
+# where the arm is put off its trajectory: joint 1 turned this far from the scenario's start
+JUMPS = (0.1, -0.1)
 
 
 class Arrivals:
-    """Messages of one subscription with their arrival times (time.monotonic)."""
+    """Messages of one subscription with their arrival times (time.monotonic). They are taken
+    as bytes and deserialized when asked for, so an arrival's time is not the client's own
+    work on it (a trajectory of 400 points takes it about 5 ms)."""
 
     def __init__(self, probe: Probe, msg_type, topic: str, qos):
-        self.items: list = []
+        self.items: list = []   # [arrival, bytes or the message]
+        self._type = msg_type
         self._condition = threading.Condition()
-        probe.node.create_subscription(msg_type, topic, self._take, qos)
+        probe.node.create_subscription(msg_type, topic, self._take, qos, raw=True)
 
-    def _take(self, msg) -> None:
+    def _take(self, data: bytes) -> None:
         with self._condition:
-            self.items.append((time.monotonic(), msg))
+            self.items.append([time.monotonic(), data])
             self._condition.notify_all()
+
+    def _message(self, item):
+        if isinstance(item[1], bytes):
+            item[1] = deserialize_message(item[1], self._type)
+        return item[1]
+
+    def last(self):
+        with self._condition:
+            return self._message(self.items[-1])
 
     def first(self, predicate, since: float, timeout: float = 30.0):
         """(arrival, msg) of the first message after ``since`` satisfying predicate."""
         deadline = time.monotonic() + timeout
         with self._condition:
             while True:
-                for arrival, msg in self.items:
-                    if arrival >= since and predicate(msg):
-                        return arrival, msg
+                for item in self.items:
+                    if item[0] >= since and predicate(self._message(item)):
+                        return item[0], item[1]
                 if time.monotonic() >= deadline:
                     return None, None
                 self._condition.wait(deadline - time.monotonic())
+
+
+def quiet(seconds: float) -> None:
+    """A quiet spell: the client collects its garbage in it (automatic collection is off), so
+    its own full collections, 0.1-0.3 s with every message it keeps, never fall between a
+    message and its answer."""
+    until = time.monotonic() + seconds
+    gc.collect()
+    time.sleep(max(0.0, until - time.monotonic()))
 
 
 def scene_with(scenario, boxes) -> Scene:
@@ -122,14 +157,22 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--moves", type=int, default=20)
     parser.add_argument("--cuts", type=int, default=5)
+    parser.add_argument("--jumps", type=int, default=5)
     parser.add_argument("--period", type=float, default=0.5, help="s between far moves")
     parser.add_argument("--timeout", type=float, default=5.0,
                         help="the node's planning_timeout (the first plan is cold)")
+    parser.add_argument("--no-markers", action="store_true",
+                        help="the client does not subscribe to ~/markers")
     options = parser.parse_args()
     from diagnostic_msgs.msg import DiagnosticStatus
     from domain_coordinator import domain_id as reserve
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_srvs.srv import Trigger
     from trajectory_msgs.msg import JointTrajectory
+
+    gc.disable()   # see quiet()
+    print(f"load average at the start: {os.getloadavg()[0]:.2f}; ~/markers "
+          f"{'not ' if options.no_markers else ''}subscribed")
 
     scenario = load_scenario(REPO.parent / "shared" / "scenarios" / "paper_5r.yaml")
     with reserve() as domain:
@@ -137,6 +180,7 @@ def main() -> int:
         log_path = Path(f"/tmp/node_replan_{os.getpid()}.log")
         log = open(log_path, "w")
         executable = Path(sys.executable).parent / "fibration_node"
+        launched = time.monotonic()
         node = subprocess.Popen([str(executable), "--ros-args", "--params-file",
                                  str(REPO / "config" / "paper_5r.yaml"),
                                  "-p", "auto_replan:=true", "-p",
@@ -144,6 +188,14 @@ def main() -> int:
                                 env=env, stdout=log, stderr=subprocess.STDOUT)
         probe = Probe(domain)
         try:
+            client = probe.node.create_client(Trigger, "/fibration_planner/plan")
+            offered = client.wait_for_service(timeout_sec=120.0)
+            probe.node.destroy_client(client)
+            if not offered:
+                print("the node did not offer ~/plan within 120 s")
+                return 1
+            print(f"node ready (~/plan offered) {time.monotonic() - launched:.2f} s after its "
+                  "launch")
             # depth 10: a warning and the replan's OK close together both arrive (the node
             # keeps one for late joiners)
             latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -151,18 +203,20 @@ def main() -> int:
             statuses = Arrivals(probe, DiagnosticStatus, "/fibration_planner/infeasibility",
                                 latched)
             trajectories = Arrivals(probe, JointTrajectory, "/fibration_planner/trajectory", 10)
-            io = PlannerIO(probe, JOINTS)
+            io = PlannerIO(probe, JOINTS, markers=not options.no_markers)
             began = time.monotonic()
             io.start = list(scenario.query.start)
+            io.publish_joint_state()
             arrival, first = trajectories.first(lambda m: True, began, timeout=120)
             if first is None:
                 print("no first trajectory within 120 s")
                 return 1
-            print(f"first trajectory (cold start, auto_replan): {arrival - began:.2f} s")
+            print(f"first trajectory (the node's first plan): joint state -> trajectory "
+                  f"{(arrival - began) * 1000:.0f} ms")
             current = trajectory_positions(first)
             places = [p for p in CANDIDATES if check_trajectory(
                 scene_with(scenario, [square(*p, 2 * HALF)]), scenario.query, current).ok][:2]
-            time.sleep(1.0)
+            quiet(1.0)
 
             revision, far, kinds = 0, [], {"kept": 0, "new trajectory": 0}
             for k in range(options.moves):
@@ -179,22 +233,21 @@ def main() -> int:
                     at, kind = min(answers)
                     far.append(at - sent)
                     kinds[kind] += 1
-                time.sleep(max(0.0, sent + options.period - time.monotonic()))
+                quiet(sent + options.period - time.monotonic())
             placed = {MOVING: square(*places[(options.moves - 1) % 2], HALF)}
             print(f"far obstacle moved every {options.period:g} s: message -> answer "
                   f"{summary(far)} ({kinds}; {options.moves - len(far)} unanswered)")
 
             warned, detoured, rejected, no_place, answered = [], [], 0, 0, {}
             for _ in range(options.cuts):
-                _, last = trajectories.items[-1]
-                current = trajectory_positions(last)
+                current = trajectory_positions(trajectories.last())
                 query = Query(tuple(io.start), scenario.query.goal, scenario.query.goal_tolerance)
                 try:
                     box = blocker_on(current, scene_with(scenario, placed.values()), query)
                 except AssertionError:  # no place on this path leaves a detour
                     no_place += 1
                     continue
-                time.sleep(0.5)  # a quiet spell before the change, as in the far case
+                quiet(0.5)  # a quiet spell before the change, as in the far case
                 sent = time.monotonic()
                 io.obstacle(CUTTING, box)
                 revision += 1
@@ -210,7 +263,7 @@ def main() -> int:
                     detoured.append(new_at - sent)
                     answered[revision] = new_at - sent
                 # remove it again: the detour stays valid, so that is a kept answer
-                time.sleep(0.5)
+                quiet(0.5)
                 sent = time.monotonic()
                 io.obstacle(CUTTING, [])
                 revision += 1
@@ -220,10 +273,30 @@ def main() -> int:
             print(f"cutting obstacle: message -> warning {summary(warned)}; message -> new "
                   f"trajectory {summary(detoured)} ({rejected} rejected by the independent "
                   f"checker; {no_place} paths without a place for one)")
+            if warned and detoured:
+                print(f"  the first cut after the start: warning {warned[0] * 1000:.0f} ms, new "
+                      f"trajectory {detoured[0] * 1000:.0f} ms")
+
+            jumped, unanswered = [], 0
+            for k in range(options.jumps):
+                quiet(0.5)
+                jump = list(scenario.query.start)
+                jump[0] += JUMPS[k % len(JUMPS)]
+                sent = time.monotonic()
+                io.start = jump   # one assignment: the stream's thread reads it
+                io.publish_joint_state()
+                new_at, _ = trajectories.first(lambda m: True, sent, timeout=30)
+                if new_at is None:
+                    unanswered += 1
+                else:
+                    jumped.append(new_at - sent)
+            print(f"arm put off its trajectory: joint state -> new trajectory {summary(jumped)} "
+                  f"({unanswered} without a trajectory)")
             log.flush()
             time.sleep(0.5)  # the node's last lines reach its log
             print("where the new trajectory's time went:")
             print("\n".join(breakdown(log_path, answered)))
+            print(f"load average at the end: {os.getloadavg()[0]:.2f}")
         finally:
             probe.close()
             node.send_signal(signal.SIGINT)
