@@ -16,7 +16,7 @@ from fibration_ros.ros.outcome import NodeReason, Outcome, outcome_from_result, 
 from fibration_ros.ros.start_and_goal import goal_kind, goal_query
 from fibration_ros.ros.trajectory_message import trajectory_to_msg
 from fibration_ros.ros.planning_process import (PlanJob, PlanningFailure, PlanningProcess,
-                                            PlanningTimeout, Preempted, VerifyJob,
+                                            PlanningTimeout, Preempted, PrepareJob, VerifyJob,
                                             WorkspacesJob)
 from fibration_ros.core.result import Reason, Status
 from fibration_ros.core.scene import Scene
@@ -106,6 +106,11 @@ class Answers:
                 if snapshot.generation != self._planned_generation:  # not answered already
                     self.plan(snapshot, superseded_drops=True, stop=stop)
             else:
+                if snapshot.start is None:
+                    # nothing to plan yet: the planner for these obstacles is built now, not
+                    # in the first plan (paper_5r: about 10 ms of its 50-60 ms)
+                    self._core.run(PrepareJob(snapshot.scene, snapshot.settings.resolution),
+                                   timeout, stop)
                 # with a start, its stage workspaces as an answer's are (the stages then
                 # also build ahead of the next request)
                 self._show(Picture(snapshot, None, stages=snapshot.start is not None))

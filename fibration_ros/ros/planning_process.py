@@ -64,6 +64,15 @@ class PlanJob:
 
 
 @dataclass(frozen=True)
+class PrepareJob:
+    """The planner for a scene built before its first plan (its checkers and the base stage's
+    occupancy, which no start changes), so that the first plan costs what later ones do."""
+
+    scene: object
+    resolution: object
+
+
+@dataclass(frozen=True)
 class WorkspacesJob:
     """The stage workspaces R_1R..R_nR of the start's base component, for the markers
     (answered as StageCells)."""
@@ -374,6 +383,10 @@ def _serve(conn) -> None:
                 answer = (result, verdict)
             elif isinstance(job, WorkspacesJob):
                 answer = workspaces(job.scene, job.resolution, job.start, job.upto)
+            elif isinstance(job, PrepareJob):
+                planner_for(job.scene, job.resolution).stages.base_occupancy(
+                    job.resolution.base_grid, {"stage_link_checks": 0})
+                answer = None
             else:
                 answer = verify_trajectory(job.scene, job.positions)
         except Exception as error:  # noqa: BLE001 - reported to the node, which answers unknown
