@@ -279,7 +279,10 @@ def diagnostic_values(status) -> dict[str, str]:
 class PlannerIO:
     """Subscriptions and publishers for one node under test, with a joint state stream."""
 
-    def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner"):
+    def __init__(self, probe: Probe, joint_names, node: str = "/fibration_planner",
+                 markers: bool = True):
+        """``markers``: subscribe to ~/markers (the node builds its pictures only for a
+        subscriber)."""
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import PointStamped, PolygonInstanceStamped
         from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
@@ -301,7 +304,8 @@ class PlannerIO:
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.infeasibility = probe.subscribe(DiagnosticStatus, node + "/infeasibility", statuses)
         self.diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
-        self.markers = probe.subscribe(MarkerArray, node + "/markers", latched)
+        self.markers = probe.subscribe(MarkerArray, node + "/markers", latched) if markers \
+            else None
         self._goal = probe.publisher(PointStamped, node + "/goal")
         # as the node's subscription: every obstacle change arrives, a flood is slowed down
         self._obstacles = probe.publisher(PolygonInstanceStamped, node + "/obstacles",
@@ -312,9 +316,10 @@ class PlannerIO:
         self.start = None
         self.extra_joints = {}
         # like a robot driver: the joint state streams whether or not anyone listens
-        probe.node.create_timer(0.05, self._publish_joint_state)
+        probe.node.create_timer(0.05, self.publish_joint_state)
 
-    def _publish_joint_state(self) -> None:
+    def publish_joint_state(self) -> None:
+        """One joint state now (the stream sends one every 50 ms)."""
         from sensor_msgs.msg import JointState
 
         if self.start is None:
