@@ -107,10 +107,7 @@ class Answers:
                     self.plan(snapshot, superseded_drops=True, stop=stop)
             else:
                 if snapshot.start is None:
-                    # nothing to plan yet: the planner for these obstacles is built now, not
-                    # in the first plan (paper_5r: about 10 ms of its 50-60 ms)
-                    self._core.run(PrepareJob(snapshot.scene, snapshot.settings.resolution),
-                                   timeout, stop)
+                    self._prepare(snapshot, timeout, stop)
                 # with a start, its stage workspaces as an answer's are (the stages then
                 # also build ahead of the next request)
                 self._show(Picture(snapshot, None, stages=snapshot.start is not None))
@@ -120,6 +117,18 @@ class Answers:
             if not self._node.context.ok():
                 return  # shut down mid-computation: nobody is left to tell
             self._node.get_logger().error(f"updating after {sorted(changes)} failed: {error}")
+
+    def _prepare(self, snapshot: Snapshot, timeout: float, stop) -> None:
+        """Nothing to plan yet: the planner for these obstacles is built now, not in the first
+        plan (paper_5r: about 10 ms of its 50-60 ms). Only a head start: if it fails, the first
+        plan builds the planner itself and its answer says what failed."""
+        try:
+            self._core.run(PrepareJob(snapshot.scene, snapshot.settings.resolution), timeout,
+                           stop)
+        except Preempted:
+            raise
+        except (PlanningFailure, PlanningTimeout):
+            pass
 
     def _recheck(self, changes: set[str], snapshot: Snapshot, timeout: float, stop) -> bool:
         """Re-verify the last trajectory against the new obstacles (exactly, under continuous
