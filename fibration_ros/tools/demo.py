@@ -33,6 +33,7 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
     from fibration_ros.core.kinematics import joint_positions, tip_path
@@ -65,12 +66,15 @@ def _draw(path: Path, scenario, extra, result_message: str, trajectory, markers)
     stages = [m for m in markers.markers if m.ns.startswith("stage_")] if markers else []
     if stages:
         last = min(stages, key=lambda m: abs(int(m.ns.split("_")[1]) - 2))
-        xy = np.array([(p.x, p.y) for p in last.points])
-        rgb = [(round(c.r, 2), round(c.g, 2), round(c.b, 2)) for c in last.colors]
+        # a TRIANGLE_LIST: three points per triangle, the triangle's colour on each
+        triangles = np.array([(p.x, p.y) for p in last.points]).reshape(-1, 3, 2)
+        rgb = [(round(c.r, 2), round(c.g, 2), round(c.b, 2)) for c in last.colors[::3]]
         for color, label in colors.items():
             mask = np.array([c == color for c in rgb])
             if mask.any():
-                left.scatter(*xy[mask].T, s=3, color=color, label=label, zorder=0)
+                left.add_collection(PolyCollection(triangles[mask], facecolors=color,
+                                                   edgecolors="none", antialiased=False,
+                                                   label=label, zorder=0))
         stage = last.ns.split("_")[1]
         left.set_title(f"stage {stage} ($R_{{{stage}R}}$): where the tip of link {stage} can "
                        "be,\ncoloured by the sign of det J", fontsize=11)
