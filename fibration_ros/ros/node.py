@@ -263,9 +263,7 @@ class FibrationPlannerNode(Node):
         except InputError as error:
             self._reject("goal", "invalid", f"ignored goal: {error}")
             return
-        self._state.accept("goal")
-        if self._state.set_goal(goal):
-            self._mark_changed("goal")
+        self._accept_goal(goal)
 
     def _on_goal_pose(self, msg: PoseStamped) -> None:
         try:
