@@ -27,7 +27,7 @@ from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
 from fibration_ros.search.answer_search import AnswerSearch
-from fibration_ros.stages.chain import BASE_CELL_SECONDS, StageCache
+from fibration_ros.stages.chain import StageCache, base_stage_seconds
 from fibration_ros.stages.workspace import StageWorkspace
 
 # (all times here are nominal seconds of the work clock, about wall seconds on the reference
@@ -207,7 +207,7 @@ class QueryRun:
         # fit is not started, cached or not (the same schedule either way); skipping one only
         # leaves the answer unknown.
         base_seconds = (REFINEMENT_COST * within.stage_seconds(2) if within is not None
-                        else BASE_CELL_SECONDS * resolution.base_grid ** 2)
+                        else base_stage_seconds(resolution.base_grid))
         if within is not None and not self.deadline.fits(base_seconds):
             self.tried.append({**entry, "outcome": f"not started: its base stage (about {base_seconds:.2f} s) "
                                                    f"would overrun the budget"})

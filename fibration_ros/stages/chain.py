@@ -39,6 +39,11 @@ LIFT_PAIR_SECONDS = 5e-8
 BASE_CELL_SECONDS = 2.5e-7
 
 
+def base_stage_seconds(grid: int) -> float:
+    """The base stage's nominal cost on a ``grid`` x ``grid`` torus (see LIFT_SECONDS)."""
+    return BASE_CELL_SECONDS * grid ** 2
+
+
 @dataclass
 class _Node:
     """One stage workspace, the wall seconds building it took, and its lifts for the start
@@ -130,7 +135,7 @@ class StageChain:
         """Stage m's nominal cost (see LIFT_SECONDS), known before it is built: the base stage's
         (m = 2), or the lift of R_(m-1)R once that is built (else 0)."""
         if m == 2:
-            return BASE_CELL_SECONDS * self.base_grid ** 2
+            return base_stage_seconds(self.base_grid)
         stages = self.stages
         if 3 <= m <= len(stages) + 1:
             return LIFT_SECONDS + LIFT_PAIR_SECONDS * stages[m - 2].cell_count * self.samples
