@@ -21,7 +21,7 @@ setup(
     # matplotlib draws the demo's picture and the figures; OMPL only serves the benchmark peer
     extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'],
                     'bench': ['ompl==2.0.1', 'matplotlib'],
-                    'test': ['pytest', 'hypothesis']},
+                    'test': ['pytest', 'hypothesis', 'ruckig']},
     zip_safe=True,
     maintainer='fibration_ros maintainers',
     maintainer_email='maintainers@fibration-ros.dev',

@@ -343,3 +343,181 @@ def configuration_verdict(scene: Scene, q, rounding: float = 1e-12) -> str:
     if clearance < -rounding:
         return "collides"
     return "free" if clearance > rounding else "touching"
+
+
+# ---- the motion a controller executes between published points -----------------------------
+# joint_trajectory_controller joins consecutive points with the cubic Hermite polynomial of their
+# positions and velocities, or the quintic Hermite polynomial when accelerations are given too.
+# The check below writes those polynomials from the Hermite conditions (power basis in the time
+# since the interval's first point), finds their extremes from the real roots of their
+# derivatives, and proves each interval collision-free by conservative advancement: across a
+# time step d, joint i moves at most W_i d, W_i the largest |q_i'| on the interval, so a point of
+# link k moves at most sum_i W_i R_ik d.
+
+def hermite_polynomials(times, positions, velocities, accelerations=None) -> list[np.ndarray]:
+    """Per interpolation (cubic; quintic too when accelerations are given), the power
+    coefficients (M, n, degree + 1) of each joint's polynomial in tau = t - t_start."""
+    t = np.asarray(times, dtype=float)
+    p, v = np.asarray(positions, dtype=float), np.asarray(velocities, dtype=float)
+    h = np.diff(t)[:, None]
+    p0, p1, v0, v1 = p[:-1], p[1:], v[:-1], v[1:]
+    cubic = np.stack([p0, v0, (3 * (p1 - p0) / h - 2 * v0 - v1) / h, (2 * (p0 - p1) / h + v0 + v1) / h ** 2],
+                     axis=-1)
+    if accelerations is None:
+        return [cubic]
+    a = np.asarray(accelerations, dtype=float)
+    a0, a1 = a[:-1], a[1:]
+    # the remainder after the start's Taylor terms, and the end's velocity and acceleration gaps
+    d = p1 - p0 - v0 * h - a0 * h * h / 2
+    e = v1 - v0 - a0 * h
+    f = a1 - a0
+    quintic = np.stack([p0, v0, a0 / 2, (10 * d - 4 * e * h + f * h * h / 2) / h ** 3,
+                        (-15 * d + 7 * e * h - f * h * h) / h ** 4, (6 * d - 3 * e * h + f * h * h / 2) / h ** 5],
+                       axis=-1)
+    return [cubic, quintic]
+
+
+def _derive(coefficients: np.ndarray) -> np.ndarray:
+    degree = coefficients.shape[-1] - 1
+    return coefficients[..., 1:] * np.arange(1, degree + 1) if degree else np.zeros_like(coefficients)
+
+
+def _evaluate(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """coefficients (..., d + 1) at tau (broadcast over the leading axes), Horner's rule."""
+    value = np.zeros(np.broadcast_shapes(coefficients.shape[:-1], np.shape(tau)))
+    for k in range(coefficients.shape[-1] - 1, -1, -1):
+        value = value * tau + coefficients[..., k]
+    return value
+
+
+def _extremes(coefficients: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lowest, highest) value of each polynomial on [0, h] (coefficients (M, n, d + 1), h (M,)):
+    at the ends or at a real root of the derivative inside, from its companion matrix."""
+    ends = np.stack([_evaluate(coefficients, 0.0), _evaluate(coefficients, h[:, None])], axis=-1)
+    low, high = ends.min(axis=-1), ends.max(axis=-1)
+    slope = _derive(coefficients)
+    degree = slope.shape[-1] - 1
+    if degree < 1:
+        return low, high
+    lead = slope[..., -1]
+    safe = np.where(np.abs(lead) > 0, lead, 1.0)
+    companion = np.zeros(slope.shape[:-1] + (degree, degree))
+    companion[..., 0, :] = -slope[..., -2::-1] / safe[..., None]
+    companion[..., np.arange(1, degree), np.arange(degree - 1)] = 1.0
+    roots = np.linalg.eigvals(companion)
+    real = (np.abs(roots.imag) <= 1e-9 * (1 + np.abs(roots.real))) & (np.abs(lead) > 0)[..., None]
+    tau = np.clip(roots.real, 0.0, h[:, None, None])
+    inside = real & (roots.real > 0) & (roots.real < h[:, None, None])
+    values = _evaluate(coefficients[..., None, :], tau)
+    low = np.minimum(low, np.where(inside, values, np.inf).min(axis=-1))
+    high = np.maximum(high, np.where(inside, values, -np.inf).max(axis=-1))
+    if degree >= 1 and (np.abs(lead) == 0).any():   # a lower degree than written: sample densely
+        grid = np.linspace(0.0, 1.0, 257)[None, None, :] * h[:, None, None]
+        dense = _evaluate(coefficients[..., None, :], grid)
+        flat = np.abs(lead) == 0
+        low = np.where(flat, np.minimum(low, dense.min(axis=-1)), low)
+        high = np.where(flat, np.maximum(high, dense.max(axis=-1)), high)
+    return low, high
+
+
+def interpolation_extremes(times, positions, velocities, accelerations=None) -> dict[str, np.ndarray]:
+    """Per joint, over every interval and both interpolations: the lowest and highest position,
+    and the largest |velocity|, |acceleration| and |jerk|."""
+    h = np.diff(np.asarray(times, dtype=float))
+    out = {"lowest": np.inf, "highest": -np.inf, "velocity": 0.0, "acceleration": 0.0, "jerk": 0.0}
+    for polynomial in hermite_polynomials(times, positions, velocities, accelerations):
+        low, high = _extremes(polynomial, h)
+        out["lowest"] = np.minimum(out["lowest"], low.min(axis=0))
+        out["highest"] = np.maximum(out["highest"], high.max(axis=0))
+        rate = polynomial
+        for name in ("velocity", "acceleration", "jerk"):
+            rate = _derive(rate)
+            low, high = _extremes(rate, h)
+            out[name] = np.maximum(out[name], np.maximum(-low, high).max(axis=0))
+    return out
+
+
+def check_interpolated(scene: Scene, query: Query, times, positions, velocities, accelerations=None,
+                       max_point_step: float = 0.002, min_point_step: float = 1e-13) -> CheckReport:
+    """The contract of ``check_trajectory`` for the motion a controller executes: the first
+    point is the start, the last meets the goal, times increase, and between consecutive points
+    the cubic interpolation (and the quintic one, with accelerations) is collision-free."""
+    arm = scene.arm
+    t = np.asarray(times, dtype=float)
+    q = np.asarray(positions, dtype=float)
+    if q.ndim != 2 or q.shape[1] != arm.n or not len(q) or t.shape != (len(q),) \
+            or np.shape(velocities) != q.shape:
+        return _fail(f"times, positions and velocities must be T, T x {arm.n} and T x {arm.n}")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(t)) and np.all(np.isfinite(velocities))):
+        return _fail("the trajectory holds non-finite values")
+    if len(t) > 1 and not np.all(np.diff(t) > 0):
+        return _fail("times do not increase strictly")
+    start_error = np.abs(q[0] - np.asarray(query.start)).max()
+    if start_error > START_TOLERANCE:
+        return _fail(f"first point differs from the start by {start_error:.3g} rad")
+    goal_miss = _goal_miss(arm, query, q[-1])
+    if goal_miss:
+        return _fail(goal_miss)
+    clearance = Clearance(scene)
+    if len(q) == 1:
+        value = float(clearance.of(q)[0])
+        return CheckReport(value > 0, f"single point, clearance {value:.4f} m", value)
+    lengths = np.asarray(arm.link_lengths, dtype=float)
+    link_reach = np.triu(np.cumsum(np.triu(np.tile(lengths, (arm.n, 1))), axis=1))
+    h = np.diff(t)
+    least, checked = np.inf, 0
+    for mode, polynomial in zip(("cubic", "quintic"), hermite_polynomials(t, q, velocities, accelerations)):
+        low, high = _extremes(_derive(polynomial), h)
+        speed = np.maximum(-low, high) * (1 + 1e-9)                     # (M, n) largest |q_i'|
+        report, count = _advance_polynomials(clearance, polynomial, h, speed @ link_reach, max_point_step,
+                                             min_point_step)
+        least, checked = min(least, report.min_clearance), checked + count
+        if not report.ok:
+            return CheckReport(False, f"{mode} interpolation: {report.detail}", least)
+    return CheckReport(True, f"{len(q)} points, cubic and {'quintic' if accelerations is not None else 'no quintic'} "
+                             f"interpolation, {checked} configurations checked, min clearance {least:.4f} m, goal met",
+                       least)
+
+
+def _advance_polynomials(clearance: Clearance, polynomial: np.ndarray, h: np.ndarray, rate: np.ndarray,
+                         max_point_step: float, min_point_step: float) -> tuple[CheckReport, int]:
+    """Conservative advancement over the intervals of one interpolation: samples at most
+    ``max_point_step`` of arm motion apart (``rate``: (M, links) link displacement per second),
+    pairs whose clearances do not cover the link's move bisected in time."""
+    counts = np.maximum(1, np.ceil(rate.max(axis=1) * h / max_point_step)).astype(int)
+    interval = np.repeat(np.arange(len(h)), counts)
+    share = (np.arange(len(interval)) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
+    left_tau, right_tau = share * h[interval], (share + 1.0 / counts[interval]) * h[interval]
+
+    def configurations(which, tau):
+        return _evaluate(polynomial[which], tau[:, None])
+
+    left_c = clearance.of_links(configurations(interval, left_tau))
+    right_c = clearance.of_links(configurations(interval, right_tau))
+    least, checked = float(min(left_c.min(), right_c.min())), 2 * len(interval)
+    if least <= 0:
+        return CheckReport(False, f"collision at a sample (clearance {least:.4g} m)", least), checked
+    while len(interval):
+        move = rate[interval] * (right_tau - left_tau)[:, None]
+        uncovered = left_c + right_c <= move
+        pending = uncovered.any(axis=1)
+        interval, left_tau, right_tau = interval[pending], left_tau[pending], right_tau[pending]
+        left_c, right_c, move = left_c[pending], right_c[pending], move[pending]
+        if not len(interval):
+            break
+        if np.where(uncovered[pending], move, np.inf).min() < min_point_step:
+            at = int(np.where(uncovered[pending], move, np.inf).min(axis=1).argmin())
+            return CheckReport(False, f"the motion grazes an obstacle in interval {interval[at]} near "
+                                      f"t + {left_tau[at]:.6f} s", least), checked
+        middle_tau = 0.5 * (left_tau + right_tau)
+        middle_c = clearance.of_links(configurations(interval, middle_tau))
+        checked += len(interval)
+        least = min(least, float(middle_c.min()))
+        if middle_c.min() <= 0:
+            at = int(middle_c.min(axis=1).argmin())
+            return CheckReport(False, f"collision in interval {interval[at]} at t + {middle_tau[at]:.6f} s: "
+                                      f"clearance {middle_c[at].min():.4g} m", least), checked
+        interval = np.concatenate([interval, interval])
+        left_tau, right_tau = np.concatenate([left_tau, middle_tau]), np.concatenate([middle_tau, right_tau])
+        left_c, right_c = np.concatenate([left_c, middle_c]), np.concatenate([middle_c, right_c])
+    return CheckReport(True, "", least), checked

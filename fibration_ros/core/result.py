@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
-from fibration_ros.core.timing import SAMPLE_PERIOD, time_parameterize
+from fibration_ros.core.blending import Polyline
+from fibration_ros.core.scene import SceneError
+from fibration_ros.core.time_parameterization import PublishedPoints, joint_limits, published_points, time_parameterize
 
 
 def plain(value: Any) -> Any:
@@ -85,35 +87,52 @@ class Certificate:
 
 @dataclass
 class Trajectory:
-    """Joint positions (T x n), unwrapped, with times, velocities and accelerations.
-
-    The piecewise-linear path through ``positions`` is the verified one; ``timed`` makes it a
-    motion a joint_trajectory_controller can follow within per-joint limits.
-    """
+    """Joint positions (T x n), unwrapped, with times, velocities and accelerations: the points a
+    joint_trajectory_controller interpolates (cubic with positions and velocities, quintic with
+    accelerations too; between two points both give the same jerk-limited motion, up to the
+    rounding of the values). ``path``: the verified path the motion follows, as its ends and
+    corners (straight joint motions between them), when known; ``corners``: how many corners it
+    has and how many the motion passes without stopping (``certified_blends.BlendReport``)."""
 
     joint_names: tuple[str, ...]
     positions: np.ndarray
     time_from_start: np.ndarray
     velocities: np.ndarray
     accelerations: np.ndarray | None = None
+    corners: dict[str, int] | None = None
+    path: np.ndarray | None = None
 
     @classmethod
-    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity,
-              max_joint_acceleration=None, sample_period: float = SAMPLE_PERIOD) -> "Trajectory":
-        """Time-optimal timing along the path through ``positions`` (see ``timing``): no joint
-        exceeds ``max_joint_velocity`` (rad/s) or ``max_joint_acceleration`` (rad/s^2; None:
-        DEFAULT_MAX_JOINT_ACCELERATION = 2.0), each a scalar or one value per joint. At rest at
-        the first and last point and at every corner; every given point is kept, and points are
-        added at most ``sample_period`` apart on the same path; times increase strictly.
-        """
-        times, points, velocities, accelerations = time_parameterize(
-            positions, max_joint_velocity, max_joint_acceleration, sample_period)
-        return cls(tuple(joint_names), points, times, velocities, accelerations)
+    def of_points(cls, joint_names, points: PublishedPoints, corners: dict[str, int] | None = None,
+                  path: np.ndarray | None = None) -> "Trajectory":
+        return cls(tuple(joint_names), points.positions, points.times, points.velocities, points.accelerations,
+                   corners, path)
+
+    @classmethod
+    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity, max_joint_acceleration=None,
+              max_joint_jerk=None) -> "Trajectory":
+        """The motion along the path through ``positions`` that stops at every corner (with no
+        scene to certify a blend against; the planner passes corners where it can:
+        ``certified_blends``): jerk-limited, C2, time-optimal for its end states on each straight
+        piece. No joint exceeds ``max_joint_velocity`` (rad/s), ``max_joint_acceleration``
+        (rad/s^2; None: DEFAULT_MAX_JOINT_ACCELERATION = 2.0) or ``max_joint_jerk`` (rad/s^3;
+        None: no jerk limit), each a scalar or one value per joint, at the points or between
+        them; the motion stays on the path's segments; times increase strictly."""
+        points = np.asarray(positions, dtype=float)
+        if points.ndim != 2 or len(points) == 0 or not np.all(np.isfinite(points)):
+            raise SceneError("positions must be a non-empty (T, n) array of finite joint values")
+        limits = joint_limits(points.shape[1], max_joint_velocity, max_joint_acceleration, max_joint_jerk)
+        polyline = Polyline.of(points)
+        corners = {"corners": polyline.inner_corners, "blended": 0, "stopped": polyline.inner_corners}
+        return cls.of_points(joint_names, published_points(time_parameterize(polyline, limits)), corners,
+                             polyline.points[polyline.corners])
 
     def to_dict(self) -> dict[str, Any]:
         accelerations = None if self.accelerations is None else self.accelerations.tolist()
         return {"positions": self.positions.tolist(), "time_from_start": self.time_from_start.tolist(),
-                "velocities": self.velocities.tolist(), "accelerations": accelerations}
+                "velocities": self.velocities.tolist(), "accelerations": accelerations,
+                **({} if self.corners is None else {"corners": self.corners}),
+                **({} if self.path is None else {"path": self.path.tolist()})}
 
 
 @dataclass

@@ -28,7 +28,7 @@ class RunContext:
     stage_cache: Callable[[], StageCache]
     near_link1: Callable[[], bool]
     search_checker: Callable[[float], ArmChecker]
-    # (path, query, timing, max_joint_step, timings) -> the verified PlanResult, or None
+    # (path, query, joint limits, max_joint_step, timings) -> the verified PlanResult, or None
     trajectory: Callable[[Any, Query, Any, float, dict], PlanResult | None]
     link_checks: Callable[[], int]
 

@@ -17,10 +17,13 @@ import time
 import numpy as np
 
 from fibration_ros.core import verify
+from fibration_ros.core.blending import Polyline
+from fibration_ros.core.certified_blends import certified_motion
 from fibration_ros.core.densify import densify
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status, Trajectory
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
+from fibration_ros.core.time_parameterization import JointLimits, joint_limits
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
@@ -181,8 +184,9 @@ class FibrationPlanner:
     # ---- planning ---------------------------------------------------------------------------
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
              max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0,
-             wall_budget: float | None = None) -> PlanResult:
-        """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
+             wall_budget: float | None = None, max_joint_jerk=None) -> PlanResult:
+        """``max_joint_velocity`` / ``max_joint_acceleration`` / ``max_joint_jerk``: a scalar or
+        one value per joint (jerk None: no jerk limit, the acceleration-limited motion).
         ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
         query, seed and ``time_budget`` give the same answer and trajectory on every call, on
@@ -192,23 +196,20 @@ class FibrationPlanner:
         passes what is left): the schedule stays ``time_budget``'s, so the answer does too
         unless the wall ends the run first."""
         query.check_against(self.scene.arm)
-        limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
-        if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
-                and time_budget > 0):
-            raise SceneError("time_budget, max_joint_velocity, max_joint_acceleration and max_joint_step "
-                             "must be positive")
-        timing = (max_joint_velocity, max_joint_acceleration)
+        if not (max_joint_step > 0 and time_budget > 0):
+            raise SceneError("time_budget and max_joint_step must be positive")
+        limits = joint_limits(self.scene.arm.n, max_joint_velocity, max_joint_acceleration, max_joint_jerk)
         prepare_seconds = prepare_search()   # before the clock: a cost of the process, not of this plan
         wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
         with self._lock:
-            result = self._plan(query, time_budget, timing, max_joint_step, seed, wall)
+            result = self._plan(query, time_budget, limits, max_joint_step, seed, wall)
         if prepare_seconds:
             result.stats.setdefault("time_s", {})["prepare"] = prepare_seconds
         return result
 
-    def _plan(self, query: Query, time_budget, timing, max_joint_step, seed: int = 0,
+    def _plan(self, query: Query, time_budget, limits: JointLimits, max_joint_step, seed: int = 0,
               wall_budget: float | None = None) -> PlanResult:
-        return QueryRun(self._run_context(), query, Deadline(time_budget, wall_budget), timing, max_joint_step,
+        return QueryRun(self._run_context(), query, Deadline(time_budget, wall_budget), limits, max_joint_step,
                         seed).run()
 
     def _run_context(self) -> RunContext:
@@ -218,7 +219,10 @@ class FibrationPlanner:
                           near_link1=lambda: self.obstacles_near_link1, search_checker=self._search_checker,
                           trajectory=self._trajectory, link_checks=lambda: self.link_checks)
 
-    def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
+    def _trajectory(self, path, query: Query, limits: JointLimits, max_joint_step, timings) -> PlanResult | None:
+        """The verified answer through ``path``: densified, verified as a polyline, the goal and
+        the joint limits checked at its points; then timed with its corners blended where each
+        blend is certified as the controller will execute it (``certified_blends``)."""
         lift_began = time.perf_counter()
         positions = densify(path, max_joint_step)
         timings["lift"] = time.perf_counter() - lift_began
@@ -230,15 +234,25 @@ class FibrationPlanner:
             return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
         if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
             return None   # every point inside the box: so is every straight motion between them
-        trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
+        timing_began = time.perf_counter()
+        points, blends = certified_motion(self.scene, positions, limits, margin=self.safety_margin)
+        self.validity.link_checks += blends.link_checks
+        timings["timing"] = time.perf_counter() - timing_began
+        if points is None:
+            return None
+        polyline = Polyline.of(positions)
+        trajectory = Trajectory.of_points(self.scene.arm.joint_names, points, blends.to_dict(),
+                                          polyline.points[polyline.corners])
+        clearance = min(check.min_clearance, blends.min_clearance)
         return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
-                                  f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
+                                  f"{trajectory.time_from_start[-1]:.2f} s, min clearance {clearance:.3f} m")
 
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
                max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
-               repair_seconds: float | None = None, seed: int = 0, wall_budget: float | None = None) -> PlanResult:
+               repair_seconds: float | None = None, seed: int = 0, wall_budget: float | None = None,
+               max_joint_jerk=None) -> PlanResult:
         """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
         goal, planned among ``previous_obstacles``, None: unknown): first its repair
         (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
@@ -255,7 +269,7 @@ class FibrationPlanner:
         if max_joint_step > 0 and time_budget > 0 and query.kind == "point":
             repair_seconds = min(repair_seconds, time_budget / 2)
             query.check_against(self.scene.arm)
-            timing = (max_joint_velocity, max_joint_acceleration)
+            limits = joint_limits(self.scene.arm.n, max_joint_velocity, max_joint_acceleration, max_joint_jerk)
             with self._lock:
                 start_clearance = float(self.validity.link_clearances(np.asarray(query.start, dtype=float)).min())
                 if start_clearance > 0:
@@ -267,7 +281,7 @@ class FibrationPlanner:
                     result, done = path_repair.repair(
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
-                        lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
+                        lambda path, timings: self._trajectory(path, query, limits, max_joint_step, timings),
                         max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
                     if result is not None:
                         return result
@@ -275,6 +289,6 @@ class FibrationPlanner:
             # answer, is the same on every run
             time_budget -= repair_seconds
         result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed,
-                           wall_budget=max(1e-3, wall - (time.monotonic() - began)))
+                           wall_budget=max(1e-3, wall - (time.monotonic() - began)), max_joint_jerk=max_joint_jerk)
         result.stats["repair"] = done
         return result

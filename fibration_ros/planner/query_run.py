@@ -71,7 +71,7 @@ class QueryRun:
     a step it expects to end past the deadline, and every step returns the answer it found or
     None."""
 
-    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step,
+    def __init__(self, context: RunContext, query: Query, deadline: Deadline, limits, max_joint_step,
                  seed: int = 0):
         # ``query``: the point goal every proof and guide of the point goals reads (a pose or a
         # joint goal's tip relaxation, whose goal set holds the goal's: its proofs hold for the
@@ -80,7 +80,7 @@ class QueryRun:
         self.context, self.scene, self.query = context, context.scene, query.tip_relaxation(context.scene.arm)
         self.goal_query = query
         self.target = None if query.kind == "point" else query
-        self.deadline, self.timing, self.max_joint_step = deadline, timing, max_joint_step
+        self.deadline, self.limits, self.max_joint_step = deadline, limits, max_joint_step
         self.seed = seed   # the search's random draws
         self.timings: dict[str, float] = {}
         self.checks_before = context.link_checks()
@@ -123,7 +123,7 @@ class QueryRun:
         path = self.search.polish(path, search_seconds, self.deadline.at)
         self.timings["shortcut"] = time.perf_counter() - shortcut_began
         self.stats["search"] = self.search.summary()
-        result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
+        result = self.context.trajectory(path, self.goal_query, self.limits, self.max_joint_step, self.timings)
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
             return None

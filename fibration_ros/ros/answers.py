@@ -383,7 +383,8 @@ class Answers:
                     PlanJob(snapshot.scene, resolution, query, budget,
                             robot.velocity_limits, robot.max_joint_acceleration,
                             previous, planned_among, seed=settings.seed,
-                            scheduled_budget=settings.planning_timeout),
+                            scheduled_budget=settings.planning_timeout,
+                            max_joint_jerk=robot.max_joint_jerk),
                     budget + KILL_GRACE_S, stop)
                 self._steps["plan_done"] = time.monotonic()
                 self._steps["core"] = result.stats.get("time_s", {})

@@ -25,11 +25,12 @@ class Spec:
     floating_range: tuple[float, float] | None = None
     integer_range: tuple[int, int] | None = None
     read_only: bool = False
+    dynamic_typing: bool = False   # a number or a list of numbers (default None: not set)
 
     def descriptor(self) -> ParameterDescriptor:
         descriptor = ParameterDescriptor(description=self.description,
                                          additional_constraints=self.constraints,
-                                         read_only=self.read_only)
+                                         read_only=self.read_only, dynamic_typing=self.dynamic_typing)
         if self.floating_range:
             descriptor.floating_point_range = [FloatingPointRange(
                 from_value=self.floating_range[0], to_value=self.floating_range[1], step=0.0)]
@@ -81,6 +82,9 @@ PARAMETERS = (
          floating_range=(0.01, 100.0)),
     Spec("max_joint_acceleration", 2.0, "joint acceleration limit for timing the trajectory "
          "(rad/s^2)", floating_range=(0.01, 1000.0)),
+    Spec("max_joint_jerk", None, "joint jerk limit for timing the trajectory (rad/s^3): one "
+         "number for every joint or one per joint; unset or empty: no jerk limit "
+         "(acceleration-limited)", "positive and finite", dynamic_typing=True),
     Spec("obstacles_durability", "volatile", "durability of the ~/obstacles subscription",
          "volatile or transient_local", read_only=True),
     Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",

@@ -64,6 +64,7 @@ class PlanJob:
     # the budget the run is scheduled for (planning_timeout) when ``time_budget`` is less (what
     # is left after waiting): the same inputs keep the same answer (FibrationPlanner.plan)
     scheduled_budget: float | None = None
+    max_joint_jerk: object = None   # rad/s^3, a number or one per joint; None: no jerk limit
 
 
 @dataclass(frozen=True)
@@ -368,7 +369,8 @@ def _serve(conn) -> None:
                 conn.send(("progress", "building the stage workspaces the search needs, "
                            "and searching"))
                 limits = dict(max_joint_velocity=job.max_joint_velocity,
-                              max_joint_acceleration=job.max_joint_acceleration)
+                              max_joint_acceleration=job.max_joint_acceleration,
+                              max_joint_jerk=job.max_joint_jerk)
                 budgets = dict(time_budget=max(job.time_budget, job.scheduled_budget or 0.0),
                                wall_budget=job.time_budget)
                 if job.previous_positions is None:

@@ -23,7 +23,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from fibration_ros.core.scene import Arm, SceneError
-from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
+from fibration_ros.core.time_parameterization import DEFAULT_MAX_JOINT_ACCELERATION
 
 DESCRIPTION_TOPIC = "robot_description"  # relative, as robot_state_publisher publishes it
 # rad: the timing interpolates between verified points, and a point next to one at a limit may
@@ -46,6 +46,7 @@ class Robot:
     # with the offsets taken off (trajectory_message.trajectory_to_msg)
     joint_offsets: tuple[float, ...]
     source: str                             # where the arm comes from, for /diagnostics
+    max_joint_jerk: tuple[float, ...] | None = None   # rad/s^3 per joint; None: no jerk limit
 
     def to_planner(self, q) -> tuple[float, ...]:
         """joint_states positions -> the planner's angles."""
@@ -65,6 +66,18 @@ def _positive(value: Any, name: str) -> float:
             or not math.isfinite(value):
         raise SceneError(f"{name} must be a positive finite number, got {value!r}")
     return float(value)
+
+
+def jerk_limits(value: Any, n: int) -> tuple[float, ...] | None:
+    """``max_joint_jerk``: unset or empty -> None (no jerk limit); one number -> every joint's;
+    one per joint as given."""
+    if value is None or (isinstance(value, (list, tuple)) and not len(value)):
+        return None
+    values = list(value) if isinstance(value, (list, tuple)) else [value]
+    if len(values) not in (1, n):
+        raise SceneError(f"max_joint_jerk takes one value or one per joint ({n}), got {len(values)}")
+    limits = tuple(_positive(v, "max_joint_jerk") for v in values)
+    return limits * n if len(limits) == 1 else limits
 
 
 def joint_limits(lower, upper, n: int) -> tuple:
@@ -105,7 +118,7 @@ def robot_from_parameters(values: Mapping[str, Any]) -> Robot:
     description = values.get("robot_description") or ""
     if not description.strip():
         return Robot(arm, (velocity,) * arm.n, acceleration, (0.0,) * arm.n,
-                     f"parameters ({arm.n} joints)")
+                     f"parameters ({arm.n} joints)", jerk_limits(values.get("max_joint_jerk"), arm.n))
     if len(description) > MAX_DESCRIPTION_CHARS:
         raise SceneError(f"robot_description has {len(description)} characters, more than "
                          f"{MAX_DESCRIPTION_CHARS} (a URDF, not meshes)")
@@ -122,7 +135,7 @@ def robot_from_parameters(values: Mapping[str, Any]) -> Robot:
     return Robot(arm, tuple(float(v) for v in np.minimum(urdf.velocity_limits, velocity)),
                  acceleration, tuple(float(v) for v in urdf.joint_offsets),
                  f"robot_description ({urdf.base_frame} -> {urdf.tip_frame}: "
-                 f"{', '.join(arm.joint_names)})")
+                 f"{', '.join(arm.joint_names)})", jerk_limits(values.get("max_joint_jerk"), arm.n))
 
 
 class DescriptionSubscription:

@@ -15,7 +15,7 @@ from dataclasses import replace
 from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search, search_preparation
 from fibration_ros.core.result import PlanResult, Status
 from fibration_ros.core.scene import Query, SceneError, load_scenario
-from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
+from fibration_ros.core.time_parameterization import DEFAULT_MAX_JOINT_ACCELERATION
 
 
 class _OneLineErrors(argparse.ArgumentParser):
@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="rad/s for timing: one value, or one per joint, comma-separated (1)")
     parser.add_argument("--max-joint-acceleration", type=_numbers, default=None, metavar="A[,A..]",
                         help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
+    parser.add_argument("--max-joint-jerk", type=_numbers, default=None, metavar="J[,J..]",
+                        help="rad/s^3 for timing: one value, or one per joint (default: no jerk limit)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the search's random draws (0): the same scenario, options and "
                              "seed give the same answer and trajectory on every run")
@@ -157,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
                                                             scenario.scene.arm.n),
                               max_joint_acceleration=_per_joint(args.max_joint_acceleration,
                                                                 "--max-joint-acceleration", scenario.scene.arm.n),
+                              max_joint_jerk=_per_joint(args.max_joint_jerk, "--max-joint-jerk", scenario.scene.arm.n),
                               seed=args.seed)
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)

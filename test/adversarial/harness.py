@@ -462,8 +462,12 @@ def base_cell_violations(scenario: Scenario, grid: int, samples: int = 20000, se
 # ---- timing: the published motion keeps to the limits and to the verified path ------------------
 def timing_violation(seed: int) -> str | None:
     """A random path (collinear runs, repeated points, tiny and huge steps) through
-    Trajectory.timed with per-joint limits; None when every bound and the path hold."""
+    Trajectory.timed with per-joint limits (a jerk limit on some); None when every bound holds
+    between the published points (under the cubic and the quintic interpolation, measured by
+    the independent checker), the interpolated motion stays on the path and rests at every
+    corner."""
     from fibration_ros.core.result import Trajectory
+    from independent_checker import hermite_polynomials, interpolation_extremes
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 7))
     count = int(rng.integers(2, 30))
@@ -476,31 +480,31 @@ def timing_violation(seed: int) -> str | None:
     if rng.random() < 0.3:
         velocity[rng.integers(0, n)] = np.inf
     acceleration = rng.uniform(0.05, 5.0, n)
-    traj = Trajectory.timed([f"j{i}" for i in range(n)], path, velocity, acceleration)
+    jerk = rng.uniform(0.5, 50.0, n) if rng.random() < 0.5 else None
+    traj = Trajectory.timed([f"j{i}" for i in range(n)], path, velocity, acceleration, jerk)
     t, q, v, a = traj.time_from_start, traj.positions, traj.velocities, traj.accelerations
     if np.any(np.diff(t) <= 0):
         return "times not increasing"
-    if np.any(np.abs(v) > velocity * (1 + 1e-9)) or np.any(np.abs(a) > acceleration * (1 + 1e-9)):
-        return "over a limit"
-    if np.any(np.abs(np.diff(q, axis=0)) > np.where(np.isfinite(velocity), velocity, np.inf) * np.diff(t)[:, None] * (1 + 1e-6) + 1e-12):
-        return "moves faster than the velocity limit between samples"
-    if np.any(np.diff(t) > 0.02 + 1e-9):
-        return "samples more than 20 ms apart"
-    # every given point appears in order, and every published point lies on the given path
-    j = 0
-    for point in q:
-        while j + 1 < len(path):
-            a0, b0 = path[j], path[j + 1]
-            d = b0 - a0
-            s = float(np.clip(np.dot(point - a0, d) / max(np.dot(d, d), 1e-300), 0, 1))
-            if np.abs(a0 + s * d - point).max() <= 1e-9 * (1 + np.abs(point).max()):
-                break
-            j += 1
-        else:
-            return f"published point {point} is off the path (or out of order)"
-    for point in path:
-        if np.abs(q - point).max(axis=1).min() > 1e-9 * (1 + np.abs(point).max()):
-            return f"given point {point} missing"
+    if len(t) > 1:
+        peaks = interpolation_extremes(t, q, v, a)
+        for name, limit in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
+            if limit is not None and np.any(peaks[name] > limit):
+                return f"{name} {peaks[name].tolist()} over {np.asarray(limit).tolist()} between points"
+    # the interpolated motion, densely sampled, lies on the path's segments
+    scale = 1e-9 * (1 + np.abs(path).max())
+    for polynomial in (hermite_polynomials(t, q, v, a) if len(t) > 1 else []):
+        tau = np.linspace(0.0, 1.0, 9)[None, :] * np.diff(t)[:, None]
+        samples = sum(polynomial[:, None, :, k] * tau[..., None] ** k for k in range(polynomial.shape[-1]))
+        for point in samples.reshape(-1, n):
+            d = path[1:] - path[:-1]
+            share = np.clip(((point - path[:-1]) * d).sum(1) / np.maximum((d * d).sum(1), 1e-300), 0, 1)
+            if np.linalg.norm(path[:-1] + share[:, None] * d - point, axis=1).min() > scale:
+                return f"interpolated point {point} is off the path"
+    # every corner (a turn of direction) is a published point at rest
+    for corner in traj.path[1:-1]:
+        at = np.abs(q - corner).max(axis=1).argmin()
+        if np.abs(q[at] - corner).max() > scale or v[at].any():
+            return f"corner {corner} is not a resting point"
     return None
 
 

@@ -156,6 +156,12 @@ def headline(run, args) -> list[str]:
         if dr:
             lines.append(f"- Path duration after our timing ({vel:g} rad/s, {acc:g} rad/s^2), ours over OMPL's "
                          f"simplified path: median {_median(dr):.2f} (range {min(dr):.2f}-{max(dr):.2f}).")
+        motions = [r["ours"]["quality"]["motion"] / r["ours"]["quality"]["duration"] for r in rows
+                   if r["ours"].get("quality", {}).get("motion") and (r["ours"]["quality"].get("corners") or {}).get("corners")]
+        if motions:
+            lines.append(f"- Our published motion (corners blended where certified) over the timing that stops at "
+                         f"every corner of the same path, on the {len(motions)} scenes whose path has corners: median "
+                         f"{_median(motions):.2f} (range {min(motions):.2f}-{max(motions):.2f}).")
         lengths = [(r["name"], r["ours"]["quality"]["length"] / _peer_quality(r[planner], "simplified")["length"])
                    for r in both if _peer_quality(r[planner], "simplified")["length"] > 0]
         if lengths:
@@ -323,20 +329,23 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         "",
         f"Length: sum over the path's steps of the largest joint change (rad), i.e. its duration at "
         f"1 rad/s. Duration: after the project's timing, `Trajectory.timed` with {vel:g} rad/s and "
-        f"{acc:g} rad/s^2 per joint (s). Clearance: the smallest clearance the independent checker "
+        f"{acc:g} rad/s^2 per joint (s), which stops at every corner (the same timing for every "
+        "planner's path); ours motion: the duration of the trajectory we publish, corners blended where "
+        "certified (the independent checker accepted its cubic and quintic interpolation). Clearance: the smallest clearance the independent checker "
         "sampled along the motion (m; samples 2 mm of arm movement apart, so the true minimum is at most "
         "1 mm lower). OMPL: medians over its solved runs, the first solution and after simplifyMax.",
         "",
-        "| scene | n | ours length | ours duration | ours clearance | "
+        "| scene | n | ours length | ours duration | ours clearance | ours motion | "
         + " | ".join(f"{p} first length | {p} first duration | {p} first clearance | "
                      f"{p} simplified length | {p} simplified duration | {p} simplified clearance" for p in peers)
         + " | grid length | grid duration | grid clearance |",
-        "| --- " * (8 + 6 * len(peers)) + "|",
+        "| --- " * (9 + 6 * len(peers)) + "|",
     ]
     for r in rows:
         if r["ours"].get("quality") is None and not any(r[p]["solved"] for p in peers):
             continue
-        lines.append(f"| {r['name']} | {r['n']} | {_quality_cells(r['ours'].get('quality'))} | "
+        motion = (r["ours"].get("quality") or {}).get("motion")
+        lines.append(f"| {r['name']} | {r['n']} | {_quality_cells(r['ours'].get('quality'))} | {_fmt(motion)} | "
                      + " | ".join(f"{_quality_cells(_peer_quality(r[p], 'first'))} | "
                                   f"{_quality_cells(_peer_quality(r[p], 'simplified'))}" for p in peers)
                      + f" | {_quality_cells(r['grid'].get('quality'))} |")

@@ -30,7 +30,7 @@ sys.path[:0] = [str(HERE), str(HERE.parent), str(ROOT)]
 
 import grid_baseline  # noqa: E402
 import scenes  # noqa: E402
-from independent_checker import check_trajectory  # noqa: E402
+from independent_checker import check_interpolated, check_trajectory, interpolation_extremes  # noqa: E402
 
 from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches  # noqa: E402
 from fibration_ros.core.result import Trajectory  # noqa: E402
@@ -57,9 +57,12 @@ def scene_class(scenario) -> str:
     return next((label for prefix, label in CLASSES if scenario.name.startswith(prefix)), "other")
 
 
-def quality(scenario, positions) -> dict:
+def quality(scenario, positions, trajectory=None) -> dict:
     """Checker verdict and path quality: length (sum of the largest joint change per step, i.e. the
-    duration at 1 rad/s), duration after the project's timing, minimum sampled clearance."""
+    duration at 1 rad/s), duration after the project's timing of the path (stopping at every
+    corner: the same timing for every planner's path), minimum sampled clearance. ``trajectory``:
+    a planner's published motion (ours): its points as a polyline and the cubic and quintic
+    interpolation between them are judged too, and its own duration kept ("motion")."""
     report = check_trajectory(scenario.scene, scenario.query, positions)
     if not report.ok:
         return {"accepted": False, "detail": report.detail}
@@ -70,8 +73,26 @@ def quality(scenario, positions) -> dict:
         return {"accepted": False, "detail": f"joints {[arm.joint_names[i] for i in outside]} leave their limits"}
     steps = np.abs(np.diff(positions, axis=0))
     timed = Trajectory.timed(scenario.scene.arm.joint_names, positions, VELOCITY, ACCELERATION)
-    return {"accepted": True, "length": float(steps.max(axis=1).sum()) if len(steps) else 0.0,
-            "duration": float(timed.time_from_start[-1]), "clearance": float(report.min_clearance)}
+    entry = {"accepted": True, "length": float(steps.max(axis=1).sum()) if len(steps) else 0.0,
+             "duration": float(timed.time_from_start[-1]), "clearance": float(report.min_clearance)}
+    if trajectory is not None:
+        entry.update(executed(scenario, trajectory))
+    return entry
+
+
+def executed(scenario, trajectory) -> dict:
+    """The independent checker on what a controller executes: the published points as a
+    polyline, the cubic and quintic interpolation between them, and the joint limits between
+    the points (the interpolation's extremes)."""
+    t, q, v, a = trajectory.time_from_start, trajectory.positions, trajectory.velocities, trajectory.accelerations
+    scene, query, arm = scenario.scene, scenario.query, scenario.scene.arm
+    for report in (check_trajectory(scene, query, q), check_interpolated(scene, query, t, q, v, a)):
+        if not report.ok:
+            return {"accepted": False, "detail": report.detail}
+    extremes = interpolation_extremes(t, q, v, a)
+    if np.any(extremes["lowest"] < arm.lower - 1e-12) or np.any(extremes["highest"] > arm.upper + 1e-12):
+        return {"accepted": False, "detail": "the interpolation leaves the joint limits between points"}
+    return {"motion": float(t[-1]), "points": len(t), "corners": trajectory.corners}
 
 
 def verdict(expect: str | None, outcome: str) -> str:
@@ -119,7 +140,7 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
     if all(splits):
         entry["split"] = {key: statistics.median(s[key] for s in splits) for key in splits[0]}
     if result.trajectory is not None:
-        entry["quality"] = quality(scenario, result.trajectory.positions)
+        entry["quality"] = quality(scenario, result.trajectory.path, result.trajectory)
         if not entry["quality"]["accepted"]:
             entry["outcome"] = "rejected"
     if result.certificate is not None:
