@@ -4,6 +4,7 @@ messages in the URDF's angles with accelerations."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +76,19 @@ def test_a_non_planar_urdf_is_refused_naming_the_joint():
         settings_from_parameters(dict(PARAMETERS, robot_description=URDF, tip_frame="hand"))
 
 
+def test_max_joint_jerk_is_one_value_or_one_per_joint():
+    assert robot_from_parameters(PARAMETERS).max_joint_jerk is None
+    for value, limits in ((None, None), ([], None), (7.0, (7.0,) * 3), ([2.0], (2.0,) * 3),
+                          ([1.0, 2.0, 3.0], (1.0, 2.0, 3.0)), (5, (5.0,) * 3)):
+        assert robot_from_parameters(dict(PARAMETERS, max_joint_jerk=value)).max_joint_jerk == limits
+    for value, reason in (([1.0, 2.0], "one value or one per joint (3), got 2"), (0.0, "positive finite"),
+                          ([1.0, math.inf, 2.0], "positive finite"), ("x", "positive finite"), (True, "positive")):
+        with pytest.raises(SceneError, match=re.escape(reason)):
+            robot_from_parameters(dict(PARAMETERS, max_joint_jerk=value))
+    with pytest.raises(InputError, match="max_joint_jerk"):
+        settings_from_parameters(dict(PARAMETERS, max_joint_jerk=[-1.0]))
+
+
 def test_trajectory_messages_are_in_the_urdfs_angles_with_accelerations():
     urdf = URDF.replace('<origin xyz="1 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 1"/>\n'
                         '    <limit lower="-2.6" upper="2.6" velocity="1.2"',
@@ -93,7 +107,8 @@ def test_trajectory_messages_are_in_the_urdfs_angles_with_accelerations():
     assert list(msg.points[-1].positions) == pytest.approx([0.4, 0.5, 0.6, 0.7, 0.8])
     accelerations = np.array([list(p.accelerations) for p in msg.points])
     assert accelerations.shape == (len(msg.points), 5)
-    assert np.abs(accelerations).max() == pytest.approx(2.5 * (1 - 1e-9), rel=1e-6)
+    # the acceleration limit is reached and kept (the motion is planned 0.01 % inside it)
+    assert 2.5 * (1 - 1e-3) <= np.abs(accelerations).max() <= 2.5
     assert not any(msg.points[0].velocities) and not any(msg.points[-1].velocities)
 
 

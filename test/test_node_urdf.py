@@ -24,6 +24,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from fibration_ros.core.kinematics import joint_positions
+from independent_checker import interpolation_extremes
 from fibration_ros.core.urdf_arm import arm_from_urdf
 
 URDF_JOINTS = ["joint1", "joint2", "joint3", "joint4", "joint5"]
@@ -259,7 +260,8 @@ def test_joint_limit_parameters_limit_the_trajectory(start_node, ros_install, pr
     # joint names of its own: the URDF node's joint state stream has joint1..joint3 too
     names = ["limited1", "limited2", "limited3"]
     start_node(installed_config(ros_install, "paper_3r.yaml"), node_name="limited_planner",
-               goal=GOAL_3R, max_joint_acceleration=1.5, joint_names=names, **LIMITED_3R)
+               goal=GOAL_3R, max_joint_acceleration=1.5, max_joint_jerk=[4.0, 6.0, 8.0], joint_names=names,
+               **LIMITED_3R)
     io = PlannerIO(probe, names, node="/limited_planner")
     io.set_start(paper.query.start)
     mark = io.trajectories.mark()
@@ -267,7 +269,16 @@ def test_joint_limit_parameters_limit_the_trajectory(start_node, ros_install, pr
     assert response.success, response.message
     lower = np.array([-1.0, -np.inf, -0.5])
     upper = np.array([1.5, np.inf, 1.5])
-    positions = check_trajectory(io.trajectories.wait_for(after=mark), lower, upper, 1.0, 1.5)
+    msg = io.trajectories.wait_for(after=mark)
+    positions = check_trajectory(msg, lower, upper, 1.0, 1.5)
+    # between the points too, under the controller's cubic and quintic interpolation: the joint
+    # limits, the acceleration limit and max_joint_jerk, per joint
+    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in msg.points])
+    extremes = interpolation_extremes(times, positions, np.array([list(p.velocities) for p in msg.points]),
+                                      np.array([list(p.accelerations) for p in msg.points]))
+    assert np.all(extremes["lowest"] >= lower - 1e-9) and np.all(extremes["highest"] <= upper + 1e-9)
+    assert np.all(extremes["acceleration"] <= 1.5 * (1 + 1e-6))
+    assert np.all(extremes["jerk"] <= np.array([4.0, 6.0, 8.0]) * (1 + 1e-4))
     assert math.dist(joint_positions(paper.scene.arm.link_lengths, positions[-1])[-1],
                      GOAL_3R) <= 0.02
     # bad limits are refused with the reason, and the limits stay
@@ -275,7 +286,9 @@ def test_joint_limit_parameters_limit_the_trajectory(start_node, ros_install, pr
             ("joint_limits_lower", [-1.0, -1.0], "need one entry per joint (3), got 2 and 3"),
             ("joint_limits_upper", [1.5, math.inf, -0.6], "joint_limits[2] is [-0.5, -0.6]"),
             ("joint_limits_upper", [1.5, 2.0, 1.5], "limited on both sides or continuous"),
-            ("max_joint_acceleration", 0.0, "out of range")):
+            ("max_joint_acceleration", 0.0, "out of range"),
+            ("max_joint_jerk", [1.0, 2.0], "one value or one per joint (3), got 2"),
+            ("max_joint_jerk", -1.0, "max_joint_jerk must be a positive finite number")):
         result = set_parameter(io, name, value)
         assert not result.successful and reason in result.reason, result.reason
     assert list(get_parameter(io, "joint_limits_upper")) == [1.5, math.inf, 1.5]

@@ -39,7 +39,8 @@ def check_controller_ready(trajectory: Trajectory, velocity, acceleration, jerk=
     # the two interpolations are one motion: within 1e-9 rad of each other throughout
     cubic, quintic = hermite_polynomials(t, q, v, a)
     tau = np.linspace(0.0, 1.0, 17)[None, None, :] * np.diff(t)[:, None, None]
-    gap = sum(quintic[..., k, None] * tau ** k for k in range(6)) - sum(cubic[..., k, None] * tau ** k for k in range(4))
+    gap = (sum(quintic[..., k, None] * tau ** k for k in range(6))
+           - sum(cubic[..., k, None] * tau ** k for k in range(4)))
     assert np.abs(gap).max() <= 1e-9
     peaks = interpolation_extremes(t, q, v, a)
     for name, limit in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
@@ -174,8 +175,8 @@ def test_blended_corners_keep_every_limit_and_the_deviation_bound():
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31), corners=st.integers(2, 6), joints=st.integers(1, 4),
        step=st.sampled_from([0.01, 0.3, 10.0]), repeat=st.booleans(), blend=st.booleans(),
-       velocity=st.floats(0.05, 20.0), acceleration=st.floats(0.05, 20.0), jerk=st.one_of(st.none(), st.floats(0.1, 500.0)),
-       spread=st.floats(1.0, 10.0))
+       velocity=st.floats(0.05, 20.0), acceleration=st.floats(0.05, 20.0),
+       jerk=st.one_of(st.none(), st.floats(0.1, 500.0)), spread=st.floats(1.0, 10.0))
 def test_any_path_and_limits_give_a_controller_ready_motion(seed, corners, joints, step, repeat, blend, velocity,
                                                             acceleration, jerk, spread):
     rng = np.random.default_rng(seed)
@@ -192,6 +193,6 @@ def test_any_path_and_limits_give_a_controller_ready_motion(seed, corners, joint
     trajectory = Trajectory.of_points([f"j{i}" for i in range(joints)],
                                       published_points(time_parameterize(polyline, limits, caps)))
     check_controller_ready(trajectory, velocities, accelerations, jerks)
-    assert np.abs(trajectory.positions[0] - path[0]).max() == 0 and np.abs(trajectory.positions[-1] - path[-1]).max() == 0
+    assert np.all(trajectory.positions[0] == path[0]) and np.all(trajectory.positions[-1] == path[-1])
     if not blend:
         assert on_path(trajectory, path) < 1e-9 * (1 + np.abs(path).max())

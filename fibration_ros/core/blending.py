@@ -24,9 +24,7 @@ Shortest shape for a speed v: with K_A = max_i sum_c |du_c,i| / A_i and K_J like
 the limits hold when r + h >= v K_A and r (r + h) >= v K_J: the S-curve of a change by v under
 1 / K_A and 1 / K_J. A turn extends v tau / 2 along its first and last pieces.
 
-``corner_speed_caps`` picks, per corner, the highest speed whose deviation bound stays within a
-share of the clearance near the corner and which the pieces' velocity limits allow: a guess,
-since the published motion is certified itself (``certified_blends``).
+How fast each corner is passed is chosen, and certified, in ``certified_blends``.
 """
 from __future__ import annotations
 
@@ -34,15 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fibration_ros.core.kinematics import chain_reach
 from fibration_ros.core.s_curve import s_curve_shape
 
 # unit directions closer than this count as one straight piece (velocity jump <= 1e-9 |q'|)
 COLLINEAR = 1e-9
-# a blend's deviation bound may use this share of the clearance verified near its corner
+# a blend's samples keep at least this share of the clearance the path has near its corner (or
+# the planner's safety margin, if that is more): how its speed is first guessed
 CLEARANCE_SHARE = 0.1
-# bisection steps of the speed caps: the cap is found to 2^-40 of the piece's velocity limit
-_CAP_STEPS = 40
 
 
 @dataclass(frozen=True)
@@ -171,42 +167,6 @@ def turn_speed_tops(polyline: Polyline, turns: Turns, piece_tops: np.ndarray) ->
     return np.array([piece_tops[first:last + 2].min() for first, last in zip(turns.first, turns.last)])
 
 
-def first_order_levers(polyline: Polyline, turns: Turns, link_lengths) -> np.ndarray:
-    """(T, n): per turn, how fast each link's ends move as its corners' configurations move along
-    their turns du (d/de of the joint positions at q_c + e du, summed over the turn's corners): a
-    link's displacement per unit of v kappa, to first order. Tighter than the displacement bound
-    (which adds every lever arm as if aligned), and only a guess: the motion is certified itself."""
-    lengths = np.asarray(link_lengths, dtype=float)
-    q = polyline.points[polyline.corners[1:-1]]
-    phi = np.cumsum(q, axis=1)
-    turning = np.cumsum(polyline.turns(), axis=1)                      # d phi_k / de
-    steps = lengths * turning * np.stack([-np.sin(phi), np.cos(phi)], axis=-1).transpose(2, 0, 1)
-    joints = np.linalg.norm(np.cumsum(steps, axis=2), axis=0)          # (C, n): |d p_j / de|, j = 1..n
-    ends = np.maximum(np.concatenate([np.zeros((len(q), 1)), joints[:, :-1]], axis=1), joints)
-    return np.add.reduceat(ends, turns.first, axis=0)
-
-
-def turn_speed_caps(polyline: Polyline, turns: Turns, tops: np.ndarray, acceleration: np.ndarray,
-                    jerk: np.ndarray, link_lengths, clearances: np.ndarray) -> np.ndarray:
-    """(T,) the highest speed each turn may be passed at: at most ``tops``, and with the blends'
-    deviation, to first order (``first_order_levers``), within CLEARANCE_SHARE of ``clearances``
-    ((T, n): each link's clearance near the turn, m). Found by bisection on all turns at once
-    (the deviation grows with speed)."""
-    if not len(turns):
-        return np.zeros(0)
-    accel_need, jerk_need = turn_needs(turns.magnitudes(polyline), acceleration, jerk)
-    lever = first_order_levers(polyline, turns, link_lengths)
-    allowance = (CLEARANCE_SHARE * np.maximum(clearances, 0.0) / np.where(lever > 0, lever, 1.0)
-                 + np.where(lever > 0, 0.0, np.inf)).min(axis=1)
-    low, high = np.zeros_like(tops), tops.copy()
-    for _ in range(_CAP_STEPS):
-        speed = 0.5 * (low + high)
-        fits = speed * blend_shape(speed, accel_need, jerk_need).deviation_factor() <= allowance
-        low, high = np.where(fits, speed, low), np.where(fits, high, speed)
-    at_top = tops * blend_shape(tops, accel_need, jerk_need).deviation_factor() <= allowance
-    return np.where(at_top, tops, low)
-
-
 def overlapping(polyline: Polyline, turns: Turns, speeds: np.ndarray, acceleration: np.ndarray,
                 jerk: np.ndarray) -> np.ndarray:
     """(T - 1,) bool: turns g and g + 1, both passed (speed > 0) at ``speeds``, would overlap on
@@ -220,7 +180,8 @@ def overlapping(polyline: Polyline, turns: Turns, speeds: np.ndarray, accelerati
 def clearance_near(polyline: Polyline, turns: Turns, clearance_of, reach: np.ndarray, samples: int = 5) -> np.ndarray:
     """(T, n): per turn, each link's least clearance (``clearance_of``: configurations -> (M, n)
     clearances) at ``samples`` points of the polyline spread over each corner's neighbourhood
-    of ``reach[g]`` of arc (the guess of ``turn_speed_caps``; the motion is certified itself)."""
+    of ``reach[g]`` of arc (what a blend's guessed speed keeps a share of; the motion is
+    certified itself)."""
     corners = polyline.corners[1:-1]
     if not len(corners):
         return np.zeros((0, polyline.points.shape[1]))
@@ -244,7 +205,9 @@ def turn_slots(polyline: Polyline, first: int, last: int, speed: float, shape_ra
     corners = polyline.corners[first + 1:last + 2]
     centres = 0.5 * duration + (polyline.arc[corners] - polyline.arc[corners[0]]) / speed
     offsets = np.array([-0.5 * duration, -0.5 * duration + ramp, 0.5 * duration - ramp, 0.5 * duration])
-    bounds = np.unique(np.round((centres[:, None] + offsets).ravel(), 12))
+    # the exact boundaries (a slot of a few ulps where two nearly meet integrates exactly; the
+    # published points merge what falls in one nanosecond)
+    bounds = np.unique((centres[:, None] + offsets).ravel())
     middles = 0.5 * (bounds[:-1] + bounds[1:])
     since = middles[:, None] - (centres - 0.5 * duration)[None, :]          # (slots, corners)
     rate = np.where((since > 0) & (since < ramp), 1.0, 0.0) - np.where(

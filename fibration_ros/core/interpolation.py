@@ -92,7 +92,8 @@ def within(controls: np.ndarray, low, high, depth: int = MAX_DEPTH) -> np.ndarra
     for level in range(depth + 1):
         inside = ((pieces.min(axis=1) >= low) & (pieces.max(axis=1) <= high)).all(axis=1)
         # a piece whose end values already leave the bounds is a real crossing: no need to split
-        ends_out = ~((pieces[:, [0, -1]] >= low[None, None]) & (pieces[:, [0, -1]] <= high[None, None])).all(axis=(1, 2))
+        ends = pieces[:, [0, -1]]
+        ends_out = ~((ends >= low[None, None]) & (ends <= high[None, None])).all(axis=(1, 2))
         ok[rows[ends_out]] = False
         open_ = ~inside & ~ends_out & ok[rows]
         if level == depth:

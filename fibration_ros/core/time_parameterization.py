@@ -78,7 +78,7 @@ def joint_limits(n: int, max_velocity, max_acceleration=None, max_jerk=None) -> 
 
 
 # ---- corner speeds ----------------------------------------------------------------------
-def largest_admissible(low, high, admissible, rounds: int = 4, count: int = 64) -> np.ndarray:
+def largest_admissible(low, high, admissible, rounds: int = 3, count: int = 128) -> np.ndarray:
     """Per row, the largest value in [low, high] that ``admissible`` accepts, to 1 / count^rounds
     of the interval, on the admissible side: ``admissible(candidates)`` takes (rows, count + 1)
     values and returns which it accepts, all accepted ones below all refused ones (a monotone
@@ -211,9 +211,9 @@ def stretch_slots(room, v0, v1, top, accel, jerk) -> tuple[np.ndarray, np.ndarra
     short = (cruise > 0) & (cruise < MIN_PHASE * peak)
     into_up = short & (peak > v0)
     into_down = short & ~into_up & (peak > v1)
-    up_hold, up_ramp = _gentler(up_ramp, up_hold, np.where(into_up, cruise / np.maximum(0.5 * (v0 + peak), 1e-300), 0.0))
-    down_hold, down_ramp = _gentler(down_ramp, down_hold,
-                                    np.where(into_down, cruise / np.maximum(0.5 * (peak + v1), 1e-300), 0.0))
+    up_mean, down_mean = np.maximum(0.5 * (v0 + peak), 1e-300), np.maximum(0.5 * (peak + v1), 1e-300)
+    up_hold, up_ramp = _gentler(up_ramp, up_hold, np.where(into_up, cruise / up_mean, 0.0))
+    down_hold, down_ramp = _gentler(down_ramp, down_hold, np.where(into_down, cruise / down_mean, 0.0))
     cruise_time = np.where(into_up | into_down, 0.0, cruise / np.where(peak > 0, peak, 1.0))
     up_jerk = np.where(up_ramp > 0, (peak - v0) / np.where(up_ramp > 0, up_ramp * (up_ramp + up_hold), 1.0), 0.0)
     down_jerk = np.where(down_ramp > 0, (peak - v1) / np.where(down_ramp > 0, down_ramp * (down_ramp + down_hold), 1.0),
@@ -384,8 +384,8 @@ def _swallow_short_cruises(extents, speeds, lengths, accel, jerk) -> np.ndarray:
         if not (v > 0 and speeds[k + 1] == v and 0 < gap < MIN_PHASE * v):
             continue
         sides = ((k - 1, speeds[k - 1], v), (k + 1, v, speeds[k + 2]))
-        room = [lengths[i] - extents[i] - extents[i + 1] - gap / 2 - float(speed_change_distance(a, b, accel[i], jerk[i]))
-                - MIN_PHASE * max(a, b) for i, a, b in sides]
+        room = [lengths[i] - extents[i] - extents[i + 1] - gap / 2
+                - float(speed_change_distance(a, b, accel[i], jerk[i])) - MIN_PHASE * max(a, b) for i, a, b in sides]
         if min(room) >= 0:
             extents[k] += gap / 2
             extents[k + 1] += gap / 2
@@ -422,8 +422,10 @@ def published_points(motion: Motion, lower=None, upper=None, splits=None) -> Pub
         still = motion.end[None, :]
         return PublishedPoints(np.zeros(1), still.copy(), np.zeros_like(still), np.zeros_like(still),
                                np.zeros(0, dtype=int))
-    change = np.abs(motion.segment_ends() - motion.positions).max(axis=1)
-    splits = np.maximum(np.ceil(change / MAX_POINT_STEP).astype(int), 1 if splits is None else splits)
+    # a bound on how far a joint moves in a segment's time: |v0| + |a0| h + |j| h^2 / 2 times h
+    h = motion.durations[:, None]
+    reach = ((np.abs(motion.velocities) + h * (np.abs(motion.accelerations) + h * np.abs(motion.jerks) / 2)) * h)
+    splits = np.maximum(np.ceil(reach.max(axis=1) / MAX_POINT_STEP).astype(int), 1 if splits is None else splits)
     segment = np.repeat(np.arange(len(splits)), splits)
     within = np.arange(len(segment)) - np.repeat(np.cumsum(splits) - splits, splits)
     times = np.append(motion.starts[segment] + motion.durations[segment] * within / splits[segment], motion.duration)

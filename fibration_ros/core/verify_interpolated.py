@@ -31,7 +31,7 @@ from fibration_ros.core.kinematics import chain_reach
 from fibration_ros.core.scene import Scene
 from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.core.verify import (MIN_INTERVAL, MIN_SWEEP, NEAR_END_SHARE, VERIFY_EXACT_WITHIN,
-                                       ArmChecker)
+                                       ArmChecker, Verification)
 
 _ROUNDING = 2.0 ** -44
 
@@ -82,6 +82,22 @@ def verify_interpolated(scene: Scene, times, positions, velocities, acceleration
         ok[pieces.rows[failed]] = False
         pieces = pieces.halved(checker, ok, failed)
     return InterpolatedVerification(ok, float(clearances.min()), checker.link_checks)
+
+
+def with_interpolation(scene: Scene, verdict: Verification, times, positions, velocities, accelerations=None,
+                       first: int = 0) -> Verification:
+    """``verdict`` (on the points' straight motions) joined with the interpolation's verdict on
+    the intervals from ``first`` on: what a controller executes from there is checked too."""
+    if not verdict.ok or len(positions) < 2 or first >= len(positions) - 1:
+        return verdict
+    curved = verify_interpolated(scene, times, positions, velocities, accelerations,
+                                 intervals=np.arange(first, len(positions) - 1))
+    checks = verdict.link_checks + curved.link_checks
+    if curved.ok[first:].all():
+        return Verification(True, verdict.min_clearance, None, checks, verdict.detail)
+    failed = first + int(np.argmin(curved.ok[first:]))
+    return Verification(False, verdict.min_clearance, failed, checks,
+                        f"the interpolated motion from point {failed} to {failed + 1} is not collision-free")
 
 
 @dataclass

@@ -14,20 +14,19 @@ from __future__ import annotations
 import math
 import threading
 import time
+from functools import partial
 import numpy as np
 
 from fibration_ros.core import verify
-from fibration_ros.core.blending import Polyline
-from fibration_ros.core.certified_blends import certified_motion
-from fibration_ros.core.densify import densify
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.result import PlanResult, Status, Trajectory
+from fibration_ros.core.result import PlanResult
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from fibration_ros.core.time_parameterization import JointLimits, joint_limits
-from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
+from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
 from fibration_ros.planner.query_run import QueryRun
+from fibration_ros.planner.trajectory_step import verified_answer
 from fibration_ros.search import path_repair
 from fibration_ros.stages import certificates
 from fibration_ros.stages.chain import StageCache
@@ -185,9 +184,8 @@ class FibrationPlanner:
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
              max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0,
              wall_budget: float | None = None, max_joint_jerk=None) -> PlanResult:
-        """``max_joint_velocity`` / ``max_joint_acceleration`` / ``max_joint_jerk``: a scalar or
-        one value per joint (jerk None: no jerk limit, the acceleration-limited motion).
-        ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
+        """``max_joint_velocity`` / ``max_joint_acceleration`` / ``max_joint_jerk`` (None: no jerk
+        limit): a scalar or one value per joint. ``seed`` seeds the search's random draws.
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
         query, seed and ``time_budget`` give the same answer and trajectory on every call, on
         any machine, with its stages cached or not; only a run the wall clock cuts short (an
@@ -217,36 +215,8 @@ class FibrationPlanner:
         return RunContext(self.scene, self.resolution, self.max_refinements, self.validity, self._heuristics,
                           self._resolutions_built, stage_cache=lambda: self.stages,
                           near_link1=lambda: self.obstacles_near_link1, search_checker=self._search_checker,
-                          trajectory=self._trajectory, link_checks=lambda: self.link_checks)
-
-    def _trajectory(self, path, query: Query, limits: JointLimits, max_joint_step, timings) -> PlanResult | None:
-        """The verified answer through ``path``: densified, verified as a polyline, the goal and
-        the joint limits checked at its points; then timed with its corners blended where each
-        blend is certified as the controller will execute it (``certified_blends``)."""
-        lift_began = time.perf_counter()
-        positions = densify(path, max_joint_step)
-        timings["lift"] = time.perf_counter() - lift_began
-        verify_began = time.perf_counter()
-        check = verify_trajectory(self.scene, positions)
-        self.validity.link_checks += check.link_checks
-        timings["verify"] = time.perf_counter() - verify_began
-        if not check.ok or not bool(query.reached(self.scene.arm, positions[-1])):
-            return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
-        if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
-            return None   # every point inside the box: so is every straight motion between them
-        timing_began = time.perf_counter()
-        points, blends = certified_motion(self.scene, positions, limits, margin=self.safety_margin)
-        self.validity.link_checks += blends.link_checks
-        timings["timing"] = time.perf_counter() - timing_began
-        if points is None:
-            return None
-        polyline = Polyline.of(positions)
-        trajectory = Trajectory.of_points(self.scene.arm.joint_names, points, blends.to_dict(),
-                                          polyline.points[polyline.corners])
-        clearance = min(check.min_clearance, blends.min_clearance)
-        return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
-                          message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
-                                  f"{trajectory.time_from_start[-1]:.2f} s, min clearance {clearance:.3f} m")
+                          trajectory=partial(verified_answer, self.scene, self.validity, margin=self.safety_margin),
+                          link_checks=lambda: self.link_checks)
 
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
@@ -281,7 +251,8 @@ class FibrationPlanner:
                     result, done = path_repair.repair(
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
-                        lambda path, timings: self._trajectory(path, query, limits, max_joint_step, timings),
+                        lambda path, timings: verified_answer(self.scene, self.validity, path, query, limits,
+                                                              max_joint_step, timings, self.safety_margin),
                         max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
                     if result is not None:
                         return result

@@ -42,6 +42,9 @@ class LastPlan:
     # positions[verified_from:] (and the motions among them) are verified among scene's
     # obstacles: all of a new trajectory, the rest from where the arm was for a kept one
     verified_from: int = 0
+    # (times, positions, velocities, accelerations) as published: re-checks verify the
+    # controller's interpolation of them too
+    motion: tuple | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +55,11 @@ class Picture:
     snapshot: Snapshot
     positions: np.ndarray | None
     stages: bool
+
+
+def _from(motion, first: int):
+    """A VerifyJob's ``motion``: the published trajectory's interpolation from ``first`` on."""
+    return None if motion is None else (*motion, max(first, 0))
 
 
 class Answers:
@@ -185,14 +193,16 @@ class Answers:
         is onto the trajectory, are new and checked against all."""
         scene = snapshot.scene
         if rest is None:
-            return self._core.run(VerifyJob(scene, last.positions), timeout, stop), 0
+            return self._core.run(VerifyJob(scene, last.positions, _from(last.motion, 0)), timeout, stop), 0
         joined = len(last.positions) - (len(rest) - 2)
+        # the arm is in interval joined - 1: the interpolation is checked from there on
+        motion = _from(last.motion, joined - 1)
         if scene.arm != last.scene.arm or joined < last.verified_from or len(rest) < 4:
-            return self._core.run(VerifyJob(scene, rest), timeout, stop), joined
+            return self._core.run(VerifyJob(scene, rest, motion), timeout, stop), joined
         deadline = time.monotonic() + timeout
-        head = self._core.run(VerifyJob(scene, rest[:3]), timeout, stop)
         known = set(last.scene.obstacles)
         added = tuple(o for o in scene.obstacles if o not in known)
+        head = self._core.run(VerifyJob(scene, rest[:3], motion if added else None), timeout, stop)
         if not head.ok or not added:
             return head, joined
         tail = self._core.run(VerifyJob(Scene(scene.arm, added), rest[2:]),
@@ -432,7 +442,9 @@ class Answers:
             outcome = outcome_from_result(result, snapshot.goal, resolution)
         if positions is not None:
             self._state.set_reference(positions)
-        self._last = LastPlan(snapshot.scene, positions, snapshot.goal, settings)
+        motion = None if positions is None else (result.trajectory.time_from_start, positions,
+                                                  result.trajectory.velocities, result.trajectory.accelerations)
+        self._last = LastPlan(snapshot.scene, positions, snapshot.goal, settings, motion=motion)
         self.trajectory_invalid = ""
         self._markers_due = (snapshot, positions)
         return outcome

@@ -138,10 +138,13 @@ def merged_rectangles(mask: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class VerifyJob:
-    """A re-verification of positions among the scene's obstacles."""
+    """A re-verification of positions among the scene's obstacles; with ``motion`` (times,
+    positions, velocities, accelerations of the published trajectory, and the first interval to
+    check) the controller's interpolation of it from there on too."""
 
     scene: object
     positions: object
+    motion: object = None
 
 
 class Preempted(PlanningTimeout):
@@ -312,6 +315,7 @@ def _serve(conn) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from fibration_ros.planner import FibrationPlanner
     from fibration_ros.core.verify import verify_trajectory
+    from fibration_ros.core.verify_interpolated import with_interpolation
 
     planner, key = None, None
 
@@ -383,7 +387,10 @@ def _serve(conn) -> None:
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))
                     began = time.perf_counter()
-                    verdict = verify_trajectory(job.scene, result.trajectory.positions)
+                    trajectory = result.trajectory
+                    verdict = with_interpolation(job.scene, verify_trajectory(job.scene, trajectory.positions),
+                                                 trajectory.time_from_start, trajectory.positions,
+                                                 trajectory.velocities, trajectory.accelerations)
                     timings["node_verify"] = time.perf_counter() - began
                 result.stats.setdefault("time_s", {}).update(timings)
                 answer = (result, verdict)
@@ -395,6 +402,8 @@ def _serve(conn) -> None:
                 answer = None
             else:
                 answer = verify_trajectory(job.scene, job.positions)
+                if job.motion is not None:
+                    answer = with_interpolation(job.scene, answer, *job.motion)
         except Exception as error:  # noqa: BLE001 - reported to the node, which answers unknown
             conn.send(("error", repr(error)))
             continue

@@ -71,9 +71,11 @@ def _positive(value: Any, name: str) -> float:
 def jerk_limits(value: Any, n: int) -> tuple[float, ...] | None:
     """``max_joint_jerk``: unset or empty -> None (no jerk limit); one number -> every joint's;
     one per joint as given."""
-    if value is None or (isinstance(value, (list, tuple)) and not len(value)):
+    # a parameter's double array arrives as array.array('d'), a file's list as a list
+    sequence = hasattr(value, "__len__") and not isinstance(value, (str, bytes))
+    if value is None or (sequence and not len(value)):
         return None
-    values = list(value) if isinstance(value, (list, tuple)) else [value]
+    values = list(value) if sequence else [value]
     if len(values) not in (1, n):
         raise SceneError(f"max_joint_jerk takes one value or one per joint ({n}), got {len(values)}")
     limits = tuple(_positive(v, "max_joint_jerk") for v in values)

@@ -84,11 +84,12 @@ def main(argv=None) -> int:
         print(f"| {scenario.name} | {scenario.scene.arm.n} | {corners['corners']} | {corners['blended']} | "
               f"{row['points']} | {row['stops']:.3f} | {row['duration']:.3f} | {ratio:.3f} | "
               f"{1e3 * row['timing_s']:.0f} | {row['peak_jerk']:.4g} | {row['checker']} |", flush=True)
+    straight = [r["duration"] / r["stops"] for r in rows if not r["corners"]["corners"]]
     if ratios:
         print(f"\nscenes that stop at corners today: {len(ratios)}, duration ratio median "
               f"{statistics.median(ratios):.3f}, worst {max(ratios):.3f}; scenes without corners: "
-              f"{len(rows) - len(ratios)}, worst ratio {max([r['duration'] / r['stops'] for r in rows if not r['corners']['corners']], default=float('nan')):.4f}; "
-              f"every answer {'accepted' if all(r['checker'] == 'accepted' for r in rows) else 'NOT accepted'}; "
+              f"{len(straight)}, worst ratio {max(straight, default=float('nan')):.4f}; every answer "
+              f"{'accepted' if all(r['checker'] == 'accepted' for r in rows) else 'NOT accepted'}; "
               f"load average {os.getloadavg()[0]:.1f}")
     return 0
 

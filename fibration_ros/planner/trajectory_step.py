@@ -1,0 +1,45 @@
+"""The last step of an answer: a found path made a verified, controller-ready trajectory."""
+from __future__ import annotations
+
+import time
+
+from fibration_ros.core.blending import Polyline
+from fibration_ros.core.certified_blends import certified_motion
+from fibration_ros.core.densify import densify
+from fibration_ros.core.result import PlanResult, Status, Trajectory
+from fibration_ros.core.scene import Query, Scene
+from fibration_ros.core.time_parameterization import JointLimits
+from fibration_ros.core.verify import ArmChecker, verify_trajectory
+
+
+def verified_answer(scene: Scene, validity: ArmChecker, path, query: Query, limits: JointLimits,
+                    max_joint_step: float, timings: dict, margin: float) -> PlanResult | None:
+    """The feasible answer through ``path`` (None when it fails): densified, verified as a
+    polyline under continuous motion, the goal and the joint limits checked at its points; then
+    timed within ``limits``, its corners blended where each blend is certified as the controller
+    will execute it and keeps ``margin`` (m) where the path does (``certified_blends``). The
+    work's link checks count on ``validity``'s counter, its seconds in ``timings``."""
+    lift_began = time.perf_counter()
+    positions = densify(path, max_joint_step)
+    timings["lift"] = time.perf_counter() - lift_began
+    verify_began = time.perf_counter()
+    check = verify_trajectory(scene, positions)
+    validity.link_checks += check.link_checks
+    timings["verify"] = time.perf_counter() - verify_began
+    if not check.ok or not bool(query.reached(scene.arm, positions[-1])):
+        return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
+    if scene.arm.outside_limits(positions.min(axis=0)) or scene.arm.outside_limits(positions.max(axis=0)):
+        return None   # every point inside the box: so is every straight motion between them
+    timing_began = time.perf_counter()
+    points, blends = certified_motion(scene, positions, limits, margin=margin)
+    validity.link_checks += blends.link_checks
+    timings["timing"] = time.perf_counter() - timing_began
+    if points is None:
+        return None
+    polyline = Polyline.of(positions)
+    trajectory = Trajectory.of_points(scene.arm.joint_names, points, blends.to_dict(),
+                                      polyline.points[polyline.corners])
+    clearance = min(check.min_clearance, blends.min_clearance)
+    return PlanResult(Status.FEASIBLE, scene.arm.joint_names, trajectory=trajectory,
+                      message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
+                              f"{trajectory.time_from_start[-1]:.2f} s, min clearance {clearance:.3f} m")
