@@ -8,7 +8,7 @@ import ast
 import subprocess
 import sys
 
-from conftest import REPO
+from repo_paths import REPO
 
 PACKAGE = REPO / "fibration_ros"
 LAYERS = ("core", "stages", "search", "planner", "ros", "tools")

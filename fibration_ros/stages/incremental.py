@@ -14,7 +14,7 @@ obstacle change updates only the rows of pivots within reach of it:
 
 A moved obstacle is a removal and an addition. Rows not within reach of any changed obstacle are
 exactly what a rebuild would compute, so the stage sets built from the cache equal a rebuild's
-(test/test_incremental_equivalence.py checks it bit for bit).
+(test/stages/test_incremental_equivalence.py checks it bit for bit).
 """
 from __future__ import annotations
 

@@ -11,20 +11,17 @@ Nothing here imports the planner's geometry, stages or checker.
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import shapely
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
 
-import harness  # noqa: E402
+from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
-from independent_checker import CheckReport, joint_positions  # noqa: E402
+from oracles.independent_checker import CheckReport, joint_positions  # noqa: E402
 
 TWO_PI = 2 * math.pi
 # witness planners: coarser and finer than the default, each a different lattice and grid
@@ -435,7 +432,7 @@ def ring_scene(seed: int, n: int = 3, gap=None, tiles=None):
                         Query(tuple(map(float, motion[0])), tuple(map(float, goal)), tolerance), expect=truth)
     # links 1..n-1 must be clear of the ring along the motion (exact distances at dense samples);
     # the last link lies on the midline, whose clearance is gap / 2 by construction
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     p = harness.joint_positions(lengths, motion)
     proximal = segment_distances(scenario.scene, p[:, :-2].reshape(-1, 2), p[:, 1:-1].reshape(-1, 2)) - radius
     if proximal.min() <= 1e-3:
@@ -496,7 +493,7 @@ def per_link_motion_check(scene, positions, min_fraction=2.0 ** -44) -> str | No
     D, which a hair gap at a link that hardly moves (a joint limited to 1e-8 rad beside an
     obstacle touching the base) cannot pass; this bound is the planner's own argument, written
     again from the scene data alone. Returns what fails, else None."""
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     q = np.asarray(positions, dtype=float)
     lengths = np.asarray(scene.arm.link_lengths, dtype=float)
     n = len(lengths)
@@ -544,7 +541,7 @@ def caged_scene(seed: int, n: int = 3, gap=None):
     (around the default lattice cell 0.04 m and the coarse ones), thick links on half the arms,
     and a circle pair beside the last link's pivot nearly tangent to each other (1e-9 apart or
     overlapping by 1e-9). None when the draw gives no valid query."""
-    import torus_oracle as oracle
+    from oracles import torus_oracle as oracle
     rng = np.random.default_rng(seed)
     gap = float(rng.choice(CAGE_GAPS)) if gap is None else gap
     radius = float(rng.choice([0.0, 0.0, 0.02]))

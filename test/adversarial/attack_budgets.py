@@ -52,11 +52,10 @@ import numpy as np
 import shapely
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-import harness  # noqa: E402
-from attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
-from independent_checker import check_trajectory, joint_positions  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness  # noqa: E402
+from adversarial.attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
+from oracles.independent_checker import check_trajectory, joint_positions  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
 OUT = HERE / "float_goal"
@@ -326,7 +325,6 @@ def far_graze(seed: int):
 # ---- numba_off ---------------------------------------------------------------------------------
 CHILD = r"""
 import json, sys
-sys.path.insert(0, {test!r}); sys.path.insert(0, {adv!r})
 from fibration_ros.search import search_checker
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.scene import load_scenario
@@ -352,7 +350,7 @@ def numba_off_batch(scenes, budget, counts, wrong):
             path = Path(tmp) / f"s{i}.yaml"
             path.write_text(harness.scenario_yaml(scenario))
             paths.append(str(path))
-        code = CHILD.format(test=str(HERE.parent), adv=str(HERE), paths=paths, budget=budget)
+        code = CHILD.format(paths=paths, budget=budget)
         env = dict(os.environ, PYTHONPATH=f"{tmp}:{HERE.parent.parent}")
         child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                                timeout=60 + 10 * budget * len(paths))

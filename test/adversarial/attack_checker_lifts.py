@@ -42,18 +42,16 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-sys.path.insert(0, str(HERE.parent / "benchmarks"))
-import attack  # noqa: E402
-import harness  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import attack  # noqa: E402
+from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.core.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
                                  polygon_obstacle)
 from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.core.verify import ArmChecker  # noqa: E402
-from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
-import torus_oracle  # noqa: E402
+from oracles.independent_checker import check_trajectory, configuration_verdict  # noqa: E402
+from oracles import torus_oracle  # noqa: E402
 
 THICK_ROUNDING = HERE / "thick_rounding"
 SMALL = Resolution(base_grid=96, lattice_cell=0.06, fiber_samples=32, search_step=0.1, orientation_bins=32)
@@ -250,7 +248,7 @@ def ompl_refutes(scenario, counts, seconds=3.0, seeds=(0,)) -> str | None:
     if scenario.scene.arm.limited.any():
         return None
     try:
-        import ompl_peer
+        from benchmarks import ompl_peer
     except Exception:   # noqa: BLE001
         counts["ompl_unavailable"] += 1
         return None

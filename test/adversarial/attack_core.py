@@ -38,9 +38,8 @@ import numpy as np
 import shapely
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-import harness  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness  # noqa: E402
 from fibration_ros.core import geometry  # noqa: E402
 from fibration_ros.core import verify  # noqa: E402
 from fibration_ros.stages.certificates import check_start  # noqa: E402
@@ -51,7 +50,7 @@ from fibration_ros.core.scene import (Arm, Circle, PolygonObstacle, Query, Scena
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.core.verify import ArmChecker, verify_trajectory  # noqa: E402
-from independent_checker import check_trajectory, configuration_verdict  # noqa: E402
+from oracles.independent_checker import check_trajectory, configuration_verdict  # noqa: E402
 
 CHECKER_CROSSING = HERE / "checker_crossing"
 FOUND = HERE / "found"
@@ -536,8 +535,8 @@ def attack_verify(rng, count: int, counts, out=None, seconds: float = 4.0) -> li
 
 # ==== part 4: deferred / eager updates, plans and replans vs a fresh planner ======================
 def attack_updates(seeds, counts, budget=0.4, steps=5, out=None) -> list[str]:
-    import attack
-    import run_updates
+    from adversarial import attack
+    from adversarial import run_updates
     from fibration_ros.planner import FibrationPlanner
     wrong = []
     for seed in seeds:
@@ -593,7 +592,7 @@ def attack_updates(seeds, counts, budget=0.4, steps=5, out=None) -> list[str]:
 
 # ==== part 5: replans of cut trajectories ==========================================================
 def attack_replan(seeds, counts, budget=1.0, out=None) -> list[str]:
-    import attack
+    from adversarial import attack
     from fibration_ros.planner import FibrationPlanner
     wrong = []
     for seed in seeds:

@@ -24,11 +24,10 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-import attack  # noqa: E402
-import harness  # noqa: E402
-import torus_oracle  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import attack  # noqa: E402
+from adversarial import harness  # noqa: E402
+from oracles import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 
@@ -376,9 +375,8 @@ def referee(name, scenario, result, counts):
 
 
 def ompl_refutes(scenario, counts, seconds=3.0):
-    sys.path.insert(0, str(HERE.parent / "benchmarks"))
-    import ompl_peer
-    from independent_checker import check_trajectory
+    from benchmarks import ompl_peer
+    from oracles.independent_checker import check_trajectory
     run = ompl_peer.plan(scenario.scene, scenario.query, "RRTConnect", seconds, 0)
     counts[f"ompl_{run.outcome}"] += 1
     if run.outcome != "feasible":

@@ -65,11 +65,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-import harness  # noqa: E402
-from attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
-from independent_checker import check_trajectory, joint_positions  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness  # noqa: E402
+from adversarial.attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
+from oracles.independent_checker import check_trajectory, joint_positions  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene  # noqa: E402
 
 getcontext().prec = 80
@@ -384,7 +383,7 @@ ORACLE_CELLS = 64
 
 def _oracle_free(scene: Scene, N: int) -> np.ndarray:
     """(N, N, N) bool: certainly free cells of the torus oracle (its own geometry)."""
-    import torus_oracle
+    from oracles import torus_oracle
     shadow = Scenario("oracle", scene, Query((0.0,) * scene.arm.n, (0.0, 0.0), 0.01))
     status = torus_oracle._cell_status(shadow, N)
     return ((status & torus_oracle.FREE) != 0).reshape((N,) * scene.arm.n)

@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
-import harness  # noqa: E402
-import attack_edge_cases as edge_cases  # noqa: E402
-import torus_oracle  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness  # noqa: E402
+from adversarial import attack_edge_cases as edge_cases  # noqa: E402
+from oracles import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
 

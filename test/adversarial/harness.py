@@ -17,7 +17,6 @@ Nothing here imports the planner's geometry, stages or checker: the referees are
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -25,11 +24,10 @@ import numpy as np
 import shapely
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
 
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
-from independent_checker import check_trajectory, joint_positions  # noqa: E402
-from torus_oracle import _Obstacles, face_components  # noqa: E402  (the oracle's own geometry and labelling)
+from oracles.independent_checker import check_trajectory, joint_positions  # noqa: E402
+from oracles.torus_oracle import _Obstacles, face_components  # noqa: E402  (the oracle's own geometry and labelling)
 
 MARGIN = 1e-9
 
@@ -388,7 +386,7 @@ def blocked_pair_violations(seed: int, samples_per_pair: int = 12, pivots: int =
     distances. Returns (pairs checked, list of violations)."""
     from fibration_ros.stages.base_stage import ARC_MARGIN
     from fibration_ros.core.geometry import ObstacleGeometry
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     rng = np.random.default_rng(seed)
     obstacle_list = []
     for index in range(int(rng.integers(1, 5))):
@@ -443,7 +441,7 @@ def base_cell_violations(scenario: Scenario, grid: int, samples: int = 20000, se
     """Free (q1, q2) configurations of links 1-2 (independent distances) whose base-stage cell is
     called blocked. Samples concentrate near contact, where a wrong 'blocked' would hide."""
     from fibration_ros.stages.base_stage import build_occupancy
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     arm = scenario.scene.arm
     occupancy = build_occupancy(scenario.scene, grid)
     rng = np.random.default_rng(seed)
@@ -506,7 +504,7 @@ def timing_violation(seed: int) -> str | None:
 
 # ---- a witness search of our own: RRT-Connect on the independent distances -------------------
 def _arm_clearance(scene, q):
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     q = np.atleast_2d(q)
     p = joint_positions(scene.arm.link_lengths, q)
     d = segment_distances(scene, p[:, :-1].reshape(-1, 2), p[:, 1:].reshape(-1, 2)).reshape(len(q), -1)
@@ -622,7 +620,7 @@ def rrt_witness(scenario, seconds: float = 20.0, seed: int = 0, step: float = 0.
 
 def stage0_refutation(scenario, certificate, samples: int = 4000, seed: int = 0) -> str | None:
     """Refute a stage-0 certificate from the exact scene data, or None."""
-    from independent_checker import segment_distances
+    from oracles.independent_checker import segment_distances
     reason = certificate.reason.value
     query, arm = scenario.query, scenario.scene.arm
     distance = math.hypot(*query.goal)

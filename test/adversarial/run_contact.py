@@ -17,9 +17,9 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import attack  # noqa: E402
-import harness  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import attack  # noqa: E402
+from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
 ORACLE_CELLS = {2: 160, 3: 64}

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import harness  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Query, Scenario  # noqa: E402
 

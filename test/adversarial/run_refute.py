@@ -1,6 +1,8 @@
 """Adversarial sweep (run_refute): usage .venv/bin/python test/adversarial/run_refute.py ARGS (see sys.argv below); prints counts and every violation."""
-import sys; sys.path.insert(0, __import__('os').path.dirname(__file__))
-import harness, run_random
+import sys
+from pathlib import Path
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness, run_random
 from fibration_ros.planner import FibrationPlanner
 seeds=[]; s=0; cases=0
 family=sys.argv[1]; N=int(sys.argv[2])

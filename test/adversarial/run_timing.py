@@ -1,6 +1,9 @@
 """Adversarial sweep (run_timing): usage .venv/bin/python test/adversarial/run_timing.py ARGS (see sys.argv below); prints counts and every violation."""
-import sys,time; sys.path.insert(0, __import__('os').path.dirname(__file__))
-import harness
+import sys
+import time
+from pathlib import Path
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import harness
 t=time.time(); bad=0
 for s in range(int(sys.argv[1])):
     try: w=harness.timing_violation(s)

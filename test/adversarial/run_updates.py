@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import attack  # noqa: E402
-import harness  # noqa: E402
-import run_random  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import attack  # noqa: E402
+from adversarial import harness  # noqa: E402
+from adversarial import run_random  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.core.scene import Scenario, Scene  # noqa: E402
 

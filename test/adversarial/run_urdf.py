@@ -23,9 +23,9 @@ import numpy as np
 import shapely
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import attack  # noqa: E402
-import harness  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
+from adversarial import attack  # noqa: E402
+from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.scene import Query, Scenario, Scene  # noqa: E402
 from fibration_ros.core.urdf_arm import arm_from_urdf  # noqa: E402

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
 from fibration_ros.core.scene import Query, load_scenario, parse_scenario  # noqa: E402

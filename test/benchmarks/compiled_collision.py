@@ -1,9 +1,9 @@
 """The independent checker's collision predicate, compiled with numba (benchmark-only; needs `numba`).
 
 OMPL at its best has a compiled collision checker; this is ours for it. It decides exactly what
-test/independent_checker.py decides for one configuration: a link segment collides when its
+test/oracles/independent_checker.py decides for one configuration: a link segment collides when its
 distance to a circle's disk or to a polygon's closed region (shell minus holes) is at most the
-link radius. test/test_bench_peer.py checks the two agree on random configurations.
+link radius. test/benchmarks/test_bench_peer.py checks the two agree on random configurations.
 
 - ``collides(q)``: one configuration.
 - ``motion_free(q1, q2, step)``: the straight joint-space motion q1 -> q2, checked at states so

@@ -3,9 +3,9 @@
     cd test/benchmarks && PYTHONPATH=../.. ../../.venv/bin/python completeness.py
     (options: --links 3 4 --count 12 4 --cells 360 160 --budget 10 --ompl-limit 1)
 
-For each nR arm (n = 3, 4) and each generated family of test/torus_oracle.py (caged_link,
+For each nR arm (n = 3, 4) and each generated family of test/oracles/torus_oracle.py (caged_link,
 trapped_arm, cluttered), on the first ``count`` scenes:
-- the oracle (test/torus_oracle.py: a conservative grid over the whole torus, sharing no code with
+- the oracle (test/oracles/torus_oracle.py: a conservative grid over the whole torus, sharing no code with
   the planner) at ``cells`` per joint: 360 for 3R is 1 degree (4.7e7 cells); for 4R the grid is
   one byte per cell, so 160 (2.25 degrees, 6.6e8 cells, 0.7 GB) is about 45 s a scene here;
 - the planner, cold (its shared caches forgotten), with a ``budget`` s time budget; a feasible
@@ -29,17 +29,17 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-sys.path[:0] = [str(ROOT / "test"), str(HERE), str(ROOT)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from independent_checker import check_trajectory  # noqa: E402
-from torus_oracle import decide, generated_scenes  # noqa: E402
+from oracles.independent_checker import check_trajectory  # noqa: E402
+from oracles.torus_oracle import decide, generated_scenes  # noqa: E402
 
 FAMILIES = ("caged_link", "trapped_arm", "cluttered")
 
 
 def run_scene(scenario, cells: int, budget: float, ompl_limit: float, seed: int) -> dict:
-    import ompl_peer
+    from benchmarks import ompl_peer
     began = time.perf_counter()
     oracle = decide(scenario, cells)
     oracle_s = time.perf_counter() - began
@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     parser.add_argument("--budget", type=float, default=10.0, help="planner time budget, s (10)")
     parser.add_argument("--ompl-limit", type=float, default=1.0, help="OMPL RRTConnect limit, s (1)")
     args = parser.parse_args(argv)
-    import ompl_peer
+    from benchmarks import ompl_peer
     ompl_peer.warm_up()
     ompl_peer.ou.RNG.setSeed(12345)
     ok = True

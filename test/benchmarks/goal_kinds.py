@@ -4,7 +4,7 @@ For each scene: its point goal, then the tip pose and the joint configuration th
 answer ended in (so every goal is reachable), each planned cold by a fresh FibrationPlanner and
 by the OMPL peer (ompl_peer.py: a pose goal region sampled by IK, a joint goal state) with the
 same time limit. Every path from either is checked here from the angles alone: the independent
-clearance (test/independent_checker.py) on the densified points and the goal's tolerances.
+clearance (test/oracles/independent_checker.py) on the densified points and the goal's tolerances.
 Prints one line per scene and kind: ours (status, ms, path length in rad) | OMPL's (outcome,
 first-solution ms, simplified length).
 
@@ -22,18 +22,18 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path[:0] = [str(HERE), str(HERE.parent)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.densify import densify  # noqa: E402
 from fibration_ros.core.kinematics import tip_position  # noqa: E402
 from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from independent_checker import Clearance  # noqa: E402
-import ompl_peer  # noqa: E402
+from oracles.independent_checker import Clearance  # noqa: E402
+from benchmarks import ompl_peer  # noqa: E402
 
 REPO = HERE.parents[1]
-SCENES = ["test/scenes_search/easy_005r.yaml", "test/scenes_search/easy_020r.yaml",
-          "test/scenes_search/easy_050r.yaml", "config/paper_3r_scenario.yaml", "config/paper_5r_scenario.yaml"]
+SCENES = ["test/benchmarks/scenes_search/easy_005r.yaml", "test/benchmarks/scenes_search/easy_020r.yaml",
+          "test/benchmarks/scenes_search/easy_050r.yaml", "config/paper_3r_scenario.yaml", "config/paper_5r_scenario.yaml"]
 
 
 def reached(scene, query, q) -> bool:

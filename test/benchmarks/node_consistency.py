@@ -35,10 +35,14 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from conftest import PlannerIO, Probe, fresh_call, planning_process_pid  # noqa: E402
+from ros_harness.dds import Probe, fresh_call
+
+from ros_harness.node_process import planning_process_pid
+
+from ros_harness.planner_io import PlannerIO
 
 from fibration_ros.core.scene import load_scenario  # noqa: E402
 

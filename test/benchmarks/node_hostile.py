@@ -28,10 +28,14 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from conftest import PlannerIO, Probe, rss_kib  # noqa: E402
+from ros_harness.dds import Probe
+
+from ros_harness.node_process import rss_kib
+
+from ros_harness.planner_io import PlannerIO
 
 JOINTS = [f"joint{i}" for i in range(1, 6)]
 START = [0.5, 0.6, 0.5, 0.4, 0.2]

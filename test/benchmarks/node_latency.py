@@ -33,10 +33,12 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from conftest import PlannerIO, Probe  # noqa: E402
+from ros_harness.dds import Probe
+
+from ros_harness.planner_io import PlannerIO
 
 from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search  # noqa: E402

@@ -45,13 +45,15 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from conftest import PlannerIO, Probe, diagnostic_values, square, trajectory_positions  # noqa: E402
-from independent_checker import check_trajectory  # noqa: E402
+from ros_harness.dds import Probe
+
+from ros_harness.planner_io import PlannerIO, diagnostic_values, square, trajectory_positions
+from oracles.independent_checker import check_trajectory  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
-from test_node_autoreplan import blocker_on  # noqa: E402
+from ros_harness.blockers import blocker_on  # noqa: E402
 
 from fibration_ros.core.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
 

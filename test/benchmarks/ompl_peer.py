@@ -1,8 +1,8 @@
 """OMPL at its best on our problems, with our validity model (benchmark-only; needs `ompl`, `numba`).
 
 - State space: n SO(2) joints (continuous, like ours), OMPL's compound L1 metric.
-- Validity: test/independent_checker.py's collision predicate compiled with numba
-  (compiled_collision.py; test/test_bench_peer.py checks they agree): exact segment geometry,
+- Validity: test/oracles/independent_checker.py's collision predicate compiled with numba
+  (compiled_collision.py; test/benchmarks/test_bench_peer.py checks they agree): exact segment geometry,
   closed obstacles, thick links, no self-collision. About 1-2 us per state through the binding.
 - Motions: a custom MotionValidator that checks a whole motion in one compiled call, at states so
   close that no arm point moves more than MOTION_STEP (the independent checker's own sampling
@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from compiled_collision import CompiledModel
+from benchmarks.compiled_collision import CompiledModel
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou

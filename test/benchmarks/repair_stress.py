@@ -33,9 +33,9 @@ import numpy as np
 import shapely
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
-from independent_checker import check_trajectory  # noqa: E402
+from oracles.independent_checker import check_trajectory  # noqa: E402
 
 from fibration_ros.core.kinematics import joint_positions  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402

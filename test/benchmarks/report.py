@@ -5,8 +5,8 @@ import re
 import statistics
 from pathlib import Path
 
-import ompl_peer
-import scenes
+from benchmarks import ompl_peer
+from benchmarks import scenes
 
 README_BEGIN, README_END = "<!-- benchmark-headline:begin -->", "<!-- benchmark-headline:end -->"
 
@@ -248,7 +248,7 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         f"- The peer: {ompl_peer.CONFIGURATION.format(planner=planner)}. Loading the compiled predicate "
         f"({run['numba_load_s']:.2f} s in this run) happens once before any timing.",
         "- Every trajectory, from every planner, was accepted by the independent checker "
-        "(`test/independent_checker.py`: exact geometry, continuous motion, plus joint limits) before it "
+        "(`test/oracles/independent_checker.py`: exact geometry, continuous motion, plus joint limits) before it "
         "counted; `rejected` marks one it refused. Our `infeasible` is `correct` only where the scene is "
         "known infeasible, `unverified` where it is unlabelled.",
         "- Times are wall-clock seconds, median (min-max) over runs. Ratios are our cold median over OMPL's "
@@ -380,7 +380,7 @@ def write(out: Path, run, args, readme: Path | None = None) -> None:
         "bindings (2.0.1) have no multilevel planner (QRRT). Scenes with joint limits are not given to "
         "OMPL (its SO(2) joints have none).",
         "- Labels of the caged and cluttered classes: `test/benchmarks/scenes/labels.json` says what "
-        "proved each (a whole-torus conservative grid, test/torus_oracle.py, when present; otherwise "
+        "proved each (a whole-torus conservative grid, test/oracles/torus_oracle.py, when present; otherwise "
         "only a grid BFS path the checker accepts, and the rest stay unlabelled).",
         "",
         "## The OMPL problems in our format",

@@ -4,7 +4,7 @@
     .venv/bin/python test/benchmarks/run_benchmarks.py --quick   # smoke run, writes /tmp only
 
 Every answer is judged the same way: a trajectory from any planner counts only if the independent
-checker (test/independent_checker.py) accepts it; an "infeasible" counts as correct only on a scene
+checker (test/oracles/independent_checker.py) accepts it; an "infeasible" counts as correct only on a scene
 whose `expect` is infeasible (true by construction, or proved: see each scene's description or
 proof), as wrong on a feasible one, and as unverified on an unlabelled one. Times are wall-clock
 in this process. Peak memory is measured in a fresh subprocess per run.
@@ -26,11 +26,11 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
-sys.path[:0] = [str(HERE), str(HERE.parent), str(ROOT)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
-import grid_baseline  # noqa: E402
-import scenes  # noqa: E402
-from independent_checker import check_trajectory  # noqa: E402
+from benchmarks import grid_baseline  # noqa: E402
+from benchmarks import scenes  # noqa: E402
+from oracles.independent_checker import check_trajectory  # noqa: E402
 
 from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches  # noqa: E402
 from fibration_ros.core.result import Trajectory  # noqa: E402
@@ -131,7 +131,7 @@ def run_ours(scenario, runs: int, budget: float) -> dict:
 
 
 def run_ompl(scenario, planner: str, runs: int, limit: float, seed0: int) -> dict:
-    import ompl_peer
+    from benchmarks import ompl_peer
     summary = {"runs": runs, "times": [], "simplify": [], "states": [], "outcomes": [],
                "first": [], "simplified": []}
     for run in range(runs):
@@ -182,7 +182,7 @@ def memory_probe(path: str, planner: str, budget: float) -> dict:
     """Run in a fresh interpreter: one planning run and this process's peak resident memory."""
     scenario = load_scenario(path)
     if planner != "ours":
-        import ompl_peer
+        from benchmarks import ompl_peer
         ompl_peer.warm_up()
     before = peak_resident_mib()
     began = time.perf_counter()
@@ -267,11 +267,11 @@ def main(argv=None) -> int:
     if args.out is None:
         args.out = Path(tempfile.mkdtemp(prefix="fibration_bench_")) if args.quick else ROOT / "docs"
     if args.report:
-        import report
+        from benchmarks import report
         report.write(args.out, json.loads(args.report.read_text()), args, readme=_readme(args))
         return 0
     began = time.perf_counter()
-    import ompl_peer
+    from benchmarks import ompl_peer
     compile_s = ompl_peer.warm_up()
     ompl_peer.ou.RNG.setSeed(12345)  # OMPL's global seed: the runs differ, the sequence repeats
 
@@ -306,7 +306,7 @@ def main(argv=None) -> int:
            "grid_n": GRID_N, "timing": [VELOCITY, ACCELERATION],
            "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows, "memory": memory}
     (args.out / "benchmarks.json").write_text(json.dumps(run, indent=1))
-    import report
+    from benchmarks import report
     report.write(args.out, run, args, readme=_readme(args))
     if not args.quick:
         from fibration_ros.tools import plotting  # the paper's figures from the shared scenes, same run

@@ -13,7 +13,7 @@
 - cluttered_<n>r_<seed>: 12-16 random circles and convex polygons, a random free start, the goal
   the tip of another random free configuration. Labelled by `label`.
 
-`label` decides a scene by a whole-torus conservative grid when test/torus_oracle.py is present
+`label` decides a scene by a whole-torus conservative grid when test/oracles/torus_oracle.py is present
 (``torus_oracle.decide(scenario, cells_per_joint) -> "feasible" | "infeasible" | None``, from the
 lift branch; ORACLE_CELLS per joint, 3R only). Without it (and at 4R),
 the only proof available here is a path: the full-grid BFS baseline (grid_baseline.py, N = 64) is
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from fibration_ros.core.scene import Arm, Query, Scene, parse_scenario
-from independent_checker import Clearance, check_trajectory, joint_positions
+from oracles.independent_checker import Clearance, check_trajectory, joint_positions
 
 TRAP_GAP = (0.015, 0.04)      # metres between a hugging circle and the start arm
 TRAP_CLEARANCE = 0.01         # what the witness motion keeps from every hugging circle
@@ -42,7 +42,7 @@ ORACLE_CELLS = {3: 160}
 
 
 def _scenes():
-    import scenes  # scenes.py imports this module lazily; the helpers live there
+    from benchmarks import scenes  # scenes.py imports this module lazily; the helpers live there
     return scenes
 
 
@@ -197,7 +197,7 @@ def label(data: dict, cache_path: Path) -> dict:
     key = _fingerprint(data)
     entry = cache.get(data["name"])
     try:
-        import torus_oracle
+        from oracles import torus_oracle
     except ImportError:
         torus_oracle = None
     cells = ORACLE_CELLS.get(len(data["robot"]["link_lengths"]))
@@ -230,7 +230,7 @@ def label(data: dict, cache_path: Path) -> dict:
 
 
 def _grid_label(scenario) -> str | None:
-    import grid_baseline
+    from benchmarks import grid_baseline
     run = grid_baseline.plan(scenario.scene, scenario.query, LABEL_GRID)
     if run.outcome == "feasible" and check_trajectory(scenario.scene, scenario.query, run.positions).ok:
         return "feasible"

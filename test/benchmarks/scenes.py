@@ -27,10 +27,10 @@ import shapely
 import yaml
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))  # the independent checker lives in test/
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle  # noqa: E402
-from independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
+from oracles.independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
 SCENE_DIR = HERE / "scenes"
 FAMILY_SIZES = (3, 4, 5, 7, 10, 15, 20, 50, 100)
@@ -250,7 +250,7 @@ def _ompl_scene(name, n, obstacles, goal, start, note) -> dict:
 
 def problems() -> dict:
     """Every generated scene: name -> (builder, arguments), built only when asked for."""
-    import scene_classes
+    from benchmarks import scene_classes
     table = {}
     for n in FAMILY_SIZES:
         table[f"family_{n:02d}r_feasible"] = (feasible_instance, (n, 100 + n))
@@ -263,7 +263,7 @@ def problems() -> dict:
 
 def generate(directory: Path = SCENE_DIR, names=None) -> list[Path]:
     """Write the generated scenes (all, or those in ``names``); unlabelled ones get labelled."""
-    import scene_classes
+    from benchmarks import scene_classes
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, (build, arguments) in problems().items():

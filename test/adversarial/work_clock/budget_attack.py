@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.resolution import Resolution  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene  # noqa: E402

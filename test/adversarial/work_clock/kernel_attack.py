@@ -22,12 +22,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
-sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.verify import ArmChecker  # noqa: E402
 from fibration_ros.search import clearance_kernel as new_kernel  # noqa: E402
 from fibration_ros.search.search_checker import MIN_INTERVAL, MIN_SWEEP, NEAR_END_SHARE, SearchChecker  # noqa: E402
-import harness  # noqa: E402
+from adversarial import harness  # noqa: E402
 
 
 def old_kernel():

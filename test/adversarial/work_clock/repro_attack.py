@@ -14,12 +14,11 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
-sys.path.insert(0, str(HERE.parents[1]))
-sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.scene import Circle, Query, load_scenario  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-import harness  # noqa: E402
+from adversarial import harness  # noqa: E402
 
 CUT = 0.6
 
@@ -80,7 +79,7 @@ def main():
     args = parser.parse_args()
     scenarios = []
     if args.files:
-        for pattern in ["test/scenes_search/*.yaml", "../shared/scenarios/*.yaml",
+        for pattern in ["test/benchmarks/scenes_search/*.yaml", "../shared/scenarios/*.yaml",
                         "test/benchmarks/scenes/*_0[3-5]r*.yaml", "test/benchmarks/scenes/ompl_*.yaml",
                         "test/benchmarks/scenes/family_10r_feasible.yaml"]:
             for path in sorted(ROOT.glob(pattern)):

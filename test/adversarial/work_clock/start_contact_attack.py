@@ -20,14 +20,13 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1]))
-sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.core.result import Reason  # noqa: E402
 from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene, SceneError  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from independent_checker import configuration_verdict, contact_depth, joint_positions  # noqa: E402
-import harness  # noqa: E402
+from oracles.independent_checker import configuration_verdict, contact_depth, joint_positions  # noqa: E402
+from adversarial import harness  # noqa: E402
 
 KINDS = ["vertex_on_link", "vertex_on_joint", "edge_along_link", "circle_touch", "circle_offset",
          "poly_offset", "link_inside_poly", "thick_vertex"]
