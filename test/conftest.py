@@ -248,7 +248,7 @@ def scenarios() -> Path:
 @pytest.fixture(scope="module")
 def paper(scenarios):
     """The default scene of the node tests; a module needing another defines its own."""
-    from fibration_ros.core.scene import load_scenario
+    from fibration_ros.core.scenario_file import load_scenario
 
     return load_scenario(scenarios / "paper_3r.yaml")
 
@@ -256,7 +256,7 @@ def paper(scenarios):
 @pytest.fixture(scope="module")
 def paper5(scenarios):
     """The paper's 5R scene, for the modules whose node runs the default 5R config."""
-    from fibration_ros.core.scene import load_scenario
+    from fibration_ros.core.scenario_file import load_scenario
 
     return load_scenario(scenarios / "paper_5r.yaml")
 

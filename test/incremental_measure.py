@@ -17,7 +17,8 @@ import numpy as np
 
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.core.scene import Scene, circle_obstacle, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Scene, circle_obstacle
 
 SCENARIO = "config/paper_5r_scenario.yaml"
 # far from the path from the start (upper right) to the goal (-2.2, -1.6), inside the reach

@@ -19,7 +19,7 @@ import attack  # noqa: E402
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.core.result import Status  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 COARSE = Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16, search_step=0.1, orientation_bins=16)
 # hair_gaps/: hard cases of hair-thin gaps (none wrong), refereed per link (a base link 1e-9 m

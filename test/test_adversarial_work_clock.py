@@ -23,7 +23,8 @@ sys.path.insert(0, str(HERE / "adversarial"))
 sys.path.insert(0, str(HERE / "adversarial" / "work_clock"))
 
 from fibration_ros.core.result import Reason  # noqa: E402
-from fibration_ros.core.scene import Circle, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.planner.fibration_planner import prepare_search  # noqa: E402
 import harness  # noqa: E402

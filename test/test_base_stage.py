@@ -4,7 +4,8 @@ import numpy as np
 
 from fibration_ros.stages.base_stage import (build_base_stage, build_occupancy, component_samples, link1_arc,
                                       toroidal_components)
-from fibration_ros.core.scene import Arm, Scene, circle_obstacle, load_scenario, polygon_obstacle
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Arm, Scene, circle_obstacle, polygon_obstacle
 from fibration_ros.core.verify import ArmChecker
 from fibration_ros.stages.workspace import Lattice
 

@@ -20,7 +20,8 @@ sys.path[:0] = [str(HERE / "benchmarks"), str(HERE)]
 import scene_classes  # noqa: E402
 from independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
-from fibration_ros.core.scene import Query, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 
 SCENARIOS = sorted((HERE.parent.parent / "shared" / "scenarios").glob("*.yaml")) + [
     HERE / "benchmarks" / "scenes" / f"{name}.yaml"

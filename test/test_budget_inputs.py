@@ -25,8 +25,9 @@ from fibration_ros.search.goal_sampler import newton_target
 from fibration_ros.stages.incremental import BlockedRows
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import (Arm, Query, Scene, SceneError, base_distance_bound, circle_obstacle,
-                                 load_scenario, parse_scenario, polygon_obstacle)
+from fibration_ros.core.obstacle_union import base_distance_bound
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario
+from fibration_ros.core.scene import Arm, Query, Scene, SceneError, circle_obstacle, polygon_obstacle
 from fibration_ros.core.verify import ArmChecker
 
 HERE = Path(__file__).resolve().parent

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.core.scene import Arm, PolygonObstacle, Query, Scenario, Scene, load_scenario
+from fibration_ros.core.scenario_file import Scenario, load_scenario
+from fibration_ros.core.scene import Arm, PolygonObstacle, Query, Scene
 from independent_checker import Clearance
 from torus_oracle import classify_cells, decide, generated_scene, generated_scenes
 

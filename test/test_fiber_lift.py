@@ -10,7 +10,7 @@ import pytest
 from fibration_ros.stages.fiber_lift import fiber_components, orientation_bin
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from independent_checker import Clearance
 
 SCENARIOS = "../shared/scenarios"

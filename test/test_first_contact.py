@@ -20,7 +20,7 @@ import pytest
 from conftest import JOINTS_5R, PlannerIO, installed_config
 from independent_checker import check_trajectory
 
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO.parent / "shared" / "scenarios"

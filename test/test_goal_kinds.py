@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import Arm, Circle, Query, Scene, SceneError, load_scenario, parse_scenario
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario
+from fibration_ros.core.scene import Arm, Circle, Query, Scene, SceneError
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.stages import goal_certificates
 from fibration_ros.tools import cli

@@ -22,7 +22,8 @@ sys.path.insert(0, str(HERE / "adversarial"))
 import attack_budgets  # noqa: E402
 
 from fibration_ros.core.kinematics import tip_position  # noqa: E402
-from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
 REPRODUCERS = sorted((HERE / "adversarial" / "float_goal").glob("*.yaml"))

@@ -9,7 +9,8 @@ import pytest
 
 from fibration_ros.stages import certificates
 from fibration_ros.planner import FibrationPlanner, Resolution
-from fibration_ros.core.scene import Query, Scene, circle_obstacle, load_scenario, polygon_obstacle
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query, Scene, circle_obstacle, polygon_obstacle
 from fibration_ros.core.verify import ArmChecker
 
 SCENARIOS = "../shared/scenarios"

@@ -8,7 +8,8 @@ import pytest
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status
-from fibration_ros.core.scene import Scene, SceneError, circle_obstacle, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Scene, SceneError, circle_obstacle
 from independent_checker import Clearance, check_trajectory
 
 SCENARIOS = "../shared/scenarios"

@@ -95,10 +95,11 @@ def test_the_node_process_does_not_load_numba():
 
 
 def test_the_public_import_paths_stay():
-    from fibration_ros.core import scene
+    from fibration_ros.core import scenario_file, scene
     from fibration_ros.core.resolution import Resolution as CoreResolution
     from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches
-    from fibration_ros.scene import load_scenario
+    from fibration_ros.scene import Query, load_scenario
 
-    assert load_scenario is scene.load_scenario and Resolution is CoreResolution
+    assert load_scenario is scenario_file.load_scenario and Query is scene.Query
+    assert Resolution is CoreResolution
     assert callable(forget_shared_caches) and FibrationPlanner.__module__.startswith("fibration_ros.planner")

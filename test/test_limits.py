@@ -14,7 +14,8 @@ from fibration_ros.stages import certificates
 from fibration_ros.stages.base_stage import build_base_stage, build_occupancy, toroidal_components
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import Arm, Scene, SceneError, circle_obstacle, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Arm, Scene, SceneError, circle_obstacle
 from fibration_ros.stages.chain import StageCache
 from fibration_ros.core.verify import ArmChecker
 from fibration_ros.stages.workspace import Lattice

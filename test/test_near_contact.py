@@ -23,7 +23,8 @@ import harness  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict, joint_positions, segment_distances  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.core.result import Reason, Status  # noqa: E402
-from fibration_ros.core.scene import Circle, Scenario, Scene, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle, Scene  # noqa: E402
 
 REPRODUCERS = ["thick_link_hair_gap_2r", "wall_slot_0.001_3r", "wall_slot_1em06_3r", "start_on_limit_2r"]
 GAPS = [1e-9, 1e-7, 1e-5, 1e-4]

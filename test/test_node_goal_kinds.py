@@ -14,7 +14,8 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 
-from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query
 from independent_checker import Clearance
 
 JOINTS = ["joint1", "joint2", "joint3"]

@@ -14,7 +14,8 @@ from independent_checker import check_trajectory
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.parameter import Parameter
 
-from fibration_ros.core.scene import Scene, load_scenario, polygon_obstacle
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Scene, polygon_obstacle
 
 JOINTS_3R = ["joint1", "joint2", "joint3"]
 ANSWER_SET = re.compile(r"\[obstacles revision (\d+), stamp (\d+)\.(\d{9})\]$")

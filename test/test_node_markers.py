@@ -15,7 +15,8 @@ from test_node_autoreplan import blocker_on
 from visualization_msgs.msg import MarkerArray
 
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.ros.markers import BRANCH_COLORS
 from fibration_ros.ros.planning_process import merged_rectangles

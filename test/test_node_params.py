@@ -11,7 +11,7 @@ from rcl_interfaces.srv import (DescribeParameters, GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
 
 from fibration_ros.core.kinematics import joint_positions
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 
 JOINTS = ["joint1", "joint2", "joint3"]
 

@@ -18,7 +18,8 @@ from conftest import (PlannerIO, installed_config, planning_process_pid, rss_kib
 from independent_checker import check_trajectory
 from std_srvs.srv import Trigger
 
-from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query
 
 JOINTS = ["joint1", "joint2", "joint3"]
 SOAK_S = float(os.environ.get("FIBRATION_SOAK_S", "60"))

@@ -4,7 +4,8 @@ import pytest
 from fibration_ros.core.densify import densify
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import Query, SceneError, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query, SceneError
 
 from independent_checker import check_trajectory
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from fibration_ros.planner import FibrationPlanner
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -5,7 +5,7 @@ import pytest
 
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from independent_checker import check_trajectory
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / ".." / "shared" / "scenarios").glob("*.yaml"))

@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from fibration_ros.core.scene import (Arm, Query, SceneError, circle_obstacle, load_scenario, parse_scenario,
-                                 polygon_obstacle)
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario
+from fibration_ros.core.scene import Arm, Query, SceneError, circle_obstacle, polygon_obstacle
 
 
 def test_arm_defaults_and_validation():

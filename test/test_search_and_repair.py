@@ -5,7 +5,8 @@ import numpy as np
 from fibration_ros.core.kinematics import tip_position
 from fibration_ros.core.densify import densify
 from fibration_ros.search.rrt_connect import BidirectionalTree as JointSpaceRepair
-from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query
 from fibration_ros.search.goal_sampler import goal_configurations
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings, WorkspaceDistance
 from fibration_ros.core.geometry import ObstacleGeometry

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.core.result import Reason, Status
-from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle
+from fibration_ros.core.scenario_file import parse_scenario
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle
 from independent_checker import check_trajectory
 
 COARSE = Resolution(base_grid=96, lattice_cell=0.08, fiber_samples=32, search_step=0.1, orientation_bins=32)

@@ -8,7 +8,8 @@ import pytest
 from fibration_ros.core.densify import densify
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status, Trajectory
-from fibration_ros.core.scene import SceneError, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import SceneError
 from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION, SAMPLE_PERIOD
 from fibration_ros.core.verify import verify_trajectory
 

@@ -11,7 +11,8 @@ import yaml
 from fibration_ros.core.kinematics import tip_position
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status
-from fibration_ros.core.scene import Query, Scene, SceneError, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query, Scene, SceneError
 from fibration_ros.core.urdf_arm import arm_from_urdf
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"

@@ -411,7 +411,7 @@ def decide_goal(scenario, cells_per_joint: int = 128) -> str | None:
     if any(limit is not None for limit in arm.joint_limits):
         return None
     n, N = arm.n, cells_per_joint
-    from fibration_ros.core.scene import Scenario
+    from fibration_ros.core.scenario_file import Scenario
     relaxed = Scenario(scenario.name, scenario.scene, query.tip_relaxation(arm))   # the tip bits are replaced below
     status = _cell_status(relaxed, N) & np.uint8(BLOCKED | FREE)
     reaching, may = _goal_cells(scenario, N)
@@ -431,7 +431,8 @@ def decide_goal(scenario, cells_per_joint: int = 128) -> str | None:
 # ---- seeded 3R scenes for the tests (and benchmarks) that hold the planner against the oracle ----
 
 def _scenario(name, lengths, obstacles, start, goal, tolerance=0.02):
-    from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene
+    from fibration_ros.core.scenario_file import Scenario
+    from fibration_ros.core.scene import Arm, Circle, Query, Scene
     circles = tuple(Circle(tuple(map(float, c)), float(r)) for c, r in obstacles)
     return Scenario(name, Scene(Arm(tuple(map(float, lengths))), circles),
                     Query(tuple(map(float, start)), tuple(map(float, goal)), tolerance))

@@ -31,6 +31,7 @@ import shapely
 from scipy.spatial import cKDTree
 from shapely.geometry.polygon import orient
 
+from fibration_ros.core.kinematics import wrap_angle
 from fibration_ros.core.scene import Circle, Obstacle
 
 QUAD_SEGS = 8
@@ -55,10 +56,6 @@ TWO_PI = 2.0 * math.pi
 _SMALLEST_POSITIVE = np.finfo(float).tiny
 # a float point-segment distance lies within 16 units of roundoff of the coordinates' magnitude
 DISTANCE_ROUNDING = 16 * 2.0 ** -53
-
-
-def wrap_angle(angle):
-    return (np.asarray(angle) + math.pi) % TWO_PI - math.pi
 
 
 def _point_segment_distance_xy(px, py, ax, ay, bx, by):

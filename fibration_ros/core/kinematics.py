@@ -5,7 +5,14 @@ All functions broadcast over leading axes of ``q``.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def wrap_angle(angle):
+    """The angle in [-pi, pi) (broadcast)."""
+    return (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
 
 
 def absolute_angles(q: np.ndarray) -> np.ndarray:

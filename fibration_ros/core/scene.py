@@ -1,22 +1,22 @@
-"""Scene model: the arm, its obstacles and a planning query, with validation.
+"""Scene model: the arm, its obstacles and a planning query, with validation of their values.
 
-Everything the planner consumes passes through here, so bad input is rejected once, with a
-message that names the offending field or obstacle (``SceneError``), before any stage runs.
+Everything the planner consumes passes through these types, so bad input is rejected once, with
+a message that names the offending field or obstacle (``SceneError``), before any stage runs.
+The scenario file that describes them is read by ``core/scenario_file``; the obstacles' unions
+and distance bounds are ``core/obstacle_union``.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Sequence, Union
+from dataclasses import dataclass
+from typing import Any, Union
 
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
-from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
-from fibration_ros.core.kinematics import angle_rounding, tip_position, tip_surely_within
+from fibration_ros.core.kinematics import angle_rounding, tip_position, tip_surely_within, wrap_angle
 
 # Coordinates beyond this are rejected: they are almost surely unit errors, and they would
 # ruin the floating-point margins the certificates rely on.
@@ -253,11 +253,6 @@ DEFAULT_GOAL_ORIENTATION_TOLERANCE = 0.02
 DEFAULT_GOAL_JOINT_TOLERANCE = 0.01
 
 
-def wrap_angle(angle):
-    """The angle in [-pi, pi) (broadcast)."""
-    return (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
-
-
 @dataclass(frozen=True)
 class Query:
     """From ``start`` (one angle per joint, rad) to a goal of one of three kinds (``kind``):
@@ -383,220 +378,3 @@ class Query:
         if self.kind == "pose":
             return f"pose goal ({self.goal[0]:g}, {self.goal[1]:g}, theta {self.goal_theta:g})"
         return f"goal ({self.goal[0]:g}, {self.goal[1]:g})"
-
-
-def parse_goal(data: dict, start: tuple) -> Query:
-    """The query of a scenario mapping: ``goal: [x, y]`` (a tip point), ``goal: {x, y, theta}``
-    (a tip pose) or ``goal_joints: [..]`` (a joint configuration), with ``goal_tolerance``,
-    ``goal_orientation_tolerance`` and ``goal_joint_tolerance``; a tolerance that does not apply
-    to the goal's kind is refused (it would be silently ignored)."""
-    has_goal, has_joints = "goal" in data, "goal_joints" in data
-    if has_goal and has_joints:
-        raise SceneError("a scenario has either 'goal' (a tip point or pose) or 'goal_joints', not both")
-    if not (has_goal or has_joints):
-        raise SceneError("scenario is missing 'goal' (or 'goal_joints')")
-    tolerances = {key: data[key] for key in ("goal_tolerance", "goal_orientation_tolerance", "goal_joint_tolerance")
-                  if key in data}
-    if has_joints:
-        for key in ("goal_tolerance", "goal_orientation_tolerance"):
-            if key in tolerances:
-                raise SceneError(f"'{key}' applies to a tip goal ('goal'), not to 'goal_joints' "
-                                 f"(use goal_joint_tolerance)")
-        joints = data["goal_joints"]
-        if not isinstance(joints, (list, tuple)):
-            raise SceneError(f"goal_joints must be a list of joint angles (rad), got {joints!r}")
-        return Query.joints(start, joints, tolerances.get("goal_joint_tolerance", DEFAULT_GOAL_JOINT_TOLERANCE))
-    if "goal_joint_tolerance" in tolerances:
-        raise SceneError("'goal_joint_tolerance' applies to 'goal_joints', not to a tip goal")
-    goal = data["goal"]
-    tolerance = tolerances.get("goal_tolerance", DEFAULT_GOAL_TOLERANCE)
-    if isinstance(goal, dict):
-        keys = set(goal)
-        if keys != {"x", "y", "theta"}:
-            raise SceneError(f"a pose goal is {{x: .., y: .., theta: ..}} (theta: the last link's absolute "
-                             f"angle, rad), got keys {sorted(map(str, keys))}")
-        return Query.pose(start, goal["x"], goal["y"], goal["theta"], tolerance,
-                          tolerances.get("goal_orientation_tolerance", DEFAULT_GOAL_ORIENTATION_TOLERANCE))
-    if "goal_orientation_tolerance" in tolerances:
-        raise SceneError("'goal_orientation_tolerance' applies to a pose goal ({x, y, theta}), not to a point goal")
-    return Query(start, goal, tolerance)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A scene and a query as a scenario file describes them, with the answer it expects
-    (``expect``, or None) and the file it came from."""
-
-    name: str
-    scene: Scene
-    query: Query
-    description: str = ""
-    expect: str | None = None
-    source: str = field(default="", compare=False)
-
-
-def parse_obstacle(entry: Any, index: int) -> Obstacle:
-    if not isinstance(entry, dict):
-        raise SceneError(f"obstacles[{index}] must be a mapping, got {entry!r}")
-    name = str(entry.get("name", f"obstacles[{index}]"))
-    if "circle" in entry:
-        spec = entry["circle"]
-        if not isinstance(spec, dict) or "center" not in spec or "radius" not in spec:
-            raise SceneError(f"obstacle '{name}': circle needs center and radius")
-        return circle_obstacle(spec["center"], spec["radius"], name)
-    if "polygon" in entry:
-        return polygon_obstacle(entry["polygon"], entry.get("holes", ()), name)
-    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(entry)}")
-
-
-def parse_obstacles(entries: Any) -> tuple[Obstacle, ...]:
-    if entries is None:
-        return ()
-    if not isinstance(entries, list):
-        raise SceneError(f"obstacles must be a list, got {type(entries).__name__}")
-    return tuple(parse_obstacle(e, i) for i, e in enumerate(entries))
-
-
-def parse_arm(robot: Any) -> Arm:
-    if not isinstance(robot, dict) or "link_lengths" not in robot:
-        raise SceneError("robot must be a mapping with link_lengths")
-    lengths = robot["link_lengths"]
-    if not isinstance(lengths, (list, tuple)):
-        raise SceneError(f"link_lengths must be a list, got {lengths!r}")
-    # absent or null: every joint continuous; a list must have one entry per joint (Arm checks)
-    limits = robot.get("joint_limits")
-    if limits is None:
-        limits = ()
-    elif not isinstance(limits, (list, tuple)) or not limits:
-        raise SceneError(f"joint_limits must be a list with one entry per joint ([lower, upper] or null), "
-                         f"got {limits!r}")
-    return Arm(tuple(lengths), tuple(robot.get("joint_names") or ()),
-               robot.get("link_radius", 0.0) or 0.0, tuple(limits))
-
-
-def parse_scenario(data: Any, source: str = "") -> Scenario:
-    if not isinstance(data, dict):
-        raise SceneError("a scenario must be a YAML mapping")
-    for key in ("robot", "start"):
-        if key not in data:
-            raise SceneError(f"scenario is missing '{key}'")
-    arm = parse_arm(data["robot"])
-    if not isinstance(data["start"], (list, tuple)):
-        raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
-    query = parse_goal(data, tuple(data["start"]))
-    query.check_against(arm)
-    expect = data.get("expect")
-    if expect is not None and expect not in ("feasible", "infeasible"):
-        raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
-    return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
-                    scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
-                    description=str(data.get("description", "")), expect=expect, source=source)
-
-
-def load_scenario(path: str | Path) -> Scenario:
-    import yaml  # only the file front end needs YAML
-
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise SceneError(f"cannot read scenario {path}: {error.strerror or error}") from None
-    # libyaml's loader where PyYAML was built with it: a 2 MB scenario (16 polygons of 4096
-    # points) loads in 2.6 s instead of the pure-Python loader's 11.6 s; both are safe loaders
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    try:
-        data = yaml.load(text, Loader=loader)
-    except yaml.YAMLError as error:
-        raise SceneError(f"scenario {path} is not valid YAML: {error}".splitlines()[0]) from None
-    return parse_scenario(data, str(path))
-
-
-# distances from coordinates are taken down by this, relative to their magnitude, plus 1e-9 m:
-# a float hypot or point-segment distance is off by a few units of roundoff
-_DISTANCE_SLACK = 1e-12
-
-
-def base_distance_bound(obstacle: Obstacle) -> float:
-    """A lower bound (>= 0) on the distance from the base (the origin) to the closed obstacle,
-    from its coordinates alone (no shapely geometry, a few microseconds per thousand vertices).
-
-    A circle: its centre's distance less its radius. A polygon: when the origin lies outside
-    its shell's bounding box it lies outside the polygon, whose distance is then that to the
-    shell's edges; otherwise 0 (the polygon may hold the base: nothing is claimed). Each is
-    taken down by the float rounding, so the bound errs low: callers that drop obstacles beyond
-    some radius by it keep every obstacle that comes within that radius.
-    """
-    if isinstance(obstacle, Circle):
-        (x, y), radius = obstacle.center, obstacle.radius
-        scale = abs(x) + abs(y) + radius
-        return max(0.0, math.hypot(x, y) - radius - _DISTANCE_SLACK * scale - 1e-9)
-    shell = np.asarray(obstacle.shell, dtype=float)
-    low, high = shell.min(axis=0), shell.max(axis=0)
-    if (low <= 0.0).all() and (high >= 0.0).all():
-        return 0.0
-    following = np.roll(shell, -1, axis=0)
-    direction = following - shell
-    squared = np.einsum("ij,ij->i", direction, direction)
-    # the foot of the perpendicular from the origin, clamped to each edge
-    t = np.clip(-np.einsum("ij,ij->i", shell, direction) / np.where(squared > 0, squared, 1.0), 0.0, 1.0)
-    foot = shell + t[:, None] * direction
-    distance = float(np.hypot(foot[:, 0], foot[:, 1]).min())
-    return max(0.0, distance - _DISTANCE_SLACK * float(np.abs(shell).max()) * 4 - 1e-9)
-
-
-def obstacle_union(obstacles: Sequence[Obstacle], grow: float = 0.0, within: float = math.inf):
-    """Union of the obstacles grown by ``grow`` >= 0, approximated from inside.
-
-    A polygon grown by g is the polygon, the rectangles of width g on the outer side of its edges
-    and the disks of radius g at its convex corners; each disk (and each circle obstacle) is
-    replaced by an inscribed regular polygon, slightly shrunk so that rounded vertices stay
-    inside. So every piece, and the union, lies in the true offset: an inner approximation, the
-    side certificates need (shapely's positive buffer is not one: it fills shallow pockets).
-
-    ``within``: only the union's part in the closed disk of that radius about the origin is
-    asked for. A rectangle or corner disk lies within g of its edge or corner, so one whose edge
-    (corner) is farther than ``within`` + g from the origin does not meet that disk and is left
-    out (pieces are dropped whole, never cut: the union inside the disk is unchanged, and the
-    result stays an inner approximation everywhere).
-    """
-    inset = 1.0 - 1e-12   # relative: vertices computed with cos/sin may sit an ulp outside
-    shapes = []
-    for obstacle in obstacles:
-        if isinstance(obstacle, Circle):
-            shapes.append(_inscribed_polygon(obstacle.center, (obstacle.radius + grow) * inset))
-            continue
-        polygon = orient(obstacle.geometry(), 1.0)
-        shapes.append(polygon)
-        if grow <= 0:
-            continue
-        for ring in [polygon.exterior, *polygon.interiors]:
-            xy = np.asarray(ring.coords)[:-1]
-            following = np.roll(xy, -1, axis=0)
-            direction = following - xy
-            length = np.hypot(direction[:, 0], direction[:, 1])
-            keep = length > 0
-            if math.isfinite(within):
-                keep &= _edge_distance_bound(xy, following) <= within + grow
-            # exterior CCW, holes CW: the obstacle is on the left, outward is to the right
-            outward = np.stack([direction[keep, 1], -direction[keep, 0]], axis=1) / length[keep, None]
-            offset = grow * inset * outward
-            shapes.extend(shapely.polygons(np.stack([xy[keep], following[keep], following[keep] + offset,
-                                                     xy[keep] + offset], axis=1)))
-            into = xy - np.roll(xy, 1, axis=0)
-            convex = into[:, 0] * direction[:, 1] - into[:, 1] * direction[:, 0] > 0
-            if math.isfinite(within):
-                convex &= np.hypot(xy[:, 0], xy[:, 1]) * (1 - 4 * _DISTANCE_SLACK) - 1e-9 <= within + grow
-            shapes.extend(_inscribed_polygon(corner, grow * inset) for corner in xy[convex])
-    return shapely.union_all(shapes) if shapes else Polygon()
-
-
-def _inscribed_polygon(center, radius: float, vertices: int = 64) -> Polygon:
-    angle = np.arange(vertices) * (2 * math.pi / vertices)
-    return Polygon(np.asarray(center) + radius * np.stack([np.cos(angle), np.sin(angle)], axis=1))
-
-
-def _edge_distance_bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(E,) lower bounds on the distances from the origin to the segments a[i] b[i]: every point
-    of a segment lies within half its length of its nearer end (taken down for rounding)."""
-    ends = np.minimum(np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1]))
-    return (ends - 0.5 * np.hypot(*(b - a).T)) * (1 - 4 * _DISTANCE_SLACK) - 1e-9

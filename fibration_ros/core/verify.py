@@ -25,7 +25,8 @@ import shapely
 
 from fibration_ros.core.geometry import DISTANCE_ROUNDING, ObstacleGeometry
 from fibration_ros.core.kinematics import joint_positions, link_displacement_bounds, rounding_bound
-from fibration_ros.core.scene import Circle, Scene, base_distance_bound
+from fibration_ros.core.obstacle_union import base_distance_bound
+from fibration_ros.core.scene import Circle, Scene
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096

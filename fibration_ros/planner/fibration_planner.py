@@ -103,7 +103,8 @@ class FibrationPlanner:
         """
         obstacles = tuple(obstacles)
         if not all(isinstance(o, (Circle, PolygonObstacle)) for o in obstacles):
-            raise SceneError("update_obstacles takes Circle and PolygonObstacle obstacles (see scene.parse_obstacles)")
+            raise SceneError("update_obstacles takes Circle and PolygonObstacle obstacles "
+                             "(see scenario_file.parse_obstacles)")
         scene = Scene(self.scene.arm, obstacles)
         with self._lock:
             if scene == self.scene:

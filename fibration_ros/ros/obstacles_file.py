@@ -13,7 +13,8 @@ from typing import Any
 
 from fibration_ros.ros.input_checks import InputError
 from fibration_ros.ros.package_paths import resolve_path
-from fibration_ros.core.scene import Obstacle, SceneError, parse_obstacles
+from fibration_ros.core.scenario_file import parse_obstacles
+from fibration_ros.core.scene import Obstacle, SceneError
 
 # Default of the parameter max_obstacles_file_bytes, which bounds what a client can make the
 # node read.

@@ -24,7 +24,7 @@ from scipy.sparse.csgraph import dijkstra
 from fibration_ros.core.geometry import TWO_PI, ObstacleGeometry
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import damped_pseudo_inverse, det_j, joint_positions, point_jacobian
-from fibration_ros.core.scene import base_distance_bound
+from fibration_ros.core.obstacle_union import base_distance_bound
 from fibration_ros.core.verify import ArmChecker
 from fibration_ros.core.work_clock import EXPANSION_SECONDS, WorkClock
 from fibration_ros.stages.workspace import covering_cell

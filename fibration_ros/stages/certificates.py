@@ -14,7 +14,8 @@ import numpy as np
 from shapely.geometry import Point, Polygon
 
 from fibration_ros.core.result import Certificate, Reason
-from fibration_ros.core.scene import Circle, Query, Scene, base_distance_bound, obstacle_union
+from fibration_ros.core.obstacle_union import base_distance_bound, obstacle_union
+from fibration_ros.core.scene import Circle, Query, Scene
 from fibration_ros.stages.workspace import StageWorkspace
 
 MARGIN = 1e-9
@@ -69,7 +70,7 @@ def goal_region_obstacles(obstacles, grow: float, total_length: float, tolerance
     total + tolerance + MARGIN from the base). Both lie within ``_vertex_radius(total +
     2 tolerance + 2 MARGIN)`` of the base. Every piece of an obstacle's grown union lies within
     ``grow`` of the obstacle, so an obstacle farther than that radius plus ``grow`` from the base
-    (by ``scene.base_distance_bound``, which errs low: no obstacle that comes nearer is dropped)
+    (by ``obstacle_union.base_distance_bound``, which errs low: no obstacle that comes nearer is dropped)
     meets neither region. Leaving it out changes neither verdict: the goal disk lies in the union
     iff it lies in the union of the pieces that meet it, the base lies in no far piece, and the
     reach disk minus the union is the reach disk minus the pieces that meet it, with the same

@@ -25,7 +25,8 @@ import shapely
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.core.result import Certificate, Reason
-from fibration_ros.core.scene import Arm, Query, Scene, obstacle_union
+from fibration_ros.core.obstacle_union import obstacle_union
+from fibration_ros.core.scene import Arm, Query, Scene
 from fibration_ros.stages.base_stage import BaseOccupancy
 from fibration_ros.stages.certificates import MARGIN, _circumscribed_disk, goal_region_obstacles
 from fibration_ros.stages.workspace import StageWorkspace

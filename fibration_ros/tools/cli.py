@@ -14,7 +14,8 @@ from dataclasses import replace
 
 from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search, search_preparation
 from fibration_ros.core.result import PlanResult, Status
-from fibration_ros.core.scene import Query, SceneError, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query, SceneError
 from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
 
 

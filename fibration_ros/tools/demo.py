@@ -127,7 +127,7 @@ def run(output: Path, timeout: float) -> int:
     from trajectory_msgs.msg import JointTrajectory
     from visualization_msgs.msg import MarkerArray
 
-    from fibration_ros.core.scene import load_scenario
+    from fibration_ros.core.scenario_file import load_scenario
 
     scenario = load_scenario(resolve_path(SCENARIO))
     config = resolve_path(CONFIG)

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from fibration_ros.core.kinematics import joint_positions
-from fibration_ros.core.scene import Circle, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Circle
 
 # det J > 0 only, det J < 0 only, both (the stage's two inverse-kinematics branches)
 BRANCH_COLOURS = {1: (0.20, 0.45, 0.85), -1: (0.85, 0.35, 0.25), 0: (0.55, 0.35, 0.70)}

@@ -23,7 +23,8 @@ sys.path.insert(0, str(HERE.parent))
 
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene  # noqa: E402
 from independent_checker import CheckReport, joint_positions  # noqa: E402
 
 TWO_PI = 2 * math.pi

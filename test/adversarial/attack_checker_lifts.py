@@ -48,8 +48,8 @@ sys.path.insert(0, str(HERE.parent / "benchmarks"))
 import attack  # noqa: E402
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
-from fibration_ros.core.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
-                                 polygon_obstacle)
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene, polygon_obstacle  # noqa: E402
 from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.core.verify import ArmChecker  # noqa: E402
 from independent_checker import check_trajectory, configuration_verdict  # noqa: E402

@@ -46,8 +46,8 @@ from fibration_ros.core import verify  # noqa: E402
 from fibration_ros.stages.certificates import check_start  # noqa: E402
 from fibration_ros.core.geometry import ObstacleGeometry  # noqa: E402
 from fibration_ros.core.kinematics import joint_positions as planner_joints  # noqa: E402
-from fibration_ros.core.scene import (Arm, Circle, PolygonObstacle, Query, Scenario, Scene,  # noqa: E402
-                                 load_scenario, polygon_obstacle)
+from fibration_ros.core.scenario_file import Scenario, load_scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene, polygon_obstacle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.search.search_checker import SearchChecker  # noqa: E402
 from fibration_ros.core.verify import ArmChecker, verify_trajectory  # noqa: E402

@@ -70,7 +70,8 @@ sys.path.insert(0, str(HERE.parent))
 import harness  # noqa: E402
 from attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, Query, Scene  # noqa: E402
 
 getcontext().prec = 80
 OUT = HERE / "goal_kinds"

@@ -27,7 +27,8 @@ import shapely
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene  # noqa: E402
 from independent_checker import check_trajectory, joint_positions  # noqa: E402
 from torus_oracle import _Obstacles, face_components  # noqa: E402  (the oracle's own geometry and labelling)
 

@@ -15,7 +15,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.core.scene import Query, Scenario  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 
 CELLS = {2: 600, 3: 96}
 

@@ -22,7 +22,8 @@ import attack  # noqa: E402
 import harness  # noqa: E402
 import run_random  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
-from fibration_ros.core.scene import Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Scene  # noqa: E402
 
 ORACLE_CELLS = {2: 120, 3: 40}
 # a small resolution keeps a sweep's many plans and stage comparisons quick

@@ -27,7 +27,8 @@ sys.path.insert(0, str(HERE))
 import attack  # noqa: E402
 import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.core.scene import Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Query, Scene  # noqa: E402
 from fibration_ros.core.urdf_arm import arm_from_urdf  # noqa: E402
 
 CONFIG = HERE.parents[1] / "config"

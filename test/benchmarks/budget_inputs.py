@@ -18,7 +18,7 @@ Scene classes, each planned cold (shared caches forgotten) with the CLI's defaul
   its search does not answer early: the whole stage chain, its guide and the heuristic run.
 - tiny_tolerance_5r: paper_5r with a goal tolerance of 1e-300 on a 1 s budget.
 Also the YAML load time of far_stars_5r (2 MB) with the pure-Python and the C loader, and with
-``scene.load_scenario``.
+``scenario_file.load_scenario``.
 
 Prints per scene the planning wall time (a warm-up plan first pays the process's one-time
 costs), the budget and the answer. Numbers are measured on whatever machine runs it, under
@@ -39,7 +39,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from fibration_ros.core.scene import Query, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 
 PAPER_5R = {
     "robot": {"link_lengths": [1.0, 1.0, 0.8, 0.6, 0.4]},
@@ -141,7 +142,7 @@ def load_times(data: dict) -> None:
             print(f"  {name}: {time.perf_counter() - began:.2f} s")
         began = time.perf_counter()
         load_scenario(path)
-        print(f"  scene.load_scenario (parse and validate included): {time.perf_counter() - began:.2f} s")
+        print(f"  scenario_file.load_scenario (parse and validate included): {time.perf_counter() - began:.2f} s")
 
 
 def main(argv=None) -> None:

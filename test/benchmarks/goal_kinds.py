@@ -26,7 +26,8 @@ sys.path[:0] = [str(HERE), str(HERE.parent)]
 
 from fibration_ros.core.densify import densify  # noqa: E402
 from fibration_ros.core.kinematics import tip_position  # noqa: E402
-from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
 from independent_checker import Clearance  # noqa: E402
 import ompl_peer  # noqa: E402

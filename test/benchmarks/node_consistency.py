@@ -40,7 +40,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from conftest import PlannerIO, Probe, fresh_call, planning_process_pid  # noqa: E402
 
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 
 

@@ -38,7 +38,8 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from conftest import PlannerIO, Probe  # noqa: E402
 
-from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search  # noqa: E402
 
 JOINTS = [f"joint{i}" for i in range(1, 6)]

@@ -53,7 +53,8 @@ from independent_checker import check_trajectory  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from test_node_autoreplan import blocker_on  # noqa: E402
 
-from fibration_ros.core.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query, Scene, polygon_obstacle  # noqa: E402
 
 JOINTS = [f"joint{i}" for i in range(1, 6)]
 MOVING, CUTTING = 7, 1

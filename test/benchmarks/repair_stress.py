@@ -40,7 +40,8 @@ from independent_checker import check_trajectory  # noqa: E402
 from fibration_ros.core.kinematics import joint_positions  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
 from fibration_ros.core.result import Status  # noqa: E402
-from fibration_ros.core.scene import Query, Scene, load_scenario, polygon_obstacle  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query, Scene, polygon_obstacle  # noqa: E402
 
 # the node's settings in config/paper_5r.yaml (planning_timeout is the replan's budget)
 RESOLUTION = Resolution(base_grid=256, lattice_cell=0.04, fiber_samples=64, search_step=0.05)

@@ -34,7 +34,7 @@ from independent_checker import check_trajectory  # noqa: E402
 
 from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches  # noqa: E402
 from fibration_ros.core.result import Trajectory  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 SHARED = ROOT.parent / "shared"
 GRID_N = Resolution().fiber_samples  # the planner's angular resolution on every fiber

@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fibration_ros.core.scene import Arm, Query, Scene, parse_scenario
+from fibration_ros.core.scenario_file import parse_scenario
+from fibration_ros.core.scene import Arm, Query, Scene
 from independent_checker import Clearance, check_trajectory, joint_positions
 
 TRAP_GAP = (0.015, 0.04)      # metres between a hugging circle and the start arm

@@ -29,7 +29,8 @@ import yaml
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # the independent checker lives in test/
 
-from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, parse_scenario, polygon_obstacle  # noqa: E402
+from fibration_ros.core.scenario_file import parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Query, Scene, circle_obstacle, polygon_obstacle  # noqa: E402
 from independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
 SCENE_DIR = HERE / "scenes"

@@ -21,7 +21,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 DEFAULT = [HERE / "scenes" / f"family_{n}r_feasible.yaml" for n in ("05", "20", "50", "100")]
 

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT / "test"))
 sys.path.insert(0, str(ROOT / "test" / "benchmarks"))
 
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 SHARED = ROOT / ".." / "shared"
 EASY_SIZES = (5, 7, 20, 50, 100)

@@ -26,7 +26,7 @@ ROOT = HERE.parents[1]
 sys.path[:0] = [str(ROOT / "test"), str(ROOT / "test" / "benchmarks"), str(ROOT)]
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 from independent_checker import check_trajectory  # noqa: E402
 
 SCENES = {

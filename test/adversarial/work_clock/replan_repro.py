@@ -11,7 +11,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[3]
 from fibration_ros.core.kinematics import joint_positions  # noqa: E402
-from fibration_ros.core.scene import Circle, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
 differ = total = 0

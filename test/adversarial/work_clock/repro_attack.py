@@ -17,7 +17,8 @@ ROOT = HERE.parents[2]
 sys.path.insert(0, str(HERE.parents[1]))
 sys.path.insert(0, str(HERE.parent))
 
-from fibration_ros.core.scene import Circle, Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle, Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 import harness  # noqa: E402
 

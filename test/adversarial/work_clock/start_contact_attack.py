@@ -24,7 +24,8 @@ sys.path.insert(0, str(HERE.parents[1]))
 sys.path.insert(0, str(HERE.parent))
 
 from fibration_ros.core.result import Reason  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene, SceneError  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene, SceneError  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from independent_checker import configuration_verdict, contact_depth, joint_positions  # noqa: E402
 import harness  # noqa: E402

@@ -1,0 +1,138 @@
+"""The scenario file format (docs/scenario_format.md): a YAML mapping read into a ``Scenario``,
+an arm, its obstacles and one query, each value validated by the model types of ``core/scene``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fibration_ros.core.scene import (DEFAULT_GOAL_JOINT_TOLERANCE, DEFAULT_GOAL_ORIENTATION_TOLERANCE,
+                                      DEFAULT_GOAL_TOLERANCE, Arm, Obstacle, Query, Scene, SceneError,
+                                      circle_obstacle, polygon_obstacle)
+
+
+def parse_goal(data: dict, start: tuple) -> Query:
+    """The query of a scenario mapping: ``goal: [x, y]`` (a tip point), ``goal: {x, y, theta}``
+    (a tip pose) or ``goal_joints: [..]`` (a joint configuration), with ``goal_tolerance``,
+    ``goal_orientation_tolerance`` and ``goal_joint_tolerance``; a tolerance that does not apply
+    to the goal's kind is refused (it would be silently ignored)."""
+    has_goal, has_joints = "goal" in data, "goal_joints" in data
+    if has_goal and has_joints:
+        raise SceneError("a scenario has either 'goal' (a tip point or pose) or 'goal_joints', not both")
+    if not (has_goal or has_joints):
+        raise SceneError("scenario is missing 'goal' (or 'goal_joints')")
+    tolerances = {key: data[key] for key in ("goal_tolerance", "goal_orientation_tolerance", "goal_joint_tolerance")
+                  if key in data}
+    if has_joints:
+        for key in ("goal_tolerance", "goal_orientation_tolerance"):
+            if key in tolerances:
+                raise SceneError(f"'{key}' applies to a tip goal ('goal'), not to 'goal_joints' "
+                                 f"(use goal_joint_tolerance)")
+        joints = data["goal_joints"]
+        if not isinstance(joints, (list, tuple)):
+            raise SceneError(f"goal_joints must be a list of joint angles (rad), got {joints!r}")
+        return Query.joints(start, joints, tolerances.get("goal_joint_tolerance", DEFAULT_GOAL_JOINT_TOLERANCE))
+    if "goal_joint_tolerance" in tolerances:
+        raise SceneError("'goal_joint_tolerance' applies to 'goal_joints', not to a tip goal")
+    goal = data["goal"]
+    tolerance = tolerances.get("goal_tolerance", DEFAULT_GOAL_TOLERANCE)
+    if isinstance(goal, dict):
+        keys = set(goal)
+        if keys != {"x", "y", "theta"}:
+            raise SceneError(f"a pose goal is {{x: .., y: .., theta: ..}} (theta: the last link's absolute "
+                             f"angle, rad), got keys {sorted(map(str, keys))}")
+        return Query.pose(start, goal["x"], goal["y"], goal["theta"], tolerance,
+                          tolerances.get("goal_orientation_tolerance", DEFAULT_GOAL_ORIENTATION_TOLERANCE))
+    if "goal_orientation_tolerance" in tolerances:
+        raise SceneError("'goal_orientation_tolerance' applies to a pose goal ({x, y, theta}), not to a point goal")
+    return Query(start, goal, tolerance)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scene and a query as a scenario file describes them, with the answer it expects
+    (``expect``, or None) and the file it came from."""
+
+    name: str
+    scene: Scene
+    query: Query
+    description: str = ""
+    expect: str | None = None
+    source: str = field(default="", compare=False)
+
+
+def parse_obstacle(entry: Any, index: int) -> Obstacle:
+    if not isinstance(entry, dict):
+        raise SceneError(f"obstacles[{index}] must be a mapping, got {entry!r}")
+    name = str(entry.get("name", f"obstacles[{index}]"))
+    if "circle" in entry:
+        spec = entry["circle"]
+        if not isinstance(spec, dict) or "center" not in spec or "radius" not in spec:
+            raise SceneError(f"obstacle '{name}': circle needs center and radius")
+        return circle_obstacle(spec["center"], spec["radius"], name)
+    if "polygon" in entry:
+        return polygon_obstacle(entry["polygon"], entry.get("holes", ()), name)
+    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(entry)}")
+
+
+def parse_obstacles(entries: Any) -> tuple[Obstacle, ...]:
+    if entries is None:
+        return ()
+    if not isinstance(entries, list):
+        raise SceneError(f"obstacles must be a list, got {type(entries).__name__}")
+    return tuple(parse_obstacle(e, i) for i, e in enumerate(entries))
+
+
+def parse_arm(robot: Any) -> Arm:
+    if not isinstance(robot, dict) or "link_lengths" not in robot:
+        raise SceneError("robot must be a mapping with link_lengths")
+    lengths = robot["link_lengths"]
+    if not isinstance(lengths, (list, tuple)):
+        raise SceneError(f"link_lengths must be a list, got {lengths!r}")
+    # absent or null: every joint continuous; a list must have one entry per joint (Arm checks)
+    limits = robot.get("joint_limits")
+    if limits is None:
+        limits = ()
+    elif not isinstance(limits, (list, tuple)) or not limits:
+        raise SceneError(f"joint_limits must be a list with one entry per joint ([lower, upper] or null), "
+                         f"got {limits!r}")
+    return Arm(tuple(lengths), tuple(robot.get("joint_names") or ()),
+               robot.get("link_radius", 0.0) or 0.0, tuple(limits))
+
+
+def parse_scenario(data: Any, source: str = "") -> Scenario:
+    if not isinstance(data, dict):
+        raise SceneError("a scenario must be a YAML mapping")
+    for key in ("robot", "start"):
+        if key not in data:
+            raise SceneError(f"scenario is missing '{key}'")
+    arm = parse_arm(data["robot"])
+    if not isinstance(data["start"], (list, tuple)):
+        raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
+    query = parse_goal(data, tuple(data["start"]))
+    query.check_against(arm)
+    expect = data.get("expect")
+    if expect is not None and expect not in ("feasible", "infeasible"):
+        raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
+    return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
+                    scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
+                    description=str(data.get("description", "")), expect=expect, source=source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    import yaml  # only the file front end needs YAML
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise SceneError(f"cannot read scenario {path}: {error.strerror or error}") from None
+    # libyaml's loader where PyYAML was built with it: a 2 MB scenario (16 polygons of 4096
+    # points) loads in 2.6 s instead of the pure-Python loader's 11.6 s; both are safe loaders
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    try:
+        data = yaml.load(text, Loader=loader)
+    except yaml.YAMLError as error:
+        raise SceneError(f"scenario {path} is not valid YAML: {error}".splitlines()[0]) from None
+    return parse_scenario(data, str(path))
