@@ -20,7 +20,8 @@ HERE = Path(__file__).resolve().parent
 
 from adversarial import harness  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, Resolution  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene  # noqa: E402
 from oracles.independent_checker import CheckReport, joint_positions  # noqa: E402
 
 TWO_PI = 2 * math.pi

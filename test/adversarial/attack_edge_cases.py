@@ -29,7 +29,8 @@ from adversarial import attack  # noqa: E402
 from adversarial import harness  # noqa: E402
 from oracles import torus_oracle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, PolygonObstacle, Query, Scene  # noqa: E402
 
 OUT = HERE / "thick_rounding"
 

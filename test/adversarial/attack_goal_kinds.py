@@ -69,7 +69,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpe
 from adversarial import harness  # noqa: E402
 from adversarial.attack_start_contact import true_points  # noqa: E402  (70-digit Decimal forward kinematics)
 from oracles.independent_checker import check_trajectory, joint_positions  # noqa: E402
-from fibration_ros.core.scene import Arm, Circle, Query, Scenario, Scene  # noqa: E402
+from fibration_ros.core.scenario_file import Scenario  # noqa: E402
+from fibration_ros.core.scene import Arm, Circle, Query, Scene  # noqa: E402
 
 getcontext().prec = 80
 OUT = HERE / "goal_kinds"

@@ -20,7 +20,8 @@ import pytest
 HERE = Path(__file__).resolve().parent
 
 from fibration_ros.core.result import Reason  # noqa: E402
-from fibration_ros.core.scene import Circle, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from fibration_ros.planner.fibration_planner import prepare_search  # noqa: E402
 from adversarial import harness  # noqa: E402

@@ -26,7 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpe
 
 from fibration_ros.core.densify import densify  # noqa: E402
 from fibration_ros.core.kinematics import tip_position  # noqa: E402
-from fibration_ros.core.scene import Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
 from oracles.independent_checker import Clearance  # noqa: E402
 from benchmarks import ompl_peer  # noqa: E402

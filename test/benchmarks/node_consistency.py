@@ -44,7 +44,7 @@ from ros_harness.node_process import planning_process_pid
 
 from ros_harness.planner_io import PlannerIO
 
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 
 

@@ -18,7 +18,8 @@ HERE = Path(__file__).resolve().parent
 from benchmarks import scene_classes  # noqa: E402
 from oracles.independent_checker import Clearance, check_trajectory, joint_positions  # noqa: E402
 
-from fibration_ros.core.scene import Query, load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario, parse_scenario  # noqa: E402
+from fibration_ros.core.scene import Query  # noqa: E402
 from repo_paths import SCENARIOS as SCENARIO_DIR  # noqa: E402
 
 SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml")) + [

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from fibration_ros.planner import FibrationPlanner
 from repo_paths import REPO
 

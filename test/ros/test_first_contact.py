@@ -21,7 +21,7 @@ from ros_harness.node_process import JOINTS_5R, installed_config
 from ros_harness.planner_io import PlannerIO
 from oracles.independent_checker import check_trajectory
 
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from repo_paths import REPO, SCENARIOS
 
 

@@ -18,7 +18,8 @@ from ros_harness.planner_io import PlannerIO, square, trajectory_positions
 from oracles.independent_checker import check_trajectory
 from std_srvs.srv import Trigger
 
-from fibration_ros.core.scene import Query, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query
 
 JOINTS = ["joint1", "joint2", "joint3"]
 SOAK_S = float(os.environ.get("FIBRATION_SOAK_S", "60"))

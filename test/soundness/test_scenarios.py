@@ -4,7 +4,7 @@ import pytest
 
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.core.result import Status
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 from oracles.independent_checker import check_trajectory
 from repo_paths import SCENARIOS as SCENARIO_DIR
 

@@ -16,7 +16,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
-from fibration_ros.core.scene import Circle, Query, load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
+from fibration_ros.core.scene import Circle, Query  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 from adversarial import harness  # noqa: E402
 

@@ -22,7 +22,7 @@ ROOT = HERE.parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 
 SHARED = ROOT / ".." / "shared"
 EASY_SIZES = (5, 7, 20, 50, 100)

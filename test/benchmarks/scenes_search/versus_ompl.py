@@ -26,7 +26,7 @@ ROOT = HERE.parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # test/: the helpers' root, as pytest's pythonpath
 
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches  # noqa: E402
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 from oracles.independent_checker import check_trajectory  # noqa: E402
 
 SCENES = {
