@@ -22,13 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path[:0] = [str(HERE), str(HERE.parent), str(HERE.parent.parent)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpers' root, as pytest's pythonpath
 
-from independent_checker import check_interpolated, check_trajectory, interpolation_extremes  # noqa: E402
-from run_benchmarks import ACCELERATION, VELOCITY, scenario_files  # noqa: E402
+from benchmarks.run_benchmarks import ACCELERATION, VELOCITY, scenario_files  # noqa: E402
+from oracles.independent_checker import check_interpolated, check_trajectory, interpolation_extremes  # noqa: E402
 
-from fibration_ros.core.scene import load_scenario  # noqa: E402
+from fibration_ros.core.scenario_file import load_scenario  # noqa: E402
 from fibration_ros.planner import FibrationPlanner  # noqa: E402
 
 
