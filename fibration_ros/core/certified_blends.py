@@ -1,8 +1,9 @@
 """Which corners are blended: each blend certified as the controller will execute it, or the
 arm stops at that corner.
 
-1. The verified polyline's points give each corner a speed cap (``blending.corner_speed_caps``:
-   the blend's deviation bound within half the clearance verified near the corner).
+1. Each corner gets a first speed from its blend itself (``initial_caps``): the fastest
+   candidate whose sampled blend keeps a share of the path's clearance there. A guess, which
+   steps 2-4 certify or correct.
 2. The motion is timed (``time_parameterization``) and its points published.
 3. Every interval between published points is checked three ways: the controller's cubic and
    quintic interpolation of them, under continuous motion (``verify_interpolated``); the straight

@@ -17,11 +17,15 @@ them by less than 3e-5 rad/s^3 of jerk. A shape that would need a shorter phase 
 gentler one. Without a jerk limit the jerk is A_i / MIN_PHASE: every acceleration ramps to its
 limit within 1 ms, a step as far as a 1 kHz controller can tell.
 
-Corner speeds: at most each corner's cap (``blending.corner_speed_caps``), then lowered by one
-backward and one forward pass so that every stretch, between the blends' largest extents, is long
-enough to change speed from one corner's to the next (the speed-change distance is increasing in
-the target speed, so each pass takes the largest admissible speed). Limits are used shrunk by
-``LIMIT_SHRINK`` so the published values' rounding never lets a derivative pass them.
+Corner speeds: the corners are grouped into turns (neighbours whose blends at their caps would
+overlap turn as one, at their lowest cap); each turn's speed is at most its cap and what its
+pieces' velocity limits allow, lowered so that neighbouring turns share the stretch between them
+in proportion to what their blends want of it, then by one backward and one forward pass so that
+every stretch, between the blends' largest extents, is long enough to change speed from one
+turn's to the next (the speed-change distance is increasing in the target speed, so each pass
+takes the largest admissible speed). A group that would be passed at speed zero is split into
+stops. Limits are used shrunk by ``LIMIT_SHRINK`` so the published values' rounding never lets
+a derivative pass them.
 """
 from __future__ import annotations
 
@@ -101,7 +105,11 @@ def _reachable_speed(speed: float, distance: float, accel: float, jerk: float, t
     reaches within ``distance``."""
     if top <= speed:
         return top
-    return float(largest_admissible(speed, top, lambda v: speed_change_distance(speed, v, accel, jerk) <= distance)[0])
+    # an S-curve to v lasts 2 MIN_PHASE at least at a mean speed above v / 2: it needs more than
+    # v MIN_PHASE of arc, so the search need not look above distance / MIN_PHASE
+    high = min(top, max(speed, distance / MIN_PHASE))
+    return float(largest_admissible(speed, high,
+                                    lambda v: speed_change_distance(speed, v, accel, jerk) <= distance)[0])
 
 
 def corner_speeds(caps: np.ndarray, room: np.ndarray, accel: np.ndarray, jerk: np.ndarray) -> np.ndarray:
@@ -195,7 +203,9 @@ def _peak_speeds(room, v0, v1, top, accel, jerk) -> np.ndarray:
         return (speed_change_distance(first, peak, a, j) + speed_change_distance(peak, last, a, j)) <= length
 
     low = np.maximum(v0, v1)
-    return largest_admissible(low, np.maximum(top, low), fits)
+    # a peak above both ends needs an S-curve: more than peak MIN_PHASE of arc (as in
+    # _reachable_speed), so the search looks no higher than room / MIN_PHASE
+    return largest_admissible(low, np.maximum(np.minimum(top, room / MIN_PHASE), low), fits)
 
 
 def stretch_slots(room, v0, v1, top, accel, jerk) -> tuple[np.ndarray, np.ndarray]:
@@ -214,6 +224,8 @@ def stretch_slots(room, v0, v1, top, accel, jerk) -> tuple[np.ndarray, np.ndarra
     up_mean, down_mean = np.maximum(0.5 * (v0 + peak), 1e-300), np.maximum(0.5 * (peak + v1), 1e-300)
     up_hold, up_ramp = _gentler(up_ramp, up_hold, np.where(into_up, cruise / up_mean, 0.0))
     down_hold, down_ramp = _gentler(down_ramp, down_hold, np.where(into_down, cruise / down_mean, 0.0))
+    if np.any((cruise > 0) & (peak <= 0)):
+        raise ValueError("a stretch with room to cover but no speed to cover it at")
     cruise_time = np.where(into_up | into_down, 0.0, cruise / np.where(peak > 0, peak, 1.0))
     up_jerk = np.where(up_ramp > 0, (peak - v0) / np.where(up_ramp > 0, up_ramp * (up_ramp + up_hold), 1.0), 0.0)
     down_jerk = np.where(down_ramp > 0, (peak - v1) / np.where(down_ramp > 0, down_ramp * (down_ramp + down_hold), 1.0),
@@ -310,8 +322,10 @@ class _TurnPlan:
         stops = (float(speed_change_distance(0.0, caps[0], self.accel[0], self.jerk[0])),
                  float(speed_change_distance(caps[-1], 0.0, self.accel[-1], self.jerk[-1])))
         reach = blend_reach(self.lengths, self.extent(caps), stops)
-        return largest_admissible(np.zeros_like(caps), caps, lambda v: blending.blend_extent(
-            v, self.accel_need[:, None], self.jerk_need[:, None]) <= reach[:, None])
+        # a blend at v lasts 2 MIN_PHASE at least, so it reaches more than v MIN_PHASE
+        return largest_admissible(np.zeros_like(caps), np.minimum(caps, reach / MIN_PHASE),
+                                  lambda v: blending.blend_extent(v, self.accel_need[:, None],
+                                                                  self.jerk_need[:, None]) <= reach[:, None])
 
     def motion(self) -> Motion:
         polyline, extents = self.polyline, self.extents
