@@ -26,6 +26,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- reads the images of map_server maps -->
+  <exec_depend>python3-pil</exec_depend>
   <!-- urdf_parser_py (PyPI: urdfdom-py), reads the robot's URDF -->
   <exec_depend>urdfdom_py</exec_depend>
   <!-- only the fibration-demo script draws its picture -->

@@ -11,13 +11,14 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml') + glob('config/*.urdf'))),
+        ('share/' + PACKAGE + '/config',
+         sorted(glob('config/*.yaml') + glob('config/*.urdf') + glob('config/*.pgm'))),
     ],
     # rclpy and the message packages are not listed: on a ROS system they come from the
     # distribution, in a plain venv from the ros-jazzy-* wheels (see .ci/requirements.txt).
     # numba compiles the search's collision checks (fibration_ros/clearance_kernel.py; wheels,
-    # no compiler), the benchmark peer's collision predicate too
-    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml', 'urdfdom-py', 'numba'],
+    # no compiler), the benchmark peer's collision predicate too; Pillow reads map_server maps' images
+    install_requires=['setuptools', 'numpy', 'shapely', 'scipy', 'pyyaml', 'urdfdom-py', 'numba', 'pillow'],
     # matplotlib draws the demo's picture and the figures; OMPL only serves the benchmark peer
     extras_require={'demo': ['matplotlib'], 'plot': ['matplotlib'],
                     'bench': ['ompl==2.0.1', 'matplotlib'],
