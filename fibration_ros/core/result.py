@@ -63,10 +63,12 @@ class Reason(str, Enum):
     SEARCH_EXHAUSTED = "search_exhausted"
     TIMEOUT = "timeout"
     START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
+    DEPENDS_ON_UNKNOWN_SPACE = "depends_on_unknown_space"  # a verified motion crosses unknown cells only
 
     @property
     def is_proof(self) -> bool:
-        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT)
+        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
+                            Reason.DEPENDS_ON_UNKNOWN_SPACE)
 
 
 @dataclass
