@@ -433,6 +433,8 @@ class Scenario:
     description: str = ""
     expect: str | None = None
     source: str = field(default="", compare=False)
+    # an occupancy grid beside the obstacles (core/scenario_occupancy.ScenarioOccupancy), or None
+    occupancy: Any = field(default=None, compare=False)
 
 
 def parse_obstacle(entry: Any, index: int) -> Obstacle:
@@ -488,9 +490,11 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     expect = data.get("expect")
     if expect is not None and expect not in ("feasible", "infeasible"):
         raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
+    from fibration_ros.core.scenario_occupancy import parse_occupancy   # its keys' own module
     return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
                     scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
-                    description=str(data.get("description", "")), expect=expect, source=source)
+                    description=str(data.get("description", "")), expect=expect, source=source,
+                    occupancy=parse_occupancy(data, source))
 
 
 def load_scenario(path: str | Path) -> Scenario:

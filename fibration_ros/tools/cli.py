@@ -13,6 +13,8 @@ import time
 from dataclasses import replace
 
 from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search, search_preparation
+from fibration_ros.planner.unknown_space import UnknownSpacePlanner
+from fibration_ros.core.occupancy_grid import UnknownSpace
 from fibration_ros.core.result import PlanResult, Status
 from fibration_ros.core.scene import Query, SceneError, load_scenario
 from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
@@ -44,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--goal-joint-tolerance", type=float, metavar="RAD",
                         help="per joint (rad) for joint goals (the scenario's, else 0.01)")
     parser.add_argument("--start", nargs="+", type=float, metavar="Q", help="override the start angles")
+    parser.add_argument("--unknown-space", choices=[model.value for model in UnknownSpace],
+                        help="what an occupancy grid's unknown cells count as (the scenario's, else two_sided)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", metavar="PNG", help="write a picture of the result (needs matplotlib)")
     parser.add_argument("--time-budget", type=float, default=2.0, help="seconds before 'unknown' (2)")
@@ -139,6 +143,27 @@ def goal_query(query: Query, args) -> Query:
     return Query(start, tuple(args.goal) if args.goal else query.goal, tolerance)
 
 
+def _planner(scenario, resolution: Resolution, unknown_space: str | None):
+    """The scenario's planner: among its occupancy grid too, when it has one."""
+    occupancy = scenario.occupancy
+    if occupancy is None:
+        if unknown_space is not None:
+            raise SceneError("--unknown-space applies to a scenario with an occupancy grid")
+        return FibrationPlanner(scenario.scene, resolution)
+    return UnknownSpacePlanner(scenario.scene, occupancy.cells(), unknown_space or occupancy.unknown_space,
+                               resolution)
+
+
+def _plotted(scenario, planner, query: Query):
+    """What the picture shows: the scenario (with every occupied and unknown cell as an obstacle
+    when it has a grid) and the stages of the start."""
+    if isinstance(planner, UnknownSpacePlanner):
+        from fibration_ros.core.grid_obstacles import Side
+        scenario = replace(scenario, scene=planner.model_scene(UnknownSpace.OBSTACLE, Side.OUTER))
+        planner = planner.planner(UnknownSpace.FREE)
+    return scenario, planner.stage_workspaces(query.start)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     # the kernels first, outside the plan's clock and budget (seconds on a first run, when
@@ -151,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
         query.check_against(scenario.scene.arm)
         resolution = replace(Resolution(), base_grid=args.base_grid, lattice_cell=args.lattice_cell,
                              fiber_samples=args.fiber_samples, search_step=args.search_step)
-        planner = FibrationPlanner(scenario.scene, resolution)
+        planner = _planner(scenario, resolution, args.unknown_space)
         result = planner.plan(query, time_budget=args.time_budget,
                               max_joint_velocity=_per_joint(args.max_joint_velocity, "--max-joint-velocity",
                                                             scenario.scene.arm.n),
@@ -164,9 +189,13 @@ def main(argv: list[str] | None = None) -> int:
     result.stats["time_s"]["total"] = time.perf_counter() - began   # loading the scenario included
     result.stats["time_s"]["prepare"] = prepare_seconds
     result.stats["search_kernels"] = search_preparation()
+    if scenario.occupancy is not None:
+        result.stats.setdefault("unknown_space", {})["warnings"] = list(scenario.occupancy.warnings)
+        for warning in scenario.occupancy.warnings:
+            print(f"fibration-plan: warning: {warning}", file=sys.stderr)
     if args.plot:
         from fibration_ros.tools.plotting import plot_result  # matplotlib is an optional extra
-        plot_result(scenario, result, planner.stage_workspaces(query.start), args.plot)
+        plot_result(*_plotted(scenario, planner, query), result, args.plot)
     if args.json:
         print(json.dumps({**result.to_json_dict(), "goal": goal_dict(query)}))
     else:
