@@ -16,7 +16,8 @@ from fibration_ros.planner import FibrationPlanner, Resolution, prepare_search, 
 from fibration_ros.planner.unknown_space import UnknownSpacePlanner
 from fibration_ros.core.occupancy_grid import UnknownSpace
 from fibration_ros.core.result import PlanResult, Status
-from fibration_ros.core.scene import Query, SceneError, load_scenario
+from fibration_ros.core.scenario_file import load_scenario
+from fibration_ros.core.scene import Query, SceneError
 from fibration_ros.core.timing import DEFAULT_MAX_JOINT_ACCELERATION
 
 
