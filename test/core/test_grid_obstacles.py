@@ -14,18 +14,7 @@ from fibration_ros.core.grid_sweep import cells_report, swept_cells
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.core.occupancy_grid import UnknownSpace, classify, occupancy_grid
 from fibration_ros.core.scene import Arm
-from oracles.occupancy_maps import dense_twin, generated_map
-
-
-def _squares(data_shape, resolution, origin, mask):
-    """The cell squares of ``mask`` in the plane, from the message's definition."""
-    rows, columns = np.nonzero(mask)
-    x, y, yaw = origin
-    corners = np.stack([np.stack([columns + du, rows + dv], axis=1) for du, dv in ((0, 0), (1, 0), (1, 1), (0, 1))],
-                       axis=1) * resolution
-    plane = np.stack([x + math.cos(yaw) * corners[..., 0] - math.sin(yaw) * corners[..., 1],
-                      y + math.sin(yaw) * corners[..., 0] + math.cos(yaw) * corners[..., 1]], axis=-1)
-    return shapely.polygons(plane)
+from oracles.occupancy_maps import cell_squares, dense_twin, generated_map
 
 
 def test_row_runs_tile_the_cells_exactly():
@@ -46,7 +35,7 @@ def test_outer_holds_every_cell_square_and_inner_lies_inside_them():
     origin = (-1.7, 0.4, 0.7)
     grid = occupancy_grid(0.07, origin, 30, 24, data.reshape(-1))
     obstacles = GridObstacles(classify(grid), 100.0)   # reach everything
-    squares = _squares(data.shape, 0.07, origin, data == 100)
+    squares = cell_squares(data == 100, 0.07, origin)
     outer = shapely.union_all([o.geometry() for o in obstacles.obstacles(UnknownSpace.FREE, Side.OUTER)])
     inner = shapely.union_all([o.geometry() for o in obstacles.obstacles(UnknownSpace.FREE, Side.INNER)])
     assert shapely.contains(outer, squares).all()
@@ -60,7 +49,7 @@ def test_cells_beyond_the_reach_are_dropped_and_only_those():
     grid = occupancy_grid(0.3, [-4.0, -2.5, 0.4], 25, 20, [100] * 500)
     kept = within_reach(grid, 2.0)
     rows, columns = np.indices(kept.shape)
-    distance = shapely.distance(shapely.Point(0, 0), _squares(kept.shape, 0.3, (-4.0, -2.5, 0.4), np.ones(kept.shape)))
+    distance = shapely.distance(shapely.Point(0, 0), cell_squares(np.ones(kept.shape), 0.3, (-4.0, -2.5, 0.4)))
     assert (kept.reshape(-1) == (distance <= 2.0 + 1e-9)).all()
     assert 0 < kept.sum() < kept.size
 
@@ -119,7 +108,7 @@ def test_the_swept_cells_hold_every_cell_the_motion_meets():
     joints = joint_positions(arm.link_lengths, samples)
     links = shapely.buffer(shapely.linestrings(np.stack([joints[:, :-1], joints[:, 1:]], axis=2).reshape(-1, 2, 2)),
                            arm.link_radius, quad_segs=16)
-    touched = shapely.STRtree(_squares(every.shape, 0.05, (-3.0, -3.0, 0.0), every)).query(links, predicate="intersects")
+    touched = shapely.STRtree(cell_squares(every, 0.05, (-3.0, -3.0, 0.0))).query(links, predicate="intersects")
     truth = np.zeros(every.size, dtype=bool)
     truth[np.unique(touched[1])] = True
     truth = truth.reshape(every.shape)

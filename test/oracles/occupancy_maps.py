@@ -12,7 +12,8 @@ family is built for one two-sided class (the tests hold it against ``occupancy_o
   only through them.
 
 ``dense_twin`` splits every cell into finer ones and adds speckle beyond the arm's reach: the
-same obstacles within the reach. ``write_map`` saves a grid as a map_server map (trinary P5 PGM).
+same obstacles within the reach. ``write_map`` saves a grid as a map_server map (trinary P5 PGM);
+``squares_scene`` gives cells as the message defines their squares, for the independent checker.
 """
 from __future__ import annotations
 
@@ -21,7 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fibration_ros.core.scene import Arm, Query
+import shapely
+
+from fibration_ros.core.scene import Arm, PolygonObstacle, Query, Scene
 
 FAMILIES = {"clear": "feasible", "ring": "infeasible", "pinned": "infeasible", "gated": "unknown",
             "half_pinned": "unknown"}
@@ -213,3 +216,23 @@ def write_map(folder: Path, name: str, data, resolution, origin, free_thresh=0.1
         f"image: {name}.pgm\nmode: trinary\nresolution: {resolution!r}\norigin: [{origin[0]!r}, {origin[1]!r}, "
         f"{origin[2]!r}]\nnegate: {int(negate)}\noccupied_thresh: 0.65\nfree_thresh: {free_thresh!r}\n")
     return folder / f"{name}.yaml"
+
+
+def cell_squares(mask, resolution, origin) -> np.ndarray:
+    """The True cells of ``mask`` ((height, width), row 0 at ``origin`` = (x, y, yaw)) as the
+    squares the message defines, in the plane: no code of the planner's conversion."""
+    rows, columns = np.nonzero(mask)
+    x, y, yaw = origin
+    corners = np.stack([np.stack([columns + du, rows + dv], axis=1) for du, dv in ((0, 0), (1, 0), (1, 1), (0, 1))],
+                       axis=1) * resolution
+    plane = np.stack([x + math.cos(yaw) * corners[..., 0] - math.sin(yaw) * corners[..., 1],
+                      y + math.sin(yaw) * corners[..., 0] + math.cos(yaw) * corners[..., 1]], axis=-1)
+    return shapely.polygons(plane)
+
+
+def squares_scene(arm, mask, resolution, origin) -> Scene:
+    """The arm among the union (shapely's) of those squares, for the independent checker."""
+    union = shapely.union_all(cell_squares(mask, resolution, origin))
+    return Scene(arm, tuple(PolygonObstacle(tuple(p.exterior.coords[:-1]),
+                                            tuple(tuple(h.coords[:-1]) for h in p.interiors))
+                            for p in shapely.get_parts(union)))

@@ -3,14 +3,11 @@ scenes and their dense twins answered as labelled, every feasible trajectory hel
 independent checker against the cell squares themselves, every certificate saying which model
 it holds for, the one-sided models, the 0.25 pitfall end to end, and grid updates."""
 import json
-import math
 import shutil
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
-import shapely
 
 from fibration_ros.core.occupancy_grid import UnknownSpace, classify, occupancy_grid
 from fibration_ros.core.result import Reason, Status
@@ -18,26 +15,12 @@ from fibration_ros.core.scenario_file import load_scenario
 from fibration_ros.core.scene import PolygonObstacle, Scene
 from fibration_ros.planner.unknown_space import UnknownSpacePlanner
 from oracles.independent_checker import check_trajectory
+from oracles.occupancy_maps import squares_scene
 from repo_paths import SHARED
 
 MAPS = SHARED / "maps"
 SHARED = ["occ_3r_022_feasible", "occ_3r_006_infeasible", "occ_3r_020_unknown"]
 BUDGET = 2.0
-
-
-def squares_scene(arm, grid, mask) -> Scene:
-    """The True cells of ``mask`` as the squares the message defines (shapely's union of them),
-    for the independent checker: no code of the planner's conversion."""
-    rows, columns = np.nonzero(mask)
-    corners = np.stack([np.stack([columns + du, rows + dv], axis=1) for du, dv in ((0, 0), (1, 0), (1, 1), (0, 1))],
-                       axis=1) * grid.resolution
-    c, s = math.cos(grid.origin_yaw), math.sin(grid.origin_yaw)
-    plane = np.stack([grid.origin_x + c * corners[..., 0] - s * corners[..., 1],
-                      grid.origin_y + s * corners[..., 0] + c * corners[..., 1]], axis=-1)
-    union = shapely.union_all(shapely.polygons(plane))
-    return Scene(arm, tuple(PolygonObstacle(tuple(p.exterior.coords[:-1]), tuple(tuple(h.coords[:-1])
-                                                                             for h in p.interiors))
-                            for p in shapely.get_parts(union)))
 
 
 def _plan(scenario, model=None, budget=BUDGET):
@@ -57,9 +40,10 @@ def coarse_cells():
     for name in SHARED:
         scenario = load_scenario(MAPS / f"{name}.yaml")
         grid, arm = scenario.occupancy.grid, scenario.scene.arm
+        frame = (grid.resolution, (grid.origin_x, grid.origin_y, grid.origin_yaw))
         classes = scenario.occupancy.cells()
-        cells[name] = (squares_scene(arm, grid, classes.occupied),
-                       squares_scene(arm, grid, classes.occupied | classes.unknown))
+        cells[name] = (squares_scene(arm, classes.occupied, *frame),
+                       squares_scene(arm, classes.occupied | classes.unknown, *frame))
     return cells
 
 
