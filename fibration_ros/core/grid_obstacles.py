@@ -26,7 +26,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from fibration_ros.core.occupancy_grid import GridCells, OccupancyGrid, UnknownSpace
-from fibration_ros.core.scene import PolygonObstacle, polygon_obstacle
+from fibration_ros.core.scene import PolygonObstacle, SceneError
 
 # (m) how far OUTER grows and INNER shrinks the exact cells: far above the rounding of placing
 # a vertex (about 2e-16 times its coordinates, at most 1e4 m), far below any clearance that matters
@@ -35,6 +35,8 @@ ROUNDING_MARGIN = 1e-9
 REACH_MARGIN = 1e-6
 # vertices of the polygon circumscribing the reach disk (the unseen plane beyond the grid)
 REACH_POLYGON_VERTICES = 64
+# (m) pieces of a region smaller than this square are slivers of a cut, not obstacles of their own
+SMALLEST_PIECE = 1e-5
 
 
 class Side(str, Enum):
@@ -103,19 +105,31 @@ def beyond_grid(grid: OccupancyGrid, reach: Polygon):
 def region_obstacles(grid: OccupancyGrid, region, side: Side, name: str) -> tuple[PolygonObstacle, ...]:
     """A region in cell units (``cell_union``, ``beyond_grid``) as polygon obstacles in the plane,
     on ``side``: grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so that a grown corner
-    holds the round one and a shrunk notch stays inside the region."""
+    holds the round one and a shrunk notch stays inside the region. A piece too small to be an
+    obstacle (a sliver the reach polygon cuts off a cell) is dropped from INNER, which only
+    shrinks it, and replaced in OUTER by a square that holds it."""
     if region.is_empty:
         return ()
     margin = ROUNDING_MARGIN / grid.resolution * (1.0 if side is Side.OUTER else -1.0)
     offset = shapely.buffer(region, margin, join_style="mitre", mitre_limit=4.0)
-    placed = shapely.transform(offset, lambda points: grid.to_plane(points))
-    polygons = shapely.get_parts(placed)
-    obstacles = []
-    for index, polygon in enumerate(p for p in polygons if isinstance(p, Polygon) and not p.is_empty):
-        shell = np.asarray(polygon.exterior.coords)[:-1]
-        holes = [np.asarray(ring.coords)[:-1] for ring in polygon.interiors]
-        obstacles.append(polygon_obstacle(shell, holes, f"{name} {index + 1}"))
-    return tuple(obstacles)
+    parts = shapely.get_parts(shapely.transform(offset, grid.to_plane))
+    parts = parts[~shapely.is_empty(parts)]
+    small = shapely.area(parts) <= SMALLEST_PIECE ** 2
+    if small.any() and side is Side.OUTER:
+        low, high = np.split(shapely.bounds(parts[small]), 2, axis=1)
+        middle, half = (low + high) / 2, np.maximum((high - low).max(axis=1, keepdims=True) / 2, SMALLEST_PIECE)
+        parts = np.concatenate([parts[~small], shapely.box(*(middle - half).T, *(middle + half).T)])
+    elif small.any():
+        parts = parts[~small]
+    if not shapely.is_valid(parts).all():   # GEOS's buffer promises valid polygons: never trust silently
+        raise SceneError(f"{name}: the merged cells gave an invalid polygon")
+    # valid by construction and checked above, in one call: not polygon_obstacle's checks per piece
+    return tuple(PolygonObstacle(_ring(polygon.exterior), tuple(_ring(ring) for ring in polygon.interiors),
+                                 f"{name} {index + 1}") for index, polygon in enumerate(parts))
+
+
+def _ring(ring) -> tuple[tuple[float, float], ...]:
+    return tuple(map(tuple, np.asarray(ring.coords)[:-1].tolist()))
 
 
 class GridObstacles:

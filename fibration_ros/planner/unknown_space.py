@@ -104,6 +104,8 @@ class UnknownSpacePlanner:
                 result = self._one_sided(self.model, query, self._side(self.model, query, time_budget, wall, options))
             times = result.stats.setdefault("time_s", {})
             times["total"] = time.perf_counter() - began   # every model's run and check
+            times["grid_obstacles"] = sum(side["grid_obstacles_s"] or 0.0
+                                          for side in result.stats["unknown_space"]["sides"])
             if prepare_seconds:
                 times["prepare"] = prepare_seconds
             return result
@@ -130,13 +132,15 @@ class UnknownSpacePlanner:
         """None when the trajectory is clear of every unknown cell and the plane beyond the grid
         (the reference verification against the obstacle model's OUTER cells), else the unknown
         cells it may cross (``grid_sweep``)."""
+        began = time.perf_counter()
         positions = result.trajectory.positions
-        if verify_trajectory(self.model_scene(UnknownSpace.OBSTACLE, Side.OUTER), positions).ok:
-            return None
-        grid_obstacles = self.grid_obstacles
-        met, leaves = swept_cells(grid_obstacles.grid, grid_obstacles.unknown, self.scene.arm, positions)
-        crossed = cells_report(grid_obstacles.grid, met)
-        crossed["leaves_grid"] = leaves
+        clear = verify_trajectory(self.model_scene(UnknownSpace.OBSTACLE, Side.OUTER), positions).ok
+        crossed = None
+        if not clear:
+            grid_obstacles = self.grid_obstacles
+            met, leaves = swept_cells(grid_obstacles.grid, grid_obstacles.unknown, self.scene.arm, positions)
+            crossed = {**cells_report(grid_obstacles.grid, met), "leaves_grid": leaves}
+        result.stats["time_s"]["unknown_cells_check"] = time.perf_counter() - began
         return crossed
 
     def _one_sided(self, model: UnknownSpace, query: Query, result: PlanResult) -> PlanResult:

@@ -24,9 +24,11 @@ HOLDS_FOR = {"any": "whatever the unknown cells hold", "obstacle": "with every u
 
 def side_summary(model: UnknownSpace, result: PlanResult) -> dict:
     """One model's run, as the answer lists it."""
+    times = result.stats.get("time_s", {})
     summary = {"unknown_cells": model.value, "status": result.status.value, "message": result.message,
-               "work_clock_s": result.stats.get("work_clock_s"),
-               "time_s": result.stats.get("time_s", {}).get("total")}
+               "work_clock_s": result.stats.get("work_clock_s"), "time_s": times.get("unknown_space_run"),
+               "grid_obstacles_s": times.get("grid_obstacles"),
+               "steps_s": {step: seconds for step, seconds in times.items() if step != "unknown_space_run"}}
     if result.reason is not None:
         summary["reason"] = result.reason.value
     if result.certificate is not None:

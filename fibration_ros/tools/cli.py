@@ -173,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     began = time.perf_counter()
     try:
         scenario = load_scenario(args.scenario)
+        loaded = time.perf_counter() - began   # its occupancy map read too
         query = goal_query(scenario.query, args)
         query.check_against(scenario.scene.arm)
         resolution = replace(Resolution(), base_grid=args.base_grid, lattice_cell=args.lattice_cell,
@@ -188,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2
     result.stats["time_s"]["total"] = time.perf_counter() - began   # loading the scenario included
+    result.stats["time_s"]["load"] = loaded
     result.stats["time_s"]["prepare"] = prepare_seconds
     result.stats["search_kernels"] = search_preparation()
     if scenario.occupancy is not None:
