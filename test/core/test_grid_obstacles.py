@@ -9,7 +9,7 @@ import pytest
 import shapely
 
 from fibration_ros.core.grid_obstacles import (ROUNDING_MARGIN, GridObstacles, Side, cell_rectangles, cell_union,
-                                               within_reach)
+                                               region_obstacles, within_reach)
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.core.occupancy_grid import UnknownSpace, classify, occupancy_grid
@@ -117,3 +117,14 @@ def test_the_swept_cells_hold_every_cell_the_motion_meets():
     report = cells_report(grid, met)
     assert report["cells"] == met.sum() and sum((c1 - c0) * (r1 - r0) for c0, r0, c1, r1 in report["rectangles"]) \
         == met.sum()
+
+
+def test_a_sliver_is_held_by_a_square_outside_and_dropped_inside():
+    grid = occupancy_grid(0.1, [0.0, 0.0, 0.0], 4, 4, [0] * 16)
+    sliver = shapely.Polygon([(2.0, 2.0), (2.00001, 2.0), (2.0, 2.00001)])   # cell units: 5e-13 m^2
+    region = shapely.union(shapely.box(0.0, 0.0, 1.0, 1.0), sliver)
+    outer = region_obstacles(grid, region, Side.OUTER, "cells")
+    inner = region_obstacles(grid, region, Side.INNER, "cells")
+    assert len(outer) == 2 and len(inner) == 1
+    placed = shapely.Polygon([(0.2, 0.2), (0.200001, 0.2), (0.2, 0.200001)])
+    assert any(shapely.contains(o.geometry(), placed) for o in outer)
