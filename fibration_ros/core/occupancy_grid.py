@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from fibration_ros.core.scene import MAX_COORDINATE, SceneError
+from fibration_ros.core.scene import MAX_COORDINATE, SceneError, _finite
 
 DEFAULT_OCCUPIED_THRESHOLD = 65
 DEFAULT_FREE_THRESHOLD = 25
@@ -87,15 +87,9 @@ class OccupancyGrid:
 
 
 def _number(value: Any, what: str) -> float:
-    if isinstance(value, bool):
+    if isinstance(value, bool):   # YAML's true is no resolution
         raise SceneError(f"occupancy grid {what} must be a number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise SceneError(f"occupancy grid {what} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise SceneError(f"occupancy grid {what} must be finite, got {number}")
-    return number
+    return _finite(value, f"occupancy grid {what}")
 
 
 def _count(value: Any, what: str) -> int:

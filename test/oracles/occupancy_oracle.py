@@ -22,7 +22,8 @@ import math
 import numba
 import numpy as np
 
-from oracles.torus_oracle import BLOCKED, FREE, MARGIN, MAY_REACH, REACHING, SEEN_FREE, SEEN_OPEN, _nb_component_holds
+from oracles.torus_oracle import (BLOCKED, FREE, MARGIN, MAY_REACH, REACHING, SEEN_FREE, SEEN_OPEN, _nb_component_holds,
+                                  _nb_point_segment_distance)
 
 
 @numba.njit(cache=True, inline="always")
@@ -31,15 +32,6 @@ def _point_square(px, py, i, j):
     dx = max(i - px, 0.0, px - i - 1.0)
     dy = max(j - py, 0.0, py - j - 1.0)
     return math.hypot(dx, dy)
-
-
-@numba.njit(cache=True, inline="always")
-def _point_segment(px, py, ax, ay, bx, by):
-    abx, aby = bx - ax, by - ay
-    length2 = abx * abx + aby * aby
-    t = ((px - ax) * abx + (py - ay) * aby) / length2 if length2 > 0.0 else 0.0
-    t = min(1.0, max(0.0, t))
-    return math.hypot(px - ax - t * abx, py - ay - t * aby)
 
 
 @numba.njit(cache=True, inline="always")
@@ -73,7 +65,7 @@ def _segment_square(ax, ay, bx, by, i, j):
     best = min(_point_square(ax, ay, i, j), _point_square(bx, by, i, j))
     for ci in (i, i + 1.0):
         for cj in (j, j + 1.0):
-            best = min(best, _point_segment(ci, cj, ax, ay, bx, by))
+            best = min(best, _nb_point_segment_distance(ci, cj, ax, ay, bx, by))
     return best
 
 
