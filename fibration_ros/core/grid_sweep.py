@@ -6,7 +6,8 @@ Along the straight joint motion between two configurations a point of link k mov
 other: the links of both ends, thickened by the link radius plus D_k / 2, hold everything the
 link sweeps. Motions are split until D_k / 2 is below SWEEP_STEP, and the cells meeting the
 union of those capsules are the ones reported: every cell the motion meets, and perhaps a few it
-passes within SWEEP_STEP of (an outer approximation).
+passes within SWEEP_STEP of (an outer approximation). Motions a caller has certified clear of
+the cells (``steps``) are left out: they meet none.
 """
 from __future__ import annotations
 
@@ -26,31 +27,29 @@ SWEEP_STEP = 0.01
 MAX_SWEEP_CONFIGURATIONS = 20000
 
 
-def _split(arm: Arm, positions: np.ndarray, thickening: float) -> tuple[np.ndarray, np.ndarray]:
-    """The motion through ``positions`` split so that no link's D_k / 2 exceeds ``thickening``
-    (or into at most MAX_SWEEP_CONFIGURATIONS); returns the configurations and, per
-    configuration and link, the half displacement of the motions next to it."""
-    steps = np.diff(positions, axis=0)
-    bounds = link_displacement_bounds(arm.link_lengths, steps).max(axis=1)
+def _split(arm: Arm, positions: np.ndarray, steps: np.ndarray, thickening: float) -> tuple[np.ndarray, np.ndarray]:
+    """The motions ``steps`` (indices t of positions[t] -> positions[t + 1]) split so that no
+    link's D_k / 2 exceeds ``thickening`` (or into at most MAX_SWEEP_CONFIGURATIONS in all);
+    returns the configurations (both ends of every motion) and, per configuration and link, the
+    half displacement of its piece of motion."""
+    moves = positions[steps + 1] - positions[steps]
+    bounds = link_displacement_bounds(arm.link_lengths, moves).max(axis=1)
     pieces = np.maximum(1, np.ceil(bounds / (2 * thickening))).astype(np.int64)
     if pieces.sum() > MAX_SWEEP_CONFIGURATIONS:
         pieces = np.maximum(1, np.floor(pieces * (MAX_SWEEP_CONFIGURATIONS / pieces.sum()))).astype(np.int64)
-    segment = np.repeat(np.arange(len(steps)), pieces)
-    offset = np.concatenate([np.arange(p) for p in pieces]) / np.repeat(pieces, pieces)
-    configurations = np.vstack([positions[segment] + offset[:, None] * steps[segment], positions[-1:]])
-    half = link_displacement_bounds(arm.link_lengths, steps[segment] / pieces[segment, None]) / 2
-    reach = np.zeros((len(configurations), arm.n))
-    reach[:-1] = half
-    reach[1:] = np.maximum(reach[1:], half)
-    return configurations, reach
+    motion = np.repeat(np.arange(len(steps)), pieces + 1)
+    fraction = np.concatenate([np.arange(p + 1) / p for p in pieces])
+    configurations = positions[steps[motion]] + fraction[:, None] * moves[motion]
+    half = link_displacement_bounds(arm.link_lengths, moves / pieces[:, None]) / 2
+    return configurations, half[motion]
 
 
-def _capsules(grid: OccupancyGrid, arm: Arm, positions: np.ndarray) -> np.ndarray:
-    """Polygons (cell units) that hold everything the links sweep along the motion."""
-    if len(positions) > 1:
-        configurations, reach = _split(arm, positions, SWEEP_STEP)
+def _capsules(grid: OccupancyGrid, arm: Arm, positions: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Polygons (cell units) that hold everything the links sweep along the motions ``steps``."""
+    if len(steps):
+        configurations, reach = _split(arm, positions, steps, SWEEP_STEP)
     else:
-        configurations, reach = positions, np.zeros((1, arm.n))
+        configurations, reach = positions, np.zeros(positions.shape)
     joints = grid.to_grid(joint_positions(arm.link_lengths, configurations))
     starts, ends = joints[:, :-1].reshape(-1, 2), joints[:, 1:].reshape(-1, 2)
     radii = ((arm.link_radius + reach) / grid.resolution).reshape(-1) * (1 + 1e-9) + 1e-9
@@ -59,14 +58,18 @@ def _capsules(grid: OccupancyGrid, arm: Arm, positions: np.ndarray) -> np.ndarra
                           radii / math.cos(math.pi / 16), quad_segs=4)
 
 
-def swept_cells(grid: OccupancyGrid, cells: np.ndarray, arm: Arm, positions) -> tuple[np.ndarray, bool]:
+def swept_cells(grid: OccupancyGrid, cells: np.ndarray, arm: Arm, positions, steps=None) -> tuple[np.ndarray, bool]:
     """The True cells of the (height, width) mask ``cells`` that the arm moving along the
     straight joint motions through ``positions`` may meet (every one it meets is among them),
-    and whether it may leave the grid."""
+    and whether it may leave the grid. ``steps``: a (T - 1,) mask of the motions to sweep (the
+    others certified clear of the cells); default every one."""
     positions = np.atleast_2d(np.asarray(positions, dtype=float))
-    capsules = _capsules(grid, arm, positions)
-    leaves = bool((~shapely.within(capsules, shapely.box(0.0, 0.0, float(grid.width), float(grid.height)))).any())
+    steps = np.ones(len(positions) - 1, dtype=bool) if steps is None else np.asarray(steps, dtype=bool)
     met = np.zeros(cells.shape, dtype=bool)
+    if len(positions) > 1 and not steps.any():
+        return met, False
+    capsules = _capsules(grid, arm, positions, np.nonzero(steps)[0])
+    leaves = bool((~shapely.within(capsules, shapely.box(0.0, 0.0, float(grid.width), float(grid.height)))).any())
     low, high = np.split(shapely.total_bounds(capsules), 2)
     c0, r0 = np.clip(np.floor(low).astype(int), 0, None)
     c1, r1 = np.ceil(high).astype(int)

@@ -28,13 +28,16 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
+
 from fibration_ros.core.grid_obstacles import GridObstacles, Side
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
 from fibration_ros.core.occupancy_grid import GridCells, UnknownSpace, unknown_space
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Reason, Status
 from fibration_ros.core.scene import Query, Scene
-from fibration_ros.core.verify import verify_trajectory
+from fibration_ros.core.kinematics import link_displacement_bounds
+from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, verify_trajectory
 from fibration_ros.planner import unknown_space_answers as answers
 from fibration_ros.planner.fibration_planner import FibrationPlanner, prepare_search
 
@@ -133,12 +136,16 @@ class UnknownSpacePlanner:
         (the reference verification against the obstacle model's OUTER cells), else the unknown
         cells it may cross (``grid_sweep``)."""
         began = time.perf_counter()
-        positions = result.trajectory.positions
-        clear = verify_trajectory(self.model_scene(UnknownSpace.OBSTACLE, Side.OUTER), positions).ok
+        positions, arm = result.trajectory.positions, self.scene.arm
+        every_cell = self.model_scene(UnknownSpace.OBSTACLE, Side.OUTER)
         crossed = None
-        if not clear:
+        if not verify_trajectory(every_cell, positions).ok:
+            # the motions whose ends' clearances cover the links' displacement meet no cell
+            clearances = ArmChecker(every_cell, exact_within=VERIFY_EXACT_WITHIN).link_clearances(positions)
+            moved = link_displacement_bounds(arm.link_lengths, np.diff(positions, axis=0))
+            uncertain = ~(clearances[:-1] + clearances[1:] > moved).all(axis=1)
             grid_obstacles = self.grid_obstacles
-            met, leaves = swept_cells(grid_obstacles.grid, grid_obstacles.unknown, self.scene.arm, positions)
+            met, leaves = swept_cells(grid_obstacles.grid, grid_obstacles.unknown, arm, positions, uncertain)
             crossed = {**cells_report(grid_obstacles.grid, met), "leaves_grid": leaves}
         result.stats["time_s"]["unknown_cells_check"] = time.perf_counter() - began
         return crossed

@@ -95,6 +95,17 @@ def test_a_dense_twin_gives_the_same_obstacles(seed, family):
             assert a.symmetric_difference(b).area < 1e-9
 
 
+def _cells_met(arm, every, samples):
+    """The cells the thick links at ``samples`` meet (shapely, 64-gon caps)."""
+    joints = joint_positions(arm.link_lengths, samples)
+    links = shapely.buffer(shapely.linestrings(np.stack([joints[:, :-1], joints[:, 1:]], axis=2).reshape(-1, 2, 2)),
+                           arm.link_radius, quad_segs=16)
+    touched = shapely.STRtree(cell_squares(every, 0.05, (-3.0, -3.0, 0.0))).query(links, predicate="intersects")
+    truth = np.zeros(every.size, dtype=bool)
+    truth[np.unique(touched[1])] = True
+    return truth.reshape(every.shape)
+
+
 def test_the_swept_cells_hold_every_cell_the_motion_meets():
     arm = Arm((1.0, 0.8, 0.6), link_radius=0.02)
     grid = occupancy_grid(0.05, [-3.0, -3.0, 0.0], 120, 120, [-1] * 14400)
@@ -102,21 +113,18 @@ def test_the_swept_cells_hold_every_cell_the_motion_meets():
     path = np.array([[0.0, 0.5, -0.5], [0.6, 0.2, 0.4], [1.4, -0.3, 0.9]])
     met, leaves = swept_cells(grid, every, arm, path)
     assert not leaves
-    # the links at 600 configurations along the motion, as thick as they are
-    t = np.linspace(0, 1, 300)[:, None]
-    samples = np.vstack([path[0] + t * (path[1] - path[0]), path[1] + t * (path[2] - path[1])])
-    joints = joint_positions(arm.link_lengths, samples)
-    links = shapely.buffer(shapely.linestrings(np.stack([joints[:, :-1], joints[:, 1:]], axis=2).reshape(-1, 2, 2)),
-                           arm.link_radius, quad_segs=16)
-    touched = shapely.STRtree(cell_squares(every, 0.05, (-3.0, -3.0, 0.0))).query(links, predicate="intersects")
-    truth = np.zeros(every.size, dtype=bool)
-    truth[np.unique(touched[1])] = True
-    truth = truth.reshape(every.shape)
+    t = np.linspace(0, 1, 300)[:, None]   # 300 configurations along each motion
+    first = _cells_met(arm, every, path[0] + t * (path[1] - path[0]))
+    truth = first | _cells_met(arm, every, path[1] + t * (path[2] - path[1]))
     assert met[truth].all()
     assert met.sum() <= 1.5 * truth.sum()   # an outer bound, not a loose one
     report = cells_report(grid, met)
     assert report["cells"] == met.sum() and sum((c1 - c0) * (r1 - r0) for c0, r0, c1, r1 in report["rectangles"]) \
         == met.sum()
+    # the motions certified clear are left out
+    only_first, _ = swept_cells(grid, every, arm, path, steps=[True, False])
+    assert only_first[first].all() and only_first.sum() < met.sum()
+    assert not swept_cells(grid, every, arm, path, steps=[False, False])[0].any()
 
 
 def test_a_sliver_is_held_by_a_square_outside_and_dropped_inside():
