@@ -133,3 +133,15 @@ def test_other_obstacles_apply_beside_the_grid():
     walled = replace(scenario, scene=Scene(scenario.scene.arm, (box,)))
     _, result = _plan(walled)
     assert result.status is Status.INFEASIBLE and result.certificate.reason is Reason.START_IN_COLLISION
+
+
+@pytest.mark.parametrize("budget", [0.002, 0.02, 0.2])
+@pytest.mark.parametrize("name", SHARED)
+def test_a_short_budget_never_answers_the_other_way(name, budget):
+    """However the budget falls between the two models, the answer is the label or unknown."""
+    scenario = load_scenario(MAPS / f"{name}.yaml")
+    label = _label(name)
+    _, result = _plan(scenario, budget=budget)
+    assert result.status.value in (label, "unknown"), result.message
+    if label == "unknown":
+        assert result.status is Status.UNKNOWN
