@@ -198,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"fibration-plan: warning: {warning}", file=sys.stderr)
     if args.plot:
         from fibration_ros.tools.plotting import plot_result  # matplotlib is an optional extra
-        plot_result(*_plotted(scenario, planner, query), result, args.plot)
+        plotted, stages = _plotted(scenario, planner, query)
+        plot_result(plotted, result, stages, args.plot)
     if args.json:
         print(json.dumps({**result.to_json_dict(), "goal": goal_dict(query)}))
     else:
