@@ -11,16 +11,19 @@ the cells themselves, and each trajectory is verified again against the OUTER ce
 an answer, so it is clear of the cells themselves.
 
 ``two_sided`` (the default) runs both on one budget, in this order:
-1. the obstacle model, for half the budget: its trajectory is the answer, and so is a certificate
-   of a rule no obstacle enters (reach, joint limits);
-2. the free model, for the rest of the budget (the whole less the work the first run did): its
-   certificate is the answer; its trajectory is the answer if it is clear of the unknown cells
-   too; otherwise the answer is ``unknown``, ``depends_on_unknown_space``, naming the unknown
-   cells that verified motion crosses (what a user should look at);
-3. otherwise ``unknown`` with what both runs tried.
-The obstacle model goes first because its answer is the one a robot can act on, and a motion
-clear of the unseen space is the common case in a mapped workcell; its proof is only worth
-having beside a motion of the free model, which its half of the budget leaves room for.
+1. the free model, for up to two thirds of the budget: its certificate is the answer, and so is
+   its trajectory when it is clear of every unknown cell too;
+2. when that did not decide, the obstacle model, for the rest of the budget (the whole less the
+   work the first run did, on its work clock): its trajectory is the answer;
+3. otherwise, when the free model found a verified motion, ``unknown``,
+   ``depends_on_unknown_space``, naming the unknown cells that motion crosses (what a user
+   should look at) and whether the obstacle model proved that none exists without them;
+   otherwise ``unknown`` with what both runs tried.
+The free model goes first because it decides two classes alone, with one run: a proof among
+fewer obstacles, and a motion that happens to avoid the unseen space; it ends early when it
+finds a motion, so the obstacle model's search for one clear of the unknown cells keeps the rest
+of the budget. Were the free model to use its whole share without an answer, the obstacle
+model, whose problem is harder, could rarely answer in the rest.
 ``obstacle`` and ``free`` answer with that model alone.
 """
 from __future__ import annotations
@@ -41,8 +44,8 @@ from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, verify_tr
 from fibration_ros.planner import unknown_space_answers as answers
 from fibration_ros.planner.fibration_planner import FibrationPlanner, prepare_search
 
-# the obstacle model's share of a two-sided budget
-OBSTACLE_MODEL_SHARE = 0.5
+# the free model's share of a two-sided budget (the obstacle model gets the rest)
+FREE_MODEL_SHARE = 2 / 3
 
 
 class UnknownSpacePlanner:
@@ -161,24 +164,21 @@ class UnknownSpacePlanner:
 
     def _two_sided(self, query: Query, budget: float, wall: float, options) -> PlanResult:
         arm, grid = self.scene.arm, self.grid_obstacles.summary()
-        first = self._side(UnknownSpace.OBSTACLE, query, OBSTACLE_MODEL_SHARE * budget,
-                           OBSTACLE_MODEL_SHARE * wall, options)
-        sides = [answers.side_summary(UnknownSpace.OBSTACLE, first)]
-        if first.status is Status.FEASIBLE:
-            return answers.feasible(first, self.model, sides, grid)
-        if first.status is Status.INFEASIBLE and first.certificate.reason in answers.OBSTACLE_FREE_PROOFS:
-            return answers.infeasible(first, arm, query, UnknownSpace.OBSTACLE, self.model, sides, grid)
-        spent_work = first.stats.get("work_clock_s", OBSTACLE_MODEL_SHARE * budget)
-        spent_wall = first.stats["time_s"]["unknown_space_run"]
-        second = self._side(UnknownSpace.FREE, query, max(1e-3, budget - spent_work), max(1e-3, wall - spent_wall),
-                            options)
-        sides.append(answers.side_summary(UnknownSpace.FREE, second))
-        if second.status is Status.INFEASIBLE:
-            return answers.infeasible(second, arm, query, UnknownSpace.FREE, self.model, sides, grid)
-        if second.status is Status.FEASIBLE:
-            crossed = self._crossed(second)
-            if crossed is None:
-                return answers.feasible(second, self.model, sides, grid)
-            return answers.depends_on_unknown_space(arm, second, crossed, sides, grid)
-        return answers.undecided(arm, [(UnknownSpace.OBSTACLE, first), (UnknownSpace.FREE, second)], self.model,
+        free = self._side(UnknownSpace.FREE, query, FREE_MODEL_SHARE * budget, FREE_MODEL_SHARE * wall, options)
+        sides = [answers.side_summary(UnknownSpace.FREE, free)]
+        if free.status is Status.INFEASIBLE:
+            return answers.infeasible(free, arm, query, UnknownSpace.FREE, self.model, sides, grid)
+        crossed = self._crossed(free) if free.status is Status.FEASIBLE else None
+        if free.status is Status.FEASIBLE and crossed is None:
+            return answers.feasible(free, self.model, sides, grid)
+        spent_work = free.stats.get("work_clock_s", FREE_MODEL_SHARE * budget)
+        spent_wall = free.stats["time_s"]["unknown_space_run"] + free.stats["time_s"].get("unknown_cells_check", 0.0)
+        obstacle = self._side(UnknownSpace.OBSTACLE, query, max(1e-3, budget - spent_work),
+                              max(1e-3, wall - spent_wall), options)
+        sides.append(answers.side_summary(UnknownSpace.OBSTACLE, obstacle))
+        if obstacle.status is Status.FEASIBLE:
+            return answers.feasible(obstacle, self.model, sides, grid)
+        if free.status is Status.FEASIBLE:
+            return answers.depends_on_unknown_space(arm, free, crossed, sides, grid)
+        return answers.undecided(arm, [(UnknownSpace.FREE, free), (UnknownSpace.OBSTACLE, obstacle)], self.model,
                                  sides, grid)

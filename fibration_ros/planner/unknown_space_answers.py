@@ -77,7 +77,7 @@ def infeasible(result: PlanResult, arm: Arm, query: Query, model: UnknownSpace, 
 def depends_on_unknown_space(arm: Arm, motion: PlanResult, crossed: dict, sides: list, grid: dict) -> PlanResult:
     """``unknown``: a verified motion exists among the occupied cells, and it crosses unknown cells
     (``crossed``), while none clear of them is known (with them all occupied, possibly none)."""
-    obstacle_side = sides[0]
+    obstacle_side = next(side for side in sides if side["unknown_cells"] == "obstacle")
     without = ("with them all occupied no motion exists" if obstacle_side["status"] == "infeasible"
                else "none clear of them was found")
     beyond = " and the unseen plane beyond the grid" if crossed["leaves_grid"] else ""

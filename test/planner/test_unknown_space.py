@@ -67,7 +67,8 @@ def test_the_shared_maps_are_answered_as_labelled(name, dense, coarse_cells):
         assert "with every unknown cell free" in result.certificate.explanation
     else:
         assert result.unknown_reason is Reason.DEPENDS_ON_UNKNOWN_SPACE and space["holds_for"] is None
-        assert space["sides"][0]["status"] == "infeasible"   # with every unknown cell occupied: no motion
+        obstacle_model = next(side for side in space["sides"] if side["unknown_cells"] == "obstacle")
+        assert obstacle_model["status"] == "infeasible"   # with every unknown cell occupied: no motion
         motion = np.asarray(space["motion"]["positions"])
         assert check_trajectory(occupied, scenario.query, motion), "the motion through unknown space meets a cell"
         assert not check_trajectory(blocked, scenario.query, motion), "it does cross unknown cells"
