@@ -131,9 +131,9 @@ class UnknownSpacePlanner:
             trajectory = result.trajectory = Trajectory.timed(
                 result.joint_names, result.trajectory.path, options.get("max_joint_velocity", 1.0),
                 options.get("max_joint_acceleration"), options.get("max_joint_jerk"))
+            clearance = result.message[result.message.index(", min clearance"):]
             result.message = (f"feasible: verified trajectory of {len(trajectory.positions)} points, "
-                              f"{trajectory.time_from_start[-1]:.2f} s, min clearance "
-                              f"{verify_trajectory(planner.scene, trajectory.positions).min_clearance:.3f} m")
+                              f"{trajectory.time_from_start[-1]:.2f} s{clearance}")
             check = verify_trajectory(self.model_scene(model, Side.OUTER), result.trajectory.positions)
             if not check.ok:
                 note = f"its trajectory meets the cells' outer bound: {check.detail}"
