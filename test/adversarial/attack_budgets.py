@@ -328,7 +328,7 @@ CHILD = r"""
 import json, sys
 from fibration_ros.search import search_checker
 from fibration_ros.planner import FibrationPlanner
-from fibration_ros.core.scene import load_scenario
+from fibration_ros.core.scenario_file import load_scenario
 import numpy as np
 out = []
 for path in {paths!r}:
