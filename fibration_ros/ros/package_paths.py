@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.field_checks import InputError
 
 PACKAGE_URI = "package://"
 
@@ -27,7 +27,10 @@ def resolve_path(path: str) -> Path:
     """A file path, or ``package://<package>/<relative path>`` in the package's share folder.
 
     A package path stays inside that folder: ``..`` is refused before any file is looked at,
-    and the resolved path (symlinks followed) must still lie inside, so a link cannot lead out."""
+    and the resolved path (symlinks followed) must still lie inside, so a link cannot lead out,
+    but for one place: a ``colcon build --symlink-install`` share folder links its files into
+    the package's source tree (its package.xml among them), and a link resolving into that tree
+    is the package's own file."""
     if not path.startswith(PACKAGE_URI):
         return Path(path).expanduser()
     package, _, relative = path[len(PACKAGE_URI):].partition("/")
@@ -41,6 +44,16 @@ def resolve_path(path: str) -> Path:
                          f"ament index (AMENT_PREFIX_PATH) nor installed under {sys.prefix}")
     root = share.resolve()
     file = (root / relative).resolve()
-    if not file.is_relative_to(root):
+    if not any(file.is_relative_to(inside) for inside in _package_roots(share)):
         raise InputError(f"cannot resolve {path}: it leads out of {root} (a symbolic link)")
     return file
+
+
+def _package_roots(share: Path) -> list[Path]:
+    """Where a package's files may lie: its share folder, and the source tree that the share
+    folder's package.xml links to (a --symlink-install workspace)."""
+    roots = [share.resolve()]
+    manifest = share / "package.xml"
+    if manifest.is_symlink():
+        roots.append(manifest.resolve().parent)
+    return roots
