@@ -42,7 +42,11 @@ class Status(str, Enum):
 
 
 class Reason(str, Enum):
-    """Why an answer is not feasible. The first group are proofs; the second are 'unknown'."""
+    """Why an answer is what it is, for every answer this package gives: the planner's, the
+    planning session's and the node's. The first group are proofs; the second are the planner's
+    'unknown'; the third are the answers of a planning session and of the node that are not a
+    run of the planner (no inputs yet, busy, its process failed, a kept or invalidated last
+    trajectory). The values are the words the CLI, ~/plan and /diagnostics report."""
 
     # proofs (certificates for the continuous problem)
     GOAL_BEYOND_REACH = "goal_beyond_reach"            # |goal| - tol > sum(l)
@@ -63,10 +67,22 @@ class Reason(str, Enum):
     SEARCH_EXHAUSTED = "search_exhausted"
     TIMEOUT = "timeout"
     START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
+    # the session's and the node's answers that no run of the planner gave
+    NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
+    NO_GOAL = "no_goal"                                # no goal has arrived or been set
+    BUSY = "busy"                                      # the request was not taken up
+    PLANNER_ERROR = "planner_error"                    # the planning process raised or ended
+    TRAJECTORY_KEPT = "trajectory_kept"                # feasible: the last trajectory still holds
+    TRAJECTORY_INVALIDATED = "trajectory_invalidated"  # an obstacle change blocks the trajectory
 
     @property
     def is_proof(self) -> bool:
-        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT)
+        return self not in _NOT_PROOFS
+
+
+_NOT_PROOFS = frozenset({Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
+                         Reason.NO_JOINT_STATE, Reason.NO_GOAL, Reason.BUSY, Reason.PLANNER_ERROR,
+                         Reason.TRAJECTORY_KEPT, Reason.TRAJECTORY_INVALIDATED})
 
 
 @dataclass

@@ -138,8 +138,35 @@ def arm_from_urdf(xml: str, base_frame: str, tip_frame: str | None = None) -> Ur
     the joint or link that makes it unusable."""
     robot = _parse(xml)
     joints, tip_frame = _chain(robot, base_frame, tip_frame)
-    # (x, y, heading) of the current frame in the frame of the last moving joint (or the base),
-    # at the URDF's zero configuration; kept per link so lengths come out of the URDF's numbers
+    moving, vectors, headings = _moving_joints(joints)
+    if len(moving) < 2:
+        raise SceneError(f"the chain from '{base_frame}' to '{tip_frame}' has {len(moving)} revolute "
+                         "joints; the planner needs at least 2")
+    if math.hypot(*vectors[0]) > PLANAR_TOLERANCE:
+        raise SceneError(f"joint '{moving[0].name}' is at ({vectors[0][0]:g}, {vectors[0][1]:g}) in "
+                         f"'{base_frame}', not at its origin: the planner's base joint is at the base "
+                         "frame's origin (use the joint's parent link as base_frame)")
+    links = np.array(vectors[1:])          # link k in joint k's frame
+    lengths = np.hypot(links[:, 0], links[:, 1])
+    for k, length in enumerate(lengths):
+        if length <= PLANAR_TOLERANCE:
+            after = f"joint '{moving[k + 1].name}'" if k + 1 < len(moving) else f"tip_frame '{tip_frame}'"
+            raise SceneError(f"joint '{moving[k].name}' and {after} are at the same place: a link "
+                             "needs a positive length")
+    # the planner's angle at the URDF's zero: link k's direction in joint k's frame (beta_k),
+    # plus the turn from joint k-1's frame to joint k's, minus beta_(k-1)
+    beta = np.arctan2(links[:, 1], links[:, 0])
+    offsets = np.angle(np.exp(1j * (np.array(headings) + beta - np.concatenate([[0.0], beta[:-1]]))))
+    limits, velocity = _limits(moving, offsets)
+    arm = Arm(tuple(lengths), tuple(joint.name for joint in moving), 0.0, tuple(limits))
+    return UrdfArm(arm, np.array(velocity, dtype=float), offsets, base_frame, tip_frame)
+
+
+def _moving_joints(joints) -> tuple[list, list, list]:
+    """The chain's revolute and continuous joints, each one's (x, y) and heading in the frame of
+    the moving joint before it (the first in the base frame), and the last joint's vector to the
+    tip, at the URDF's zero configuration; fixed joints are folded into the geometry. Kept per
+    link, so lengths come out of the URDF's numbers."""
     x = y = heading = 0.0
     moving, vectors, headings = [], [], []
     for joint in joints:
@@ -166,24 +193,12 @@ def arm_from_urdf(xml: str, base_frame: str, tip_frame: str | None = None) -> Ur
         headings.append(heading)
         x = y = heading = 0.0
     vectors.append((x, y))     # last joint -> tip_frame
-    if len(moving) < 2:
-        raise SceneError(f"the chain from '{base_frame}' to '{tip_frame}' has {len(moving)} revolute "
-                         "joints; the planner needs at least 2")
-    if math.hypot(*vectors[0]) > PLANAR_TOLERANCE:
-        raise SceneError(f"joint '{moving[0].name}' is at ({vectors[0][0]:g}, {vectors[0][1]:g}) in "
-                         f"'{base_frame}', not at its origin: the planner's base joint is at the base "
-                         "frame's origin (use the joint's parent link as base_frame)")
-    links = np.array(vectors[1:])          # link k in joint k's frame
-    lengths = np.hypot(links[:, 0], links[:, 1])
-    for k, length in enumerate(lengths):
-        if length <= PLANAR_TOLERANCE:
-            after = f"joint '{moving[k + 1].name}'" if k + 1 < len(moving) else f"tip_frame '{tip_frame}'"
-            raise SceneError(f"joint '{moving[k].name}' and {after} are at the same place: a link "
-                             "needs a positive length")
-    # the planner's angle at the URDF's zero: link k's direction in joint k's frame (beta_k),
-    # plus the turn from joint k-1's frame to joint k's, minus beta_(k-1)
-    beta = np.arctan2(links[:, 1], links[:, 0])
-    offsets = np.angle(np.exp(1j * (np.array(headings) + beta - np.concatenate([[0.0], beta[:-1]]))))
+    return moving, vectors, headings
+
+
+def _limits(moving, offsets) -> tuple[list, list]:
+    """Each moving joint's limits in the planner's angles (None: continuous) and its velocity
+    limit (inf where the URDF gives none)."""
     limits, velocity = [], []
     for joint, offset in zip(moving, offsets):
         limit = joint.limit
@@ -196,5 +211,4 @@ def arm_from_urdf(xml: str, base_frame: str, tip_frame: str | None = None) -> Ur
             limits.append(None)     # URDF ignores lower/upper of a continuous joint
         given = None if limit is None else limit.velocity
         velocity.append(given if given is not None and given > 0 else math.inf)
-    arm = Arm(tuple(lengths), tuple(joint.name for joint in moving), 0.0, tuple(limits))
-    return UrdfArm(arm, np.array(velocity, dtype=float), offsets, base_frame, tip_frame)
+    return limits, velocity

@@ -10,13 +10,17 @@ compiled kernels). The same scene, query, seed and checker kind then step throug
 schedule and end in the same trajectory, wherever and however loaded they run.
 
 The budget still holds in wall time: ``wall_at`` stops every loop when the wall clock runs
-out, whatever the count says. Only then can the schedule differ between runs, and such a run
-answers ``unknown`` or with whatever it had found: never a claim that the count decided.
+out, whatever the count says, and so does the run's termination condition (core/termination:
+cancelled by a newer request, or the process shutting down). Only then can the schedule differ
+between runs, and such a run answers ``unknown`` or with whatever it had found: never a claim
+that the count decided.
 """
 from __future__ import annotations
 
 import math
 import time
+
+from fibration_ros.core.termination import TerminationCondition, never
 
 # nominal costs (s), fitted to wall times on the reference machine (docs/performance.md: the
 # work clock): a checker call's fixed cost (the kernel call and the numpy work around it, which
@@ -38,11 +42,13 @@ HEURISTIC_CELL_SECONDS = 1e-6
 
 class WorkClock:
     """Nominal seconds of work since construction (``now``), and a wall-clock limit
-    ``wall_seconds`` from construction that ends the run whatever the count says."""
+    ``wall_seconds`` from construction that ends the run whatever the count says, as does
+    ``terminate`` once it says stop."""
 
-    def __init__(self, wall_seconds: float = math.inf):
+    def __init__(self, wall_seconds: float = math.inf, terminate: TerminationCondition = never):
         self.work = 0.0
         self.wall_at = time.monotonic() + wall_seconds
+        self.terminate = terminate
 
     def now(self) -> float:
         return self.work
@@ -51,16 +57,18 @@ class WorkClock:
         self.work += seconds
 
     def out_of_time(self) -> bool:
-        """The wall-clock limit has come."""
-        return time.monotonic() >= self.wall_at
+        """The wall-clock limit has come, or the termination condition says stop."""
+        return time.monotonic() >= self.wall_at or self.terminate()
 
     def before(self, deadline: float) -> bool:
-        """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall limit."""
-        return self.work < deadline and time.monotonic() < self.wall_at
+        """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall
+        limit, nor a stop."""
+        return self.work < deadline and not self.out_of_time()
 
     def wall_fits(self, seconds: float) -> bool:
-        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit."""
-        return time.monotonic() + seconds <= self.wall_at
+        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit (and the
+        run has not been stopped)."""
+        return time.monotonic() + seconds <= self.wall_at and not self.terminate()
 
 
 class MeteredChecker:

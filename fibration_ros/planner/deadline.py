@@ -1,29 +1,61 @@
-"""A query's time budget as one object, in the spirit of OMPL's PlannerTerminationCondition: the
-run asks it whether time is left, whether a step of a given cost still fits, and for the end a
-slice must stop at, instead of each step doing its own clock arithmetic.
+"""A query's time: the ``Budget`` it is given, in the one form it keeps from the node's
+planning_timeout down to the core, and the ``Deadline`` a run asks, in the spirit of OMPL's
+PlannerTerminationCondition: whether time is left, whether a step of a given cost still fits,
+and for the end a slice must stop at, instead of each step doing its own clock arithmetic.
 
-Its time is a ``WorkClock``'s (core/work_clock): nominal seconds counted from the work done, so
-the same query and seed get the same schedule, and the same answer, on any machine at any load.
-The budget also holds in wall time: the clock's wall limit is the budget, and a run is over at
-whichever comes first.
+A Deadline's time is a ``WorkClock``'s (core/work_clock): nominal seconds counted from the work
+done, so the same query and seed get the same schedule, and the same answer, on any machine at
+any load. The budget also holds in wall time, and the run's termination condition (a newer
+request, a shutdown: core/termination) ends it too: a run is over at whichever comes first, and
+only a run the wall clock or its termination condition cuts short may differ.
 """
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
+from fibration_ros.core.termination import TerminationCondition, never
 from fibration_ros.core.work_clock import WorkClock
 
 
-class Deadline:
-    """``budget`` seconds from construction, on ``clock`` (which starts at 0, so ``at`` is the
-    budget) and on the wall (``wall_budget`` seconds when given). ``elapsed`` is the wall time
-    spent (the run's reported timings); ``spent`` the work clock's."""
+@dataclass(frozen=True)
+class Budget:
+    """``seconds``: what the run's schedule is laid out for (nominal seconds of the work clock:
+    the same inputs take the same steps whatever else a caller waited for); ``wall_deadline``:
+    the ``time.monotonic()`` by which it must end (one clock for every process of the machine)."""
 
-    def __init__(self, budget: float, wall_budget: float | None = None):
-        self.budget = budget
+    seconds: float
+    wall_deadline: float
+
+    @classmethod
+    def starting_now(cls, seconds: float) -> "Budget":
+        return cls(seconds, time.monotonic() + seconds)
+
+    def wall_left(self) -> float:
+        """Wall seconds until the deadline (negative once it has passed)."""
+        return self.wall_deadline - time.monotonic()
+
+    def postponed(self, seconds: float) -> "Budget":
+        """The same budget with its wall deadline ``seconds`` later (time not charged to it:
+        the planning process preparing its kernels)."""
+        return Budget(self.seconds, self.wall_deadline + seconds)
+
+    def less(self, seconds: float) -> "Budget":
+        """What is left to schedule after ``seconds`` of it went to a step of its own (a
+        repair): the wall deadline stays."""
+        return Budget(self.seconds - seconds, self.wall_deadline)
+
+
+class Deadline:
+    """A run's ``budget``, on ``clock`` (which starts at 0, so ``at`` is the budget's seconds)
+    and on the wall (its wall deadline), ended early by ``terminate``. ``elapsed`` is the wall
+    time spent (the run's reported timings); ``spent`` the work clock's."""
+
+    def __init__(self, budget: Budget, terminate: TerminationCondition = never):
+        self.budget = budget.seconds
         self._began = time.perf_counter()
-        self.clock = WorkClock(budget if wall_budget is None else wall_budget)
-        self.at = budget
+        self.clock = WorkClock(budget.wall_left(), terminate)
+        self.at = budget.seconds
 
     def elapsed(self) -> float:
         """Wall seconds since the budget began."""
@@ -38,7 +70,8 @@ class Deadline:
         return self.at - self.clock.now()
 
     def passed(self) -> bool:
-        """The deadline has come, on the work clock or on the wall."""
+        """The deadline has come, on the work clock or on the wall, or the run was stopped: the
+        run's termination condition, as the stages and the verification ask it."""
         return not self.clock.before(self.at)
 
     def fits(self, seconds: float, wall_seconds: float | None = None) -> bool:

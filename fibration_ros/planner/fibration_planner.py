@@ -11,7 +11,6 @@ while the budget allows; when neither a verified trajectory nor a proof comes, i
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
 import numpy as np
@@ -20,18 +19,18 @@ from fibration_ros.core import verify
 from fibration_ros.core.densify import densify
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status, Trajectory
+from fibration_ros.core.termination import TerminationCondition, never
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from fibration_ros.planner.context import RunContext
-from fibration_ros.planner.deadline import Deadline
+from fibration_ros.planner.deadline import Budget, Deadline
 from fibration_ros.planner.query_run import QueryRun
+from fibration_ros.planner.repair_attempt import repair_attempt
+from fibration_ros.planner.search_checkers import SearchCheckers
 from fibration_ros.search import path_repair
 from fibration_ros.stages import certificates
 from fibration_ros.stages.chain import StageCache
 from fibration_ros.stages.workspace import StageWorkspace
-
-# the search certifies motions with clearance lower bounds beyond this distance (m)
-SEARCH_EXACT_WITHIN = 0.3
 
 
 def prepare_search() -> float:
@@ -74,13 +73,12 @@ class FibrationPlanner:
         self.scene = scene
         self.resolution = resolution
         self.max_refinements = max_refinements
-        # searched motions keep this distance (m) from obstacles where the start allows it
-        self.safety_margin = safety_margin
+        self.safety_margin = safety_margin   # see SearchCheckers
         # the reference checker (shapely decides inside): its clearances decide the start-collision
         # certificate, and the search checker's even-odd ray count can misplace a point 1e-12 m
         # from a long edge. Far from a polygon a lower bound: clearance 0 is exact all the same
         self.validity = ArmChecker(scene, exact_within=VERIFY_EXACT_WITHIN)
-        self._search_checkers: dict[float, ArmChecker] = {}
+        self._checkers = SearchCheckers(scene, safety_margin)
         self._lock = threading.Lock()
         self._stages = StageCache(scene)
         self.stages_touched: dict = {}
@@ -114,7 +112,7 @@ class FibrationPlanner:
             checks = self.link_checks
             self.validity = ArmChecker(scene, exact_within=VERIFY_EXACT_WITHIN)
             self.validity.link_checks = checks   # the counter stays monotonic across updates
-            self._search_checkers.clear()
+            self._checkers = SearchCheckers(scene, self.safety_margin)
             self._heuristics.clear()
             self._near_link1 = None
             self._resolutions_built.clear()   # no stage of the new set is built yet
@@ -164,53 +162,41 @@ class FibrationPlanner:
 
     @property
     def link_checks(self) -> int:
-        return self.validity.link_checks + sum(c.link_checks for c in self._search_checkers.values())
+        return self.validity.link_checks + self._checkers.link_checks
 
     def _search_checker(self, start_clearance: float) -> ArmChecker:
-        """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
-        0.1 mm steps, so the cache of checkers stays small however many queries come)."""
-        # imported here: numba's import (0.12 s) then falls on the processes that search, not
-        # on the node, which imports this module for its parameters
-        from fibration_ros.search.search_checker import search_checker
-        if not math.isfinite(start_clearance):   # no obstacle at all
-            return self._search_checkers.setdefault(self.safety_margin, search_checker(self.scene, self.safety_margin))
-        margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
-        if margin not in self._search_checkers:
-            self._search_checkers[margin] = search_checker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
-        return self._search_checkers[margin]
+        return self._checkers.for_start(start_clearance)
 
     # ---- planning ---------------------------------------------------------------------------
-    def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
+    def plan(self, query: Query, time_budget: float | Budget = 2.0, max_joint_velocity=1.0,
              max_joint_step: float = 0.05, max_joint_acceleration=None, seed: int = 0,
-             wall_budget: float | None = None) -> PlanResult:
+             terminate: TerminationCondition = never) -> PlanResult:
         """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
         ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
         query, seed and ``time_budget`` give the same answer and trajectory on every call, on
-        any machine, with its stages cached or not; only a run the wall clock cuts short (an
-        ``unknown``, or an answer found in its last slice) can differ. ``wall_budget``: the
-        wall seconds the run may take when fewer than ``time_budget`` (a caller that waited
-        passes what is left): the schedule stays ``time_budget``'s, so the answer does too
-        unless the wall ends the run first."""
+        any machine, with its stages cached or not; only a run the wall clock or ``terminate``
+        cuts short (an ``unknown``, or an answer found in its last slice) can differ.
+        ``time_budget``: seconds from now, or a ``Budget`` (a caller that waited passes its own:
+        the schedule stays its seconds', so the answer does too unless the wall ends the run
+        first). ``terminate``: the run's termination condition besides the budget (a newer
+        request, a shutdown; core/termination), asked between its steps."""
         query.check_against(self.scene.arm)
+        seconds = time_budget.seconds if isinstance(time_budget, Budget) else time_budget
         limits = (max_joint_velocity,) + (() if max_joint_acceleration is None else (max_joint_acceleration,))
         if not (all(np.all(np.asarray(v, dtype=float) > 0) for v in limits) and max_joint_step > 0
-                and time_budget > 0):
+                and seconds > 0):
             raise SceneError("time_budget, max_joint_velocity, max_joint_acceleration and max_joint_step "
                              "must be positive")
         timing = (max_joint_velocity, max_joint_acceleration)
         prepare_seconds = prepare_search()   # before the clock: a cost of the process, not of this plan
-        wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
+        budget = time_budget if isinstance(time_budget, Budget) else Budget.starting_now(time_budget)
         with self._lock:
-            result = self._plan(query, time_budget, timing, max_joint_step, seed, wall)
+            result = QueryRun(self._run_context(), query, Deadline(budget, terminate), timing, max_joint_step,
+                              seed).run()
         if prepare_seconds:
             result.stats.setdefault("time_s", {})["prepare"] = prepare_seconds
         return result
-
-    def _plan(self, query: Query, time_budget, timing, max_joint_step, seed: int = 0,
-              wall_budget: float | None = None) -> PlanResult:
-        return QueryRun(self._run_context(), query, Deadline(time_budget, wall_budget), timing, max_joint_step,
-                        seed).run()
 
     def _run_context(self) -> RunContext:
         """What a query run may use of this planner (under the planner's lock)."""
@@ -237,45 +223,36 @@ class FibrationPlanner:
                                   f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
 
     # ---- replanning after an obstacle change ------------------------------------------------
-    def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
+    def replan(self, query: Query, previous_positions, time_budget: float | Budget = 2.0, max_joint_velocity=1.0,
                max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
-               repair_seconds: float | None = None, seed: int = 0, wall_budget: float | None = None) -> PlanResult:
+               repair_seconds: float | None = None, seed: int = 0,
+               terminate: TerminationCondition = never) -> PlanResult:
         """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
         goal, planned among ``previous_obstacles``, None: unknown): first its repair
         (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
         for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
         verified as every answer is; when that yields no verified trajectory, ``plan`` with the
         rest of the budget (a colliding start, or arguments plan() refuses, go to it at once).
-        ``wall_budget`` as in ``plan``."""
+        ``time_budget`` and ``terminate`` as in ``plan``."""
         prepare_search()   # before the clock, as in plan()
-        began = time.monotonic()
-        wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
+        budget = time_budget if isinstance(time_budget, Budget) else Budget.starting_now(time_budget)
         repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
         done = {"outcome": "not tried"}
         # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
-        if max_joint_step > 0 and time_budget > 0 and query.kind == "point":
-            repair_seconds = min(repair_seconds, time_budget / 2)
+        if max_joint_step > 0 and budget.seconds > 0 and query.kind == "point":
+            repair_seconds = min(repair_seconds, budget.seconds / 2)
             query.check_against(self.scene.arm)
             timing = (max_joint_velocity, max_joint_acceleration)
             with self._lock:
-                start_clearance = float(self.validity.link_clearances(np.asarray(query.start, dtype=float)).min())
-                if start_clearance > 0:
-                    # the split only steers the repair (its answer is verified in full), so it
-                    # looks at the obstacles the previous path was not planned among alone
-                    planned_among = set(previous_obstacles or ())
-                    added = tuple(o for o in self.scene.obstacles if o not in planned_among)
-                    split_checker = ArmChecker(Scene(self.scene.arm, added), exact_within=SEARCH_EXACT_WITHIN)
-                    result, done = path_repair.repair(
-                        query, previous_positions, split_checker,
-                        self._search_checker(start_clearance), self._heuristics,
-                        lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
-                        max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
-                    if result is not None:
-                        return result
+                result, done = repair_attempt(self._run_context(), query, previous_positions, previous_obstacles,
+                                              timing, max_joint_step, repair_seconds,
+                                              min(repair_seconds, max(0.0, budget.wall_left())), seed, terminate)
+            if result is not None:
+                return result
             # what the repair was allowed, not what it took: the plan's budget, and so its
             # answer, is the same on every run
-            time_budget -= repair_seconds
-        result = self.plan(query, time_budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed,
-                           wall_budget=max(1e-3, wall - (time.monotonic() - began)))
+            budget = budget.less(repair_seconds)
+        result = self.plan(query, budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed,
+                           terminate=terminate)
         result.stats["repair"] = done
         return result

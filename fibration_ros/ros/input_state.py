@@ -15,13 +15,19 @@ import numpy as np
 
 from fibration_ros.core.densify import densify
 from fibration_ros.core.joint_space import joint_delta
+from fibration_ros.core.scene import Obstacle, Scene
+from fibration_ros.planner.recheck import ON_TRAJECTORY_RAD
 from fibration_ros.ros.settings import Settings
 from fibration_ros.ros.start_and_goal import describe_goal
-from fibration_ros.core.scene import Obstacle, Scene
 
-# How far (rad, any joint) the measured start may be from the planned path before the last
-# plan no longer describes where the arm is.
-START_DEVIATION_RAD = 0.05
+
+@dataclass(frozen=True)
+class GoalSource:
+    """Where a goal came from: ``topic`` (or "the goal parameter"), and its ``number`` among the
+    goals the node accepted."""
+
+    topic: str
+    number: int
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,9 @@ class Snapshot:
     generation: int  # of the inputs: a refresh job for an older one is superseded
     joint_state_refused: str = ""  # why the latest joint state was refused, if it was
     goal_refused: str = ""  # why the latest ~/goal message was refused, if it was
+    # where the goal came from: the topic or the goal parameter, its number among the goals the
+    # node accepted
+    goal_source: GoalSource | None = field(default=None, compare=False)
     # when it was taken (time.monotonic()): the answers' latency is counted from here
     taken_at: float = field(default_factory=time.monotonic, compare=False)
 
@@ -62,57 +71,18 @@ class Snapshot:
             topic = topic if topic in ("~/goal", "~/goal_pose", "~/goal_joints") else "~/goal"
             note += (f", the previous one: the newest {topic} message was refused "
                      f"({self.goal_refused})")
+        source = self.goal_source
+        if source is not None:
+            # the goal this node held when the call came: with clients sharing the node, the
+            # newest goal of any of them
+            note += f", the newest goal when this call came (goal {source.number}, from {source.topic})"
         return note
 
 
-def continuous_joints(count: int, joint_limits=()) -> np.ndarray:
-    """(count,) bool: the joints without an entry in ``joint_limits`` (None or missing): their
-    angles a turn apart are one pose; a limited joint's are not (a turn away is outside)."""
-    return np.array([i >= len(joint_limits) or joint_limits[i] is None for i in range(count)],
-                    dtype=bool)
-
-
-def joint_differences(q, samples: np.ndarray, joint_limits=()) -> np.ndarray:
-    """q - samples per joint, wrapped into [-pi, pi) on continuous joints only (the planner's
-    ``joint_delta``, for limits given as the node's parameters give them)."""
-    return joint_delta(samples, q, ~continuous_joints(np.shape(samples)[-1], joint_limits))
-
-
-def deviation(dense: np.ndarray, q: tuple[float, ...], joint_limits=()) -> float:
-    """Max-joint distance from q to the nearest sample (continuous joints modulo 2 pi, limited
-    ones, with an entry in ``joint_limits``, plainly)."""
-    return float(np.abs(joint_differences(q, dense, joint_limits)).max(axis=1).min())
-
-
-def remaining_path(positions: np.ndarray, q, tolerance: float = START_DEVIATION_RAD,
-                   joint_limits=()):
-    """What is left of a trajectory for an arm at q: q, the trajectory's earliest point within
-    ``tolerance`` of q (max-joint; continuous joints modulo 2 pi, limited ones, with an entry
-    in ``joint_limits``, as they are: a turn away is not on the trajectory for them), and the
-    waypoints after it; None when no point of it is that close (the arm is not on it, so
-    nothing is left to keep).
-    The earliest close point, not the closest: should the trajectory pass near q twice, the
-    path from the first pass on contains the rest from wherever the arm really is, so
-    checking it is the safe side."""
-    positions = np.asarray(positions, dtype=float)
-    q = np.asarray(q, dtype=float)
-    if len(positions) == 1:
-        offsets, segments = np.zeros(1), np.zeros(1, dtype=int)
-    else:
-        steps = np.abs(np.diff(positions, axis=0)).max(axis=1)
-        counts = np.maximum(1, np.ceil(steps / (tolerance / 2)).astype(int))
-        segments = np.repeat(np.arange(len(counts)), counts)
-        offsets = np.concatenate([np.arange(c) / c for c in counts])
-        segments, offsets = np.append(segments, len(counts) - 1), np.append(offsets, 1.0)
-    ends = np.minimum(segments + 1, len(positions) - 1)
-    samples = positions[segments] + offsets[:, None] * (positions[ends] - positions[segments])
-    wrapped = joint_differences(q, samples, joint_limits)
-    near = np.flatnonzero(np.abs(wrapped).max(axis=1) <= tolerance)
-    if not near.size:
-        return None
-    first = near[0]
-    here = samples[first] + wrapped[first]  # q, as the angle next to the trajectory
-    return np.vstack([here, samples[first], positions[segments[first] + 1:]])
+def deviation(dense: np.ndarray, q: tuple[float, ...], limited: np.ndarray | None = None) -> float:
+    """Max-joint distance from q to the nearest sample (continuous joints modulo 2 pi, the
+    ``limited`` ones plainly)."""
+    return float(np.abs(joint_delta(dense, q, limited)).max(axis=1).min())
 
 
 def stamp_text(stamp) -> str:
@@ -132,6 +102,8 @@ class InputState:
         self._start: tuple[float, ...] | None = None
         self._ignored_joints: list[str] = []
         self._goal = settings.goal
+        self._goals = 0   # goals accepted so far
+        self._goal_source = None if settings.goal is None else self._next_goal_source("the goal parameter")
         self._changes: set[str] = set()
         self._generation = 0  # bumped by every input change that may call for a replan
         # where the arm was meant to be for the latest plan (its path, or its start while it
@@ -163,6 +135,7 @@ class InputState:
             self._settings = settings
             if goal_changed:
                 self._goal = settings.goal
+                self._goal_source = self._next_goal_source("the goal parameter")
                 self._input_problems.pop("goal", None)  # the parameter set a goal since
 
     def apply_obstacle(self, key: int, obstacle: Obstacle | None, stamp) -> str | None:
@@ -195,10 +168,16 @@ class InputState:
                 self._obstacles_revision += 1
             return removed, len(self._settings.static_obstacles)
 
-    def set_goal(self, goal: tuple[float, float]) -> bool:
+    def _next_goal_source(self, topic: str) -> GoalSource:
+        self._goals += 1
+        return GoalSource(topic, self._goals)
+
+    def set_goal(self, goal: tuple[float, float], topic: str = "~/goal") -> bool:
+        """Record a goal from ``topic``; True when it differs from the goal held."""
         with self._lock:
             changed = goal != self._goal
             self._goal = goal
+            self._goal_source = self._next_goal_source(topic)
             return changed
 
     def set_start(self, start: tuple[float, ...], ignored: list[str]) -> bool:
@@ -211,12 +190,12 @@ class InputState:
             reference = self._reference
             moved = (self._settings.auto_replan and reference is not None
                      and "start" not in self._changes
-                     and deviation(reference, start, self._settings.arm.joint_limits)
-                     > START_DEVIATION_RAD)
+                     and deviation(reference, start, self._settings.arm.limited)
+                     > ON_TRAJECTORY_RAD)
         return first or moved
 
     def set_reference(self, positions: np.ndarray) -> None:
-        self._reference = densify(positions, START_DEVIATION_RAD / 2)
+        self._reference = densify(positions, ON_TRAJECTORY_RAD / 2)
 
     def mark_changed(self, what: str) -> None:
         with self._lock:
@@ -250,7 +229,7 @@ class InputState:
                         self._start, self._goal, self._obstacles_revision,
                         self._obstacles_stamp, self._generation,
                         self._input_problems.get("joint_states", ""),
-                        self._input_problems.get("goal", ""))
+                        self._input_problems.get("goal", ""), self._goal_source)
 
     def snapshot(self, to_plan: bool = False) -> Snapshot:
         """A copy of the inputs; ``to_plan``: a plan from its start is about to be scheduled."""

@@ -87,7 +87,7 @@ def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
                 goal: tuple[float, float] | None, goal_tolerance: float,
                 workspaces: Sequence[Any] = (), path: np.ndarray | None = None) -> MarkerArray:
     """Everything the planner knows, for RViz; the first marker clears the previous picture.
-    ``workspaces``: the stages' StageCells (planning_process)."""
+    ``workspaces``: the stages' StageCells (planner/stage_cells)."""
     clear = Marker(action=Marker.DELETEALL)
     clear.header.frame_id = frame_id
     markers = [clear]

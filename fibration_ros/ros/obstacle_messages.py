@@ -9,7 +9,7 @@ import struct
 
 import numpy as np
 
-from fibration_ros.ros.input_checks import InputError, check_frame
+from fibration_ros.ros.field_checks import InputError, check_frame
 from fibration_ros.core.scene import MAX_COORDINATE, Obstacle, SceneError, polygon_obstacle
 
 # Default of the parameter max_polygon_points, which bounds what a client can make the node

@@ -11,7 +11,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.package_paths import resolve_path
 from fibration_ros.core.scenario_file import parse_obstacles
 from fibration_ros.core.scene import Obstacle, SceneError

@@ -1,35 +1,19 @@
-"""One planning answer as the node reports it (``Outcome``), and its DiagnosticStatus: the
-~/infeasibility message and the planning entry of /diagnostics."""
+"""One planning answer as the node reports it (``Outcome``), and the messages it makes
+(``outcome_messages``, the one place an outcome becomes messages): the ~/plan response, the
+~/infeasibility status (also the planning entry of /diagnostics), the trajectory, the log line."""
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Any, Iterable
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from trajectory_msgs.msg import JointTrajectory
 
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.result import PlanResult, Reason, Status
+from fibration_ros.core.result import PlanResult, Reason, Status, Trajectory
 from fibration_ros.ros.start_and_goal import goal_kind
-
-
-class NodeReason(str, Enum):
-    """Why the node answered as it did where the planner's ``Reason`` does not say: an answer
-    the planner never gave (no inputs yet, busy, its process failed) or the node's own check of
-    the planner's trajectory. The values are the words ~/plan and /diagnostics report."""
-
-    NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
-    NO_GOAL = "no_goal"                                # no goal has arrived or been set
-    BUSY = "busy"                                      # the request was not taken up
-    PLANNER_ERROR = "planner_error"                    # the planning process raised or ended
-    VERIFICATION_FAILED = "verification_failed"        # the node's verification refused it
-    OUTSIDE_JOINT_LIMITS = "outside_joint_limits"      # the trajectory leaves the joint limits
-    TRAJECTORY_KEPT = "trajectory_kept"                # feasible: the last trajectory still holds
-    TRAJECTORY_INVALIDATED = "trajectory_invalidated"  # an obstacle change blocks the trajectory
-
-    def __str__(self) -> str:
-        return self.value
+from fibration_ros.ros.trajectory_message import trajectory_to_msg
 
 
 def format_resolution(resolution: Resolution) -> str:
@@ -39,42 +23,74 @@ def format_resolution(resolution: Resolution) -> str:
 
 @dataclass(frozen=True)
 class Outcome:
-    """One planning answer as the node reports it, also for answers the planner never saw (such
-    as 'no joint state yet'). ``message`` is one line starting with the status word, as the
-    ~/plan contract says."""
+    """One planning answer as the node reports it, also for answers the planner never gave
+    (such as 'no joint state yet'). ``message`` is one line starting with the status word, as
+    the ~/plan contract says; ``trajectory`` is a new verified trajectory to publish (None for
+    every other answer, a kept trajectory's included)."""
 
     status: Status
-    reason: Reason | NodeReason | None
+    reason: Reason | None
     message: str
     goal: tuple[float, ...] | None   # (x, y), a PoseGoal or a JointGoal
     resolution: Resolution
     stage: int | None = None
     evidence: dict[str, Any] = field(default_factory=dict)
+    trajectory: Trajectory | None = field(default=None, compare=False)
 
     @classmethod
-    def unknown(cls, reason: Reason | NodeReason, text: str, goal, resolution: Resolution,
+    def unknown(cls, reason: Reason, text: str, goal, resolution: Resolution,
                 evidence: dict[str, Any] | None = None) -> "Outcome":
         return cls(Status.UNKNOWN, reason, f"unknown: {text}", goal, resolution,
                    evidence=evidence or {})
 
-    @property
-    def level(self) -> bytes:
-        return {Status.FEASIBLE: DiagnosticStatus.OK, Status.INFEASIBLE: DiagnosticStatus.ERROR,
-                Status.UNKNOWN: DiagnosticStatus.WARN}[self.status]
-
-
-def outcome_from_result(result: PlanResult, goal, resolution: Resolution) -> Outcome:
-    reason = result.reason
-    message = " ".join(result.message.split()) or (reason.value if reason else "")
-    if not message.startswith(result.status.value):
-        message = f"{result.status.value}: {message}"
-    if result.certificate is not None:
-        certificate = result.certificate.to_dict()
-        evidence = {k: v for k, v in certificate.items() if k not in ("stage", "reason")}
-        return Outcome(result.status, reason, message, goal, resolution,
+    @classmethod
+    def of_result(cls, result: PlanResult, goal, resolution: Resolution) -> "Outcome":
+        """The outcome of a planner's answer: its certificate's evidence, or what it tried."""
+        reason = result.reason
+        message = " ".join(result.message.split()) or (reason.value if reason else "")
+        if not message.startswith(result.status.value):
+            message = f"{result.status.value}: {message}"
+        if result.certificate is not None:
+            certificate = result.certificate.to_dict()
+            evidence = {k: v for k, v in certificate.items() if k not in ("stage", "reason")}
+            return cls(result.status, reason, message, goal, resolution,
                        stage=result.certificate.stage, evidence=evidence)
-    evidence = {"tried": result.tried} if result.tried else {}
-    return Outcome(result.status, reason, message, goal, resolution, evidence=evidence)
+        evidence = {"tried": result.tried} if result.tried else {}
+        return cls(result.status, reason, message, goal, resolution, evidence=evidence,
+                   trajectory=result.trajectory)
+
+    @property
+    def is_planning_status(self) -> bool:
+        """Whether ~/infeasibility reports it: every answer but ``busy`` (no plan was made)."""
+        return self.reason is not Reason.BUSY
+
+
+@dataclass(frozen=True)
+class OutcomeMessages:
+    """What one outcome says, message by message."""
+
+    success: bool                        # ~/plan's success: a verified trajectory went out
+    response: str                        # ~/plan's message
+    status: DiagnosticStatus             # ~/infeasibility, and the planning entry of /diagnostics
+    trajectory: JointTrajectory | None   # ~/trajectory
+    log_level: str                       # "info" for feasible answers, "warning" for the others
+    log: str
+
+
+def outcome_messages(outcome: Outcome, snapshot, node_name: str) -> OutcomeMessages:
+    """Every message of ``outcome``, for the inputs of ``snapshot`` (input_state.Snapshot):
+    each says which inputs it is for (the start, the goal, the obstacle set)."""
+    settings = snapshot.settings
+    evidence = {**outcome.evidence, **snapshot.provenance()}
+    trajectory = None if outcome.trajectory is None else trajectory_to_msg(
+        outcome.trajectory, settings.base_frame, settings.robot.joint_offsets)
+    response = (f"{outcome.message}{snapshot.goal_note()} [obstacles revision "
+                f"{snapshot.obstacles_revision}, stamp {snapshot.obstacles_stamp}]")
+    status = diagnostic_status(outcome, evidence, f"{node_name}: planning",
+                               f"planar {settings.arm.n}R arm in {settings.base_frame}")
+    return OutcomeMessages(outcome.status is Status.FEASIBLE, response, status, trajectory,
+                           "info" if outcome.status is Status.FEASIBLE else "warning",
+                           outcome.message)
 
 
 def _text(value: Any) -> str:
@@ -87,13 +103,15 @@ def key_values(items: Iterable[tuple[str, Any]]) -> list[KeyValue]:
     return [KeyValue(key=str(k), value=_text(v)) for k, v in items]
 
 
-def outcome_status(outcome: Outcome, name: str, hardware_id: str) -> DiagnosticStatus:
-    """The ~/infeasibility message (and the planning entry of /diagnostics)."""
+def diagnostic_status(outcome: Outcome, evidence: dict, name: str, hardware_id: str) -> DiagnosticStatus:
+    """The status of ``outcome`` with ``evidence`` as its values."""
     goal = list(outcome.goal) if outcome.goal is not None else "none"
     kind = goal_kind(outcome.goal) if outcome.goal is not None else "none"
     values = [("status", outcome.status.value), ("reason", outcome.reason.value if outcome.reason else "none"),
               ("stage", outcome.stage if outcome.stage is not None else "none"),
               ("goal", goal), ("goal_kind", kind), ("resolution", format_resolution(outcome.resolution))]
-    values += sorted((k, v) for k, v in outcome.evidence.items() if k != "goal_kind")
-    return DiagnosticStatus(level=outcome.level, name=name, message=outcome.message,
+    values += sorted((k, v) for k, v in evidence.items() if k != "goal_kind")
+    level = {Status.FEASIBLE: DiagnosticStatus.OK, Status.INFEASIBLE: DiagnosticStatus.ERROR,
+             Status.UNKNOWN: DiagnosticStatus.WARN}[outcome.status]
+    return DiagnosticStatus(level=level, name=name, message=outcome.message,
                             hardware_id=hardware_id, values=key_values(values))

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from fibration_ros.ros.input_checks import InputError, finite_number
+from fibration_ros.ros.field_checks import InputError, finite_number
 from fibration_ros.ros.obstacle_messages import MAX_POLYGON_POINTS
 from fibration_ros.ros.obstacles_file import MAX_OBSTACLES_FILE_BYTES, load_static_obstacles
 from fibration_ros.ros.robot import Robot, robot_from_parameters

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from fibration_ros.ros.input_checks import InputError, check_frame, finite_number
+from fibration_ros.ros.field_checks import InputError, check_frame, finite_number
 from fibration_ros.core.scene import MAX_COORDINATE, MAX_JOINT_ANGLE, Query
 
 # a quaternion is a pure rotation about z when its x and y parts are within this of zero

@@ -26,6 +26,7 @@ from fibration_ros.search.answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SH
 from fibration_ros.core.kinematics import link_displacement_bounds, tip_surely_within
 from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker
+from fibration_ros.core.termination import TerminationCondition, never
 from fibration_ros.core.work_clock import WorkClock
 
 # the bridge's search gets at most this long (s) before the caller falls back to a full plan:
@@ -152,7 +153,8 @@ def bridge(search: AnswerSearch, split_checker: ArmChecker, previous, max_joint_
 
 def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecker, heuristics: dict,
            answer, max_joint_step: float, seconds: float, seed: int = 0,
-           wall_seconds: float | None = None) -> tuple[object | None, dict]:
+           wall_seconds: float | None = None,
+           terminate: TerminationCondition = never) -> tuple[object | None, dict]:
     """The verified answer through a repaired previous path (``answer(path, timings)``: the
     planner's verification, a PlanResult or None), or None within about ``seconds``; and what
     was done (for the result's stats, or the fallback's)."""
@@ -160,7 +162,7 @@ def repair(query, previous, split_checker: ArmChecker, search_checker: ArmChecke
     # the repair's steps are scheduled on its work clock (the same previous path, obstacles and
     # seed give the same repair), within ``seconds`` (``wall_seconds`` when given) of the wall
     # clock too
-    clock = WorkClock(seconds if wall_seconds is None else wall_seconds)
+    clock = WorkClock(seconds if wall_seconds is None else wall_seconds, terminate)
     deadline = seconds
     start = np.asarray(query.start, dtype=float)
     search = AnswerSearch(search_checker, query.goal, query.goal_tolerance, start, seed=seed,

@@ -549,12 +549,12 @@ def all_rule_certificates(scenario: Scenario):
     a path first. Returns [(where, certificate)]."""
     from fibration_ros.planner import FibrationPlanner
     from fibration_ros.planner import proof_rules
-    from fibration_ros.planner.deadline import Deadline
+    from fibration_ros.planner.deadline import Budget, Deadline
     from fibration_ros.planner.query_run import QueryRun
     from fibration_ros.stages.chain import StageCache
     planner = FibrationPlanner(scenario.scene)
     context = planner._run_context()
-    run = QueryRun(context, scenario.query, Deadline(30.0), (1.0, None), 0.05)
+    run = QueryRun(context, scenario.query, Deadline(Budget.starting_now(30.0)), (1.0, None), 0.05)
     start, target = run.start, run.target
     found = []
     float_clearance = context.validity.float_clearances(start)[0]

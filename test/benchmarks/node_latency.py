@@ -1,5 +1,5 @@
-"""What the node adds to a plan: a warm ~/plan over DDS against the same query planned
-in-process by a fresh planner (issue 24's target: the node within 2x the core).
+"""What the node adds to a plan: a warm ~/plan over DDS against the same queries planned
+in-process (the target: the node within 1.5x a warm planner in one process).
 
 Starts the venv's ``fibration_node`` on config/paper_5r.yaml (at debug level for the node's
 logger, so it logs where each answer's time went) in a domain of its own, streams the scenario's
@@ -7,12 +7,14 @@ start as the joint state, waits for the first answer (the planning process warm 
 makes --calls sequential ~/plan calls with one client and times each from the call to its
 response, twice: with the same seed each time (the node gives the very same inputs' decided
 answer again, so these calls agree), and with seed k for call k (set with ``ros2 param set``'s
-service before the call, and waited for: each call plans). Then, in this process (its kernels
-prepared first, not timed), plans the same query with the same seeds, each with a fresh
-FibrationPlanner (stage workspaces built anew), and prints medians and worst cases, the ratio
-of the planning calls to it, and the medians of the node's own breakdown (``plan timing:``
-debug lines: waiting for the worker, the plan job, the core's share of it, publishing, until
-the caller's future was set).
+service before the call, and waited for: each call plans), and from --calls other starts
+(the scenario's start moved by up to 0.15 rad per joint, clear of the obstacles by 1 cm; the
+joint state stream moves there and the node reports it before the call: each call plans).
+Then, in this process (its kernels prepared first, not timed), plans the same starts with one
+warm planner (the target's comparison), and the seeds' query with a fresh FibrationPlanner each
+(stage workspaces built anew), and prints medians and worst cases, the ratios, and the medians
+of the node's own breakdown (``plan timing:`` debug lines: waiting for the worker, the plan
+job, the core's share of it, publishing, until the caller's future was set).
 
     .venv/bin/python test/benchmarks/node_latency.py [--calls 25] [--timeout 5.0]
 
@@ -93,6 +95,30 @@ def calls(client, io, count: int) -> tuple[list[float], list[int]]:
     return times, points
 
 
+def other_starts(scene, start, count: int) -> list[tuple[float, ...]]:
+    """``count`` starts near ``start`` (up to 0.15 rad per joint), each clear by 1 cm."""
+    import numpy as np
+    from fibration_ros.core.verify import ArmChecker
+
+    checker, rng, starts = ArmChecker(scene), np.random.default_rng(0), []
+    while len(starts) < count:
+        q = np.asarray(start) + rng.uniform(-0.15, 0.15, len(start))
+        if float(checker.link_clearances(q).min()) > 0.01:
+            starts.append(tuple(float(v) for v in q))
+    return starts
+
+
+def start_calls(client, io, starts) -> tuple[list[float], list[int]]:
+    """One ~/plan from each start, once the node reports it as its start."""
+    times, points = [], []
+    for start in starts:
+        io.set_start(start)
+        t, p = calls(client, io, 1)
+        times += t
+        points += p
+    return times, points
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=25)
@@ -105,6 +131,7 @@ def main() -> int:
 
     scenario = load_scenario(REPO / "config" / "paper_5r_scenario.yaml")
     query = Query(scenario.query.start, (-2.2, -1.6), 0.02)   # config/paper_5r.yaml's goal
+    starts = other_starts(scenario.scene, query.start, options.calls)
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     with reserve() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
@@ -146,6 +173,9 @@ def main() -> int:
                 points += p
             print(f"node ~/plan over DDS, warm, sequential, seed k for call k (each plans): "
                   f"{summary(times)} (trajectory points {min(points)}-{max(points)})")
+            moved, moved_points = start_calls(client, io, starts)
+            print(f"node ~/plan over DDS, warm, sequential, call k from start k (each plans): "
+                  f"{summary(moved)} (trajectory points {min(moved_points)}-{max(moved_points)})")
             log.flush()
             time.sleep(0.3)
             lines = node_breakdown(log_path.read_text())
@@ -168,8 +198,21 @@ def main() -> int:
         local.append(time.perf_counter() - began)
         assert result.trajectory is not None, result.message
     print(f"in-process, fresh planner each: {summary(local)}")
-    print(f"ratio node / in-process: median {statistics.median(times) / statistics.median(local):.1f}x, "
+    print(f"ratio node / in-process (seeds): median {statistics.median(times) / statistics.median(local):.1f}x, "
           f"worst {max(times) / max(local):.1f}x")
+    warm = FibrationPlanner(scenario.scene, Resolution())
+    warm.plan(query, time_budget=options.timeout, max_joint_velocity=1.0, max_joint_acceleration=2.0)
+    in_process = []
+    for start in starts:
+        began = time.perf_counter()
+        result = warm.plan(Query(start, query.goal, query.goal_tolerance), time_budget=options.timeout,
+                           max_joint_velocity=1.0, max_joint_acceleration=2.0)
+        if result.trajectory is not None:
+            in_process.append(time.perf_counter() - began)
+    print(f"in-process, one warm planner, the same starts: {summary(in_process)}")
+    print(f"ratio node / in-process (starts, the target's): median "
+          f"{statistics.median(moved) / statistics.median(in_process):.2f}x, "
+          f"worst {max(moved) / max(in_process):.2f}x")
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
     return 0
 

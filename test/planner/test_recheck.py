@@ -1,13 +1,14 @@
-"""remaining_path: what is left of a trajectory for the arm where it is (the part the node
-re-verifies before it keeps a trajectory), checked on real geometry with the core's verifier."""
+"""The re-check of the last trajectory after an obstacle change: what is left of it for the arm
+where it is (``remaining_path``, the part re-verified before a trajectory is kept), and the
+session's verdicts (kept, invalidated, nothing to keep), on real geometry with the core's
+verifier and planner."""
 from __future__ import annotations
 
 import numpy as np
 
-from fibration_ros.core.densify import densify
-from fibration_ros.ros.inputs import START_DEVIATION_RAD, deviation, remaining_path
 from fibration_ros.core.scene import Arm, Scene, circle_obstacle
 from fibration_ros.core.verify import verify_trajectory
+from fibration_ros.planner.recheck import remaining_path
 
 PATH = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
 
@@ -50,13 +51,4 @@ def test_an_obstacle_on_the_part_behind_the_arm_does_not_fail_the_rest():
 def test_a_limited_joint_a_turn_away_is_not_on_the_trajectory():
     turned = (1.0, 0.5 - 2 * np.pi)
     assert remaining_path(PATH, turned) is not None  # both continuous: the same pose
-    assert remaining_path(PATH, turned, joint_limits=(None, (-7.0, 7.0))) is None
-
-
-def test_a_limited_joint_a_turn_away_is_off_the_plan():
-    """deviation decides whether joint states left the plan: a limited joint a turn away is
-    another configuration (outside its limits), a continuous one is the same pose."""
-    dense = densify(PATH, START_DEVIATION_RAD / 2)   # as the node densifies its reference
-    turned = (1.0, 0.5 - 2 * np.pi)
-    assert deviation(dense, turned) < 1e-9
-    assert deviation(dense, turned, joint_limits=(None, (-7.0, 7.0))) > np.pi
+    assert remaining_path(PATH, turned, limited=np.array([False, True])) is None

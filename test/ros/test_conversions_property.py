@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 
-from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.obstacle_messages import obstacle_from_polygon
 from fibration_ros.ros.settings import settings_from_parameters
 from fibration_ros.ros.start_and_goal import (goal_from_point, ignored_joints,

@@ -146,62 +146,37 @@ def check_first_plan(io: PlannerIO, node, name: str) -> None:
 
 # --------------------------------------------------------------------------- the planning process
 
-def paper_3r_job(budget: float):
+def paper_3r_request(seconds: float):
     from fibration_ros.planner import Resolution
-    from fibration_ros.ros.planning_process import PlanJob
+    from fibration_ros.planner.deadline import Budget
+    from fibration_ros.planner.plan_request import PlanRequest
 
     scenario = load_scenario(SCENARIOS / "paper_3r.yaml")
-    return PlanJob(scenario.scene, Resolution(), scenario.query, budget, 1.0)
+    return PlanRequest(scenario.scene, Resolution(), scenario.query, 1.0, budget=Budget.starting_now(seconds))
 
 
-def test_a_job_sent_while_the_kernels_compile_gets_its_whole_budget(tmp_path, monkeypatch):
-    """The child compiles for seconds; a job with half a second of budget, sent at once, is
-    planned (its clock starts when the child is ready), and the compilation is kept."""
-    from fibration_ros.ros.planning_process import PlanningProcess
-
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
-    core = PlanningProcess()
-    try:
-        result, verdict = core.run(paper_3r_job(0.5), timeout=0.5 + 1.0)
-        assert result.message.startswith("feasible"), result.message
-        assert verdict.ok
-        assert core.preparation.startswith("search kernels compiled and cached")
-        assert core.preparation_clock() >= core.prepare_seconds > 0
-        # a restart (as after a timeout) loads what the first child compiled
-        core.discard(respawn=True)
-        result, _ = core.run(paper_3r_job(0.5), timeout=1.5)
-        assert result.message.startswith("feasible")
-        assert core.preparation.startswith("search kernels loaded")
-    finally:
-        core.close()
-        core.discard()
-
-
-def test_a_request_waiting_for_a_preparing_process_is_not_timed_out(tmp_path, monkeypatch):
-    """The node's scheduler stops a request's clock while the planning process prepares: a
-    request with a planning_timeout far shorter than the compilation is planned, not told busy."""
-    from types import SimpleNamespace
-
-    from fibration_ros.ros.scheduler import Scheduler
-    from fibration_ros.ros.planning_process import PlanningProcess
+def test_a_call_after_the_kernels_compile_gets_its_whole_budget(tmp_path, monkeypatch):
+    """The child compiles for seconds; waiting for it is charged to no call (``wait_ready``
+    says how long it took), a call with half a second of budget that follows is planned, and
+    the compilation is kept for the child that replaces this one."""
+    from fibration_ros.planner.planning_process import PlanningProcess
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
-    core = PlanningProcess()
-    core.start()
-
-    def plan(snapshot, budget, claim):
-        return ("planned", core.run(paper_3r_job(budget), budget + 1.0)) if claim() else None
-
-    scheduler = Scheduler(core, plan,
-                          lambda snapshot, why: ("busy", why), lambda snapshot, reached: ("overdue", reached))
+    process = PlanningProcess()
     try:
-        assert core.preparing
-        scenario = load_scenario(SCENARIOS / "paper_3r.yaml")
-        snapshot = SimpleNamespace(scene=scenario.scene, start=scenario.query.start, goal=scenario.query.goal,
-                                   obstacles_revision=0, obstacles_stamp=0,
-                                   settings=SimpleNamespace(planning_timeout=0.5, resolution=None))
-        kind, answer = scheduler.request_plan(snapshot).result(timeout=300)
-        assert kind == "planned", answer
-        assert answer[0].message.startswith("feasible")
+        waited = process.wait_ready()
+        assert waited >= process.prepare_seconds > 0
+        assert process.preparation.startswith("search kernels compiled and cached")
+        request = paper_3r_request(0.5)
+        answer = process.call("plan", request, wall_deadline=request.budget.wall_deadline)
+        assert answer.result.message.startswith("feasible"), answer.result.message
+        # a new child (as after a kill) loads what the first one compiled
+        process.discard()
+        process.wait_ready()
+        request = paper_3r_request(0.5)
+        answer = process.call("plan", request, wall_deadline=request.budget.wall_deadline)
+        assert answer.result.message.startswith("feasible")
+        assert process.preparation.startswith("search kernels loaded")
     finally:
-        scheduler.close()
+        process.close()
+        process.discard()

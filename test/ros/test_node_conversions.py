@@ -6,7 +6,7 @@ import pytest
 from geometry_msgs.msg import Point32, PointStamped, PolygonInstanceStamped
 from sensor_msgs.msg import JointState
 
-from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.obstacle_messages import obstacle_from_polygon
 from fibration_ros.ros.settings import settings_from_parameters
 from fibration_ros.ros.start_and_goal import goal_from_point, start_from_joint_state

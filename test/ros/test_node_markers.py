@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pytest
+from oracles.rectangles import covered
 from ros_harness.node_process import JOINTS_5R, installed_config
 from ros_harness.planner_io import PlannerIO, diagnostic_values, dynamic_rings, square, trajectory_positions
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -19,29 +19,10 @@ from fibration_ros.core.scenario_file import load_scenario
 from fibration_ros.core.scene import Query
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.ros.markers import BRANCH_COLORS
-from fibration_ros.ros.planning_process import merged_rectangles
 
 JOINTS = ["joint1", "joint2", "joint3"]
 # paper_3r.yaml's resolution
 RESOLUTION = Resolution(base_grid=256, lattice_cell=0.04, fiber_samples=64, search_step=0.05)
-
-
-def covered(rectangles: np.ndarray, shape) -> np.ndarray:
-    """How many of the rectangles (row_begin, row_end, col_begin, col_end) cover each cell."""
-    count = np.zeros(shape, dtype=int)
-    for r0, r1, c0, c1 in rectangles:
-        count[r0:r1, c0:c1] += 1
-    return count
-
-
-@pytest.mark.parametrize("fill", [0.0, 0.3, 0.7, 1.0])
-def test_merged_rectangles_cover_each_cell_of_the_mask_once(fill):
-    rng = np.random.default_rng(int(fill * 10))
-    mask = rng.random((37, 53)) < fill
-    mask[5:20, 10:40] = fill > 0.5   # a block, as a stage's interior
-    rectangles = merged_rectangles(mask)
-    assert np.array_equal(covered(rectangles, mask.shape), mask.astype(int))
-    assert len(rectangles) <= mask.sum()
 
 
 def branch_of(color) -> int:

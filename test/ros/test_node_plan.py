@@ -157,3 +157,32 @@ def test_bad_inputs_are_refused_and_the_last_good_state_kept(io, paper):
     # an accepted message clears its input's complaint
     io.set_goal(*paper.query.goal)
     io.inputs(lambda v: "goal" not in v["problems"])
+
+
+def test_two_clients_share_one_goal_and_a_call_says_which_it_planned_for(io, domain_id, paper):
+    """One node holds one goal, the newest of any client's: client A's call after client B's
+    goal plans for B's goal, and its answer says so (the goal, its number among the goals the
+    node accepted, its topic), so A can tell. Clients that need goals of their own each use a
+    node of their own (one namespace per client or arm)."""
+    from ros_harness.dds import Probe
+
+    gx, gy = paper.query.goal
+    other = Probe(domain_id)
+    try:
+        client_b = PlannerIO(other, JOINTS)
+        io.set_start(paper.query.start)
+        io.set_goal(gx, gy)
+        io.inputs(lambda v: v["goal"] == str([gx, gy]))
+        client_b.set_goal(1.0, 1.0)
+        io.inputs(lambda v: v["goal"] == str([1.0, 1.0]))
+        answer = io.plan().message
+        assert "planned for goal [1, 1], the newest goal when this call came (goal " in answer, answer
+        assert answer.split("(goal ")[1].split(",")[0].isdigit() and "from ~/goal)" in answer, answer
+        number = int(answer.split("(goal ")[1].split(",")[0])
+        io.set_goal(gx, gy)
+        io.inputs(lambda v: v["goal"] == str([gx, gy]))
+        answer = io.plan().message
+        assert f"planned for goal [{gx:g}, {gy:g}], the newest goal when this call came (goal {number + 1}, " \
+               "from ~/goal)" in answer, answer
+    finally:
+        other.close()

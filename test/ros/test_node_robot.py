@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from fibration_ros.ros.input_checks import InputError
+from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.robot import robot_from_parameters
 from fibration_ros.ros.settings import settings_from_parameters
 from fibration_ros.ros.trajectory_message import trajectory_to_msg
