@@ -5,9 +5,9 @@ A call stops through its termination condition: the child asks, between its step
 call was cancelled (``cancel``: a newer request, ``close``: shutting down; one shared counter
 the parent raises) and whether its wall deadline has passed. Only a call that does not answer
 within KILL_GRACE_S of its deadline or of its cancellation gets the child killed and replaced
-(the last resort, kept here: a step that asks no termination condition, such as a lift on a
-main without interruptible stages); the new child's session starts from the last plan of the
-old one, which every answer that changed it brought along.
+(the last resort, kept here: a step that asks no termination condition, such as a lift that
+runs to its end); the new child's session starts from the last plan of the old one, which
+every answer that changed it brought along.
 
 A child is ready once it has imported the core and prepared the search's compiled kernels
 (``search_checker.prepare``: loaded from numba's cache, or compiled, seconds on the first run of

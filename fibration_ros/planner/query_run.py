@@ -141,9 +141,9 @@ class QueryRun:
         """One straight motion onto a goal configuration, 2 ms of bidirectional search, the
         base stage's proofs, 3 ms more search, before any lattice stage: many queries need no
         more. The motion goes first: it answers the easy feasible queries at the cost of the
-        goal draw; the first 2 ms of search answer most of the rest before the occupancy (13 ms
-        at 256^2) and cost the base stage's proofs about 3 ms; a pinned link 1 was proved
-        before either."""
+        goal draw; the first 2 ms of search answer most of the rest before the occupancy, for
+        a small delay of the base stage's proofs (docs/performance.md: what the tuning
+        constants rest on); a pinned link 1 was proved before either."""
         slice_seconds = min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget)
         return (self.answer(self.search.direct()) or self.grow(0.4 * slice_seconds)
                 or self.base_proofs() or self.grow(0.6 * slice_seconds))

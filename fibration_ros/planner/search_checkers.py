@@ -20,8 +20,8 @@ class SearchCheckers:
         self._checkers: dict[float, ArmChecker] = {}
 
     def for_start(self, start_clearance: float) -> ArmChecker:
-        # imported here: numba's import (0.12 s) then falls on the processes that search, not
-        # on the node, which imports the planner for its parameters
+        # imported here: numba's import then falls on the processes that search, not on the
+        # node, which imports the planner
         from fibration_ros.search.search_checker import search_checker
         if not math.isfinite(start_clearance):   # no obstacle at all
             return self._checkers.setdefault(self.safety_margin, search_checker(self.scene, self.safety_margin))

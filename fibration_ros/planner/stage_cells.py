@@ -13,7 +13,7 @@ class StageCells:
     """A stage workspace as the markers draw it: its lattice cells merged into rectangles, per
     det J branch. The planning process sends this instead of the workspace, whose fiber
     component and representatives make megabytes, and the rectangles cover exactly its cells
-    with about 1/15 of the points (paper_5r: 70,704 cells, 746 rectangles)."""
+    with far fewer points than one per cell."""
 
     stage: int
     cell_count: int

@@ -46,9 +46,9 @@ def _spin(node: FibrationPlannerNode) -> None:
     """Spin until SIGINT or an external shutdown, then leave within EXIT_WATCHDOG_S."""
     executor = MultiThreadedExecutor(num_threads=MAX_CONCURRENT_CALLS + INPUT_THREADS)
     executor.add_node(node)
-    # what start-up made (the modules of rclpy, numpy, shapely and the core: about 60,000
-    # objects) stays out of the collector's full scans, which took 45-95 ms each holding the
-    # GIL while a message or an answer waited; its garbage is collected first, once
+    # what start-up made (the modules of rclpy, numpy, shapely and the core) stays out of the
+    # collector's full scans, which hold the GIL while a message or an answer waits; its
+    # garbage is collected first, once
     gc.collect()
     gc.freeze()
     try:

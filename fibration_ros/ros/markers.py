@@ -103,8 +103,7 @@ def markers_msg(frame_id: str, stamp, arm: Arm, static: Sequence[Obstacle],
                 ring_id += 1
     for cells in workspaces:
         # one namespace per stage so RViz can toggle them; the cells merged into rectangles
-        # (StageCells), as rclpy's conversion costs per point: one cube per cell held the
-        # node's GIL for 0.2-0.5 s on paper_5r, the rectangles' triangles about 12 ms
+        # (StageCells), as rclpy's conversion costs per point and holds the node's GIL
         marker = _marker(frame_id, stamp, f"stage_{cells.stage}_workspace", 0,
                          Marker.TRIANGLE_LIST, BRANCH_COLORS[0], 1.0)
         points, colors = [], []

@@ -10,11 +10,6 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from fibration_ros.core.result import Trajectory
 
 
-def _duration(seconds: float) -> Duration:
-    nanoseconds = int(round(seconds * 1e9))
-    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
 def trajectory_to_msg(trajectory: Trajectory, frame_id: str,
                       joint_offsets: Sequence[float] | None = None) -> JointTrajectory:
     """A JointTrajectory for a joint_trajectory_controller: stamp zero means 'start now'.
@@ -25,13 +20,15 @@ def trajectory_to_msg(trajectory: Trajectory, frame_id: str,
     positions = trajectory.positions
     if joint_offsets is not None:
         positions = positions - np.asarray(joint_offsets, dtype=float)
-    accelerations = trajectory.accelerations
-    if accelerations is None:
-        accelerations = [()] * len(positions)
-    for q, qd, qdd, t in zip(positions, trajectory.velocities, accelerations,
-                             trajectory.time_from_start):
-        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
-                                               velocities=[float(v) for v in qd],
-                                               accelerations=[float(v) for v in qdd],
-                                               time_from_start=_duration(float(t))))
+    count = len(positions)
+    # whole arrays to Python lists at once: a point costs its message objects, not a loop of floats
+    accelerations = [()] * count if trajectory.accelerations is None else np.asarray(
+        trajectory.accelerations, dtype=float).tolist()
+    nanoseconds = np.round(np.asarray(trajectory.time_from_start, dtype=float) * 1e9).astype(np.int64)
+    msg.points = [JointTrajectoryPoint(positions=q, velocities=qd, accelerations=qdd,
+                                       time_from_start=Duration(sec=sec, nanosec=nanosec))
+                  for q, qd, qdd, sec, nanosec in zip(
+                      np.asarray(positions, dtype=float).tolist(),
+                      np.asarray(trajectory.velocities, dtype=float).tolist(), accelerations,
+                      (nanoseconds // 1_000_000_000).tolist(), (nanoseconds % 1_000_000_000).tolist())]
     return msg

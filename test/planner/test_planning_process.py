@@ -81,17 +81,12 @@ def test_a_call_past_its_deadline_in_a_step_that_asks_nothing_kills_the_child_wh
     assert recheck.verdict is Verdict.INVALIDATED
 
 
-def test_closing_stops_the_call_under_way():
-    process = PlanningProcess()
-    process.wait_ready()
-    try:
-        import threading
+def test_closing_stops_the_call_under_way(process):
+    """(Last: the module's planning process is closed after it.)"""
+    import threading
 
-        threading.Timer(0.3, process.close).start()
-        began = time.monotonic()
-        with pytest.raises(Cancelled):
-            call_plan(process, request(UNDECIDED, 30.0))
-        assert time.monotonic() - began < 1.0
-    finally:
-        process.close()
-        process.discard()
+    threading.Timer(0.3, process.close).start()
+    began = time.monotonic()
+    with pytest.raises(Cancelled):
+        call_plan(process, request(UNDECIDED, 30.0))
+    assert time.monotonic() - began < 1.0
