@@ -12,6 +12,7 @@ import time
 
 from geometry_msgs.msg import PointStamped, PolygonInstanceStamped, PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -58,8 +59,11 @@ class InputCallbacks:
         # raw: the size is checked on the bytes, before deserializing creates a Python object per point
         node.create_subscription(PolygonInstanceStamped, "~/obstacles", self._on_obstacle_bytes,
                                  obstacles_qos, callback_group=obstacles, raw=True)
-        node.create_subscription(JointState, "joint_states", self._on_joint_state,
-                                 qos_profile_sensor_data, callback_group=self.group)
+        # best effort and volatile: compatible with every publisher, so no QoS event handler
+        # (one more entity every wake-up of the executor goes through, at the joint states' rate)
+        node.create_subscription(JointState, "joint_states", self._on_joint_state, qos_profile_sensor_data,
+                                 callback_group=self.group,
+                                 event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         # the newest accepted goal of any kind is the goal
         node.create_subscription(PointStamped, "~/goal", self._on_goal, 10, callback_group=goals)
         node.create_subscription(PoseStamped, "~/goal_pose", self._on_goal_pose, 10, callback_group=goals)

@@ -123,14 +123,19 @@ class FibrationPlannerNode(Node):
         """Publishers, the parts that answer through them, and the worker that runs them."""
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._publisher = OutcomePublisher(self, self.create_publisher(JointTrajectory, "~/trajectory", 10),
-                                           self.create_publisher(DiagnosticStatus, "~/infeasibility", latched))
+        # no QoS event handlers of its own on a publisher (a subscriber that asks for what it
+        # cannot offer is warned on its own side): each is one more entity every wake-up of the
+        # executor goes through
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        self._publisher = OutcomePublisher(
+            self, self.create_publisher(JointTrajectory, "~/trajectory", 10, event_callbacks=quiet),
+            self.create_publisher(DiagnosticStatus, "~/infeasibility", latched, event_callbacks=quiet))
         # a new subscriber of ~/markers gets the latest picture, which nobody may have watched
-        matched = PublisherEventCallbacks(matched=self._on_markers_matched)
+        matched = PublisherEventCallbacks(matched=self._on_markers_matched, use_default_callbacks=False)
         self._pictures = Pictures(MarkerPublisher(self.create_publisher(MarkerArray, "~/markers", latched,
                                                                         event_callbacks=matched),
                                                   self.get_clock()))
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10, event_callbacks=quiet)
         answering = Answering(self, self._state, self._process, self._publisher, self._pictures)
         return Worker(answering, self._process)
 

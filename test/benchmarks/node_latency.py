@@ -5,11 +5,11 @@ Starts the venv's ``fibration_node`` on config/paper_5r.yaml (at debug level for
 logger, so it logs where each answer's time went) in a domain of its own, streams the scenario's
 start as the joint state, waits for the first answer (the planning process warm after it), then
 makes --calls sequential ~/plan calls with one client and times each from the call to its
-response, twice: with the same seed each time (the node gives the very same inputs' decided
-answer again, so these calls agree), and with seed k for call k (set with ``ros2 param set``'s
-service before the call, and waited for: each call plans), and from --calls other starts
-(the scenario's start moved by up to 0.15 rad per joint, clear of the obstacles by 1 cm; the
-joint state stream moves there and the node reports it before the call: each call plans).
+response: with the same seed each time (the node gives the very same inputs' decided answer
+again, so these calls agree), from --calls other starts (the scenario's start moved by up to
+0.15 rad per joint, clear of the obstacles by 1 cm; the joint state stream moves there and the
+node reports it before the call: each call plans), and with seed k for call k (set with ``ros2
+param set``'s service before the call, and waited for: each call plans).
 Then, in this process (its kernels prepared first, not timed), plans the same starts with one
 warm planner (the target's comparison), and the seeds' query with a fresh FibrationPlanner each
 (stage workspaces built anew), and prints medians and worst cases, the ratios, and the medians
@@ -156,6 +156,11 @@ def main() -> int:
             same, same_points = calls(client, io, options.calls)
             print(f"node ~/plan, the same inputs and seed each call: {summary(same)} "
                   f"(trajectory points {sorted(set(same_points))})")
+            # seed 0, as the warm planner in this process below
+            moved, moved_points = start_calls(client, io, starts)
+            print(f"node ~/plan over DDS, warm, sequential, call k from start k (each plans): "
+                  f"{summary(moved)} (trajectory points {min(moved_points)}-{max(moved_points)})")
+            io.set_start(query.start)
             setter = probe.node.create_client(SetParameters, "/fibration_planner/set_parameters")
             assert setter.wait_for_service(timeout_sec=10.0)
             times, points = [], []
@@ -173,9 +178,6 @@ def main() -> int:
                 points += p
             print(f"node ~/plan over DDS, warm, sequential, seed k for call k (each plans): "
                   f"{summary(times)} (trajectory points {min(points)}-{max(points)})")
-            moved, moved_points = start_calls(client, io, starts)
-            print(f"node ~/plan over DDS, warm, sequential, call k from start k (each plans): "
-                  f"{summary(moved)} (trajectory points {min(moved_points)}-{max(moved_points)})")
             log.flush()
             time.sleep(0.3)
             lines = node_breakdown(log_path.read_text())
