@@ -1,4 +1,6 @@
-"""The planner: ``FibrationPlanner`` and the query run. Imports the search, the stages and the core.
+"""The planner: ``FibrationPlanner`` and the query run, and the planning session a caller keeps
+across its requests (``session.PlanningSession``, served in ``planning_process``). Imports the
+search, the stages and the core.
 
 ``from fibration_ros.planner import FibrationPlanner, Resolution, forget_shared_caches`` is the
 public import path and stays."""

@@ -1,4 +1,4 @@
-"""Does the planning budget hold on inputs that grow (issue 21, part 5-6)?
+"""Does the planning budget hold on inputs that grow?
 
     .venv/bin/python test/benchmarks/budget_inputs.py [--budget 2] [--runs 1] [--skip-load] [scene ...]
 

@@ -13,7 +13,7 @@ trapped_arm, cluttered), on the first ``count`` scenes:
 - OMPL RRTConnect (test/benchmarks/ompl_peer.py, the same validity model) with a 1 s limit; it
   counts as solved only if the independent checker accepts its first path.
 
-Prints a row per scene, then per n the counts against issue 9's targets: oracle-decided scenes
+Prints a row per scene, then per n the counts against the completeness targets: oracle-decided scenes
 the planner left unknown, contradictions (answers that disagree with the oracle or with a checked
 OMPL path, and planner trajectories the checker rejects; must be 0), OMPL-solved scenes the
 planner left unknown, and the planner's median and largest time on the oracle-decided scenes.

@@ -1,4 +1,4 @@
-"""Measure incremental obstacle updates (issue 14): on paper_5r, one small circle moves between two
+"""Measure incremental obstacle updates: on paper_5r, one small circle moves between two
 places far from the path; each round times ``update_obstacles`` + ``plan`` on a warm planner
 against a new planner + ``plan``, and prints the medians and worst cases (not a test: timings
 depend on the machine's load).

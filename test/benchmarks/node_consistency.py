@@ -1,4 +1,4 @@
-"""Every ~/plan answer consistent with what was published, under stress (issue 24).
+"""Every ~/plan answer consistent with what was published, under stress.
 
 Starts the venv's ``fibration_node`` (config/paper_3r.yaml unless --config) in a domain of its
 own and runs --rounds rounds; each round moves the streamed start a little (a start of its own,

@@ -1,4 +1,4 @@
-"""Hostile and careless clients against the running node, over real DDS (issue 15's bars).
+"""Hostile and careless clients against the running node, over real DDS.
 
 Starts the venv's ``fibration_node`` on config/paper_5r.yaml in a domain of its own and prints:
 - 50 concurrent ~/plan calls (identical inputs, then each with its own start): how many were

@@ -1,4 +1,4 @@
-"""Topic-driven replanning latency over real DDS (issue 14's targets), with a client node.
+"""Topic-driven replanning latency over real DDS, with a client node.
 
 Starts the venv's ``fibration_node`` on config/paper_5r.yaml with auto_replan, in a domain of its
 own, waits until it offers ~/plan (its planning process ready), and prints:
@@ -125,7 +125,7 @@ def summary(values: list[float]) -> str:
             f"over {len(values)}")
 
 
-# the node's line for an automatic replan (node_answers.Answers._log_latency)
+# the node's line for an automatic replan (ros/answer_timing.AnswerTiming.log_replan)
 LATENCY_LINE = re.compile(r"automatic replan for obstacles revision (\d+): published (\d+) ms after "
                           r"the change \(waiting (\d+) ms, re-check (\d+) ms, plan (\d+) ms; in the "
                           r"planning process: ([^;]*); repair: ([^)]*)\)")

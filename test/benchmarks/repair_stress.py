@@ -1,4 +1,4 @@
-"""In-process stress of the replan after a cutting obstacle (issue 14's repair), without DDS.
+"""In-process stress of the replan after a cutting obstacle, without DDS.
 
 On config/paper_5r.yaml's scene and resolution, one planner plans once, then, as the node's
 planning process does for each automatic replan, takes a square dropped across the current

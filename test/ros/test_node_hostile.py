@@ -1,5 +1,5 @@
 """Hostile and careless clients over real DDS: files the node must not read, bursts of calls,
-oversized polygons, costly parameter changes, refusal floods (issue 15).
+oversized polygons, costly parameter changes, refusal floods.
 
 Bounds on answer times are the node's contract (planning_timeout plus its grace); the margins
 here are wider than the benchmark's bars (test/benchmarks/node_hostile.py prints the real

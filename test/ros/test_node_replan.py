@@ -1,4 +1,4 @@
-"""Topic-driven replanning over real DDS (issue 14), 5R default config with auto_replan: an
+"""Topic-driven replanning over real DDS, 5R default config with auto_replan: an
 obstacle moved far from the path keeps the published trajectory (said on ~/infeasibility, no new
 trajectory), one moved across it gives the warning and a detour, a flood coalesces, and memory
 stays flat over 1000 obstacle updates (and 300 more through the planner's incremental update)."""

@@ -1,4 +1,4 @@
-"""Answers that never go stale and mistakes that speak up, over real DDS (issue 12): the latched
+"""Answers that never go stale and mistakes that speak up, over real DDS: the latched
 ~/infeasibility status after a feasible plan, a refused goal named in the next answer, and
 start-up overrides that match no parameter."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Time cold queries (a new planner per run, in-process) on the scenes issue 10 names.
+"""Time cold queries (a new planner per run, in-process) on the search scenes.
 
     .venv/bin/python test/benchmarks/scenes_search/measure.py [--runs 3] [--budget 2.0] [names...]
 

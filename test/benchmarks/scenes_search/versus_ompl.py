@@ -1,4 +1,4 @@
-"""Ours vs OMPL RRTConnect (+ simplifyMax) on issue 10's scenes, in the same process, side by side.
+"""Ours vs OMPL RRTConnect (+ simplifyMax) on the search scenes, in the same process, side by side.
 
     .venv/bin/python test/benchmarks/scenes_search/versus_ompl.py --runs 5 [--label after --out runs.jsonl] [names...]
     .venv/bin/python test/benchmarks/scenes_search/versus_ompl.py --summary runs.jsonl
