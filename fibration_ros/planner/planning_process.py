@@ -168,6 +168,7 @@ class PlanningProcess:
                     raise Cancelled("cancelled before it was sent")
                 self._call_id, self._cancelled_at = next(self._ids), None
                 self._conn.send((self._call_id, method, args, kwargs))
+                self.reached = _PROGRESS.get(method, method)
             return self._answer(wall_deadline, stop)
         except (EOFError, OSError):
             self._discard()
@@ -195,9 +196,7 @@ class PlanningProcess:
             if not self._conn.poll(min(0.05, overdue - now)):
                 continue
             kind, *value = self._conn.recv()
-            if kind == "progress":
-                self.reached = value[0]
-            elif kind == "error":
+            if kind == "error":
                 raise PlanningFailure(value[0])
             elif kind == "terminated":
                 raise Cancelled(value[0])
@@ -263,7 +262,6 @@ def _serve(conn, stop, last_plan) -> None:
             call_id, method, args, kwargs = conn.recv()
         except (EOFError, OSError):
             return  # the caller is gone
-        conn.send(("progress", _PROGRESS.get(method, method)))
         before = session.last
         try:
             answer = getattr(session, method)(*args, cancelled=lambda: stop.value >= call_id, **kwargs)
