@@ -10,6 +10,8 @@ import threading
 import time
 from types import SimpleNamespace
 
+import pytest
+
 from fibration_ros.planner.deadline import Budget
 from fibration_ros.planner.planning_process import Cancelled
 from fibration_ros.ros.worker import Worker
@@ -72,6 +74,22 @@ class Jobs:
         self.drawn.append(picture.name)
 
 
+@pytest.fixture
+def make_worker():
+    """make_worker(max_waiting=...) -> (a worker, its jobs, its planning process), closed after."""
+    made = []
+
+    def make(max_waiting: int = 16):
+        process = Process()
+        jobs = Jobs(process)
+        made.append((Worker(jobs, process, max_waiting=max_waiting), jobs))
+        return made[-1][0], jobs, process
+    yield make
+    for running, jobs in made:
+        jobs.release.set()
+        running.close()
+
+
 def snap(name: str, timeout: float = 5.0, scene: str | None = None, auto_replan: bool = True):
     """A snapshot as far as the worker reads it (``auto_replan``: its refresh replans)."""
     settings = SimpleNamespace(planning_timeout=timeout, resolution="default", auto_replan=auto_replan)
@@ -98,128 +116,90 @@ def wait_until(predicate, timeout: float = 5.0) -> None:
         time.sleep(0.01)
 
 
-def test_identical_requests_share_one_plan_and_distinct_ones_queue():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process)
-    try:
-        first, a = answer_in_thread(worker, snap("a"))
-        wait_until(lambda: jobs.planned == ["a"])
-        again, b = answer_in_thread(worker, snap("a"))      # the same inputs, while it plans
-        other, c = answer_in_thread(worker, snap("c"))
-        time.sleep(0.1)
-        jobs.release.set()
-        for thread in (first, again, other):
-            thread.join(5.0)
-        assert a["answer"] == b["answer"] == ("planned", "a")
-        assert c["answer"] == ("planned", "c")
-        assert jobs.planned == ["a", "c"]
-    finally:
-        jobs.release.set()
-        worker.close()
-
-
-def test_a_request_cancels_the_background_work_which_runs_again_after_it():
-    process = Process()
-    jobs = Jobs(process)
+def test_identical_requests_share_one_plan_and_distinct_ones_queue(make_worker):
+    worker, jobs, process = make_worker()
+    first, a = answer_in_thread(worker, snap("a"))
+    wait_until(lambda: jobs.planned == ["a"])
+    again, b = answer_in_thread(worker, snap("a"))      # the same inputs, while it plans
+    other, c = answer_in_thread(worker, snap("c"))
+    time.sleep(0.1)
     jobs.release.set()
-    worker = Worker(jobs, process)
-    try:
-        worker.refresh({"obstacles"}, snap("inputs"))
-        assert jobs.refresh_started.wait(5.0)
-        jobs.refresh_started.clear()
-        assert worker.answer(snap("request"), Budget.starting_now(5.0)) == ("planned", "request")
-        assert process.cancels == 1 and jobs.refreshed == [("inputs", "stopped")]
-        assert jobs.refresh_started.wait(5.0), "the background work did not run again"
-    finally:
-        worker.close()
+    for thread in (first, again, other):
+        thread.join(5.0)
+    assert a["answer"] == b["answer"] == ("planned", "a")
+    assert c["answer"] == ("planned", "c")
+    assert jobs.planned == ["a", "c"]
 
 
-def test_work_building_the_stages_a_request_needs_goes_on_and_the_request_is_told_how_far_it_got():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process)
-    try:
-        worker.refresh({"settings"}, snap("stages", scene="scene", auto_replan=False))
-        assert jobs.refresh_started.wait(5.0)
-        answer = worker.answer(snap("request", timeout=0.3, scene="scene"), Budget.starting_now(0.3))
-        assert answer == ("overdue", "idle") and process.cancels == 0, answer
-        # a request for other stages stops it
-        jobs.release.set()
-        assert worker.answer(snap("other", scene="another"), Budget.starting_now(5.0)) == ("planned", "other")
-        assert process.cancels == 1
-    finally:
-        worker.close()
+def test_a_request_cancels_the_background_work_which_runs_again_after_it(make_worker):
+    worker, jobs, process = make_worker()
+    jobs.release.set()
+    worker.refresh({"obstacles"}, snap("inputs"))
+    assert jobs.refresh_started.wait(5.0)
+    jobs.refresh_started.clear()
+    assert worker.answer(snap("request"), Budget.starting_now(5.0)) == ("planned", "request")
+    assert process.cancels == 1 and jobs.refreshed == [("inputs", "stopped")]
+    assert jobs.refresh_started.wait(5.0), "the background work did not run again"
 
 
-def test_an_input_change_ends_the_background_work_for_good():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process)
-    try:
-        worker.refresh({"obstacles"}, snap("old"))
-        assert jobs.refresh_started.wait(5.0)
-        jobs.refresh_started.clear()
-        worker.inputs_changed()
-        wait_until(lambda: jobs.refreshed == [("old", "stopped")])
-        assert not jobs.refresh_started.wait(0.3), "work for inputs that are no more ran again"
-    finally:
-        worker.close()
+def test_work_building_the_stages_a_request_needs_goes_on_and_the_request_is_told_how_far_it_got(make_worker):
+    worker, jobs, process = make_worker()
+    worker.refresh({"settings"}, snap("stages", scene="scene", auto_replan=False))
+    assert jobs.refresh_started.wait(5.0)
+    answer = worker.answer(snap("request", timeout=0.3, scene="scene"), Budget.starting_now(0.3))
+    assert answer == ("overdue", "idle") and process.cancels == 0, answer
+    # a request for other stages stops it
+    jobs.release.set()
+    assert worker.answer(snap("other", scene="another"), Budget.starting_now(5.0)) == ("planned", "other")
+    assert process.cancels == 1
 
 
-def test_a_request_still_waiting_at_its_deadline_is_answered_busy_and_never_planned():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process)
-    try:
-        first, _ = answer_in_thread(worker, snap("slow"))
-        wait_until(lambda: jobs.planned == ["slow"])
-        began = time.monotonic()
-        answer = worker.answer(snap("late", timeout=0.3), Budget.starting_now(0.3))
-        assert answer[0] == "busy" and "waited behind other plan requests" in answer[1], answer
-        assert 0.25 < time.monotonic() - began < 1.5
-        jobs.release.set()
-        first.join(5.0)
-        time.sleep(0.1)
-        assert jobs.planned == ["slow"]
-    finally:
-        jobs.release.set()
-        worker.close()
+def test_an_input_change_ends_the_background_work_for_good(make_worker):
+    worker, jobs, process = make_worker()
+    worker.refresh({"obstacles"}, snap("old"))
+    assert jobs.refresh_started.wait(5.0)
+    jobs.refresh_started.clear()
+    worker.inputs_changed()
+    wait_until(lambda: jobs.refreshed == [("old", "stopped")])
+    assert not jobs.refresh_started.wait(0.3), "work for inputs that are no more ran again"
 
 
-def test_requests_beyond_the_bound_are_answered_busy_at_once():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process, max_waiting=2)
-    try:
-        threads = [answer_in_thread(worker, snap(f"r{i}"))[0] for i in range(3)]   # one runs, two wait
-        wait_until(lambda: jobs.planned == ["r0"])
-        time.sleep(0.1)
-        answer = worker.answer(snap("beyond"), Budget.starting_now(5.0))
-        assert answer[0] == "busy" and "already waiting" in answer[1], answer
-        jobs.release.set()
-        for thread in threads:
-            thread.join(5.0)
-        assert jobs.planned == ["r0", "r1", "r2"]
-    finally:
-        jobs.release.set()
-        worker.close()
+def test_a_request_still_waiting_at_its_deadline_is_answered_busy_and_never_planned(make_worker):
+    worker, jobs, process = make_worker()
+    first, _ = answer_in_thread(worker, snap("slow"))
+    wait_until(lambda: jobs.planned == ["slow"])
+    began = time.monotonic()
+    answer = worker.answer(snap("late", timeout=0.3), Budget.starting_now(0.3))
+    assert answer[0] == "busy" and "waited behind other plan requests" in answer[1], answer
+    assert 0.25 < time.monotonic() - began < 1.5
+    jobs.release.set()
+    first.join(5.0)
+    time.sleep(0.1)
+    assert jobs.planned == ["slow"]
 
 
-def test_only_the_newest_markers_are_drawn_after_their_delay():
-    process = Process()
-    jobs = Jobs(process)
-    worker = Worker(jobs, process)
-    try:
-        worker.markers(picture("older"), delay=0.2)
-        worker.markers(picture("newer"), delay=0.2)
-        time.sleep(0.1)
-        assert jobs.drawn == []
-        wait_until(lambda: jobs.drawn == ["newer"])
-        time.sleep(0.3)
-        assert jobs.drawn == ["newer"]
-    finally:
-        worker.close()
+def test_requests_beyond_the_bound_are_answered_busy_at_once(make_worker):
+    worker, jobs, process = make_worker(max_waiting=2)
+    threads = [answer_in_thread(worker, snap(f"r{i}"))[0] for i in range(3)]   # one runs, two wait
+    wait_until(lambda: jobs.planned == ["r0"])
+    time.sleep(0.1)
+    answer = worker.answer(snap("beyond"), Budget.starting_now(5.0))
+    assert answer[0] == "busy" and "already waiting" in answer[1], answer
+    jobs.release.set()
+    for thread in threads:
+        thread.join(5.0)
+    assert jobs.planned == ["r0", "r1", "r2"]
+
+
+def test_only_the_newest_markers_are_drawn_after_their_delay(make_worker):
+    worker, jobs, process = make_worker()
+    worker.markers(picture("older"), delay=0.2)
+    worker.markers(picture("newer"), delay=0.2)
+    time.sleep(0.1)
+    assert jobs.drawn == []
+    wait_until(lambda: jobs.drawn == ["newer"])
+    time.sleep(0.3)
+    assert jobs.drawn == ["newer"]
 
 
 def test_a_request_waiting_for_a_preparing_process_is_not_timed_out(tmp_path, monkeypatch):
