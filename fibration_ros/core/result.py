@@ -67,6 +67,7 @@ class Reason(str, Enum):
     SEARCH_EXHAUSTED = "search_exhausted"
     TIMEOUT = "timeout"
     START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
+    DEPENDS_ON_UNKNOWN_SPACE = "depends_on_unknown_space"  # a verified motion crosses unknown cells only
     # the session's and the node's answers that no run of the planner gave
     NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
     NO_GOAL = "no_goal"                                # no goal has arrived or been set
@@ -81,8 +82,8 @@ class Reason(str, Enum):
 
 
 _NOT_PROOFS = frozenset({Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
-                         Reason.NO_JOINT_STATE, Reason.NO_GOAL, Reason.BUSY, Reason.PLANNER_ERROR,
-                         Reason.TRAJECTORY_KEPT, Reason.TRAJECTORY_INVALIDATED})
+                         Reason.DEPENDS_ON_UNKNOWN_SPACE, Reason.NO_JOINT_STATE, Reason.NO_GOAL, Reason.BUSY,
+                         Reason.PLANNER_ERROR, Reason.TRAJECTORY_KEPT, Reason.TRAJECTORY_INVALIDATED})
 
 
 @dataclass
