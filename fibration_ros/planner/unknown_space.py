@@ -42,6 +42,7 @@ from fibration_ros.core.scene import Query, Scene
 from fibration_ros.core.kinematics import link_displacement_bounds
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, verify_trajectory
 from fibration_ros.planner import unknown_space_answers as answers
+from fibration_ros.planner.deadline import Budget
 from fibration_ros.planner.fibration_planner import FibrationPlanner, prepare_search
 
 # the free model's share of a two-sided budget (the obstacle model gets the rest)
@@ -122,7 +123,8 @@ class UnknownSpacePlanner:
         began = time.perf_counter()
         planner = self.planner(model)
         built = time.perf_counter() - began
-        result = planner.plan(query, budget, wall_budget=max(1e-3, wall - built), **options)
+        # the schedule is this side's share of the budget; the wall what is left of the call's
+        result = planner.plan(query, Budget(budget, time.monotonic() + max(1e-3, wall - built)), **options)
         result.stats["time_s"]["grid_obstacles"] = built
         if result.status is Status.FEASIBLE:
             # the checks against the cells take the trajectory as straight motions between its
