@@ -25,7 +25,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from fibration_ros.core.occupancy_grid import GridCells, OccupancyGrid, UnknownSpace
+from fibration_ros.core.occupancy_grid import OccupancyGrid
 from fibration_ros.core.scene import PolygonObstacle, SceneError
 
 # (m) how far OUTER grows and INNER shrinks the exact cells: far above the rounding of placing
@@ -65,9 +65,10 @@ def cell_rectangles(mask: np.ndarray) -> np.ndarray:
     return np.stack([begins[first], rows[first], ends[first], rows[last] + 1], axis=1).astype(np.int64)
 
 
-def cell_union(mask: np.ndarray):
-    """The union of the True cells (cell units), exact, with no collinear vertex left."""
-    rectangles = cell_rectangles(mask)
+def cell_union(mask: np.ndarray, offset: tuple[int, int] = (0, 0)):
+    """The union of the True cells (cell units), exact, with no collinear vertex left; ``mask``
+    may be a window of a grid whose cell (0, 0) is the grid's (column, row) ``offset``."""
+    rectangles = cell_rectangles(mask) + np.array([offset[0], offset[1], offset[0], offset[1]])
     if not len(rectangles):
         return Polygon()
     union = shapely.union_all(shapely.box(*rectangles.T.astype(float)))
@@ -104,82 +105,52 @@ def beyond_grid(grid: OccupancyGrid, reach: Polygon):
 
 def region_obstacles(grid: OccupancyGrid, region, side: Side, name: str) -> tuple[PolygonObstacle, ...]:
     """A region in cell units (``cell_union``, ``beyond_grid``) as polygon obstacles in the plane,
-    on ``side``: grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so that a grown corner
-    holds the round one and a shrunk notch stays inside the region. A piece too small to be an
-    obstacle (a sliver the reach polygon cuts off a cell) is dropped from INNER, which only
-    shrinks it, and replaced in OUTER by a square that holds it."""
-    if region.is_empty:
-        return ()
+    on ``side``: grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN (``offset_region``), then
+    placed (``placed_obstacles``)."""
+    return placed_obstacles(grid, offset_region(grid, region, side), side, name)
+
+
+def offset_region(grid: OccupancyGrid, region, side: Side):
+    """The region (cell units) grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so
+    that a grown corner holds the round one and a shrunk notch stays inside the region."""
     margin = ROUNDING_MARGIN / grid.resolution * (1.0 if side is Side.OUTER else -1.0)
-    offset = shapely.buffer(region, margin, join_style="mitre", mitre_limit=4.0)
-    parts = shapely.get_parts(shapely.transform(offset, grid.to_plane))
-    parts = parts[~shapely.is_empty(parts)]
+    return shapely.buffer(region, margin, join_style="mitre", mitre_limit=4.0)
+
+
+def placed_obstacles(grid: OccupancyGrid, region, side: Side, name: str) -> tuple[PolygonObstacle, ...]:
+    """An offset region (cell units) placed in the plane as polygon obstacles named ``name 1``,
+    ``name 2``, ... (``placed_parts``)."""
+    parts = shapely.get_parts(region)
+    parts, _ = placed_parts(grid, parts, side, np.zeros(len(parts), dtype=np.int64))
+    return obstacles_of(parts, [f"{name} {index + 1}" for index in range(len(parts))])
+
+
+def placed_parts(grid: OccupancyGrid, parts: np.ndarray, side: Side, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Polygons of an offset region (cell units) placed in the plane, each with its label. A
+    piece too small to be an obstacle (a sliver the reach polygon cuts off a cell) is dropped
+    from INNER, which only shrinks it, and replaced in OUTER by a square that holds it."""
+    parts = shapely.transform(parts, grid.to_plane)
+    keep = ~shapely.is_empty(parts)
+    parts, labels = parts[keep], labels[keep]
     small = shapely.area(parts) <= SMALLEST_PIECE ** 2
     if small.any() and side is Side.OUTER:
         low, high = np.split(shapely.bounds(parts[small]), 2, axis=1)
         middle, half = (low + high) / 2, np.maximum((high - low).max(axis=1, keepdims=True) / 2, SMALLEST_PIECE)
         parts = np.concatenate([parts[~small], shapely.box(*(middle - half).T, *(middle + half).T)])
+        labels = np.concatenate([labels[~small], labels[small]])
     elif small.any():
-        parts = parts[~small]
+        parts, labels = parts[~small], labels[~small]
     if not shapely.is_valid(parts).all():   # GEOS's buffer promises valid polygons: never trust silently
-        raise SceneError(f"{name}: the merged cells gave an invalid polygon")
-    # valid by construction and checked above, in one call: not polygon_obstacle's checks per piece
-    return tuple(PolygonObstacle(_ring(polygon.exterior), tuple(_ring(ring) for ring in polygon.interiors),
-                                 f"{name} {index + 1}") for index, polygon in enumerate(parts))
+        raise SceneError("the merged cells gave an invalid polygon")
+    return parts, labels
+
+
+def obstacles_of(parts, names) -> tuple[PolygonObstacle, ...]:
+    """Placed polygons as PolygonObstacles: valid by construction and checked in one call
+    (``placed_parts``), not by polygon_obstacle's checks piece by piece."""
+    return tuple(PolygonObstacle(_ring(polygon.exterior), tuple(_ring(ring) for ring in polygon.interiors), name)
+                 for polygon, name in zip(parts, names))
 
 
 def _ring(ring) -> tuple[tuple[float, float], ...]:
     return tuple(map(tuple, np.asarray(ring.coords)[:-1].tolist()))
-
-
-class GridObstacles:
-    """A classified grid's obstacles for an arm that reaches ``reach`` m from the base (its
-    length plus its link radius): the cells within that reach, merged, per model of the
-    unknown space and side, built once when first asked.
-
-    ``obstacles(UnknownSpace.FREE, side)``: the occupied cells; ``obstacles(UnknownSpace.OBSTACLE,
-    side)``: the occupied and the unknown cells and the unseen plane beyond the grid, in one union.
-    """
-
-    def __init__(self, cells: GridCells, reach: float):
-        self.cells = cells
-        self.grid = cells.grid
-        self.reach = reach + REACH_MARGIN
-        self._reach_polygon = reach_polygon(self.grid, self.reach)
-        # every cell meeting the reach polygon, so that cutting to it leaves the same region
-        # however finely the cells split
-        near = within_reach(self.grid, self.reach / math.cos(math.pi / REACH_POLYGON_VERTICES) * (1 + 1e-6))
-        self.occupied = cells.occupied & near
-        self.unknown = cells.unknown & near
-        self._regions: dict[UnknownSpace, object] = {}
-        self._obstacles: dict[tuple[UnknownSpace, Side], tuple[PolygonObstacle, ...]] = {}
-
-    def region(self, model: UnknownSpace):
-        """The exact region of the model's obstacles, in cell units."""
-        if model not in self._regions:
-            reach = self._reach_polygon
-            if model is UnknownSpace.FREE:
-                self._regions[model] = shapely.intersection(cell_union(self.occupied), reach)
-            elif model is UnknownSpace.OBSTACLE:
-                cells = shapely.intersection(cell_union(self.occupied | self.unknown), reach)
-                self._regions[model] = shapely.union(cells, beyond_grid(self.grid, reach))
-            else:
-                raise ValueError(f"obstacles exist for the one-sided models only, not {model.value}")
-        return self._regions[model]
-
-    def obstacles(self, model: UnknownSpace, side: Side) -> tuple[PolygonObstacle, ...]:
-        key = (model, side)
-        if key not in self._obstacles:
-            name = "occupied cells" if model is UnknownSpace.FREE else "occupied or unknown cells"
-            self._obstacles[key] = region_obstacles(self.grid, self.region(model), side, name)
-        return self._obstacles[key]
-
-    def summary(self) -> dict:
-        """The grid and what of it the arm can reach, for an answer's stats."""
-        grid = self.grid
-        return {"width": grid.width, "height": grid.height, "resolution": grid.resolution,
-                "origin": [grid.origin_x, grid.origin_y, grid.origin_yaw],
-                "thresholds": {"occupied": self.cells.occupied_threshold, "free": self.cells.free_threshold},
-                "cells": self.cells.counts(),
-                "within_reach": {"occupied": int(self.occupied.sum()), "unknown": int(self.unknown.sum())},
-                "reach_m": self.reach}

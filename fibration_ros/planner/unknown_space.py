@@ -33,7 +33,8 @@ import time
 
 import numpy as np
 
-from fibration_ros.core.grid_obstacles import GridObstacles, Side
+from fibration_ros.core.grid_obstacles import Side
+from fibration_ros.core.grid_tiles import GridObstacles
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
 from fibration_ros.core.occupancy_grid import GridCells, UnknownSpace, unknown_space
 from fibration_ros.core.resolution import Resolution

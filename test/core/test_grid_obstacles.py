@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import shapely
 
-from fibration_ros.core.grid_obstacles import (ROUNDING_MARGIN, GridObstacles, Side, cell_rectangles, cell_union,
+from fibration_ros.core.grid_obstacles import (ROUNDING_MARGIN, Side, cell_rectangles, cell_union,
                                                region_obstacles, within_reach)
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
+from fibration_ros.core.grid_tiles import GridObstacles
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.core.occupancy_grid import UnknownSpace, classify, occupancy_grid
 from fibration_ros.core.scene import Arm
@@ -88,11 +89,13 @@ def test_a_dense_twin_gives_the_same_obstacles(seed, family):
     assert (fine != np.repeat(np.repeat(data, 10, 0), 10, 1)).any()   # the speckle is there
     coarse, dense = GridObstacles(classify(coarse_grid), reach), GridObstacles(classify(fine_grid), reach)
     for model in (UnknownSpace.FREE, UnknownSpace.OBSTACLE):
-        for side in Side:
-            a = shapely.union_all([o.geometry() for o in coarse.obstacles(model, side)])
-            b = shapely.union_all([o.geometry() for o in dense.obstacles(model, side)])
-            assert shapely.get_num_coordinates(a) == shapely.get_num_coordinates(b)
-            assert a.symmetric_difference(b).area < 1e-9
+        for side in Side:   # piece by piece: the same tiles, the same polygons
+            pieces = list(zip(coarse.obstacles(model, side), dense.obstacles(model, side), strict=True))
+            assert pieces
+            for a, b in pieces:
+                assert a.name == b.name
+                assert shapely.get_num_coordinates(a.geometry()) == shapely.get_num_coordinates(b.geometry())
+                assert a.geometry().symmetric_difference(b.geometry()).area < 1e-12
 
 
 def _cells_met(arm, every, samples):
