@@ -70,6 +70,7 @@ class Reason(str, Enum):
     TIMEOUT = "timeout"
     START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
     DEPENDS_ON_UNKNOWN_SPACE = "depends_on_unknown_space"  # a verified motion crosses unknown cells only
+    START_IN_OCCUPIED_CELLS = "start_in_occupied_cells"  # the start's links lie in a grid's occupied cells
     # the session's and the node's answers that no run of the planner gave
     NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
     NO_GOAL = "no_goal"                                # no goal has arrived or been set
@@ -84,8 +85,9 @@ class Reason(str, Enum):
 
 
 _NOT_PROOFS = frozenset({Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
-                         Reason.DEPENDS_ON_UNKNOWN_SPACE, Reason.NO_JOINT_STATE, Reason.NO_GOAL, Reason.BUSY,
-                         Reason.PLANNER_ERROR, Reason.TRAJECTORY_KEPT, Reason.TRAJECTORY_INVALIDATED})
+                         Reason.DEPENDS_ON_UNKNOWN_SPACE, Reason.START_IN_OCCUPIED_CELLS, Reason.NO_JOINT_STATE,
+                         Reason.NO_GOAL, Reason.BUSY, Reason.PLANNER_ERROR, Reason.TRAJECTORY_KEPT,
+                         Reason.TRAJECTORY_INVALIDATED})
 
 
 @dataclass

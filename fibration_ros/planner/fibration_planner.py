@@ -211,30 +211,43 @@ class FibrationPlanner:
                terminate: TerminationCondition = never, max_joint_jerk=None) -> PlanResult:
         """``plan`` for an arm on ``previous_positions`` (a path from the query's start to its
         goal, planned among ``previous_obstacles``, None: unknown): first its repair
-        (``path_repair``: the part the obstacles added since block is bridged, the rest kept,
-        for at most ``repair_seconds`` (None: path_repair.REPAIR_SECONDS) or half the budget),
-        verified as every answer is; when that yields no verified trajectory, ``plan`` with the
-        rest of the budget (a colliding start, or arguments plan() refuses, go to it at once).
+        (``repair``); when that yields no verified trajectory, ``plan`` with the rest of the
+        budget (a colliding start, or arguments plan() refuses, go to it at once).
         ``time_budget`` and ``terminate`` as in ``plan``."""
-        prepare_search()   # before the clock, as in plan()
-        budget = time_budget if isinstance(time_budget, Budget) else Budget.starting_now(time_budget)
-        repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
-        done = {"outcome": "not tried"}
-        # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
-        if max_joint_step > 0 and budget.seconds > 0 and query.kind == "point":
-            repair_seconds = min(repair_seconds, budget.seconds / 2)
-            query.check_against(self.scene.arm)
-            limits = joint_limits(self.scene.arm.n, max_joint_velocity, max_joint_acceleration, max_joint_jerk)
-            with self._lock:
-                result, done = repair_attempt(self._run_context(), query, previous_positions, previous_obstacles,
-                                              limits, max_joint_step, repair_seconds,
-                                              min(repair_seconds, max(0.0, budget.wall_left())), seed, terminate)
-            if result is not None:
-                return result
-            # what the repair was allowed, not what it took: the plan's budget, and so its
-            # answer, is the same on every run
-            budget = budget.less(repair_seconds)
+        result, done, budget = self.repair(query, previous_positions, time_budget, max_joint_velocity,
+                                           max_joint_step, max_joint_acceleration, previous_obstacles,
+                                           repair_seconds, seed, terminate, max_joint_jerk)
+        if result is not None:
+            return result
         result = self.plan(query, budget, max_joint_velocity, max_joint_step, max_joint_acceleration, seed,
                            terminate=terminate, max_joint_jerk=max_joint_jerk)
         result.stats["repair"] = done
         return result
+
+    def repair(self, query: Query, previous_positions, time_budget: float | Budget = 2.0, max_joint_velocity=1.0,
+               max_joint_step: float = 0.05, max_joint_acceleration=None, previous_obstacles=None,
+               repair_seconds: float | None = None, seed: int = 0, terminate: TerminationCondition = never,
+               max_joint_jerk=None, blocking=None) -> tuple[PlanResult | None, dict, Budget]:
+        """The repair of ``previous_positions`` (``path_repair``: the part the obstacles added
+        since block is bridged, the rest kept, for at most ``repair_seconds`` (None:
+        path_repair.REPAIR_SECONDS) or half the budget), verified as every answer is: (the
+        answer or None, what was done, the budget left for a plan). ``blocking``: the obstacles
+        the path is split at (default: those not among ``previous_obstacles``); the split only
+        steers the repair, whose answer is verified in full."""
+        prepare_search()   # before the clock, as in plan()
+        budget = time_budget if isinstance(time_budget, Budget) else Budget.starting_now(time_budget)
+        repair_seconds = path_repair.REPAIR_SECONDS if repair_seconds is None else repair_seconds
+        # the repair keeps a path ending at the tip goal; a pose or joint goal plans afresh
+        if not (max_joint_step > 0 and budget.seconds > 0 and query.kind == "point"):
+            return None, {"outcome": "not tried"}, budget
+        repair_seconds = min(repair_seconds, budget.seconds / 2)
+        query.check_against(self.scene.arm)
+        limits = joint_limits(self.scene.arm.n, max_joint_velocity, max_joint_acceleration, max_joint_jerk)
+        with self._lock:
+            result, done = repair_attempt(self._run_context(), query, previous_positions, previous_obstacles,
+                                          limits, max_joint_step, repair_seconds,
+                                          min(repair_seconds, max(0.0, budget.wall_left())), seed, terminate,
+                                          blocking)
+        # what the repair was allowed, not what it took: the plan's budget, and so its answer,
+        # is the same on every run
+        return result, done, budget.less(repair_seconds)

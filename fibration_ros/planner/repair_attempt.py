@@ -15,20 +15,22 @@ from fibration_ros.search import path_repair
 
 def repair_attempt(context: RunContext, query: Query, previous_positions, previous_obstacles, timing,
                    max_joint_step: float, seconds: float, wall_seconds: float, seed: int,
-                   terminate: TerminationCondition) -> tuple[PlanResult | None, dict]:
+                   terminate: TerminationCondition, blocking=None) -> tuple[PlanResult | None, dict]:
     """The verified answer through the repaired ``previous_positions`` (planned among
     ``previous_obstacles``, None: unknown) within ``seconds`` of the work clock and
     ``wall_seconds`` of the wall, or None; and what was done. A start in collision is not
-    repaired."""
+    repaired. ``blocking``: the obstacles the path is split at (default: those not among
+    ``previous_obstacles``)."""
     start = np.asarray(query.start, dtype=float)
     start_clearance = float(context.validity.link_clearances(start).min())
     if start_clearance <= 0:
         return None, {"outcome": "not tried"}
     # the split only steers the repair (its answer is verified in full), so it looks at the
     # obstacles the previous path was not planned among alone
-    planned_among = set(previous_obstacles or ())
-    added = tuple(o for o in context.scene.obstacles if o not in planned_among)
-    split_checker = ArmChecker(Scene(context.scene.arm, added), exact_within=SEARCH_EXACT_WITHIN)
+    if blocking is None:
+        planned_among = set(previous_obstacles or ())
+        blocking = tuple(o for o in context.scene.obstacles if o not in planned_among)
+    split_checker = ArmChecker(Scene(context.scene.arm, tuple(blocking)), exact_within=SEARCH_EXACT_WITHIN)
     return path_repair.repair(
         query, previous_positions, split_checker, context.search_checker(start_clearance), context.heuristics,
         lambda path, timings: context.trajectory(path, query, timing, max_joint_step, timings),

@@ -24,7 +24,11 @@ fewer obstacles, and a motion that happens to avoid the unseen space; it ends ea
 finds a motion, so the obstacle model's search for one clear of the unknown cells keeps the rest
 of the budget. Were the free model to use its whole share without an answer, the obstacle
 model, whose problem is harder, could rarely answer in the rest.
-``obstacle`` and ``free`` answer with that model alone.
+``obstacle`` and ``free`` answer with that model alone. The runs and the checks of their
+trajectories are ``unknown_space_runs``.
+
+A start whose links lie in occupied cells is answered ``unknown``, naming the cells, before any
+run: a sensor that sees the arm marks the arm's own links occupied, and no proof rests on them.
 """
 from __future__ import annotations
 
@@ -34,163 +38,198 @@ import time
 import numpy as np
 
 from fibration_ros.core.grid_obstacles import Side
-from fibration_ros.core.grid_tiles import GridObstacles
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
+from fibration_ros.core.grid_tiles import GridObstacles
 from fibration_ros.core.occupancy_grid import GridCells, UnknownSpace, unknown_space
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.result import PlanResult, Reason, Status, Trajectory
+from fibration_ros.core.result import PlanResult, Status
 from fibration_ros.core.scene import Query, Scene
-from fibration_ros.core.kinematics import link_displacement_bounds
-from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, verify_trajectory
+from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker
 from fibration_ros.planner import unknown_space_answers as answers
+from fibration_ros.planner import unknown_space_runs as runs
 from fibration_ros.planner.deadline import Budget
 from fibration_ros.planner.fibration_planner import FibrationPlanner, prepare_search
 
-# the free model's share of a two-sided budget (the obstacle model gets the rest)
-FREE_MODEL_SHARE = 2 / 3
+
+def trajectory_model(model: UnknownSpace) -> UnknownSpace:
+    """The one-sided model whose OUTER cells a trajectory answered under ``model`` is clear of:
+    every occupied and unknown cell (two_sided and obstacle), the occupied cells (free)."""
+    return UnknownSpace.FREE if model is UnknownSpace.FREE else UnknownSpace.OBSTACLE
+
+
+def trajectory_scene(scene: Scene, grid_obstacles: GridObstacles, model: UnknownSpace) -> Scene:
+    """What a trajectory answered under ``model`` among ``scene`` and the grid is verified
+    against, and must stay clear of to be kept: the other obstacles and the cells' outer side."""
+    return Scene(scene.arm, scene.obstacles + grid_obstacles.obstacles(trajectory_model(model), Side.OUTER))
 
 
 class UnknownSpacePlanner:
     """Plans among ``scene`` (the arm and its other obstacles) and the classified grid ``cells``
-    under one model of the unknown space (``UnknownSpace``, default two-sided). ``plan`` takes
-    ``FibrationPlanner.plan``'s arguments and answers as it does, each answer saying in
-    ``stats["unknown_space"]`` which model it holds for (``unknown_space_answers``). The
-    one-sided planners are built when first needed and kept (their stages serve later
-    queries); ``update`` moves them to new cells or obstacles incrementally. One query at a time."""
+    (or their ``grid_obstacles``, built already) under one model of the unknown space
+    (``UnknownSpace``, default two-sided). ``plan`` and ``replan`` take
+    ``FibrationPlanner.plan``'s and ``replan``'s arguments and answer as they do, each answer
+    saying in ``stats["unknown_space"]`` which model it holds for (``unknown_space_answers``).
+    The one-sided planners are built when first needed and kept (their stages serve later
+    queries); ``update`` moves them to new cells or obstacles, which they take up incrementally
+    when next asked. One query at a time."""
 
     def __init__(self, scene: Scene, cells: GridCells, model=UnknownSpace.TWO_SIDED,
-                 resolution: Resolution = Resolution(), **planner_options):
+                 resolution: Resolution = Resolution(), grid_obstacles: GridObstacles | None = None,
+                 **planner_options):
         self.scene = scene
         self.model = unknown_space(model)
         self.resolution, self.planner_options = resolution, planner_options
         self._planners: dict[UnknownSpace, FibrationPlanner] = {}
         self._lock = threading.Lock()
-        self._set_cells(cells)
+        arm = scene.arm
+        self.grid_obstacles = grid_obstacles or GridObstacles(cells, arm.total_length + arm.link_radius)
 
-    def _set_cells(self, cells: GridCells) -> None:
-        arm = self.scene.arm
-        self.cells = cells
-        self.grid_obstacles = GridObstacles(cells, arm.total_length + arm.link_radius)
+    @property
+    def cells(self) -> GridCells:
+        return self.grid_obstacles.cells
 
     def model_scene(self, model: UnknownSpace, side: Side) -> Scene:
         """The scene of a one-sided model: the other obstacles and the model's cells on ``side``."""
         return Scene(self.scene.arm, self.scene.obstacles + self.grid_obstacles.obstacles(model, side))
 
-    def planner(self, model: UnknownSpace) -> FibrationPlanner:
-        """The one-sided model's planner (on the INNER cells)."""
-        if model not in self._planners:
-            self._planners[model] = FibrationPlanner(self.model_scene(model, Side.INNER), self.resolution,
-                                                     **self.planner_options)
-        return self._planners[model]
+    def trajectory_scene(self) -> Scene:
+        return trajectory_scene(self.scene, self.grid_obstacles, self.model)
 
-    def update(self, cells: GridCells | None = None, obstacles=None) -> None:
-        """Plan among new grid cells and/or other obstacles from now on; the planners built keep
-        their stages where the change does not reach (``FibrationPlanner.update_obstacles``)."""
+    def planner(self, model: UnknownSpace) -> FibrationPlanner:
+        """The one-sided model's planner, on the INNER cells of the current grid (an update is
+        taken up here; its stages catch up when a query needs them)."""
+        obstacles = self.model_scene(model, Side.INNER).obstacles
+        planner = self._planners.get(model)
+        if planner is None:
+            planner = self._planners[model] = FibrationPlanner(Scene(self.scene.arm, obstacles), self.resolution,
+                                                               **self.planner_options)
+        elif planner.scene.obstacles != obstacles:
+            planner.update_obstacles(obstacles, defer_stages=True)
+        return planner
+
+    def update(self, cells: GridCells | None = None, obstacles=None, model=None,
+               grid_obstacles: GridObstacles | None = None) -> None:
+        """Plan among new grid cells (or their ``grid_obstacles``), other obstacles and/or
+        ``model`` from now on; the planners built keep their stages where the change does not
+        reach (``FibrationPlanner.update_obstacles``), the unchanged tiles their polygons."""
         with self._lock:
             if obstacles is not None:
                 self.scene = Scene(self.scene.arm, tuple(obstacles))
-            if cells is not None:
-                self._set_cells(cells)
-            for model, planner in self._planners.items():
-                planner.update_obstacles(self.model_scene(model, Side.INNER).obstacles)
+            if grid_obstacles is None and cells is not None:
+                arm = self.scene.arm
+                grid_obstacles = GridObstacles(cells, arm.total_length + arm.link_radius, previous=self.grid_obstacles)
+            if grid_obstacles is not None:
+                self.grid_obstacles = grid_obstacles
+            if model is not None:
+                self.model = unknown_space(model)
+
+    def first_planner(self) -> FibrationPlanner:
+        """The planner that runs first: the free model's, unless the model is obstacle."""
+        return self.planner(UnknownSpace.OBSTACLE if self.model is UnknownSpace.OBSTACLE else UnknownSpace.FREE)
 
     # ---- planning ---------------------------------------------------------------------------
-    def plan(self, query: Query, time_budget: float = 2.0, wall_budget: float | None = None,
+    def plan(self, query: Query, time_budget: float | Budget = 2.0, wall_budget: float | None = None,
              **options) -> PlanResult:
         """``FibrationPlanner.plan`` under this planner's model of the unknown space, within
-        ``time_budget`` in all (``wall_budget`` as there). ``options``: the rest of plan()'s
-        arguments (velocity and acceleration limits, joint step, seed)."""
-        if not time_budget > 0:
-            return self.planner(UnknownSpace.FREE).plan(query, time_budget, **options)   # refused there
-        wall = time_budget if wall_budget is None else min(time_budget, wall_budget)
+        ``time_budget`` in all (seconds, or a ``Budget``; ``wall_budget`` as there). ``options``:
+        the rest of plan()'s arguments (velocity, acceleration and jerk limits, joint step,
+        seed, terminate)."""
+        budget, wall = _seconds(time_budget, wall_budget)
+        if not budget > 0:
+            return self.planner(UnknownSpace.FREE).plan(query, budget, **options)   # refused there
         prepare_seconds = prepare_search()   # before the clock, as in FibrationPlanner.plan
         with self._lock:
             began = time.perf_counter()
-            if self.model is UnknownSpace.TWO_SIDED:
-                result = self._two_sided(query, time_budget, wall, options)
-            else:
-                result = self._one_sided(self.model, query, self._side(self.model, query, time_budget, wall, options))
-            times = result.stats.setdefault("time_s", {})
-            times["total"] = time.perf_counter() - began   # every model's run and check
-            times["grid_obstacles"] = sum(side["grid_obstacles_s"] or 0.0
-                                          for side in result.stats["unknown_space"]["sides"])
-            if prepare_seconds:
-                times["prepare"] = prepare_seconds
-            return result
+            result = self._start_refusal(query)
+            checked = time.perf_counter() - began   # builds the occupied cells' inner side, which the free model uses
+            if result is None and self.model is UnknownSpace.TWO_SIDED:
+                result = runs.two_sided(self, query, budget, wall, options)
+            elif result is None:
+                result = runs.one_sided(self, self.model, query, self.run(self.model, query, budget, wall, options),
+                                        options)
+            result.stats.setdefault("time_s", {})["start_cells_check"] = checked
+            return _timed(result, began, prepare_seconds)
 
-    def _side(self, model: UnknownSpace, query: Query, budget: float, wall: float, options) -> PlanResult:
-        """One model's run; its trajectory verified against the model's OUTER cells (``unknown``
-        when it touches them, which the search's safety margin leaves for rounding only)."""
+    def replan(self, query: Query, previous_positions, time_budget: float | Budget = 2.0,
+               previous_obstacles=None, **options) -> PlanResult:
+        """``plan`` for an arm on ``previous_positions``, verified among ``previous_obstacles``
+        (the trajectory scene it was answered for): first the repair of the path in the model
+        whose trajectories are answered (``FibrationPlanner.repair``, split where the obstacles
+        of ``trajectory_scene`` not among those block it), its answer checked as a plan's; then
+        ``plan`` with the rest of the budget."""
+        budget = time_budget if isinstance(time_budget, Budget) else Budget.starting_now(time_budget)
+        done = {"outcome": "not tried"}
+        with self._lock:
+            began = time.perf_counter()
+            if self._start_refusal(query) is None:
+                result, done, budget = self._repaired(query, previous_positions, budget, previous_obstacles, options)
+                if result is not None:
+                    return _timed(result, began, 0.0)
+        result = self.plan(query, budget, **options)
+        result.stats["repair"] = done
+        return result
+
+    def _repaired(self, query: Query, previous_positions, budget: Budget, previous_obstacles,
+                  options) -> tuple[PlanResult | None, dict, Budget]:
+        """The repair's feasible answer (or None), what it did, and the budget left for a plan."""
+        began = time.perf_counter()
+        model = trajectory_model(self.model)
+        known = set(previous_obstacles or ())
+        blocking = tuple(o for o in self.trajectory_scene().obstacles if o not in known)
+        result, done, rest = self.planner(model).repair(query, previous_positions, budget, blocking=blocking,
+                                                        **_repair_options(options))
+        if result is None:
+            return None, done, rest
+        result.stats.setdefault("time_s", {})["unknown_space_run"] = time.perf_counter() - began
+        result = runs.one_sided(self, model, query, result, options)
+        result.stats["repair"] = done
+        return (result if result.status is Status.FEASIBLE else None), done, rest
+
+    def run(self, model: UnknownSpace, query: Query, budget: float, wall: float, options) -> PlanResult:
+        """One model's run within ``budget`` of the work clock and ``wall`` seconds."""
         began = time.perf_counter()
         planner = self.planner(model)
         built = time.perf_counter() - began
-        # the schedule is this side's share of the budget; the wall what is left of the call's
         result = planner.plan(query, Budget(budget, time.monotonic() + max(1e-3, wall - built)), **options)
         result.stats["time_s"]["grid_obstacles"] = built
-        if result.status is Status.FEASIBLE:
-            # the checks against the cells take the trajectory as straight motions between its
-            # points: the motion that stops at every corner of the verified path is exactly that
-            # (a blend, certified against the model's cells only, could reach into unknown ones)
-            trajectory = result.trajectory = Trajectory.timed(
-                result.joint_names, result.trajectory.path, options.get("max_joint_velocity", 1.0),
-                options.get("max_joint_acceleration"), options.get("max_joint_jerk"))
-            clearance = result.message[result.message.index(", min clearance"):]
-            result.message = (f"feasible: verified trajectory of {len(trajectory.positions)} points, "
-                              f"{trajectory.time_from_start[-1]:.2f} s{clearance}")
-            check = verify_trajectory(self.model_scene(model, Side.OUTER), result.trajectory.positions)
-            if not check.ok:
-                note = f"its trajectory meets the cells' outer bound: {check.detail}"
-                result = PlanResult(Status.UNKNOWN, result.joint_names, unknown_reason=Reason.SEARCH_EXHAUSTED,
-                                    tried=[*result.tried, {"outcome": note}], stats=result.stats,
-                                    message=f"unknown: {note}")
         result.stats["time_s"]["unknown_space_run"] = time.perf_counter() - began
         return result
 
-    def _crossed(self, result: PlanResult) -> dict | None:
-        """None when the trajectory is clear of every unknown cell and the plane beyond the grid
-        (the reference verification against the obstacle model's OUTER cells), else the unknown
-        cells it may cross (``grid_sweep``)."""
-        began = time.perf_counter()
-        positions, arm = result.trajectory.positions, self.scene.arm
-        every_cell = self.model_scene(UnknownSpace.OBSTACLE, Side.OUTER)
-        crossed = None
-        if not verify_trajectory(every_cell, positions).ok:
-            # the motions whose ends' clearances cover the links' displacement meet no cell
-            clearances = ArmChecker(every_cell, exact_within=VERIFY_EXACT_WITHIN).link_clearances(positions)
-            moved = link_displacement_bounds(arm.link_lengths, np.diff(positions, axis=0))
-            uncertain = ~(clearances[:-1] + clearances[1:] > moved).all(axis=1)
-            grid_obstacles = self.grid_obstacles
-            met, leaves = swept_cells(grid_obstacles.grid, grid_obstacles.unknown, arm, positions, uncertain)
-            crossed = {**cells_report(grid_obstacles.grid, met), "leaves_grid": leaves}
-        result.stats["time_s"]["unknown_cells_check"] = time.perf_counter() - began
-        return crossed
+    def _start_refusal(self, query: Query) -> PlanResult | None:
+        """``unknown`` when the start's links lie in occupied cells (they meet the cells' inner
+        side, so the cells themselves), naming the cells they may meet; None otherwise."""
+        occupied = Scene(self.scene.arm, self.grid_obstacles.obstacles(UnknownSpace.FREE, Side.INNER))
+        start = np.asarray(query.start, dtype=float)
+        if not occupied.obstacles or len(start) != self.scene.arm.n:
+            return None
+        if (ArmChecker(occupied, exact_within=VERIFY_EXACT_WITHIN).link_clearances(start) > 0).all():
+            return None
+        grid = self.grid_obstacles.grid
+        met, _ = swept_cells(grid, self.grid_obstacles.occupied, self.scene.arm, start[None])
+        return answers.start_in_occupied_cells(self.scene.arm, cells_report(grid, met), self.model,
+                                               self.grid_obstacles.summary())
 
-    def _one_sided(self, model: UnknownSpace, query: Query, result: PlanResult) -> PlanResult:
-        sides, grid = [answers.side_summary(model, result)], self.grid_obstacles.summary()
-        if result.status is Status.INFEASIBLE:
-            return answers.infeasible(result, self.scene.arm, query, model, self.model, sides, grid)
-        if result.status is Status.FEASIBLE:
-            crossed = None if model is UnknownSpace.OBSTACLE else self._crossed(result)
-            return answers.feasible(result, self.model, sides, grid, crossed)
-        return answers.undecided(self.scene.arm, [(model, result)], self.model, sides, grid)
 
-    def _two_sided(self, query: Query, budget: float, wall: float, options) -> PlanResult:
-        arm, grid = self.scene.arm, self.grid_obstacles.summary()
-        free = self._side(UnknownSpace.FREE, query, FREE_MODEL_SHARE * budget, FREE_MODEL_SHARE * wall, options)
-        sides = [answers.side_summary(UnknownSpace.FREE, free)]
-        if free.status is Status.INFEASIBLE:
-            return answers.infeasible(free, arm, query, UnknownSpace.FREE, self.model, sides, grid)
-        crossed = self._crossed(free) if free.status is Status.FEASIBLE else None
-        if free.status is Status.FEASIBLE and crossed is None:
-            return answers.feasible(free, self.model, sides, grid)
-        spent_work = free.stats.get("work_clock_s", FREE_MODEL_SHARE * budget)
-        spent_wall = free.stats["time_s"]["unknown_space_run"] + free.stats["time_s"].get("unknown_cells_check", 0.0)
-        obstacle = self._side(UnknownSpace.OBSTACLE, query, max(1e-3, budget - spent_work),
-                              max(1e-3, wall - spent_wall), options)
-        sides.append(answers.side_summary(UnknownSpace.OBSTACLE, obstacle))
-        if obstacle.status is Status.FEASIBLE:
-            return answers.feasible(obstacle, self.model, sides, grid)
-        if free.status is Status.FEASIBLE:
-            return answers.depends_on_unknown_space(arm, free, crossed, sides, grid)
-        return answers.undecided(arm, [(UnknownSpace.FREE, free), (UnknownSpace.OBSTACLE, obstacle)], self.model,
-                                 sides, grid)
+def _seconds(time_budget: float | Budget, wall_budget: float | None) -> tuple[float, float]:
+    """(the schedule's seconds, the wall's) of a budget given as seconds or as a Budget."""
+    if isinstance(time_budget, Budget):
+        wall = time_budget.wall_left()
+        seconds = time_budget.seconds
+    else:
+        seconds = wall = time_budget
+    return seconds, (wall if wall_budget is None else min(wall, wall_budget))
+
+
+def _repair_options(options: dict) -> dict:
+    return {key: options[key] for key in ("max_joint_velocity", "max_joint_step", "max_joint_acceleration", "seed",
+                                          "terminate", "max_joint_jerk", "repair_seconds") if key in options}
+
+
+def _timed(result: PlanResult, began: float, prepare_seconds: float) -> PlanResult:
+    times = result.stats.setdefault("time_s", {})
+    times["total"] = time.perf_counter() - began   # every model's run and check
+    sides = result.stats.get("unknown_space", {}).get("sides", [])
+    times["grid_obstacles"] = sum(side["grid_obstacles_s"] or 0.0 for side in sides)
+    if prepare_seconds:
+        times["prepare"] = prepare_seconds
+    return result

@@ -93,6 +93,21 @@ def depends_on_unknown_space(arm: Arm, motion: PlanResult, crossed: dict, sides:
                       motion=motion.trajectory.to_dict())
 
 
+def start_in_occupied_cells(arm: Arm, cells: dict, requested: UnknownSpace, grid: dict) -> PlanResult:
+    """``unknown``: the start's links lie in the occupied ``cells`` (``grid_sweep.cells_report``).
+    Most often a sensor that sees the arm marks the arm itself occupied, so no proof is made of
+    them; the cells are named for the user to clear (a costmap's footprint clearing, a self
+    filter) or to look at."""
+    where = "" if cells["bounds"] is None else (f" in [{cells['bounds'][0]:.2f}, {cells['bounds'][2]:.2f}] x "
+                                                f"[{cells['bounds'][1]:.2f}, {cells['bounds'][3]:.2f}] m")
+    note = (f"the start's links lie in {cells['cells']} occupied cells of the grid{where}: a sensor that sees the "
+            "arm marks its own links occupied; clear them from the map (a costmap's footprint clearing, a self "
+            "filter) or move the arm")
+    result = PlanResult(Status.UNKNOWN, arm.joint_names, unknown_reason=Reason.START_IN_OCCUPIED_CELLS,
+                        tried=[{"outcome": note}], message=f"unknown: {note}")
+    return _annotated(result, requested, None, [], grid, start_cells=cells)
+
+
 def undecided(arm: Arm, results: list[tuple[UnknownSpace, PlanResult]], requested: UnknownSpace, sides: list,
               grid: dict) -> PlanResult:
     """``unknown``: no model's run decided (the reason is the last run's)."""

@@ -14,7 +14,7 @@ from fibration_ros.core.result import Reason, Status
 from fibration_ros.core.scenario_file import load_scenario
 from fibration_ros.core.scene import PolygonObstacle, Scene
 from fibration_ros.planner.unknown_space import UnknownSpacePlanner
-from oracles.independent_checker import check_trajectory
+from oracles.independent_checker import check_interpolated, check_trajectory
 from oracles.occupancy_maps import squares_scene
 from repo_paths import SHARED
 
@@ -62,6 +62,8 @@ def test_the_shared_maps_are_answered_as_labelled(name, dense, coarse_cells):
     if label == "feasible":
         assert space["holds_for"] == "any"
         assert check_trajectory(blocked, scenario.query, result.trajectory.positions), "meets an unknown cell"
+        report = check_interpolated(blocked, scenario.query, *result.trajectory.motion())
+        assert report.ok, f"its interpolation meets an unknown cell: {report.detail}"
     elif label == "infeasible":
         assert space["holds_for"] == "any" and result.certificate.evidence["unknown_cells"] == "free"
         assert "with every unknown cell free" in result.certificate.explanation
