@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from fibration_ros.core.occupancy_grid import OccupancyGrid, occupancy_grid
+from fibration_ros.core.occupancy_grid import MAX_GRID_CELLS, OccupancyGrid, occupancy_grid
 from fibration_ros.core.scene import SceneError
 
 MODES = ("trinary", "scale", "raw")
@@ -58,6 +58,8 @@ def read_map_yaml(path: Path) -> dict:
         document = yaml.safe_load(path.read_text())
     except OSError as error:
         raise SceneError(f"cannot read map {path}: {error.strerror or error}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"map {path} is not UTF-8 text (a map YAML: image, resolution, origin, ...)") from None
     except yaml.YAMLError as error:
         raise SceneError(f"map {path} is not valid YAML: {error}".splitlines()[0]) from None
     if not isinstance(document, dict):
@@ -92,6 +94,7 @@ def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
 
     try:
         with Image.open(path) as image:
+            _check_size(path, *image.size)   # from the header, before a pixel is decoded
             image.load()
             mode = image.mode
             if mode in ("P", "PA"):
@@ -102,6 +105,9 @@ def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
             mode = image.mode
     except FileNotFoundError:
         raise SceneError(f"map image {path} does not exist") from None
+    except Image.DecompressionBombError as error:   # Pillow's own, far larger limit, checked as it opens
+        raise SceneError(f"map image {path} has more pixels than the {MAX_GRID_CELLS} this planner reads "
+                         f"({error})") from None
     except (OSError, UnidentifiedImageError, ValueError) as error:
         raise SceneError(f"cannot read map image {path}: {error}") from None
     if mode == "L":
@@ -116,6 +122,12 @@ def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
         return colour[..., 0], (pixels[..., 3] if mode == "RGBA" else None)
     raise SceneError(f"map image {path} has pixel format {mode}: only 8-bit grey or RGB(A) images are read "
                      "(save the map with 8 bits per pixel)")
+
+
+def _check_size(path: Path, width: int, height: int) -> None:
+    if width * height > MAX_GRID_CELLS:
+        raise SceneError(f"map image {path} has {width} x {height} pixels, more than the {MAX_GRID_CELLS} this "
+                         "planner reads (crop the map to the arm's workcell)")
 
 
 def _round_half_away(values: np.ndarray) -> np.ndarray:

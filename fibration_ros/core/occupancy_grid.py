@@ -20,6 +20,11 @@ from fibration_ros.core.scene import MAX_COORDINATE, SceneError, _finite
 
 DEFAULT_OCCUPIED_THRESHOLD = 65
 DEFAULT_FREE_THRESHOLD = 25
+# (m) finer cells are no sensor's (a unit error); far finer ones (1e-150 m) overflow the cell
+# units the cells are merged in
+MIN_RESOLUTION = 1e-6
+# a grid of more cells (8192 x 8192) is refused: reading it alone takes about 0.6 GB
+MAX_GRID_CELLS = 8192 * 8192
 
 
 class UnknownSpace(str, Enum):
@@ -135,10 +140,16 @@ def occupancy_grid(resolution: Any, origin: Any, width: Any, height: Any, data: 
     resolution = _number(resolution, "resolution")
     if resolution <= 0:
         raise SceneError(f"occupancy grid resolution must be positive, got {resolution}")
+    if resolution < MIN_RESOLUTION:
+        raise SceneError(f"occupancy grid resolution must be at least {MIN_RESOLUTION:g} m, got {resolution:g} "
+                         "(a unit error?)")
     if not isinstance(origin, (list, tuple, np.ndarray)) or len(origin) != 3:
         raise SceneError(f"occupancy grid origin must be [x, y, yaw], got {origin!r}")
     x, y, yaw = (_number(v, f"origin {name}") for v, name in zip(origin, ("x", "y", "yaw")))
     width, height = _count(width, "width"), _count(height, "height")
+    if width * height > MAX_GRID_CELLS:
+        raise SceneError(f"occupancy grid has {width} x {height} cells, more than the {MAX_GRID_CELLS} this "
+                         f"planner reads (crop the map to the arm's workcell)")
     far = math.hypot(x, y) + resolution * math.hypot(width, height)
     if far > MAX_COORDINATE:
         raise SceneError(f"occupancy grid reaches {far:g} m from the base, beyond {MAX_COORDINATE:g} m "

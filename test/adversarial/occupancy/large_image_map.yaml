@@ -1,0 +1,7 @@
+image: large_image_map.pgm
+mode: trinary
+resolution: 0.05
+origin: [-2500.0, -2500.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
