@@ -65,24 +65,41 @@ def cell_rectangles(mask: np.ndarray) -> np.ndarray:
     return np.stack([begins[first], rows[first], ends[first], rows[last] + 1], axis=1).astype(np.int64)
 
 
-def cell_union(mask: np.ndarray):
-    """The union of the True cells (cell units), exact, with no collinear vertex left."""
-    rectangles = cell_rectangles(mask)
+def cell_union(mask: np.ndarray, offset: tuple[int, int] = (0, 0)):
+    """The union of the True cells (cell units), exact, with no collinear vertex left; ``mask``
+    may be a window of a grid whose cell (0, 0) is the grid's (column, row) ``offset``."""
+    rectangles = cell_rectangles(mask) + np.array([offset[0], offset[1], offset[0], offset[1]])
     if not len(rectangles):
         return Polygon()
     union = shapely.union_all(shapely.box(*rectangles.T.astype(float)))
     return shapely.simplify(union, 0.0)   # whole-number vertices: a collinear one is exactly collinear
 
 
+def reach_window(grid: OccupancyGrid, radius: float) -> tuple[slice, slice]:
+    """The rows and columns of the cells that may come within ``radius`` (m) of the base: the
+    square about it in the grid's frame. Every other cell lies farther along one axis, so the
+    work on a map far larger than the arm's reach is the window's, not the map's."""
+    base = grid.to_grid(np.zeros(2))
+    limit = radius / grid.resolution * (1 + 1e-9) + 1e-9
+
+    def span(centre: float, count: int) -> slice:
+        return slice(int(np.clip(np.floor(centre - limit) - 1, 0, count)),
+                     int(np.clip(np.ceil(centre + limit) + 1, 0, count)))
+    return span(base[1], grid.height), span(base[0], grid.width)
+
+
 def within_reach(grid: OccupancyGrid, radius: float) -> np.ndarray:
     """(height, width) mask of the cells whose closed square comes within ``radius`` (m) of the
     base (the origin of the plane): the others no link can meet. Errs on keeping a cell."""
+    rows, columns = reach_window(grid, radius)
     bx, by = grid.to_grid(np.zeros(2))
-    columns, rows = np.arange(grid.width, dtype=float), np.arange(grid.height, dtype=float)
-    dx = np.maximum(np.maximum(columns - bx, bx - columns - 1.0), 0.0)
-    dy = np.maximum(np.maximum(rows - by, by - rows - 1.0), 0.0)
+    column, row = np.arange(columns.start, columns.stop, dtype=float), np.arange(rows.start, rows.stop, dtype=float)
+    dx = np.maximum(np.maximum(column - bx, bx - column - 1.0), 0.0)
+    dy = np.maximum(np.maximum(row - by, by - row - 1.0), 0.0)
     limit = radius / grid.resolution * (1 + 1e-9) + 1e-9
-    return dy[:, None] ** 2 + dx[None, :] ** 2 <= limit * limit
+    near = np.zeros((grid.height, grid.width), dtype=bool)
+    near[rows, columns] = dy[:, None] ** 2 + dx[None, :] ** 2 <= limit * limit
+    return near
 
 
 def reach_polygon(grid: OccupancyGrid, radius: float) -> Polygon:
@@ -148,7 +165,9 @@ class GridObstacles:
         self._reach_polygon = reach_polygon(self.grid, self.reach)
         # every cell meeting the reach polygon, so that cutting to it leaves the same region
         # however finely the cells split
-        near = within_reach(self.grid, self.reach / math.cos(math.pi / REACH_POLYGON_VERTICES) * (1 + 1e-6))
+        radius = self.reach / math.cos(math.pi / REACH_POLYGON_VERTICES) * (1 + 1e-6)
+        self._window = reach_window(self.grid, radius)   # every cell outside it lies beyond the reach
+        near = within_reach(self.grid, radius)
         self.occupied = cells.occupied & near
         self.unknown = cells.unknown & near
         self._regions: dict[UnknownSpace, object] = {}
@@ -157,11 +176,12 @@ class GridObstacles:
     def region(self, model: UnknownSpace):
         """The exact region of the model's obstacles, in cell units."""
         if model not in self._regions:
-            reach = self._reach_polygon
+            reach, window = self._reach_polygon, self._window
+            offset = (window[1].start, window[0].start)
             if model is UnknownSpace.FREE:
-                self._regions[model] = shapely.intersection(cell_union(self.occupied), reach)
+                self._regions[model] = shapely.intersection(cell_union(self.occupied[window], offset), reach)
             elif model is UnknownSpace.OBSTACLE:
-                cells = shapely.intersection(cell_union(self.occupied | self.unknown), reach)
+                cells = shapely.intersection(cell_union(self.occupied[window] | self.unknown[window], offset), reach)
                 self._regions[model] = shapely.union(cells, beyond_grid(self.grid, reach))
             else:
                 raise ValueError(f"obstacles exist for the one-sided models only, not {model.value}")

@@ -86,9 +86,11 @@ def swept_cells(grid: OccupancyGrid, cells: np.ndarray, arm: Arm, positions, ste
 def cells_report(grid: OccupancyGrid, mask: np.ndarray) -> dict:
     """A set of cells for an answer: how many, as rectangles of cells [column0, row0, column1,
     row1) (half-open, whole cells), and their bounds in the plane (m)."""
-    rectangles = cell_rectangles(mask)
-    if not len(rectangles):
+    rows, columns = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not len(rows):
         return {"cells": 0, "rectangles": [], "bounds": None}
+    r0, c0 = rows[0], columns[0]   # the cells' window: the rest of a large map holds none
+    rectangles = cell_rectangles(mask[r0:rows[-1] + 1, c0:columns[-1] + 1]) + np.array([c0, r0, c0, r0])
     corners = np.concatenate([rectangles[:, [0, 1]], rectangles[:, [2, 1]], rectangles[:, [2, 3]],
                               rectangles[:, [0, 3]]]).astype(float)
     plane = grid.to_plane(corners)

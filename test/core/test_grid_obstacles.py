@@ -54,6 +54,20 @@ def test_cells_beyond_the_reach_are_dropped_and_only_those():
     assert 0 < kept.sum() < kept.size
 
 
+def test_the_reach_window_holds_every_cell_within_the_reach():
+    """Only the window about the base is measured: every cell outside it lies farther (a map far
+    larger than the reach costs its window), whatever the yaw and wherever the base lies."""
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        width, height = (int(v) for v in rng.integers(1, 60, 2))
+        resolution = float(rng.choice([0.05, 0.1, 0.37]))
+        origin = (float(rng.uniform(-4, 2)), float(rng.uniform(-4, 2)), float(rng.uniform(-4, 4)))
+        grid = occupancy_grid(resolution, origin, width, height, [0] * (width * height))
+        radius = float(rng.uniform(0.05, 3.0))
+        distance = shapely.distance(shapely.Point(0, 0), cell_squares(np.ones((height, width)), resolution, origin))
+        assert (within_reach(grid, radius).reshape(-1) == (distance <= radius + 1e-9)).all()
+
+
 def test_the_unseen_plane_beyond_a_small_grid_is_unknown_space():
     # a 1.2 m grid about the base, all free, for a 2.4 m arm
     grid = occupancy_grid(0.1, [-0.6, -0.6, 0.0], 12, 12, [0] * 144)
