@@ -124,11 +124,14 @@ def region_obstacles(grid: OccupancyGrid, region, side: Side, name: str) -> tupl
     on ``side``: grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so that a grown corner
     holds the round one and a shrunk notch stays inside the region. A piece too small to be an
     obstacle (a sliver the reach polygon cuts off a cell) is dropped from INNER, which only
-    shrinks it, and replaced in OUTER by a square that holds it."""
+    shrinks it, and replaced in OUTER by a square that holds it. Each piece of the region is
+    offset on its own (the pieces meet at most at corners, so the pieces grown hold the region
+    grown and the pieces shrunk lie inside it): GEOS's buffer of the whole would union them
+    again, seconds for the thousands of pieces of speckle."""
     if region.is_empty:
         return ()
     margin = ROUNDING_MARGIN / grid.resolution * (1.0 if side is Side.OUTER else -1.0)
-    offset = shapely.buffer(region, margin, join_style="mitre", mitre_limit=4.0)
+    offset = shapely.buffer(shapely.get_parts(region), margin, join_style="mitre", mitre_limit=4.0)
     parts = shapely.get_parts(shapely.transform(offset, grid.to_plane))
     parts = parts[~shapely.is_empty(parts)]
     small = shapely.area(parts) <= SMALLEST_PIECE ** 2
