@@ -357,7 +357,7 @@ def witness_case(seed: int, family: str = "speckle", n: int | None = None) -> Gr
     the goal (``goal_unknown``), or let the grid's edge cross the reach (``edge``). None when the
     draw leaves no clear witness."""
     rng = np.random.default_rng(seed)
-    n = n or int(rng.choice([2, 3]))
+    n = n or (int(rng.integers(4, 7)) if family == "long" else int(rng.choice([2, 3])))
     lengths = tuple(float(v) for v in rng.uniform(0.3, 1.0, n))
     resolution = float(rng.choice([0.02, 0.05, 0.1, 0.13, 0.2]))
     radius = float(rng.choice([0.0, 0.01, 0.02, 0.45 * resolution, rng.uniform(0.03, 0.15)]))
@@ -398,8 +398,45 @@ def witness_case(seed: int, family: str = "speckle", n: int | None = None) -> Gr
             case.data[cell[1], cell[0]] = UNKNOWN
             kind = "free"
     case.witness, case.witness_kind = motion, kind
-    if not check_trajectory(referee_scene(case, "obstacle" if kind == "clear" else "free"), query, motion).ok:
+    if family == "beside":
+        case = _beside(case, rng)
+    if not check_trajectory(referee_scene(case, "obstacle" if kind == "clear" else "free"), case.query, motion).ok:
         return None   # the witness must hold (it always should: its cells were kept clear)
+    return case
+
+
+def _beside(case: GridCase, rng) -> GridCase:
+    """Other obstacles beside the grid (circles and triangles the witness keeps clear of), joint
+    limits about the witness (the start on a limit a third of the time) and a pose or joint goal."""
+    from fibration_ros.core.scene import circle_obstacle, polygon_obstacle
+
+    motion = case.witness
+    kind = "obstacle" if case.witness_kind == "clear" else "free"
+    for index in range(int(rng.integers(1, 5))):
+        centre = rng.uniform(-1, 1, 2) * case.reach
+        size = float(rng.uniform(0.02, 0.2))
+        if rng.random() < 0.5:
+            obstacle = circle_obstacle(centre.tolist(), size, f"circle {index}")
+        else:
+            corners = centre + size * rng.uniform(-1, 1, (3, 2))
+            if abs(np.cross(corners[1] - corners[0], corners[2] - corners[0])) < 1e-4:
+                continue
+            obstacle = polygon_obstacle(corners.tolist(), (), f"triangle {index}")
+        trial = replace(case, obstacles=case.obstacles + (obstacle,))
+        if check_trajectory(referee_scene(trial, kind), case.query, motion).ok:
+            case = trial
+    margin = float(rng.choice([0.0, 0.05, 0.5]))
+    if rng.random() < 0.6:
+        limits = tuple((float(lo - margin), float(hi + margin)) if rng.random() < 0.7 else None
+                       for lo, hi in zip(motion.min(axis=0), motion.max(axis=0)))
+        case = replace(case, arm=Arm(case.arm.link_lengths, link_radius=case.arm.link_radius, joint_limits=limits))
+    goal = rng.random()
+    if goal < 0.35:
+        theta = float(np.sum(motion[-1]))
+        query = Query.pose(tuple(motion[0]), case.query.goal[0], case.query.goal[1], theta, case.query.goal_tolerance, 0.05)
+        case = replace(case, query=query)
+    elif goal < 0.7:
+        case = replace(case, query=Query.joints(tuple(motion[0]), tuple(motion[-1]), 0.02))
     return case
 
 
@@ -557,6 +594,8 @@ FAMILIES = {
     "start_unknown": lambda seed: witness_case(seed, "start_unknown"),
     "goal_unknown": lambda seed: witness_case(seed, "goal_unknown"),
     "maze": lambda seed: witness_case(seed, "maze"),
+    "beside": lambda seed: witness_case(seed, "beside"),
+    "long": lambda seed: witness_case(seed, "long"),
     "random": lambda seed: random_case(seed),
     "hair": hair_case,
     "slot": slot_case,
@@ -598,12 +637,30 @@ def answer_of(result) -> str:
     return result.status.value
 
 
+def _goal_keys(query: Query) -> dict:
+    if query.kind == "joints":
+        return {"goal_joints": [float(v) for v in query.goal_joints], "goal_joint_tolerance": query.goal_joint_tolerance}
+    if query.kind == "pose":
+        return {"goal": {"x": float(query.goal[0]), "y": float(query.goal[1]), "theta": float(query.goal_theta)},
+                "goal_tolerance": query.goal_tolerance, "goal_orientation_tolerance": query.goal_orientation_tolerance}
+    return {"goal": [float(v) for v in query.goal], "goal_tolerance": query.goal_tolerance}
+
+
+def _obstacle_keys(obstacle) -> dict:
+    if hasattr(obstacle, "radius"):
+        return {"name": obstacle.name, "circle": {"center": list(obstacle.center), "radius": obstacle.radius}}
+    return {"name": obstacle.name, "polygon": [list(p) for p in obstacle.shell], "holes": [[list(p) for p in h]
+                                                                                        for h in obstacle.holes]}
+
+
 def scenario_yaml(case: GridCase, model: str = "two_sided") -> dict:
     """The case as a scenario mapping with its grid inline."""
-    return {"name": f"occ_{case.family}_{case.seed}", "description": case.note,
-            "robot": {"link_lengths": list(case.arm.link_lengths), "link_radius": case.arm.link_radius},
-            "start": [float(v) for v in case.query.start], "goal": [float(v) for v in case.query.goal],
-            "goal_tolerance": case.query.goal_tolerance,
+    robot = {"link_lengths": list(case.arm.link_lengths), "link_radius": case.arm.link_radius}
+    if any(limit is not None for limit in case.arm.joint_limits):
+        robot["joint_limits"] = [None if limit is None else list(limit) for limit in case.arm.joint_limits]
+    return {"name": f"occ_{case.family}_{case.seed}", "description": case.note, "robot": robot,
+            "obstacles": [_obstacle_keys(o) for o in case.obstacles],
+            "start": [float(v) for v in case.query.start], **_goal_keys(case.query),
             "occupancy": {"resolution": case.resolution, "origin": [float(v) for v in case.origin],
                           "width": int(case.data.shape[1]), "height": int(case.data.shape[0]),
                           "data": case.data.reshape(-1).tolist(),
