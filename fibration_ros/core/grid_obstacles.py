@@ -75,15 +75,31 @@ def cell_union(mask: np.ndarray, offset: tuple[int, int] = (0, 0)):
     return shapely.simplify(union, 0.0)   # whole-number vertices: a collinear one is exactly collinear
 
 
+def reach_window(grid: OccupancyGrid, radius: float) -> tuple[slice, slice]:
+    """The rows and columns of the cells that may come within ``radius`` (m) of the base: the
+    square about it in the grid's frame. Every other cell lies farther along one axis, so the
+    work on a map far larger than the arm's reach is the window's, not the map's."""
+    base = grid.to_grid(np.zeros(2))
+    limit = radius / grid.resolution * (1 + 1e-9) + 1e-9
+
+    def span(centre: float, count: int) -> slice:
+        return slice(int(np.clip(np.floor(centre - limit) - 1, 0, count)),
+                     int(np.clip(np.ceil(centre + limit) + 1, 0, count)))
+    return span(base[1], grid.height), span(base[0], grid.width)
+
+
 def within_reach(grid: OccupancyGrid, radius: float) -> np.ndarray:
     """(height, width) mask of the cells whose closed square comes within ``radius`` (m) of the
     base (the origin of the plane): the others no link can meet. Errs on keeping a cell."""
+    rows, columns = reach_window(grid, radius)
     bx, by = grid.to_grid(np.zeros(2))
-    columns, rows = np.arange(grid.width, dtype=float), np.arange(grid.height, dtype=float)
-    dx = np.maximum(np.maximum(columns - bx, bx - columns - 1.0), 0.0)
-    dy = np.maximum(np.maximum(rows - by, by - rows - 1.0), 0.0)
+    column, row = np.arange(columns.start, columns.stop, dtype=float), np.arange(rows.start, rows.stop, dtype=float)
+    dx = np.maximum(np.maximum(column - bx, bx - column - 1.0), 0.0)
+    dy = np.maximum(np.maximum(row - by, by - row - 1.0), 0.0)
     limit = radius / grid.resolution * (1 + 1e-9) + 1e-9
-    return dy[:, None] ** 2 + dx[None, :] ** 2 <= limit * limit
+    near = np.zeros((grid.height, grid.width), dtype=bool)
+    near[rows, columns] = dy[:, None] ** 2 + dx[None, :] ** 2 <= limit * limit
+    return near
 
 
 def reach_polygon(grid: OccupancyGrid, radius: float) -> Polygon:
@@ -106,13 +122,19 @@ def beyond_grid(grid: OccupancyGrid, reach: Polygon):
 def region_obstacles(grid: OccupancyGrid, region, side: Side, name: str) -> tuple[PolygonObstacle, ...]:
     """A region in cell units (``cell_union``, ``beyond_grid``) as polygon obstacles in the plane,
     on ``side``: grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN (``offset_region``), then
-    placed (``placed_obstacles``)."""
-    return placed_obstacles(grid, offset_region(grid, region, side), side, name)
+    placed (``placed_obstacles``). Each piece of the region is offset on its own (the pieces meet
+    at most at corners, so the pieces grown hold the region grown and the pieces shrunk lie
+    inside it): GEOS's buffer of the whole would union them again, seconds for the thousands of
+    pieces of speckle."""
+    if region.is_empty:
+        return ()
+    return placed_obstacles(grid, offset_region(grid, shapely.get_parts(region), side), side, name)
 
 
 def offset_region(grid: OccupancyGrid, region, side: Side):
-    """The region (cell units) grown (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so
-    that a grown corner holds the round one and a shrunk notch stays inside the region."""
+    """The region (cell units; a geometry or an array of them, each offset on its own) grown
+    (OUTER) or shrunk (INNER) by ROUNDING_MARGIN, mitred so that a grown corner holds the round
+    one and a shrunk notch stays inside the region."""
     margin = ROUNDING_MARGIN / grid.resolution * (1.0 if side is Side.OUTER else -1.0)
     return shapely.buffer(region, margin, join_style="mitre", mitre_limit=4.0)
 
