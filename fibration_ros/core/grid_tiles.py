@@ -57,7 +57,13 @@ class TileGrid:
         step = self.size_m / grid.resolution
         edges = []
         for axis in range(2):
-            k = np.arange(math.floor((base[axis] - extent) / step), math.floor((base[axis] + extent) / step) + 2)
+            low, high = base[axis] - extent, base[axis] + extent
+            # rounding moves an edge by up to half a cell, so the outermost multiples are taken
+            # far enough out that their rounded edges still hold the square: math.floor(low)
+            # - 0.5 rounds to at most floor(low), math.ceil(high) + 0.5 to at least ceil(high)
+            first = min(math.floor(low / step), math.floor((math.floor(low) - 0.5) / step))
+            last = max(math.floor(high / step) + 1, math.ceil((math.ceil(high) + 0.5) / step))
+            k = np.arange(first, last + 1)
             edges.append(np.unique(np.round(k * step)))   # cells larger than a tile leave fewer edges
         self.edges = edges
         i, j = np.meshgrid(np.arange(len(edges[0]) - 1), np.arange(len(edges[1]) - 1), indexing="ij")

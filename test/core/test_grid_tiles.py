@@ -98,3 +98,24 @@ def test_a_cell_on_a_tiles_edge_touches_both_tiles():
     mask[:] = False
     mask[row, edge + 2] = True         # inside tile 3
     assert [tuple(k) for k in tiles.keys[tiles.touched(mask)]] == [(3, 2)]
+
+
+@pytest.mark.parametrize("resolution, origin", [
+    (3.1067484010853246, (-4.498436897586426, -1.2648769148667025, 0.27410390540137985)),   # one cell, base on its edge
+    (0.3, (-2.0, -2.0, 0.0)), (0.07, (-1.53, -1.49, 0.4)), (2.0, (-0.5, -0.7, 1.0))])
+def test_the_tiles_hold_the_square_about_the_base_however_large_the_cells(resolution, origin):
+    """Edges rounded to cell edges still hold the reach's square: a cell larger than a tile, or
+    the last multiple of the tile's side rounded inwards, left part of the reach in no tile (and
+    a one-cell map's unseen plane beyond it out of the obstacles)."""
+    width = max(1, int(4.0 / resolution))
+    grid = occupancy_grid(resolution, origin, width, width, np.zeros(width * width, dtype=np.int8))
+    radius = 1.2
+    tiles = TileGrid(grid, radius)
+    base, extent = grid.to_grid(np.zeros(2)), radius / resolution
+    assert len(tiles) > 0
+    assert (tiles.boxes[:, :2].min(axis=0) <= base - extent).all()
+    assert (tiles.boxes[:, 2:].max(axis=0) >= base + extent).all()
+    beyond = GridObstacles(classify(grid), radius).obstacles(UnknownSpace.OBSTACLE, Side.OUTER)
+    reach_disk = shapely.Point(0.0, 0.0).buffer(radius, quad_segs=64)
+    outside = reach_disk.difference(shapely.Polygon(grid.to_plane([(0, 0), (width, 0), (width, width), (0, width)])))
+    assert outside.difference(_union(beyond)).area < 1e-12 if beyond else outside.area < 1e-12
