@@ -35,7 +35,7 @@ def plan_request(snapshot: Snapshot, budget: Budget) -> PlanRequest:
     settings = snapshot.settings
     return PlanRequest(snapshot.scene, settings.resolution, goal_query(snapshot.start, snapshot.goal, settings),
                        settings.robot.velocity_limits, settings.robot.max_joint_acceleration, settings.seed,
-                       settings.robot.max_joint_jerk, budget)
+                       settings.robot.max_joint_jerk, budget, occupancy=snapshot.occupancy)
 
 
 class Answering:
@@ -126,7 +126,7 @@ class Answering:
         ready = node_outcomes.missing_inputs(snapshot) is None
         budget = Budget.starting_now(settings.planning_timeout)
         check = RecheckRequest(snapshot.scene, snapshot.start, plan_request(snapshot, budget) if ready else None,
-                               frozenset(changes), settings.auto_replan)
+                               frozenset(changes), settings.auto_replan, occupancy=snapshot.occupancy)
         recheck = self._process.call("recheck", check, wall_deadline=budget.wall_deadline + KILL_GRACE_S,
                                      stop=cancelled)
         self.timing.checked()
@@ -160,7 +160,7 @@ class Answering:
         plan. Only a head start: if it fails, the first plan builds the planner itself and its
         answer says what failed."""
         try:
-            self._process.call("prepare", snapshot.scene, snapshot.settings.resolution,
+            self._process.call("prepare", snapshot.scene, snapshot.settings.resolution, occupancy=snapshot.occupancy,
                                wall_deadline=budget.wall_deadline + KILL_GRACE_S, stop=cancelled)
         except (PlanningFailure, PlanningTimeout):
             pass
@@ -176,7 +176,8 @@ class Answering:
             until = time.monotonic() + max(settings.planning_timeout + KILL_GRACE_S, BACKGROUND_STAGES_TIMEOUT_S)
             try:
                 cells = self._process.call("stage_cells", picture.snapshot.scene, settings.resolution,
-                                           picture.snapshot.start, until=until, wall_deadline=until, stop=cancelled)
+                                           picture.snapshot.start, until=until, occupancy=picture.snapshot.occupancy,
+                                           wall_deadline=until, stop=cancelled)
             except (PlanningTimeout, PlanningFailure) as error:
                 if not self._node.context.ok():
                     return

@@ -4,6 +4,7 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
 from fibration_ros.ros.input_state import Snapshot
+from fibration_ros.ros.occupancy_messages import grid_summary
 from fibration_ros.ros.outcome import format_resolution, key_values
 from fibration_ros.ros.start_and_goal import goal_kind
 
@@ -46,6 +47,8 @@ def diagnostics_array(node_name: str, stamp, snapshot: Snapshot, problems: list[
             ("goal_kind", goal_kind(snapshot.goal) if snapshot.goal else "none"),
             ("static_obstacles", len(snapshot.settings.static_obstacles)),
             ("dynamic_obstacles", len(snapshot.dynamic)),
+            ("occupancy_grid", grid_summary(snapshot.grid)),
+            ("unknown_space", snapshot.settings.unknown_space.value),
             ("obstacles_revision", snapshot.obstacles_revision),
             ("obstacles_stamp", snapshot.obstacles_stamp),
             ("auto_replan", snapshot.settings.auto_replan),

@@ -1,5 +1,5 @@
-"""The node's inputs as they arrive: ~/obstacles, joint_states, ~/goal, ~/goal_pose,
-~/goal_joints and ~/clear_obstacles. Each message is validated and recorded in the input state,
+"""The node's inputs as they arrive: ~/obstacles, ~/occupancy_grid, joint_states, ~/goal,
+~/goal_pose, ~/goal_joints and ~/clear_obstacles. Each message is validated and recorded in the input state,
 or refused (the reason logged, throttled by kind, and on /diagnostics), and a change is handed
 to the worker once a burst of them pauses (a trailing debounce with a leading edge).
 
@@ -11,6 +11,7 @@ import threading
 import time
 
 from geometry_msgs.msg import PointStamped, PolygonInstanceStamped, PoseStamped
+from nav_msgs.msg import OccupancyGrid
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -21,6 +22,7 @@ from std_srvs.srv import Trigger
 from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.input_state import InputState
 from fibration_ros.ros.obstacle_messages import obstacle_from_polygon, polygon_size, too_many_points
+from fibration_ros.ros.occupancy_messages import grid_from_message
 from fibration_ros.ros.refusal_log import RefusalLog
 from fibration_ros.ros.robot import DescriptionSubscription
 from fibration_ros.ros.start_and_goal import (JointGoal, goal_from_joint_state, goal_from_point, goal_from_pose,
@@ -31,6 +33,11 @@ from fibration_ros.ros.worker import Worker
 # than this are coalesced, and acted on once they pause this long: a burst of obstacle messages
 # (one per obstacle) costs the first change's work and one more, not one each.
 DEBOUNCE_S = 0.2
+# ~/occupancy_grid as map_server publishes /map and nav2's costmaps their grids: reliable and
+# transient local, so a map latched before the node started arrives; depth 1, as only the newest
+# grid counts (a stream's older grids still queued are dropped, never planned among).
+OCCUPANCY_GRID_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # An obstacle message whose point count cannot be read from its bytes (an unknown encoding)
 # is deserialized only if no longer than its points plus this much (header, frame id).
 OBSTACLE_OVERHEAD_BYTES = 4096
@@ -38,7 +45,8 @@ OBSTACLE_OVERHEAD_BYTES = 4096
 
 class InputCallbacks:
     """Subscriptions and ~/clear_obstacles in their callback groups: obstacles in one of their
-    own (their validation is the costliest), goals in one of their own (a goal is taken at once,
+    own (their validation is the costliest), occupancy grids in one of theirs (a large grid takes
+    milliseconds to read), goals in one of their own (a goal is taken at once,
     so that a ~/plan call that follows it plans for it), joint states and the rest in a third.
     Timers run on the steady clock: they time the node's own work, also under use_sim_time."""
 
@@ -59,6 +67,8 @@ class InputCallbacks:
         # raw: the size is checked on the bytes, before deserializing creates a Python object per point
         node.create_subscription(PolygonInstanceStamped, "~/obstacles", self._on_obstacle_bytes,
                                  obstacles_qos, callback_group=obstacles, raw=True)
+        node.create_subscription(OccupancyGrid, "~/occupancy_grid", self._on_grid, OCCUPANCY_GRID_QOS,
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         # best effort and volatile: compatible with every publisher, so no QoS event handler
         # (one more entity every wake-up of the executor goes through, at the joint states' rate)
         node.create_subscription(JointState, "joint_states", self._on_joint_state, qos_profile_sensor_data,
@@ -132,6 +142,16 @@ class InputCallbacks:
             return
         self._state.accept("obstacles")
         self.mark_changed("obstacles")
+
+    def _on_grid(self, msg: OccupancyGrid) -> None:
+        try:
+            grid = grid_from_message(msg, self._state.settings.base_frame)
+        except InputError as error:
+            self.reject("occupancy_grid", "invalid", f"ignored occupancy grid: {error}; the previous one stays")
+            return
+        self._state.accept("occupancy_grid")
+        if self._state.set_grid(grid, msg.header.stamp):
+            self.mark_changed("obstacles")
 
     def _on_goal(self, msg: PointStamped) -> None:
         try:

@@ -15,7 +15,9 @@ import numpy as np
 
 from fibration_ros.core.densify import densify
 from fibration_ros.core.joint_space import joint_delta
+from fibration_ros.core.occupancy_grid import OccupancyGrid
 from fibration_ros.core.scene import Obstacle, Scene
+from fibration_ros.planner.plan_request import GridInput
 from fibration_ros.planner.recheck import ON_TRAJECTORY_RAD
 from fibration_ros.ros.settings import Settings
 from fibration_ros.ros.start_and_goal import describe_goal
@@ -38,8 +40,9 @@ class Snapshot:
     dynamic: tuple[Obstacle, ...]
     start: tuple[float, ...] | None
     goal: tuple[float, ...] | None   # (x, y), a PoseGoal or a JointGoal (start_and_goal)
-    # which obstacle set this is: the count of accepted obstacle changes, and the header stamp
-    # of the latest accepted ~/obstacles message ("none" before any)
+    # which obstacle set this is: the count of accepted obstacle changes (an occupancy grid's
+    # included), and the header stamp of the latest accepted ~/obstacles or ~/occupancy_grid
+    # message ("none" before any)
     obstacles_revision: int
     obstacles_stamp: str
     generation: int  # of the inputs: a refresh job for an older one is superseded
@@ -50,10 +53,19 @@ class Snapshot:
     goal_source: GoalSource | None = field(default=None, compare=False)
     # when it was taken (time.monotonic()): the answers' latency is counted from here
     taken_at: float = field(default_factory=time.monotonic, compare=False)
+    grid: OccupancyGrid | None = None   # the newest accepted ~/occupancy_grid (None: none)
 
     @property
     def scene(self) -> Scene:
         return Scene(self.settings.arm, self.settings.static_obstacles + self.dynamic)
+
+    @property
+    def occupancy(self) -> GridInput | None:
+        """The grid as the planner takes it: with the thresholds and the unknown-space model."""
+        if self.grid is None:
+            return None
+        settings = self.settings
+        return GridInput(self.grid, settings.occupied_threshold, settings.free_threshold, settings.unknown_space)
 
     def provenance(self) -> dict:
         extra = {"goal_refused": self.goal_refused} if self.goal_refused else {}
@@ -99,6 +111,7 @@ class InputState:
         self._dynamic: dict[int, Obstacle] = {}
         self._obstacles_revision = 0
         self._obstacles_stamp = "none"
+        self._grid: OccupancyGrid | None = None
         self._start: tuple[float, ...] | None = None
         self._ignored_joints: list[str] = []
         self._goal = settings.goal
@@ -158,6 +171,17 @@ class InputState:
         if not known:
             return f"ignored removal of obstacle id {key}: no such id"
         return None
+
+    def set_grid(self, grid: OccupancyGrid, stamp) -> bool:
+        """Replace the occupancy grid; True when its cells or placement changed (a new obstacle
+        set): a stream that republishes the same grid changes nothing."""
+        with self._lock:
+            if grid == self._grid:
+                return False
+            self._grid = grid
+            self._obstacles_revision += 1
+            self._obstacles_stamp = stamp_text(stamp)
+            return True
 
     def clear_obstacles(self) -> tuple[int, int]:
         """Drop the dynamic obstacles: (how many were removed, how many static ones stay)."""
@@ -229,7 +253,7 @@ class InputState:
                         self._start, self._goal, self._obstacles_revision,
                         self._obstacles_stamp, self._generation,
                         self._input_problems.get("joint_states", ""),
-                        self._input_problems.get("goal", ""), self._goal_source)
+                        self._input_problems.get("goal", ""), self._goal_source, grid=self._grid)
 
     def snapshot(self, to_plan: bool = False) -> Snapshot:
         """A copy of the inputs; ``to_plan``: a plan from its start is about to be scheduled."""

@@ -16,7 +16,7 @@ from fibration_ros.ros.node import MAX_CONCURRENT_CALLS, NODE_NAME, FibrationPla
 from fibration_ros.ros.parameters import StartupError
 
 # The executor's threads: one per waiting caller, and these for inputs, timers, parameters.
-INPUT_THREADS = 4
+INPUT_THREADS = 5
 # After SIGINT the node is gone within this, even if a callback is stuck in C code.
 EXIT_WATCHDOG_S = 1.0
 

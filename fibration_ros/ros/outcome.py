@@ -36,6 +36,10 @@ class Outcome:
     stage: int | None = None
     evidence: dict[str, Any] = field(default_factory=dict)
     trajectory: Trajectory | None = field(default=None, compare=False)
+    # the grid's cells a motion of the answer crosses, for the markers: [column0, row0, column1,
+    # row1) rectangles of the unknown cells (grid_sweep.cells_report), or of the occupied ones
+    # the start lies in; None: none
+    marked_cells: tuple | None = field(default=None, compare=False)
 
     @classmethod
     def unknown(cls, reason: Reason, text: str, goal, resolution: Resolution,
@@ -45,24 +49,50 @@ class Outcome:
 
     @classmethod
     def of_result(cls, result: PlanResult, goal, resolution: Resolution) -> "Outcome":
-        """The outcome of a planner's answer: its certificate's evidence, or what it tried."""
+        """The outcome of a planner's answer: its certificate's evidence, or what it tried; among
+        an occupancy grid, which model of its unknown space the answer holds for, and the cells
+        its motion crosses."""
         reason = result.reason
         message = " ".join(result.message.split()) or (reason.value if reason else "")
         if not message.startswith(result.status.value):
             message = f"{result.status.value}: {message}"
+        grid_evidence, marked = unknown_space_evidence(result)
+        if grid_evidence:
+            held = grid_evidence["holds_for"]
+            tag = f"holds for {held}" if held != "none" else (reason.value if reason else "holds for none")
+            message += f" [unknown_space {grid_evidence['unknown_space']}, {tag}]"
         if result.certificate is not None:
             certificate = result.certificate.to_dict()
             evidence = {k: v for k, v in certificate.items() if k not in ("stage", "reason")}
-            return cls(result.status, reason, message, goal, resolution,
-                       stage=result.certificate.stage, evidence=evidence)
+            return cls(result.status, reason, message, goal, resolution, stage=result.certificate.stage,
+                       evidence={**evidence, **grid_evidence}, marked_cells=marked)
         evidence = {"tried": result.tried} if result.tried else {}
-        return cls(result.status, reason, message, goal, resolution, evidence=evidence,
-                   trajectory=result.trajectory)
+        return cls(result.status, reason, message, goal, resolution, evidence={**evidence, **grid_evidence},
+                   trajectory=result.trajectory, marked_cells=marked)
 
     @property
     def is_planning_status(self) -> bool:
         """Whether ~/infeasibility reports it: every answer but ``busy`` (no plan was made)."""
         return self.reason is not Reason.BUSY
+
+
+def unknown_space_evidence(result: PlanResult) -> tuple[dict, tuple | None]:
+    """(the values an answer among a grid adds to its status: the model asked for, which it holds
+    for, the cells its motion crosses; the rectangles of those cells) from the planner's
+    ``stats["unknown_space"]``; ({}, None) without a grid."""
+    space = result.stats.get("unknown_space")
+    if space is None:
+        return {}, None
+    evidence = {"unknown_space": space["model"], "holds_for": space["holds_for"] or "none"}
+    cells = space.get("crossed") or space.get("start_cells")
+    if cells is None:
+        return evidence, None
+    kind = "unknown_cells_crossed" if "crossed" in space else "occupied_cells_at_start"
+    evidence[kind] = cells["cells"]
+    evidence[f"{kind}_bounds"] = cells["bounds"] if cells["bounds"] is not None else "none"
+    if space.get("crossed", {}).get("leaves_grid"):
+        evidence["leaves_grid"] = True
+    return evidence, tuple(map(tuple, cells["rectangles"]))
 
 
 @dataclass(frozen=True)

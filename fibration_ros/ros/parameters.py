@@ -93,6 +93,12 @@ PARAMETERS = (
          "seed give the same trajectory, in any process and at any load (the plan's steps are "
          "scheduled by the work they do, not by the wall clock)",
          integer_range=(0, 2**31 - 1)),
+    Spec("occupied_threshold", 65, "~/occupancy_grid cells at or above this are occupied",
+         "above free_threshold", integer_range=(0, 100)),
+    Spec("free_threshold", 25, "~/occupancy_grid cells at or below this (and not -1) are free; -1 and the "
+         "values between the thresholds are unknown", "below occupied_threshold", integer_range=(0, 100)),
+    Spec("unknown_space", "two_sided", "what the grid's unknown cells count as: two_sided (a trajectory avoids "
+         "them, a proof lets them be free), obstacle or free", "two_sided, obstacle or free"),
     Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
          integer_range=(1, 100000)),
     Spec("max_polygon_points", MAX_POLYGON_POINTS, "points per ~/obstacles polygon and per "

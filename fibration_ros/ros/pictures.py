@@ -25,7 +25,7 @@ class Picture:
     def cells_key(self) -> tuple:
         """What its stage workspaces depend on."""
         settings = self.snapshot.settings
-        return (self.snapshot.scene, settings.resolution, self.snapshot.start)
+        return (self.snapshot.scene, settings.resolution, self.snapshot.occupancy, self.snapshot.start)
 
 
 class MarkerPublisher:

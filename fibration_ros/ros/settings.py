@@ -13,6 +13,8 @@ from fibration_ros.ros.obstacle_messages import MAX_POLYGON_POINTS
 from fibration_ros.ros.obstacles_file import MAX_OBSTACLES_FILE_BYTES, load_static_obstacles
 from fibration_ros.ros.robot import Robot, robot_from_parameters
 from fibration_ros.ros.start_and_goal import check_goal
+from fibration_ros.core.occupancy_grid import (DEFAULT_FREE_THRESHOLD, DEFAULT_OCCUPIED_THRESHOLD, UnknownSpace,
+                                               thresholds, unknown_space)
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.scene import Arm, Obstacle, SceneError
 
@@ -40,6 +42,10 @@ class Settings:
     goal_orientation_tolerance: float = 0.02
     goal_joint_tolerance: float = 0.01
     seed: int = 0  # the search's random draws
+    # how the cells of ~/occupancy_grid are read, and what its unknown cells count as
+    occupied_threshold: int = DEFAULT_OCCUPIED_THRESHOLD
+    free_threshold: int = DEFAULT_FREE_THRESHOLD
+    unknown_space: UnknownSpace = UnknownSpace.TWO_SIDED
 
     @property
     def arm(self) -> Arm:
@@ -62,16 +68,6 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
         if len(goal) != 2:
             raise InputError(f"goal must be [x, y], got {list(goal)}")
         goal = check_goal(goal[0], goal[1], "goal")
-    tolerance = finite_number(values["goal_tolerance"], "goal_tolerance")
-    if tolerance <= 0.0:
-        raise InputError(f"goal_tolerance must be positive, got {tolerance}")
-    orientation_tolerance = finite_number(values.get("goal_orientation_tolerance", 0.02),
-                                          "goal_orientation_tolerance")
-    if orientation_tolerance <= 0.0:
-        raise InputError(f"goal_orientation_tolerance must be positive, got {orientation_tolerance}")
-    joint_tolerance = finite_number(values.get("goal_joint_tolerance", 0.01), "goal_joint_tolerance")
-    if joint_tolerance <= 0.0:
-        raise InputError(f"goal_joint_tolerance must be positive, got {joint_tolerance}")
     durability = values["obstacles_durability"]
     if durability not in DURABILITIES:
         raise InputError(f"obstacles_durability must be one of {list(DURABILITIES)}, "
@@ -92,12 +88,36 @@ def settings_from_parameters(values: Mapping[str, Any]) -> Settings:
                     obstacles_file=str(values["obstacles_file"]),
                     static_obstacles=load_static_obstacles(str(values["obstacles_file"]),
                                                            max_bytes, max_points),
-                    goal=goal, goal_tolerance=tolerance, resolution=resolution,
+                    goal=goal, resolution=resolution,
                     auto_replan=bool(values["auto_replan"]),
                     obstacles_durability=durability, planning_timeout=timeout,
                     max_obstacles=max_obstacles, max_polygon_points=max_points,
-                    max_obstacles_file_bytes=max_bytes, goal_orientation_tolerance=orientation_tolerance,
-                    goal_joint_tolerance=joint_tolerance, seed=_seed(values.get("seed", 0)))
+                    max_obstacles_file_bytes=max_bytes, seed=_seed(values.get("seed", 0)),
+                    **_tolerances(values), **_grid_reading(values))
+
+
+def _tolerances(values: Mapping[str, Any]) -> dict:
+    """The goal's tolerances, each positive."""
+    tolerances = {}
+    for name, default in (("goal_tolerance", None), ("goal_orientation_tolerance", 0.02),
+                          ("goal_joint_tolerance", 0.01)):
+        value = finite_number(values[name] if default is None else values.get(name, default), name)
+        if value <= 0.0:
+            raise InputError(f"{name} must be positive, got {value}")
+        tolerances[name] = value
+    return tolerances
+
+
+def _grid_reading(values: Mapping[str, Any]) -> dict:
+    """How ~/occupancy_grid's cells are read: 0 <= free_threshold < occupied_threshold <= 100,
+    and the model of its unknown space."""
+    try:
+        occupied, free = thresholds(values.get("occupied_threshold", DEFAULT_OCCUPIED_THRESHOLD),
+                                    values.get("free_threshold", DEFAULT_FREE_THRESHOLD))
+        model = unknown_space(values.get("unknown_space", UnknownSpace.TWO_SIDED.value))
+    except SceneError as error:
+        raise InputError(str(error)) from None
+    return {"occupied_threshold": occupied, "free_threshold": free, "unknown_space": model}
 
 
 def _seed(value: Any) -> int:

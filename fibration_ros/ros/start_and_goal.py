@@ -12,13 +12,8 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from fibration_ros.ros.field_checks import InputError, check_frame, finite_number
+from fibration_ros.ros.field_checks import InputError, check_frame, finite_number, planar_yaw
 from fibration_ros.core.scene import MAX_COORDINATE, MAX_JOINT_ANGLE, Query
-
-# a quaternion is a pure rotation about z when its x and y parts are within this of zero
-# (after normalizing): about 2e-6 rad of tilt, far below any planar arm's mechanics
-QUATERNION_TILT = 1e-6
-QUATERNION_NORM = 1e-3   # |q| may be off 1 by this (float32 publishers), no more
 
 
 class _KindOfGoal(tuple):
@@ -99,23 +94,13 @@ def goal_from_pose(msg, base_frame: str) -> PoseGoal:
     """geometry_msgs/PoseStamped -> tip-pose goal: the position's x, y (z ignored, as for a
     point goal) and theta = the yaw of an orientation that is a pure rotation about z (the
     tool frame's x axis along the last link). A quaternion that tilts the frame out of the
-    plane, or is not of unit length (within QUATERNION_NORM; all zeros, the message's default,
+    plane, or is not of unit length (within field_checks.QUATERNION_NORM; all zeros, the message's default,
     included), is refused with the reason: the planar arm cannot take it, and guessing a yaw
     from it would plan for a pose nobody asked for."""
     check_frame(msg.header.frame_id, base_frame, "goal_pose")
     x, y = check_goal(msg.pose.position.x, msg.pose.position.y, "goal_pose position")
-    q = msg.pose.orientation
-    qx, qy, qz, qw = (finite_number(v, f"goal_pose orientation {name}")
-                      for v, name in ((q.x, "x"), (q.y, "y"), (q.z, "z"), (q.w, "w")))
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if abs(norm - 1.0) > QUATERNION_NORM:
-        raise InputError(f"goal_pose orientation is not a unit quaternion (|q| = {norm:.6g}); "
-                         "a rotation about z by theta is (0, 0, sin(theta/2), cos(theta/2))")
-    if math.hypot(qx, qy) / norm > QUATERNION_TILT:
-        raise InputError(f"goal_pose orientation ({qx:g}, {qy:g}, {qz:g}, {qw:g}) is not a pure rotation "
-                         "about z: the arm is planar, its tool can only turn about the z axis")
-    theta = 2.0 * math.atan2(qz, qw)
-    theta = (theta + math.pi) % (2 * math.pi) - math.pi
+    theta = planar_yaw(msg.pose.orientation, "goal_pose orientation",
+                       "the arm is planar, its tool can only turn about the z axis")
     return PoseGoal(x, y, theta)
 
 

@@ -47,13 +47,13 @@ MARKERS_DELAY_S = 0.3
 
 def plan_key(snapshot: Snapshot) -> tuple:
     """Requests with equal keys would be planned and answered identically: they share one."""
-    return (snapshot.scene, snapshot.settings, snapshot.start, snapshot.goal,
+    return (snapshot.scene, snapshot.grid, snapshot.settings, snapshot.start, snapshot.goal,
             snapshot.obstacles_revision, snapshot.obstacles_stamp)
 
 
 def stage_key(snapshot: Snapshot) -> tuple:
     """What the stage workspaces of a snapshot depend on."""
-    return (snapshot.scene, snapshot.settings.resolution)
+    return (snapshot.scene, snapshot.settings.resolution, snapshot.occupancy)
 
 
 @dataclass(eq=False)

@@ -94,7 +94,7 @@ def snap(name: str, timeout: float = 5.0, scene: str | None = None, auto_replan:
     """A snapshot as far as the worker reads it (``auto_replan``: its refresh replans)."""
     settings = SimpleNamespace(planning_timeout=timeout, resolution="default", auto_replan=auto_replan)
     return SimpleNamespace(name=name, scene=scene or name, settings=settings, start=(0.0,), goal=(1.0, 0.0),
-                           obstacles_revision=0, obstacles_stamp="none")
+                           obstacles_revision=0, obstacles_stamp="none", grid=None, occupancy=None)
 
 
 def picture(name: str):
