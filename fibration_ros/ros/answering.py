@@ -87,7 +87,7 @@ class Answering:
                 self.timing.log_replan(snapshot)
         if not automatic:
             self.timing.log_answer(snapshot)
-        return messages, self._pictures.show(Picture(snapshot, positions, stages=True))
+        return messages, self._pictures.show(Picture(snapshot, positions, stages=True, marked=outcome.marked_cells))
 
     def _planned(self, snapshot: Snapshot, budget: Budget, automatic: bool,
                  cancelled: TerminationCondition) -> Outcome:
@@ -145,12 +145,13 @@ class Answering:
             self._publisher.publish(node_outcomes.trajectory_invalidated(snapshot, recheck), snapshot)
         if cancelled():
             raise Cancelled("newer work came after the re-check")
+        answered = snapshot.generation == self._planned_generation
         if settings.auto_replan and ready:
-            if snapshot.generation == self._planned_generation:
-                return None   # answered already
-            return self.plan(snapshot, budget, automatic=True, cancelled=cancelled)[1]
+            return None if answered else self.plan(snapshot, budget, automatic=True, cancelled=cancelled)[1]
         if snapshot.start is None:
             self._prepare(snapshot, budget, cancelled)
+        if answered:
+            return None   # a ~/plan answer for these very inputs came first: its picture shows them
         # with a start, its stage workspaces as an answer's are (they then also build ahead
         # of the next request)
         return self._pictures.show(Picture(snapshot, None, stages=snapshot.start is not None))

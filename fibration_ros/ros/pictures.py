@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fibration_ros.ros.grid_markers import crossed_markers, grid_markers
 from fibration_ros.ros.input_state import Snapshot
 from fibration_ros.ros.markers import markers_msg
 from fibration_ros.ros.start_and_goal import goal_kind
@@ -14,12 +15,13 @@ from fibration_ros.ros.start_and_goal import goal_kind
 
 @dataclass(frozen=True, eq=False)
 class Picture:
-    """The inputs, the trajectory's positions (None: none), and whether with the start's stage
-    workspaces."""
+    """The inputs, the trajectory's positions (None: none), whether with the start's stage
+    workspaces, and the grid's cells the answer's motion crosses (``Outcome.marked_cells``)."""
 
     snapshot: Snapshot
     positions: np.ndarray | None
     stages: bool
+    marked: tuple | None = None
 
     @property
     def cells_key(self) -> tuple:
@@ -37,19 +39,20 @@ class MarkerPublisher:
         self._publisher, self._clock = publisher, clock
         self._key = None  # what the latest ~/markers showed
         self._cells: tuple | None = None  # (workspaces, frame, their markers)
+        self._grid: tuple | None = None   # (what the grid's markers show, their markers)
 
     @property
     def watched(self) -> bool:
         """Does anyone subscribe to ~/markers (RViz, a recorder)? Pictures are made only then."""
         return self._publisher.get_subscription_count() > 0
 
-    def publish(self, snapshot: Snapshot, workspaces, positions=None) -> None:
+    def publish(self, snapshot: Snapshot, workspaces, positions=None, marked=None) -> None:
         settings = snapshot.settings
         # Repeated requests on unchanged inputs give the same picture: building and sending
         # the workspaces' triangles again would only cost time (latched anyway).
-        key = (snapshot.scene, settings.resolution, settings.base_frame,
+        key = (snapshot.scene, snapshot.occupancy, settings.resolution, settings.base_frame,
                settings.goal_tolerance, snapshot.start, goal_kind(snapshot.goal), snapshot.goal, len(workspaces),
-               None if positions is None else positions.tobytes())
+               None if positions is None else positions.tobytes(), marked)
         if key == self._key:
             return
         self._key = key
@@ -57,19 +60,40 @@ class MarkerPublisher:
         message = markers_msg(settings.base_frame, stamp, settings.arm,
                               settings.static_obstacles, snapshot.dynamic, snapshot.start,
                               snapshot.goal, settings.goal_tolerance, (), positions)
-        if workspaces:
-            if self._cells is None or self._cells[0] is not workspaces \
-                    or self._cells[1] != settings.base_frame:
-                cells = markers_msg(settings.base_frame, stamp, settings.arm, (), (), None, None,
-                                    settings.goal_tolerance, workspaces).markers[1:]
-                self._cells = (workspaces, settings.base_frame, cells)
-            cells = self._cells[2]
-            for marker in cells:
-                marker.header.stamp = stamp
-            # after the obstacles, before goal, arm and path: markers_msg's own order
-            first = 1 + sum(1 for m in message.markers[1:] if m.ns.startswith("obstacles_"))
-            message.markers = message.markers[:first] + list(cells) + message.markers[first:]
+        # after the obstacles, before goal, arm and path: markers_msg's own order
+        first = 1 + sum(1 for m in message.markers[1:] if m.ns.startswith("obstacles_"))
+        cells = self._grid_markers(snapshot, stamp, marked) + self._stage_markers(workspaces, settings, stamp)
+        message.markers = message.markers[:first] + cells + message.markers[first:]
         self._publisher.publish(message)
+
+    def _stage_markers(self, workspaces, settings, stamp) -> list:
+        """The stage workspaces' markers, built once per set of workspaces."""
+        if not workspaces:
+            return []
+        if self._cells is None or self._cells[0] is not workspaces or self._cells[1] != settings.base_frame:
+            cells = markers_msg(settings.base_frame, stamp, settings.arm, (), (), None, None,
+                                settings.goal_tolerance, workspaces).markers[1:]
+            self._cells = (workspaces, settings.base_frame, cells)
+        return self._restamped(self._cells[2], stamp)
+
+    def _grid_markers(self, snapshot: Snapshot, stamp, marked) -> list:
+        """The grid's occupied and unknown cells, built once per grid, and the cells crossed."""
+        occupancy, settings = snapshot.occupancy, snapshot.settings
+        if occupancy is None:
+            return []
+        arm = settings.arm
+        shown = (occupancy, settings.base_frame, arm.total_length + arm.link_radius)
+        if self._grid is None or self._grid[0] != shown:
+            self._grid = (shown, grid_markers(settings.base_frame, stamp, occupancy.grid, occupancy.occupied_threshold,
+                                              occupancy.free_threshold, shown[2]))
+        return self._restamped(self._grid[1], stamp) + crossed_markers(settings.base_frame, stamp, occupancy.grid,
+                                                                       marked)
+
+    @staticmethod
+    def _restamped(markers: list, stamp) -> list:
+        for marker in markers:
+            marker.header.stamp = stamp
+        return list(markers)
 
 
 class Pictures:
@@ -109,4 +133,4 @@ class Pictures:
     def draw(self, picture: Picture, cells) -> None:
         if picture.stages and cells:
             self._cells = (picture.cells_key, cells)
-        self.markers.publish(picture.snapshot, cells if picture.stages else (), picture.positions)
+        self.markers.publish(picture.snapshot, cells if picture.stages else (), picture.positions, picture.marked)

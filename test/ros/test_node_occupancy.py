@@ -4,10 +4,12 @@ the cell squares by the independent checker); a grid in another frame, and malfo
 of the wrong length, a NaN or zero resolution, a tilted origin), are refused with the reason on
 /diagnostics while the last good grid stays and is planned among; a streamed costmap's newest
 grid replaces the one before, and a map whose only way runs through unknown cells answers
-``depends_on_unknown_space`` on ~/plan and ~/infeasibility; the unknown_space parameter turns that
-answer one-sided, and bad thresholds are refused."""
+``depends_on_unknown_space`` on ~/plan and ~/infeasibility, and ~/markers shows the cells the
+motion crosses; the markers show the grid's occupied and unknown cells within the arm's reach;
+the unknown_space parameter turns that answer one-sided, and bad thresholds are refused."""
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -19,6 +21,7 @@ from rclpy.parameter import Parameter
 from ros_harness.grids import grid_message, grid_publisher
 from ros_harness.planner_io import PlannerIO, diagnostic_values, trajectory_positions
 
+from fibration_ros.core.grid_obstacles import within_reach
 from fibration_ros.core.scenario_file import load_scenario
 from repo_paths import SHARED
 
@@ -46,7 +49,7 @@ def node(start_node, probe):
 
 @pytest.fixture(scope="module")
 def io(node, probe):
-    io = PlannerIO(probe, JOINTS, markers=False)
+    io = PlannerIO(probe, JOINTS)
     io.set_start(FEASIBLE.query.start)
     return io
 
@@ -55,6 +58,18 @@ def _blocked(scenario, data=None):
     data = scenario.occupancy.grid.data if data is None else data
     _, resolution, origin = _frame(scenario)
     return squares_scene(scenario.scene.arm, (data >= 65) | (data < 0), resolution, origin)
+
+
+def _area(marker) -> float:
+    """The area a TRIANGLE_LIST marker covers (its triangles are disjoint)."""
+    xy = np.array([(p.x, p.y) for p in marker.points]).reshape(-1, 3, 2)
+    (ax, ay), (bx, by) = (xy[:, 1] - xy[:, 0]).T, (xy[:, 2] - xy[:, 0]).T
+    return float(np.abs(ax * by - ay * bx).sum() / 2)
+
+
+def _markers(io, predicate, timeout: float = 20.0) -> dict:
+    msg = io.markers.wait_for(lambda m: predicate({marker.ns: marker for marker in m.markers}), timeout)
+    return {marker.ns: marker for marker in msg.markers}
 
 
 def _set(io, **values):
@@ -74,6 +89,14 @@ def test_a_map_latched_before_the_node_started_is_planned_among(io):
     assert report.ok, f"the trajectory meets an occupied or unknown cell: {report.detail}"
     status = io.infeasibility.wait_for(lambda s: diagnostic_values(s).get("holds_for") == "any")
     assert diagnostic_values(status)["unknown_space"] == "two_sided"
+    # the markers: the occupied and the unknown cells within the arm's reach, exactly
+    data, resolution, _ = _frame(FEASIBLE)
+    arm = FEASIBLE.scene.arm
+    near = within_reach(FEASIBLE.occupancy.grid, arm.total_length + arm.link_radius)
+    shown = _markers(io, lambda m: "grid_occupied" in m and "grid_unknown" in m)
+    for ns, mask in (("grid_occupied", data >= 65), ("grid_unknown", (data < 0) | ((data > 25) & (data < 65)))):
+        assert np.isclose(_area(shown[ns]), (mask & near).sum() * resolution ** 2), ns
+    assert "grid_crossed" not in shown
 
 
 @pytest.mark.parametrize("change, reason", [
@@ -123,6 +146,13 @@ def test_a_streamed_costmap_is_planned_among_its_newest_grid(io, node, probe):
     values = diagnostic_values(status)
     assert int(values["unknown_cells_crossed"]) > 0 and values["holds_for"] == "none"
     assert values["obstacles_stamp"] == "200.000000000"
+    # the region to look at: the crossed cells, within the bounds the answer names
+    shown = _markers(io, lambda m: "grid_crossed" in m)
+    crossed = shown["grid_crossed"]
+    assert np.isclose(_area(crossed), int(values["unknown_cells_crossed"]) * resolution ** 2)
+    x0, y0, x1, y1 = json.loads(values["unknown_cells_crossed_bounds"])
+    xy = np.array([(p.x, p.y) for p in crossed.points])
+    assert (xy >= (x0 - 1e-9, y0 - 1e-9)).all() and (xy <= (x1 + 1e-9, y1 + 1e-9)).all()
 
 
 def test_the_unknown_space_parameter_and_bad_thresholds(io):
