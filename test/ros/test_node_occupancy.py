@@ -15,10 +15,9 @@ import time
 import numpy as np
 import pytest
 from oracles.independent_checker import check_trajectory
-from oracles.occupancy_maps import squares_scene
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from ros_harness.grids import grid_message, grid_publisher
+from ros_harness.grids import blocked_squares, grid_frame, grid_message, grid_publisher
 from ros_harness.planner_io import PlannerIO, diagnostic_values, trajectory_positions
 
 from fibration_ros.core.grid_obstacles import within_reach
@@ -30,16 +29,11 @@ FEASIBLE = load_scenario(SHARED / "maps" / "occ_3r_022_feasible.yaml")
 GATED = load_scenario(SHARED / "maps" / "occ_3r_020_unknown.yaml")
 
 
-def _frame(scenario):
-    grid = scenario.occupancy.grid
-    return grid.data, grid.resolution, (grid.origin_x, grid.origin_y, grid.origin_yaw)
-
-
 @pytest.fixture(scope="module")
 def node(start_node, probe):
     """The node started after the feasible map was published, latched, with no subscriber yet."""
     publisher = grid_publisher(probe)
-    data, resolution, origin = _frame(FEASIBLE)
+    data, resolution, origin = grid_frame(FEASIBLE)
     publisher.publish(grid_message(data, resolution, origin, stamp_sec=7))
     arm = FEASIBLE.scene.arm
     start_node(link_lengths=list(arm.link_lengths), link_radius=arm.link_radius, goal=list(FEASIBLE.query.goal),
@@ -52,12 +46,6 @@ def io(node, probe):
     io = PlannerIO(probe, JOINTS)
     io.set_start(FEASIBLE.query.start)
     return io
-
-
-def _blocked(scenario, data=None):
-    data = scenario.occupancy.grid.data if data is None else data
-    _, resolution, origin = _frame(scenario)
-    return squares_scene(scenario.scene.arm, (data >= 65) | (data < 0), resolution, origin)
 
 
 def _area(marker) -> float:
@@ -85,12 +73,12 @@ def test_a_map_latched_before_the_node_started_is_planned_among(io):
     assert response.success, response.message
     assert "[unknown_space two_sided, holds for any]" in response.message
     positions = trajectory_positions(io.trajectories.wait_for(after=mark))
-    report = check_trajectory(_blocked(FEASIBLE), FEASIBLE.query, positions)
+    report = check_trajectory(blocked_squares(FEASIBLE), FEASIBLE.query, positions)
     assert report.ok, f"the trajectory meets an occupied or unknown cell: {report.detail}"
     status = io.infeasibility.wait_for(lambda s: diagnostic_values(s).get("holds_for") == "any")
     assert diagnostic_values(status)["unknown_space"] == "two_sided"
     # the markers: the occupied and the unknown cells within the arm's reach, exactly
-    data, resolution, _ = _frame(FEASIBLE)
+    data, resolution, _ = grid_frame(FEASIBLE)
     arm = FEASIBLE.scene.arm
     near = within_reach(FEASIBLE.occupancy.grid, arm.total_length + arm.link_radius)
     shown = _markers(io, lambda m: "grid_occupied" in m and "grid_unknown" in m)
@@ -108,7 +96,7 @@ def test_a_map_latched_before_the_node_started_is_planned_among(io):
 ])
 def test_a_refused_grid_says_why_and_the_last_good_one_stays(io, node, change, reason):
     before = io.inputs(lambda v: v["occupancy_grid"] != "none")
-    data, resolution, origin = _frame(FEASIBLE)
+    data, resolution, origin = grid_frame(FEASIBLE)
     data = np.where(np.arange(data.size).reshape(data.shape) % 7 == 0, 100, data)   # cells everywhere
     msg = grid_message(data, change.get("resolution", resolution), origin, frame=change.get("frame", "base_link"),
                        width=change.get("width"), stamp_sec=99)
@@ -127,13 +115,13 @@ def test_a_refused_grid_says_why_and_the_last_good_one_stays(io, node, change, r
 def test_a_streamed_costmap_is_planned_among_its_newest_grid(io, node, probe):
     """Five grids at 5 Hz, the feasible map with a blob moving about, then the gated map: the
     answer is the gated map's (its only way runs through unknown cells)."""
-    data, resolution, origin = _frame(FEASIBLE)
+    data, resolution, origin = grid_frame(FEASIBLE)
     for k in range(5):
         moving = data.copy()
         moving[2:6, 2 + 3 * k:6 + 3 * k] = 100   # a corner of the map, out of the arm's reach
         node.publish(grid_message(moving, resolution, origin, stamp_sec=100 + k))
         time.sleep(0.2)
-    gated, resolution, origin = _frame(GATED)
+    gated, resolution, origin = grid_frame(GATED)
     node.publish(grid_message(gated, resolution, origin, stamp_sec=200))
     io.inputs(lambda v: v["obstacles_stamp"] == "200.000000000")
     io.set_start(GATED.query.start)
@@ -168,3 +156,4 @@ def test_the_unknown_space_parameter_and_bad_thresholds(io):
     assert not refused.successful and "unknown_space must be one of two_sided, obstacle, free" in refused.reason
     assert _set(io, unknown_space="two_sided").successful
     assert "depends_on_unknown_space" in io.plan().message
+

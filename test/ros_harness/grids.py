@@ -39,3 +39,20 @@ def grid_message(data: np.ndarray, resolution: float, origin, frame: str = "base
     msg.info.origin.orientation.w = math.cos(origin[2] / 2)
     msg.data = array.array("b", np.asarray(data, dtype=np.int8).tobytes())
     return msg
+
+
+def grid_frame(scenario):
+    """A scenario's grid as (cells, resolution, origin (x, y, yaw))."""
+    grid = scenario.occupancy.grid
+    return grid.data, grid.resolution, (grid.origin_x, grid.origin_y, grid.origin_yaw)
+
+
+def blocked_squares(scenario, data=None):
+    """The scenario's arm among the squares of every occupied and unknown cell of ``data``
+    (default: its own grid's) at the default thresholds, for the independent checker."""
+    from oracles.occupancy_maps import squares_scene
+
+    cells, resolution, origin = grid_frame(scenario)
+    data = cells if data is None else data
+    return squares_scene(scenario.scene.arm, (data >= 65) | (data < 0) | ((data > 25) & (data < 65)), resolution,
+                         origin)
