@@ -127,7 +127,7 @@ class GoalSampler:
             return q
         q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
         q = self.space.toward(self.start, q)     # nearest copy on continuous joints
-        q, inside = self.space.into_limits(q)    # limited joints: the copy inside the limits
+        q, inside = self._into_limits(q)
         q = q[inside]
         # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
         # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
@@ -148,6 +148,11 @@ class GoalSampler:
         q = q[np.argsort(spread)][:limit]
         self.found = np.vstack([self.found, q])
         return q
+
+    def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A tip goal's configurations on limited joints: the copy inside the limits (an angle
+        and its 2 pi copies are one pose)."""
+        return self.space.into_limits(q)
 
     def _close(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(len(b), len(a)) bool: b[i] within DISTINCT of a[j] on every joint (by ``delta``).
@@ -259,6 +264,11 @@ class PoseGoalSampler(GoalSampler):
         n = len(self.lengths)
         q = np.array(q, dtype=float)
         whole = self._pose_newton(q.copy(), held)
+        if n == 2:
+            # two joints cannot turn the tip onto the goal and the last link onto theta at once:
+            # the tip's solutions whose angle lies within the tolerance are the pose's
+            # (``draw`` keeps only those that satisfy it)
+            return np.vstack([whole, self._newton_on(q.copy(), held, self.lengths, self.target, self.accept)])
         if self.draws <= 1:
             # the first draw (the direct motion's): the least turns from the start only, at
             # half the cost; the wrist's solutions join from the next draw on
@@ -334,9 +344,14 @@ class _Proximal:
 
 
 class JointGoalSampler(GoalSampler):
-    """Goal configurations of a joint goal: the target itself (the copy nearest the start on
-    continuous joints, inside the limits) when it is free, then random points of the tolerance
-    box (each tested like any goal configuration: free, inside the limits, inside the box)."""
+    """Goal configurations of a joint goal: the start when it already meets the goal, the target
+    itself (the copy nearest the start on continuous joints), then random points of the
+    tolerance box; every one clipped into the limits (a box straddling a limit keeps its part
+    inside) and tested like any goal configuration (free, inside the limits, inside the box).
+
+    A limited joint's goal is that joint value, not an angle: its 2 pi copies are other states of
+    the joint (a joint limited to [-3.5, 3.5] at 3.0 is not at 3.0 - 2 pi), so they are never
+    shifted by whole turns (``_into_limits``)."""
 
     def __init__(self, checker: ArmChecker, space: JointSpace, target, tolerance: float, start: np.ndarray,
                  rng: np.random.Generator, tip_goal, tip_tolerance: float, reached):
@@ -347,8 +362,11 @@ class JointGoalSampler(GoalSampler):
     def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.lengths)
         box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
-        seeds = np.vstack([self.target_q[None], box]) if self.draws == 0 else box
-        return seeds, np.zeros(seeds.shape, dtype=bool)
+        seeds = np.vstack([self.start[None], self.target_q[None], box]) if self.draws == 0 else box
+        return self.space.clip(seeds), np.zeros(seeds.shape, dtype=bool)
+
+    def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return q, self.space.inside(q)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         return np.array(q, dtype=float)
