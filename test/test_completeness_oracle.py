@@ -70,10 +70,10 @@ def test_the_planner_decides_the_caged_link_target():
     assert result.status.value == scenario.expect == "infeasible", result.message
 
 
-def test_a_local_refinement_decides_what_the_default_chain_leaves_unknown():
+def test_a_refinement_where_uncertain_decides_what_the_default_chain_leaves_unknown():
     """caged_link_3r_1: at the default resolution the start's sets reach the goal (unknown, with
-    what each stage left undecided); one level finer, restricted to those sets, R_3R no longer
-    does. The oracle, sharing no code with the planner, agrees that no motion exists."""
+    what each stage left undecided); refined where uncertain, R_3R no longer does. The oracle,
+    sharing no code with the planner, agrees that no motion exists."""
     scenario = generated_scene("caged_link", 1)
     coarse = FibrationPlanner(scenario.scene, max_refinements=0).plan(scenario.query, time_budget=2.0)
     assert coarse.status.value == "unknown", coarse.message
@@ -85,5 +85,5 @@ def test_a_local_refinement_decides_what_the_default_chain_leaves_unknown():
     assert refined.status.value == "infeasible", refined.message
     evidence = refined.certificate.evidence
     assert evidence["base_grid"] == 2 * Resolution().base_grid
-    assert evidence["stage_within_lattice_cell"] == Resolution().lattice_cell
+    assert evidence["stage_refined_depth"] >= 1
     assert decide(scenario, 160) == "infeasible"

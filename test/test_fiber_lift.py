@@ -172,14 +172,18 @@ def test_a_lift_that_loses_the_start_pair_claims_nothing():
     assert certificates.check_stage(scenario.scene, scenario.query, lost, resolution) is None
 
 
-@pytest.mark.parametrize("path, coarse", [
-    (f"{TARGETS}/caged_link3_3r.yaml", Resolution(base_grid=128, lattice_cell=0.08, fiber_samples=32)),
-    (f"{SCENARIOS}/caged_base_5r.yaml", Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16)),
+@pytest.mark.parametrize("path, coarse, depth, shrinks", [
+    (f"{TARGETS}/caged_link3_3r.yaml", Resolution(base_grid=128, lattice_cell=0.08, fiber_samples=32), 2, True),
+    (f"{SCENARIOS}/caged_base_5r.yaml", Resolution(base_grid=64, lattice_cell=0.1, fiber_samples=16), 2, True),
+    (f"{SCENARIOS}/paper_5r.yaml", Resolution(base_grid=128, lattice_cell=0.08, fiber_samples=32), 1, False),
 ])
-def test_a_refinement_within_the_coarser_chain_keeps_every_reachable_pair_and_only_shrinks(path, coarse):
-    """The chain one level finer, restricted to the coarser chain (fiber_lift's refinement
-    argument): every configuration the start reaches still has its tips and its (pivot cell,
-    bin) pairs in the refined sets, and each refined cell's parent cell is in the coarser set."""
+def test_a_refinement_where_uncertain_keeps_every_reachable_pair_and_closes_the_gap(path, coarse, depth, shrinks):
+    """A refinement pass (stages/refinement: the base grid twice as fine, each lift's uncertain
+    pairs of the start's component split down to ``depth``): every configuration the start
+    reaches still has its tips in the refined sets' fine covers and its (pivot cell, bin) pairs
+    in their components; the refined sets are no larger (among obstacles that cage the arm,
+    smaller) and no nearer the goal."""
+    from fibration_ros.stages.refinement import RefinedChain
     scenario = load_scenario(path)
     planner = FibrationPlanner(scenario.scene, coarse)
     start = np.asarray(scenario.query.start, dtype=float)
@@ -187,31 +191,28 @@ def test_a_refinement_within_the_coarser_chain_keeps_every_reachable_pair_and_on
     n = scenario.scene.arm.n
     coarse_chain = planner.stages.chain(coarse, start, work)
     coarse_stages = [coarse_chain.get(m, work) for m in range(1, n + 1)]
-    fine = coarse.refined()
-    fine_chain = planner.stages.chain(fine, start, work, within=coarse_chain)
-    fine_stages = [fine_chain.get(m, work) for m in range(1, n + 1)]
-    assert "lift_3_refined" in work["time_s"] and "base_stage_refined" in work["time_s"]
+    occupancy = planner.stages.base_occupancy(2 * coarse.base_grid, work)
+    refined = RefinedChain(scenario.scene, coarse_chain, occupancy, depth, planner.stages.blocked)
+    fine_stages = [refined.get(m) for m in range(1, n + 1)]
     samples = reachable_configurations(scenario, 200, 200)
     points = joint_positions(scenario.scene.arm.link_lengths, samples)
     orientations = np.cumsum(samples, axis=1)
-    for fine_stage, coarse_stage in zip(fine_stages, coarse_stages):
+    for fine_stage in fine_stages:
         m = fine_stage.stage
+        assert fine_stage.certifiable and fine_stage.cover.level == depth
+        index = fine_stage.cover.fine.index(points[:, m])
+        assert fine_stage.cover.mask[index[:, 0], index[:, 1]].all(), f"refined R_{m}R misses a reachable position"
         index = fine_stage.lattice.index(points[:, m])
-        assert fine_stage.mask[index[:, 0], index[:, 1]].all(), f"refined R_{m}R misses a reachable position"
-        assert fine_stage.certifiable
-        rows, cols = np.nonzero(fine_stage.mask)
-        parent_rows, parent_cols = fine_stage.lattice.parent_cells(coarse_stage.lattice, rows, cols)
-        assert coarse_stage.mask[parent_rows, parent_cols].all(), f"refined R_{m}R grew beyond the coarser one"
+        assert fine_stage.mask[index[:, 0], index[:, 1]].all()
         if m > 2:
             component = fine_stage.fiber_component
             pivot = fine_stage.lattice.index(points[:, m - 1])
             bins = ((orientations[:, m - 1] + math.pi) % (2 * math.pi)) // (2 * math.pi / component.shape[2])
             assert component[pivot[:, 0], pivot[:, 1], bins.astype(int)].all()
-    # the refinement closes some of the gap: smaller sets (in area), farther from the goal
-    assert all(f.cell_count * f.cell_size ** 2 < 0.95 * c.cell_count * c.cell_size ** 2
-               for f, c in zip(fine_stages, coarse_stages))
-    assert fine_stages[-1].distance_to(scenario.query.goal) > coarse_stages[-1].distance_to(scenario.query.goal)
-    # a second start in the same components reuses the refined lifts
-    again = {"time_s": {}, "stage_link_checks": 0}
-    reused = planner.stages.chain(fine, start + 1e-4, again, within=planner.stages.chain(coarse, start + 1e-4, again))
-    assert reused.get(n, again) is fine_stages[-1] and not again["time_s"]
+            assert fine_stage.evidence["refined_depth"] >= 1
+    fine_area = [f.cover.mask.sum() * f.cover.fine.cell ** 2 for f in fine_stages]
+    coarse_area = [c.cell_count * c.cell_size ** 2 for c in coarse_stages]
+    assert all(f <= c for f, c in zip(fine_area, coarse_area)), (fine_area, coarse_area)
+    assert not shrinks or fine_area[-1] < 0.9 * coarse_area[-1], (fine_area, coarse_area)
+    goal = scenario.query.goal
+    assert fine_stages[-1].distance_to(goal) >= coarse_stages[-1].distance_to(goal)

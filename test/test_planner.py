@@ -101,16 +101,21 @@ def test_the_base_components_cells_prove_stage_2_before_its_workspaces_exist():
     assert "base_occupancy" in result.stats["time_s"] and "base_stage" not in result.stats["time_s"]
 
 
-def test_an_undecided_query_is_refined_within_the_coarser_sets_until_the_proof_holds():
+def test_an_undecided_query_is_refined_where_uncertain_until_the_proof_holds():
     """caged_04r_612: the default sets let the caged arm's tip reach the goal, and the search
-    cannot leave the start; one level finer, inside those sets, R_3R stays 2 m from the goal."""
+    cannot leave the start; refined where uncertain (depth 1, the base grid twice as fine),
+    R_3R stays 2 m from the goal. The certificate and the stats say how deep it went."""
     scenario = load_scenario(f"{BENCH_SCENES}/caged_04r_612.yaml")
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=10.0)
     assert result.status is Status.INFEASIBLE, result.message
     evidence = result.certificate.evidence
     assert evidence["base_grid"] == 2 * Resolution().base_grid
-    assert evidence["stage_within_lattice_cell"] == Resolution().lattice_cell
-    assert "lift_3_refined" in result.stats["time_s"]
+    assert evidence["stage_refined_depth"] == evidence["refined_depth_allowed"] == 1
+    assert sum(evidence["stage_split_by_depth"]) > 0
+    assert "refine_depth_1" in result.stats["time_s"]
+    passes = result.stats["refinement_passes"]
+    assert passes[-1]["decided_at_stage"] == result.certificate.stage
+    assert [s["depth"] for s in passes[-1]["stages"]][2:] == [1] * (result.certificate.stage - 2)
 
 
 def test_a_start_closer_than_the_safety_margin_still_plans():

@@ -219,9 +219,9 @@ class FibrationPlanner:
                           trajectory=self._trajectory, link_checks=lambda: self.link_checks)
 
     def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
-        lift_began = time.perf_counter()
+        densify_began = time.perf_counter()
         positions = densify(path, max_joint_step)
-        timings["lift"] = time.perf_counter() - lift_began
+        timings["densify"] = time.perf_counter() - densify_began
         verify_began = time.perf_counter()
         check = verify_trajectory(self.scene, positions)
         self.validity.link_checks += check.link_checks
@@ -230,7 +230,9 @@ class FibrationPlanner:
             return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
         if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
             return None   # every point inside the box: so is every straight motion between them
+        timing_began = time.perf_counter()
         trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
+        timings["timing"] = time.perf_counter() - timing_began
         return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
                                   f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")

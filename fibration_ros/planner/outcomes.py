@@ -55,9 +55,8 @@ def closest(arm: Arm, query: Query, stages) -> dict:
 
 def tried_line(entry: dict) -> str:
     """One level's entry of ``tried`` as a line of the ``unknown`` message."""
-    level = "" if "level" not in entry else (
-        f"level {entry['level']}" + ("" if entry.get("within_level") is None else
-                                     f" within level {entry['within_level']}'s sets") + ": ")
+    level = (f"refined to depth {entry['refined_depth']} where uncertain: " if "refined_depth" in entry else
+             f"level {entry['level']}: " if "level" in entry else "")
     line = (f"{level}grid {entry['base_grid']}, cell {entry['lattice_cell']:g} m, fiber {entry['fiber_samples']}, "
             f"step {entry['search_step']:g} m: {entry['outcome']}")
     if entry.get("stage_distances"):

@@ -145,12 +145,13 @@ def _base_disks(scene: Scene, query: Query, samples, evidence: dict) -> Certific
 
 
 def stage(scene: Scene, query: Query, workspace, resolution: Resolution,
-          target: Query | None = None) -> Certificate | None:
+          target: Query | None = None, evidence: dict | None = None) -> Certificate | None:
     """Stage m: the goal's tolerance disk is farther than the remaining reach from every
     possible tip of link m (``certificates.check_stage``); for a pose goal the same for its
     wrist at stages 1..n-1, for a joint goal its projection outside stage m's start component
-    (``goal_certificates``)."""
-    evidence = asdict(resolution)
+    (``goal_certificates``). ``evidence``: the resolution the stage was built at, when not
+    ``resolution``'s (a refinement pass)."""
+    evidence = asdict(resolution) if evidence is None else dict(evidence)
     certificate = certificates.check_stage(scene, query, workspace, evidence)
     if certificate or target is None or target.kind == "point":
         return certificate

@@ -1,10 +1,14 @@
 """One query, worked in the order of what an answer costs.
 
 The stage-0 proofs and link 1's arc, one straight motion onto a goal configuration, the base
-stage's proofs, a short bidirectional search, then the lifts (the proof attempt) each followed by
-a search slice, so whichever answer is cheaper arrives first; once a chain is complete its sets
-guide the search, and finer chains follow while the budget allows. When neither a verified
-trajectory nor a proof comes, the answer is ``unknown`` with what each level left undecided.
+stage's proofs, a short bidirectional search, then the lifts (the proof attempt, ``stage_attempt``)
+each followed by a search slice, so whichever answer is cheaper arrives first; once a chain is
+complete its sets guide the search, and refinement passes (``refinement_passes``) take turns
+with the search while the budget allows. When neither a verified trajectory nor a proof comes,
+the answer is ``unknown`` with what each pass left undecided.
+
+Every step that takes time is timed under its own key of ``stats["time_s"]`` (``step``), so the
+listed steps add up to the total.
 
 The proofs are ``proof_rules`` (each a Certificate or None), the answers ``outcomes``; this
 module only schedules them against the ``Deadline``, whose clock counts work (core/work_clock):
@@ -13,57 +17,24 @@ take the same steps and give the same answer on every run, cached stages or not.
 """
 from __future__ import annotations
 
-import math
 import time
+from contextlib import contextmanager
 from dataclasses import asdict
 
 import numpy as np
 
-from fibration_ros.core.kinematics import tip_position
-from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import Certificate, PlanResult
-from fibration_ros.core.scene import Query, Scene
+from fibration_ros.core.scene import Query
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
+from fibration_ros.planner.refinement_passes import RefinementPasses
+from fibration_ros.planner.stage_attempt import StageAttempt
 from fibration_ros.search.answer_search import AnswerSearch
-from fibration_ros.stages.chain import StageCache, base_stage_seconds
-from fibration_ros.stages.workspace import StageWorkspace
 
-# (all times here are nominal seconds of the work clock, about wall seconds on the reference
-# machine) the reduced-space A* gets this share of the remaining time (at most SEARCH_SECONDS)
-# once a chain is complete (docs/performance.md: the search slices)
-SEARCH_SHARE = 0.3
-SEARCH_SECONDS = 0.03
-# bidirectional slices before the base stage and right after it (at most this share of the budget)
+# bidirectional slices before the base stage (at most this share of the budget)
 PRE_STAGE_SLICE_SECONDS = 0.005
-FIRST_SLICE_SECONDS = 0.015
 FIRST_SLICE_SHARE = 0.1
-# after each lift the search gets this share of the lift's time, so a proof costs at most
-# 1.5x its stages and an answer the search finds costs at most 3x its search
-SLICE_PER_LIFT = 0.5
-MIN_SLICE_SECONDS = 0.003
-# a finer chain is built for a proof (the search already had a third of the time): smaller slices
-REFINED_SLICE_PER_LIFT = 0.2
-# A refined level halves the lattice cell and doubles the grid and fiber, but its lifts stay
-# inside the coarser level's sets: about 3x the coarser level's stage work (a global refinement
-# is 8x). It follows when that fits this share of the remaining time.
-REFINEMENT_COST = 3.0
-REFINEMENT_SHARE = 2 / 3
-# a start side of this many nodes once a chain is complete and its searches ran: not one
-# motion out of the start was certified, so a finer chain is the better use of the time
-STUCK_START_NODES = 1
-
-
-def goal_sampled(scene: Scene, search: AnswerSearch, tips: StageWorkspace, query: Query) -> bool:
-    """Does a representative's tip come within its own drift bound (plus a cell) of the goal?"""
-    hints = search.representative_hints(tips)
-    if not len(hints):
-        return False
-    reach = (scene.arm.n - 1) * tips.cell_size / math.sqrt(2.0) + tips.cell_size + query.goal_tolerance
-    distance = np.linalg.norm(tip_position(scene.arm.link_lengths, hints) - np.asarray(query.goal), axis=1)
-    return bool(distance.min() <= reach)
-
 
 class QueryRun:
     """One query against one planner's context, answered once (``run``): a verified feasible
@@ -90,10 +61,20 @@ class QueryRun:
         self.search: AnswerSearch | None = None
         self.base_checked = False   # the base stage's proofs were tried (on cached stages)
         self.first_slice = True     # the first slice after R_2R is still to come
+        self.search_spent = 0.0     # nominal seconds the bidirectional slices have had
 
     def run(self) -> PlanResult:
         return (self.trivial_proofs() or self.cheap_searches() or self.stage_attempts()
                 or self.unknown())
+
+    @contextmanager
+    def step(self, name: str):
+        """Time what runs inside under ``stats["time_s"][name]`` (added up over the run)."""
+        began = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - began
 
     # ---- answers ---------------------------------------------------------------------------
     def finish(self, result: PlanResult) -> PlanResult:
@@ -117,11 +98,10 @@ class QueryRun:
         if path is None:
             return None
         # when the search had its first path (raw, as a sampling planner's first solution)
-        self.timings.setdefault("first_path", self.deadline.elapsed())
+        self.stats.setdefault("first_path_s", self.deadline.elapsed())
         search_seconds = self.deadline.spent()
-        shortcut_began = time.perf_counter()
-        path = self.search.polish(path, search_seconds, self.deadline.at)
-        self.timings["shortcut"] = time.perf_counter() - shortcut_began
+        with self.step("shortcut"):
+            path = self.search.polish(path, search_seconds, self.deadline.at)
         self.stats["search"] = self.search.summary()
         result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
         if result is None:
@@ -131,17 +111,21 @@ class QueryRun:
 
     def grow(self, seconds: float) -> PlanResult | None:
         """A bidirectional search slice of ``seconds`` (never past the deadline)."""
-        return self.answer(self.search.grow(self.deadline.within(seconds)))
+        began = self.deadline.spent()
+        with self.step("search"):
+            path = self.search.grow(self.deadline.within(seconds))
+        self.search_spent += self.deadline.spent() - began
+        return self.answer(path)
 
     # ---- the cheap proofs ------------------------------------------------------------------
     def trivial_proofs(self) -> PlanResult | None:
         """Stage 0 (reach, start, limits, goal region), link 1's arc, and the stages this
         planner has cached already."""
         context, scene, query = self.context, self.scene, self.query
-        float_clearance = context.validity.float_clearances(self.start)[0]
-        start_clearance = context.validity.certain_clearances(float_clearance, self.start)
-        certificate = proof_rules.stage_zero(context, query, self.start, float_clearance, self.target)
-        self.timings["trivial_checks"] = self.deadline.elapsed()
+        with self.step("trivial_checks"):
+            float_clearance = context.validity.float_clearances(self.start)[0]
+            start_clearance = context.validity.certain_clearances(float_clearance, self.start)
+            certificate = proof_rules.stage_zero(context, query, self.start, float_clearance, self.target)
         if certificate:
             return self.infeasible(certificate)
         if not (start_clearance > 0).all():
@@ -152,13 +136,15 @@ class QueryRun:
             chain = context.stages.chain(context.resolution, self.start, self.stats)
             self.base_checked = chain is not None
             for m in range(1, (chain.built if chain else 0) + 1):
-                result = self.infeasible(proof_rules.stage(scene, query, chain.get(m, self.stats),
-                                                           context.resolution, self.target))
-                if result:
-                    return result
-        checker = context.search_checker(float(start_clearance.min()))
-        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start, seed=self.seed,
-                                   heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
+                with self.step("stage_proofs"):
+                    certificate = proof_rules.stage(scene, query, chain.get(m, self.stats), context.resolution,
+                                                    self.target)
+                if certificate:
+                    return self.infeasible(certificate)
+        with self.step("search"):
+            checker = context.search_checker(float(start_clearance.min()))
+            self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start, seed=self.seed,
+                                       heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
         return None
 
     def base_proofs(self) -> PlanResult | None:
@@ -166,8 +152,13 @@ class QueryRun:
         if self.base_checked:
             return None
         self.base_checked = True
-        return self.infeasible(proof_rules.base_component(self.context, self.query, self.start, self.stats,
-                                                          self.timings, self.target))
+        began, occupancy_before = time.perf_counter(), self.timings.get("base_occupancy", 0.0)
+        certificate = proof_rules.base_component(self.context, self.query, self.start, self.stats, self.timings,
+                                                 self.target)
+        # the occupancy it built is timed apart: the rest is the proofs' own time
+        occupancy = self.timings.get("base_occupancy", 0.0) - occupancy_before
+        self.timings["base_proofs"] = self.timings.get("base_proofs", 0.0) + time.perf_counter() - began - occupancy
+        return self.infeasible(certificate)
 
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
@@ -178,141 +169,20 @@ class QueryRun:
         at 256^2) and cost the base stage's proofs about 3 ms; a pinned link 1 was proved
         before either."""
         slice_seconds = min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget)
-        return (self.answer(self.search.direct()) or self.grow(0.4 * slice_seconds)
+        with self.step("search"):
+            direct = self.search.direct()
+        return (self.answer(direct) or self.grow(0.4 * slice_seconds)
                 or self.base_proofs() or self.grow(0.6 * slice_seconds))
 
-    # ---- the stage attempts ----------------------------------------------------------------
+    # ---- the stages ------------------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
-        """The chain at the planner's resolution, then finer ones while they fit the budget,
-        each restricted to the one before (a local refinement: its work and its sets stay
-        inside the coarser sets, so it only ever closes the gap between them and the goal)."""
-        resolution, coarser, coarser_resolution = self.context.resolution, None, None
-        for level in range(self.context.max_refinements + 1):
-            within = coarser if coarser is not None and StageCache.nests(resolution, coarser_resolution) else None
-            result, refine, chain = self.stage_attempt(resolution, level, within)
-            if result or not refine or self.deadline.passed():
-                return result
-            coarser, coarser_resolution, resolution = chain, resolution, resolution.refined()
-        return None
-
-    def stage_attempt(self, resolution: Resolution, level: int, within) -> tuple[PlanResult | None, bool, object]:
-        """One chain: its proofs with search slices between the lifts, then the searches it
-        guides. Returns (answer, whether a finer chain should follow, the chain); notes in
-        ``tried`` what the level left undecided."""
-        context, scene, query, stats = self.context, self.scene, self.query, self.stats
-        entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
-
-        # a finer base stage costs about REFINEMENT_COST times the coarser one; a lift's nominal
-        # cost is known from the stage it lifts (chain.stage_seconds). A stage that would not
-        # fit is not started, cached or not (the same schedule either way); skipping one only
-        # leaves the answer unknown.
-        base_seconds = (REFINEMENT_COST * within.stage_seconds(2) if within is not None
-                        else base_stage_seconds(resolution.base_grid))
-        if within is not None and not self.deadline.fits(base_seconds):
-            self.tried.append({**entry, "outcome": f"not started: its base stage (about {base_seconds:.2f} s) "
-                                                   f"would overrun the budget"})
-            return None, False, None
-        stage_began = time.perf_counter()
-        chain = context.stages.chain(resolution, self.start, stats, within=within)
-        context.resolutions_built.add(resolution)
-        self.deadline.charge(base_seconds)
-        self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
-        if chain is None:
-            # the exact check said the start is free, yet its whole cell counts as blocked:
-            # only possible through rounding, so claim nothing
-            self.tried.append({**entry, "outcome": "start cell blocked"})
-            return None, False, None
-        for m in range(1, scene.arm.n + 1):
-            lift_seconds = chain.stage_seconds(m) if m >= 3 else 0.0
-            # a lift is the unit of stage work that can be skipped when the budget is gone
-            if m >= 3 and not self.deadline.fits(lift_seconds, self._wall_estimate(chain, within, m)):
-                stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-                built = f"R_1R..R_{m - 1}R of R_{scene.arm.n}R"
-                outcome = (f"time ran out after building {built}" if not self.deadline.fits(0.0) else
-                           f"stopped after building {built}: the next lift (about {lift_seconds:.2f} s) "
-                           f"would overrun the budget")
-                self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages[:m - 1]),
-                                   "outcome": outcome})
-                return None, False, chain
-            stage_began = time.perf_counter()
-            stage = chain.get(m, stats)
-            self.deadline.charge(lift_seconds)
-            certificate = proof_rules.stage(scene, query, stage, resolution, self.target)
-            self.timings["stages"] += time.perf_counter() - stage_began
-            result = self.infeasible(certificate) or self._slice_after(m, lift_seconds, level)
-            if result:
-                return result, False, chain
-        stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-        result, refine = self.guided_searches(chain, resolution, level)
-        if result is None:
-            self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages),
-                               "outcome": "no verified path in the time given"})
-        return result, refine, chain
-
-    @staticmethod
-    def _wall_estimate(chain, within, m: int) -> float:
-        """What lifting stage m is expected to take on the wall, from what the stages before it
-        took (0 where already built): a finer stage about REFINEMENT_COST times the coarser
-        one; on the first level the lift before it times the square root of how many more cells
-        it lifts (the full ratio overshot 3x on a 24 m 4R arm), the first lift about the base
-        stage. Only the wall-side check reads it, so it decides alone only where the wall
-        budget is short, the one case where the schedule may differ between runs."""
-        if chain.built >= m:
-            return 0.0
-        if within is not None:
-            return REFINEMENT_COST * within.measured_seconds(m)
-        if m == 3:
-            return chain.measured_seconds(2)
-        stages = chain.stages
-        return chain.measured_seconds(m - 1) * math.sqrt(stages[m - 2].cell_count / max(1, stages[m - 3].cell_count))
-
-    def _slice_after(self, m: int, lift_seconds: float, attempt: int) -> PlanResult | None:
-        """The search slice that follows stage m's proof attempt (its lift's nominal cost
-        ``lift_seconds``, cached or not)."""
-        if m == 2 and self.first_slice:
-            # R_1R and R_2R came with the base stage: their proofs are cheap, so they go
-            # before the first search slice
-            self.first_slice = False
-            return self.grow(min(FIRST_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget))
-        if m > 2:
-            share = SLICE_PER_LIFT if attempt == 0 else REFINED_SLICE_PER_LIFT
-            return self.grow(max(MIN_SLICE_SECONDS, share * lift_seconds))
-        return None
-
-    def guided_searches(self, chain, resolution: Resolution, attempt: int) -> tuple[PlanResult | None, bool]:
-        """The complete chain guides the search: goal seeds from its sets, then the A* inside
-        the start's R_(n-1)R. Then the search gets a third of the remaining time (half when a
-        stage sample comes near the goal, where a path is likelier) and finer stages follow when
-        they (about REFINEMENT_COST times this chain) fit in REFINEMENT_SHARE of the remaining
-        time, and always when the search is stuck at the start. A stage sample near the goal is
-        a cell centre, not a reachable arm: keeping all the time for the search there would
-        leave scenes unknown that the finer chain proves in a fraction of the time."""
-        n, search, stats = self.scene.arm.n, self.search, self.stats
-        tips, pivots = chain.get(n, stats), chain.get(n - 1, stats)
-        result = self.answer(search.guide(tips, pivots))
-        if result:
-            return result, False
-        remaining = self.deadline.remaining()
-        result = self.answer(search.reduced(resolution, self._a_star_seconds(), self.deadline.at, pivots))
-        if result:
-            return result, False
-        finer_possible = attempt < self.context.max_refinements
-        if finer_possible and len(search.repair.start_nodes) <= STUCK_START_NODES:
-            # the search is stuck at the start even after the A*: the time gains it nothing, so
-            # the finer chain takes it whatever it costs (its lifts stop before the deadline,
-            # and slices between them give the search its turns)
-            return None, True
-        refine = finer_possible and REFINEMENT_COST * chain.build_seconds < REFINEMENT_SHARE * remaining
-        # a stage sample near the goal makes a path likely: the search gets half the time first
-        share = 1 / 2 if goal_sampled(self.scene, search, tips, self.query) else 1 / 3
-        search_seconds = share * remaining if refine else self.deadline.remaining()
-        result = self.grow(search_seconds)
-        if result:
-            return result, False
-        return None, refine
-
-    def _a_star_seconds(self) -> float:
-        return min(SEARCH_SECONDS, SEARCH_SHARE * max(0.0, self.deadline.remaining()))
+        """The chain at the planner's resolution with search slices between its lifts
+        (``StageAttempt``), then refinement passes where it leaves the answer undecided
+        (``RefinementPasses``), taking turns with the search."""
+        result, chain = StageAttempt(self).run()
+        if result is not None or chain is None or self.deadline.passed():
+            return result
+        return RefinementPasses(self, chain).run()
 
     # ---- neither ---------------------------------------------------------------------------
     def unknown(self) -> PlanResult:
@@ -320,7 +190,9 @@ class QueryRun:
         ``unknown`` with what each resolution tried and how far the search came."""
         if not self.deadline.passed():
             # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
-            result = self.answer(self.search.grow(self.deadline.at))
+            with self.step("search"):
+                path = self.search.grow(self.deadline.at)
+            result = self.answer(path)
             if result:
                 return result
         summary = self.search.summary()

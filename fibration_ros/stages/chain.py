@@ -10,7 +10,8 @@ its components or changing the goal therefore reuses every stage; a start in ano
 at stage m shares stages 1..m and lifts the rest.
 
 ``StageChain`` is one start's path through that tree, lifting one link at a time only as far as
-a query asks, so a query can stop as soon as a stage proves it infeasible.
+a query asks, so a query can stop as soon as a stage proves it infeasible. Refining a chain where
+it leaves the answer undecided is ``stages/refinement``'s.
 """
 from __future__ import annotations
 
@@ -47,38 +48,22 @@ def base_stage_seconds(grid: int) -> float:
 @dataclass
 class _Node:
     """One stage workspace, the wall seconds building it took, and its lifts for the start
-    components seen.
-
-    ``refined``: the same stage one level finer, restricted to this one (``StageChain``'s
-    ``within``), for the finer components seen; ``parent`` is the finer stage it was lifted from
-    (None for a finer base), ``r1`` and ``key`` a finer base's R_1R and (resolution, base component)."""
+    components seen."""
 
     stage: StageWorkspace
     seconds: float = 0.0
     lifts: list["_Node"] = field(default_factory=list)
-    refined: list["_Node"] = field(default_factory=list)
-    parent: "_Node | None" = None
-    r1: StageWorkspace | None = None
-    key: tuple | None = None
 
 
 class StageChain:
-    """R_1R .. R_nR for one start, built lazily so a query can stop early.
-
-    With ``within`` (the chain of the same start one level coarser) every stage is restricted
-    to that chain's stage (``StageWorkspace.within``, ``fiber_lift.allowed_children``): a local
-    refinement whose work stays inside the coarser sets, and whose sets only ever shrink. Its
-    lifts hang under the coarser chain's nodes, and one is reused only by a start whose coarser
-    chain passes through that node and whose finer chain through the lift's own parent: the
-    restriction holds for such a start as it did for the first."""
+    """R_1R .. R_nR for one start, built lazily so a query can stop early."""
 
     def __init__(self, scene: Scene, r1: StageWorkspace, base: _Node, samples: int, start, caches: dict,
-                 base_grid: int, within: "StageChain | None" = None):
+                 base_grid: int):
         self.scene, self.samples, self._caches, self.base_grid = scene, samples, caches, base_grid
         self._r1 = r1
         self._path = [base]   # the base node (R_2R), then one lifted node per stage
-        self.within = within
-        start = np.asarray(start, dtype=float)
+        start = self._start = np.asarray(start, dtype=float)
         self._tips = joint_positions(scene.arm.link_lengths, start)   # tip of link m at index m
         self._orientations = absolute_angles(start)                 # link k+1 at index k
         self._follow_cached()
@@ -88,24 +73,12 @@ class StageChain:
         row, col = stage.lattice.index(self._tips[stage.stage])
         return (int(row), int(col)), orientation_bin(float(self._orientations[stage.stage]), self.samples)
 
-    def _siblings(self, m: int, work: dict | None) -> list[_Node] | None:
-        """Where the lift to stage m is kept: under the coarser chain's stage m when restricted
-        (None when that stage is not built and ``work`` is None), else under the stage before."""
-        if self.within is None:
-            return self._path[-1].lifts
-        if work is None and self.within.built < m:
-            return None
-        self.within.get(m, work)
-        return self.within._path[m - 2].refined
-
     def _follow_cached(self) -> None:
         """Walk down the lifts already built whose component holds the start."""
         while len(self._path) + 1 < self.scene.arm.n:
             node = self._path[-1]
-            siblings = self._siblings(node.stage.stage + 1, None)
             cell, bin_ = self._start_pair(node.stage)
-            child = next((c for c in siblings or () if (self.within is None or c.parent is node)
-                          and c.stage.fiber_component_holds(cell, bin_)), None)
+            child = next((c for c in node.lifts if c.stage.fiber_component_holds(cell, bin_)), None)
             if child is None:
                 return
             self._path.append(child)
@@ -141,21 +114,31 @@ class StageChain:
             return LIFT_SECONDS + LIFT_PAIR_SECONDS * stages[m - 2].cell_count * self.samples
         return 0.0
 
+    def start_point(self, m: int) -> tuple[np.ndarray, float]:
+        """The start's (tip of link m, absolute orientation of link m+1): the point of the
+        product R_mR x S^1 the start lies at."""
+        return self._tips[m], float(self._orientations[m])
+
+    @property
+    def start_configuration(self) -> np.ndarray:
+        return self._start
+
+    @property
+    def lattice(self):
+        return self._path[0].stage.lattice
+
     def get(self, m: int, work: dict) -> StageWorkspace:
         """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
         while self.built < m:
             node = self._path[-1]
-            siblings = self._siblings(node.stage.stage + 1, work)
-            coarser = None if self.within is None else self.within._path[node.stage.stage - 1].stage
             began = time.perf_counter()
-            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches,
-                                within=coarser)
+            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches)
             seconds = time.perf_counter() - began
-            work["time_s"][f"lift_{stage.stage}" + ("" if coarser is None else "_refined")] = seconds
+            work["time_s"][f"lift_{stage.stage}"] = seconds
             work["stage_link_checks"] += stats.link_checks
-            child = _Node(stage, seconds, parent=node)
+            child = _Node(stage, seconds)
             if stage.has_fiber_component:   # an uncertain lift names no component to reuse
-                siblings.append(child)
+                node.lifts.append(child)
             self._path.append(child)
         return self.stages[m - 1]
 
@@ -191,7 +174,6 @@ class StageCache:
                 if same and not self._base_reached(disks, root.stage.lattice, grid):
                     kept["bases_kept"] += 1
                     self._prune(root, disks, kept)
-                    self._drop_refined(root)
                 else:
                     del self.bases[key]
                     kept["stages_dropped"] += 1 + self._count(root)
@@ -235,14 +217,6 @@ class StageCache:
             self._prune(child, disks, kept)
 
     @staticmethod
-    def _drop_refined(node: _Node) -> None:
-        """Forget the refinements below a kept stage: they are rebuilt when a query needs them
-        (pruning them would have to follow two trees at once; refining is the rare case)."""
-        node.refined.clear()
-        for child in node.lifts:
-            StageCache._drop_refined(child)
-
-    @staticmethod
     def _count(node: _Node) -> int:
         """How many lifts hang below ``node``."""
         return sum(1 + StageCache._count(child) for child in node.lifts)
@@ -269,29 +243,14 @@ class StageCache:
         occupancy = self.base_occupancy(grid, work)
         return component_samples(self.scene, occupancy, occupancy.cell_of(start[0], start[1]))
 
-    def chain(self, resolution, start, work: dict, within: StageChain | None = None) -> StageChain | None:
-        """The chain of the start's components; None when the start's base cell is blocked.
-        ``within``: the same start's chain one level coarser, whose lattice and fibers nest
-        this one's (see ``nests``): the chain is restricted to it."""
+    def chain(self, resolution, start, work: dict) -> StageChain | None:
+        """The chain of the start's components; None when the start's base cell is blocked."""
         began = time.perf_counter()
         occupancy = self.base_occupancy(resolution.base_grid, work)
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
         if not component:
             return None
-        if within is not None:
-            siblings = within._path[0].refined
-            root = next((node for node in siblings if node.key == (resolution, component)), None)
-            if root is None:
-                base = self._base(occupancy, cell, resolution)
-                base.r1.within(within.stages[0])
-                base.r2.within(within.stages[1])
-                seconds = time.perf_counter() - began
-                root = _Node(base.r2, seconds, r1=base.r1, key=(resolution, component))
-                siblings.append(root)
-                work["time_s"]["base_stage_refined"] = seconds
-            return StageChain(self.scene, root.r1, root, resolution.fiber_samples, start, self.blocked,
-                              resolution.base_grid, within)
         key = (resolution, component)
         if key not in self.bases:
             base = self._base(occupancy, cell, resolution)
@@ -307,11 +266,3 @@ class StageCache:
         base.r2.evidence = {"components": int(np.count_nonzero(np.unique(occupancy.components))),
                             "component_cells": base.cell_count, "base_grid": occupancy.grid}
         return base
-
-    @staticmethod
-    def nests(finer, coarser) -> bool:
-        """Does every lattice cell and fiber bin of ``finer`` lie in one of ``coarser`` (cell a
-        whole fraction, bins a whole multiple)? Only then can a chain be restricted to another."""
-        ratio = coarser.lattice_cell / finer.lattice_cell
-        return (ratio >= 1 and coarser.lattice_cell == round(ratio) * finer.lattice_cell
-                and finer.fiber_samples % coarser.fiber_samples == 0)

@@ -29,23 +29,6 @@ face-connected component of the pair the start lies in. The projection of that c
 by the positional uncertainty of a pair's tips, therefore holds every closed cell around a
 reachable tip of link m+1: the invariant for stage m+1.
 
-Refinement (a chain one level finer, restricted to the coarser chain of the same start). Its
-cells halve the coarser cells (the lattices nest: both extend two of their own cells beyond the
-reach, so their borders differ by whole fine cells) and its bins split the coarser bins. Such a
-lift keeps a fine pair only when (a) step 1 keeps it at the fine resolution and (b) its parent
-pair (parent cell, parent bin) is in the coarser lift's component; its R_(m+1)R is then cut to
-the cells whose parent cell the coarser R_(m+1)R holds. Both cuts keep the invariant: take the
-path (p(t), phi(t)) above. By the coarser level's argument every closed coarse pair around a point
-of it is in the coarser component; a closed fine pair around that point lies in the closed coarse
-pair of its parent cell and parent bin, which therefore holds the point and is in the coarser
-component, so (b) keeps every fine pair around the path and (a) keeps them as before. The path
-stays in the fine component of the start's fine pair, whose projection holds every closed fine
-cell around a reachable tip; such a cell's parent holds the tip too, so the cut by the coarser
-R_(m+1)R (which holds every closed coarse cell around it) drops none of them. So a refined set
-only ever drops what the coarser one allowed and what is certainly blocked at the finer
-resolution, and the work of a refined lift stays inside the coarser component
-(``allowed_children``, ``StageWorkspace.within``; base_stage's R_1R and R_2R are cut alike).
-
 The start pair's own cell and bin hold the start configuration, which is free (checked exactly
 before any stage), so they are kept unless rounding says otherwise. When they are not, the lift
 claims nothing: the stage is marked not ``certifiable`` (and so is every stage lifted from it) and
@@ -65,7 +48,7 @@ from fibration_ros.stages.base_stage import ARC_MARGIN
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.stages.incremental import BlockedRows
 from fibration_ros.core.scene import Scene
-from fibration_ros.stages.workspace import Representatives, StageWorkspace
+from fibration_ros.stages.workspace import Lattice, Representatives, StageWorkspace
 
 # face adjacency in (row, col, bin): the six face neighbours of a box
 _FACES = ndimage.generate_binary_structure(3, 1)
@@ -105,102 +88,119 @@ def fiber_components(kept: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return labels, root, merged_count - 1
 
 
-def lift(scene: Scene, previous: StageWorkspace, samples: int,
-         start_pair: tuple[tuple[int, int], int], caches: dict | None = None,
-         within: StageWorkspace | None = None) -> tuple[StageWorkspace, LiftStats]:
-    """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
-    ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
-    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes.
-    ``within``: R_(m+1)R of the same start one level coarser (a refinement): only the children
-    of its fiber component's pairs are lifted (see ``allowed_children``)."""
-    m = previous.stage
-    length = scene.arm.link_lengths[m]
+@dataclass
+class LiftPairs:
+    """The (pivot cell, orientation bin) pairs of one lift: the pivot cells (rows, cols) of R_mR,
+    which of their K bins are kept (not certainly blocked: step 1 above), the link's length and
+    the positional uncertainty of a pair's tip (cell half-diagonal + length x bin half-width)."""
+
+    lattice: Lattice
+    rows: np.ndarray
+    cols: np.ndarray
+    kept: np.ndarray   # (P, K) bool
+    length: float
+    uncertainty: float
+
+    @property
+    def samples(self) -> int:
+        return self.kept.shape[1]
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        """(low row, low col, high row, high col) of the pivots: the product volume's extent
+        (early stages cover little of the lattice)."""
+        if not len(self.rows):
+            return 0, 0, -1, -1
+        return int(self.rows.min()), int(self.cols.min()), int(self.rows.max()), int(self.cols.max())
+
+    def volume(self, values: np.ndarray) -> np.ndarray:
+        """(rows, cols, K) of the box with each pivot's (K,) ``values`` in place, False elsewhere."""
+        low_row, low_col, high_row, high_col = self.box
+        volume = np.zeros((high_row - low_row + 1, high_col - low_col + 1, self.samples), dtype=bool)
+        volume[self.rows - low_row, self.cols - low_col] = values
+        return volume
+
+
+def lift_pairs(scene: Scene, previous: StageWorkspace, samples: int, caches: dict | None = None) -> LiftPairs:
+    """The pairs over R_mR's cells (m = previous.stage), with link m+1's certainly blocked bins
+    dropped (``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes)."""
+    length = scene.arm.link_lengths[previous.stage]
     lattice = previous.lattice
     rows, cols = np.nonzero(previous.mask)
-    allowed = None
-    if within is not None and within.has_fiber_component:
-        allowed = allowed_children(lattice, rows, cols, samples, within)
-        pivoting = allowed.any(axis=1)   # a pivot with no allowed pair has nothing to lift
-        rows, cols, allowed = rows[pivoting], cols[pivoting], allowed[pivoting]
-    pivots = lattice.centers(rows, cols)
-    pivot_radius = lattice.cell / math.sqrt(2.0)
-    half_width = math.pi / samples
-    uncertainty = pivot_radius + length * half_width
-    free = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
+    uncertainty = lattice.cell / math.sqrt(2.0) + length * math.pi / samples
+    kept = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
         scene.obstacles, rows * lattice.size + cols)
-    if allowed is not None:
-        free &= allowed
+    return LiftPairs(lattice, rows, cols, kept, length, uncertainty)
 
-    # the product restricted to the pivots' bounding box (early stages cover little of the lattice)
-    low_row, low_col = (int(rows.min()), int(cols.min())) if len(rows) else (0, 0)
-    high_row, high_col = (int(rows.max()), int(cols.max())) if len(rows) else (-1, -1)
-    volume = np.zeros((high_row - low_row + 1, high_col - low_col + 1, samples), dtype=bool)
-    volume[rows - low_row, cols - low_col] = free
+
+def start_component(pairs: LiftPairs, start_pair: tuple[tuple[int, int], int]) -> tuple[np.ndarray, int, bool]:
+    """(the start pair's component as (P, K) bool, how many components the kept pairs form,
+    whether the start pair is kept). When it is not (rounding), every kept pair is returned."""
+    low_row, low_col, _, _ = pairs.box
+    volume = pairs.volume(pairs.kept)
     labels, root, count = fiber_components(volume)
     (start_row, start_col), start_bin = start_pair
-    inside = (0 <= start_row - low_row < volume.shape[0]) and (0 <= start_col - low_col < volume.shape[1])
+    inside = 0 <= start_row - low_row < volume.shape[0] and 0 <= start_col - low_col < volume.shape[1]
     start_label = int(root[labels[start_row - low_row, start_col - low_col, start_bin]]) if inside else 0
-    certifiable = previous.certifiable and start_label > 0
-    if start_label and count > 1:
-        # compare on the box (fast) and gather only the pivots' rows
-        in_start = root == start_label
-        parts = np.nonzero(in_start)[0]
-        kept_volume = labels == parts[0] if len(parts) == 1 else in_start[labels]
-        kept = kept_volume[rows - low_row, cols - low_col]
-    else:
-        kept = free   # one component holds every kept pair (or the start is lost: project them all)
+    if not start_label or count <= 1:
+        return pairs.kept, int(count), bool(start_label)   # one component holds every kept pair
+    in_start = root == start_label
+    parts = np.nonzero(in_start)[0]
+    # compare on the box (fast) and gather only the pivots' rows
+    kept_volume = labels == parts[0] if len(parts) == 1 else in_start[labels]
+    return kept_volume[pairs.rows - low_row, pairs.cols - low_col], int(count), True
 
-    phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
-    # The tip from a cell centre lands in the cell shifted by round(offset / cell) (exactly: the
-    # centre sits half a cell from the cell's corner), so projecting is K shifted ORs of masks.
-    # They run on the window of the pivots' box grown by the link (early stages, and chains
-    # restricted to a coarser one, cover little of the lattice).
-    shift_rows = np.floor(0.5 + length * np.cos(phi) / lattice.cell).astype(int)
-    shift_cols = np.floor(0.5 + length * np.sin(phi) / lattice.cell).astype(int)
-    pad = int(math.ceil(length / lattice.cell)) + 1
-    box = (slice(low_row, high_row + 1), slice(low_col, high_col + 1))
-    kept_by_bin = np.zeros((samples,) + volume.shape[:2], dtype=bool)
-    kept_by_bin[:, rows - low_row, cols - low_col] = kept.T
-    window = (low_row - pad, low_col - pad)   # lattice cell of the landing window's first cell
 
-    def project(branch_mask: np.ndarray) -> np.ndarray:
-        height, width = kept_by_bin.shape[1:]
+class Projection:
+    """The tips of a lift's pairs: the tip from a cell centre lands in the cell shifted by
+    round(offset / cell) (exactly: the centre sits half a cell from the cell's corner), so
+    projecting is K shifted ORs of masks, on the window of the pivots' box grown by the link."""
+
+    def __init__(self, pairs: LiftPairs, kept: np.ndarray):
+        self.pairs, lattice, samples = pairs, pairs.lattice, pairs.samples
+        self.phi = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
+        self.shift_rows = np.floor(0.5 + pairs.length * np.cos(self.phi) / lattice.cell).astype(int)
+        self.shift_cols = np.floor(0.5 + pairs.length * np.sin(self.phi) / lattice.cell).astype(int)
+        self.pad = int(math.ceil(pairs.length / lattice.cell)) + 1
+        low_row, low_col, high_row, high_col = pairs.box
+        self.box = (slice(low_row, high_row + 1), slice(low_col, high_col + 1))
+        self.kept_by_bin = pairs.volume(kept).transpose(2, 0, 1)
+        self.window = (low_row - self.pad, low_col - self.pad)   # lattice cell of the window's first cell
+
+    def tips(self, branch_mask: np.ndarray) -> np.ndarray:
+        """The lattice mask of cells within the uncertainty of a kept pair's tip whose pivot
+        cell ``branch_mask`` holds."""
+        height, width = self.kept_by_bin.shape[1:]
+        pad = self.pad
         landed = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
-        branch = branch_mask[box]
-        for k in range(samples):
-            r, c = pad + shift_rows[k], pad + shift_cols[k]
-            landed[r:r + height, c:c + width] |= kept_by_bin[k] & branch
-        return lattice.mark_window(landed, window, uncertainty)
+        branch = branch_mask[self.box]
+        for k in range(len(self.phi)):
+            r, c = pad + self.shift_rows[k], pad + self.shift_cols[k]
+            landed[r:r + height, c:c + width] |= self.kept_by_bin[k] & branch
+        return self.pairs.lattice.mark_window(landed, self.window, self.pairs.uncertainty)
 
-    stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
-                           _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad, box),
-                           certifiable=certifiable).clip(scene)
-    stage.set_fiber_component((rows, cols, kept) if start_label else None)
-    free_pairs = int(np.count_nonzero(free))
-    stage.evidence = {"components": int(count), "component_cells": int(np.count_nonzero(kept.any(axis=1))),
-                      "component_pairs": free_pairs if kept is free else int(np.count_nonzero(kept)),
-                      "free_pairs": free_pairs, "start_pair_kept": bool(start_label)}
-    if within is not None:
-        stage.within(within)
-    stats = LiftStats(len(pivots), samples, free_pairs, len(pivots) * samples)
-    return stage, stats
+    def representatives(self, previous: StageWorkspace) -> Representatives:
+        return _representatives(previous, self.pairs.rows, self.pairs.cols, self.kept_by_bin, self.phi,
+                                self.shift_rows, self.shift_cols, self.pad, self.box)
 
 
-def allowed_children(lattice, rows, cols, samples: int, coarser: StageWorkspace) -> np.ndarray:
-    """(P, K) bool: is the pair (pivot cell (rows, cols), bin k) a child of a pair of the
-    ``coarser`` lift's fiber component (the pivot cell's parent cell, the bin's parent bin)?
-
-    Why dropping the other pairs is sound: every closed coarse pair around a point of a
-    reachable path is in the coarse component (the argument above, one level coarser), and every
-    closed fine pair around that point lies in the closed coarse pair of its parent cell and
-    parent bin, which holds the point: so the fine pairs around the path are all allowed, and
-    the refined component still holds every reachable pair."""
-    component = coarser.fiber_component
-    parent_rows, parent_cols = lattice.parent_cells(coarser.lattice, rows, cols)
-    centres = -math.pi + (np.arange(samples) + 0.5) * TWO_PI / samples
-    coarse_bins = component.shape[2]
-    parent_bins = np.floor((centres + math.pi) / (TWO_PI / coarse_bins)).astype(int) % coarse_bins
-    return component[parent_rows, parent_cols][:, parent_bins]
+def lift(scene: Scene, previous: StageWorkspace, samples: int,
+         start_pair: tuple[tuple[int, int], int], caches: dict | None = None) -> tuple[StageWorkspace, LiftStats]:
+    """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
+    ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
+    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes."""
+    pairs = lift_pairs(scene, previous, samples, caches)
+    kept, count, start_kept = start_component(pairs, start_pair)
+    projection = Projection(pairs, kept)
+    stage = StageWorkspace(previous.stage + 1, pairs.lattice, projection.tips(previous.elbow_up),
+                           projection.tips(previous.elbow_down), projection.representatives(previous),
+                           certifiable=previous.certifiable and start_kept).clip(scene)
+    stage.set_fiber_component((pairs.rows, pairs.cols, kept) if start_kept else None)
+    free_pairs = int(np.count_nonzero(pairs.kept))
+    stage.evidence = {"components": count, "component_cells": int(np.count_nonzero(kept.any(axis=1))),
+                      "component_pairs": free_pairs if kept is pairs.kept else int(np.count_nonzero(kept)),
+                      "free_pairs": free_pairs, "start_pair_kept": start_kept}
+    return stage, LiftStats(len(pairs.rows), samples, free_pairs, len(pairs.rows) * samples)
 
 
 def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, grow: float) -> BlockedRows:

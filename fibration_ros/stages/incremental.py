@@ -45,6 +45,29 @@ def bounding_disk(obstacle: Obstacle) -> tuple[np.ndarray, float]:
     return centre, float(np.linalg.norm(shell - centre, axis=1).max())
 
 
+def obstacles_within_reach(obstacles, pivots: np.ndarray, length: float, grow: float) -> tuple:
+    """The obstacles that can block a row of ``pivots``: a link of this length from a pivot
+    stays in the disk of that radius about it, and the offset obstacle within ``grow`` (if
+    positive) of the obstacle; one whose bounding disk is farther than both from the pivots'
+    bounding box (so from every pivot) blocks none of their orientations in any of
+    ``blocked_orientations``' modes (it finds arcs only for edges and disks that meet the
+    link's disk), so its rows are empty and the OR over obstacles is the same without it.
+    Compiling it (an erosion, for the conservative offsets, 1.2 s for a 4096-point star)
+    was most of a far-cluttered scene's stage cost."""
+    obstacles = tuple(obstacles)
+    if not len(pivots) or not obstacles:
+        return obstacles
+    low, high = pivots.min(axis=0), pivots.max(axis=0)
+    reach = length + max(grow, 0.0) + REACH_MARGIN
+    kept = []
+    for obstacle in obstacles:
+        centre, radius = bounding_disk(obstacle)
+        gap = np.maximum(np.maximum(low - centre, centre - high), 0.0)   # centre to the box
+        if float(np.hypot(*gap)) - radius <= reach:
+            kept.append(obstacle)
+    return tuple(kept)
+
+
 class BlockedRows:
     """Blocked orientations of one link from a fixed set of candidate pivots, computed on demand.
 
@@ -78,26 +101,8 @@ class BlockedRows:
         return geometry.blocked_orientations(pivots, self.length, self.samples, **self.options)
 
     def within_reach(self, obstacles, pivots: np.ndarray) -> tuple:
-        """The obstacles that can block a row of ``pivots``: a link of this length from a pivot
-        stays in the disk of that radius about it, and the offset obstacle within ``grow`` (if
-        positive) of the obstacle; one whose bounding disk is farther than both from the pivots'
-        bounding box (so from every pivot) blocks none of their orientations in any of
-        ``blocked_orientations``' modes (it finds arcs only for edges and disks that meet the
-        link's disk), so its rows are empty and the OR over obstacles is the same without it.
-        Compiling it (an erosion, for the conservative offsets, 1.2 s for a 4096-point star)
-        was most of a far-cluttered scene's stage cost."""
-        obstacles = tuple(obstacles)
-        if not len(pivots) or not obstacles:
-            return obstacles
-        low, high = pivots.min(axis=0), pivots.max(axis=0)
-        reach = self.length + max(self.grow, 0.0) + REACH_MARGIN
-        kept = []
-        for obstacle in obstacles:
-            centre, radius = bounding_disk(obstacle)
-            gap = np.maximum(np.maximum(low - centre, centre - high), 0.0)   # centre to the box
-            if float(np.hypot(*gap)) - radius <= reach:
-                kept.append(obstacle)
-        return tuple(kept)
+        """``obstacles_within_reach`` of this cache's link and offset."""
+        return obstacles_within_reach(obstacles, pivots, self.length, self.grow)
 
     def rows(self, obstacles, index: np.ndarray) -> np.ndarray:
         """(len(index), K) bool: the rows of pivots ``index`` against ``obstacles`` (the scene's

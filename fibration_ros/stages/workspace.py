@@ -72,14 +72,6 @@ class Lattice:
             mask[index[:, 0], index[:, 1]] = True
         return self.mark_cells(mask, uncertainty)
 
-    def parent_cells(self, coarser: "Lattice", rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The ``coarser`` lattice's cells holding these cells' centres (clipped to it). With
-        the planner's lattices (cell halved, half extent the reach plus two cells) every closed
-        cell lies in its parent's closed cell, and a centre is a quarter cell from the parent's
-        border, so rounding cannot pick another parent."""
-        parents = np.clip(coarser.index(self.centers(rows, cols)), 0, coarser.size - 1)
-        return parents[..., 0], parents[..., 1]
-
     def mark_window(self, landed: np.ndarray, window: tuple[int, int], uncertainty: float) -> np.ndarray:
         """``mark_cells`` of a mask given on a window whose first cell is lattice cell ``window``
         (it may overhang the lattice): cells beyond the lattice fold onto its border cells, as
@@ -166,6 +158,44 @@ def _bounding_box(obstacle) -> tuple[tuple[float, float], tuple[float, float]]:
     return (float(x0), float(y0)), (float(x1), float(y1))
 
 
+def finer_lattice(lattice: Lattice, level: int) -> Lattice:
+    """The lattice whose cells split each of ``lattice``'s into 2^level x 2^level: the same half
+    extent, so the cells nest exactly (its index arrays are taken 2^level times as long, the
+    last coarse row and column's overhang beyond the half extent included)."""
+    return Lattice(lattice.cell / (1 << level), lattice.half_extent)
+
+
+@dataclass
+class FineCover:
+    """A stage set known more finely than its lattice: ``mask`` over the cells of the lattice
+    2^level times finer (``finer_lattice``; shape (2^level size, 2^level size)), holding every
+    truly reachable position as the coarse mask does. The coarse mask is its cells' parents."""
+
+    lattice: Lattice   # the coarse lattice
+    level: int
+    mask: np.ndarray
+
+    @property
+    def fine(self) -> Lattice:
+        return finer_lattice(self.lattice, self.level)
+
+    def at_level(self, level: int) -> np.ndarray:
+        """The cells of the lattice 2^level times finer (level <= self.level) holding a marked
+        fine cell."""
+        factor = 1 << (self.level - level)
+        side = self.mask.shape[0] // factor
+        return self.mask.reshape(side, factor, side, factor).any(axis=(1, 3))
+
+    def distance_to(self, point) -> float:
+        """Lower bound on the distance from ``point`` to the marked fine cells (inf if none)."""
+        rows, cols = np.nonzero(self.mask)
+        if not len(rows):
+            return math.inf
+        fine = self.fine
+        nearest = np.linalg.norm(fine.centers(rows, cols) - np.asarray(point, dtype=float), axis=1).min()
+        return max(0.0, float(nearest) - fine.cell / math.sqrt(2.0))
+
+
 @dataclass
 class Representatives:
     """One representative configuration per lattice cell, stored as a chain of parents.
@@ -201,6 +231,7 @@ class StageWorkspace:
     evidence: dict = field(default_factory=dict)
     _packed_component: np.ndarray | None = None   # (size, size, ceil(K / 8)) uint8
     fiber_samples: int = 0
+    cover: FineCover | None = None   # the set known more finely (stages/refinement), or None
 
     def set_fiber_component(self, pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> None:
         """Keep the component, given as (rows, cols, (P, K) bool) of its pivot cells, bit-packed
@@ -251,22 +282,6 @@ class StageWorkspace:
                    & _outside_obstacles(self.lattice, scene))
         self.elbow_up &= allowed
         self.elbow_down &= allowed
-        return self
-
-    def within(self, coarser: "StageWorkspace") -> "StageWorkspace":
-        """Keep only the cells whose parent cell on the coarser lattice is in ``coarser``, the
-        same stage of the chain one level coarser for the same start. Both sets hold every
-        closed cell around a reachable tip, and such a cell's parent holds that tip, so the
-        intersection holds them too: refining only ever drops cells."""
-        size = self.lattice.size
-        axis = np.arange(size)
-        parent_rows, _ = self.lattice.parent_cells(coarser.lattice, axis, np.zeros(size, dtype=np.int64))
-        _, parent_cols = self.lattice.parent_cells(coarser.lattice, np.zeros(size, dtype=np.int64), axis)
-        allowed = coarser.mask[np.ix_(parent_rows, parent_cols)]
-        self.elbow_up &= allowed
-        self.elbow_down &= allowed
-        self.certifiable = self.certifiable and coarser.certifiable
-        self.evidence["within_lattice_cell"] = coarser.lattice.cell
         return self
 
     def representative_configurations(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -322,7 +337,10 @@ class StageWorkspace:
         return np.where(up & down, 0, np.where(up, 1, -1)).astype(np.int8)
 
     def distance_to(self, point) -> float:
-        """Lower bound on the distance from ``point`` to any position in the set (inf if empty)."""
+        """Lower bound on the distance from ``point`` to any position in the set (inf if empty);
+        through the fine cover where the set has one."""
+        if self.cover is not None:
+            return self.cover.distance_to(point)
         centers = self.centers
         if not len(centers):
             return math.inf
