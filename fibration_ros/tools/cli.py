@@ -161,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2
-    result.stats["time_s"]["total"] = time.perf_counter() - began   # loading the scenario included
+    total = time.perf_counter() - began   # loading the scenario included: the time it took is "setup"
+    result.stats["time_s"]["setup"] = total - result.stats["time_s"]["total"]
+    result.stats["time_s"]["total"] = total
     result.stats["time_s"]["prepare"] = prepare_seconds
     result.stats["search_kernels"] = search_preparation()
     if args.plot:

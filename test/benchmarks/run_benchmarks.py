@@ -89,11 +89,12 @@ def split(result) -> dict:
     polish (alternatives, retargets, shortcuts), densifying and verification, the rest (timing,
     the result)."""
     times = result.stats.get("time_s", {})
-    if "first_path" not in times:
+    if "first_path_s" not in result.stats:
         return {}
-    parts = {"first_path": times["first_path"], "goal_draws": result.stats.get("search", {}).get("time_s", {}).get(
-        "goals", 0.0), "stages": times.get("stages", 0.0) + times.get("base_occupancy", 0.0),
-        "polish": times.get("shortcut", 0.0), "verify": times.get("lift", 0.0) + times.get("verify", 0.0)}
+    stages = sum(v for k, v in times.items() if k.startswith(("lift_", "refine_", "base_")) or k == "stage_proofs")
+    parts = {"first_path": result.stats["first_path_s"], "goal_draws": result.stats.get("search", {}).get(
+        "time_s", {}).get("goals", 0.0), "stages": stages,
+        "polish": times.get("shortcut", 0.0), "verify": times.get("densify", 0.0) + times.get("verify", 0.0)}
     parts["rest"] = max(0.0, times["total"] - parts["first_path"] - parts["polish"] - parts["verify"])
     return parts
 
