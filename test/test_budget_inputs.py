@@ -18,7 +18,8 @@ import yaml
 from shapely.geometry import Point
 
 from fibration_ros.stages import certificates
-from fibration_ros.search.answer_search import GOAL_HINT_CELLS, AnswerSearch
+from fibration_ros.search.answer_search import AnswerSearch
+from fibration_ros.search.goal_side import GOAL_HINT_CELLS
 from fibration_ros.stages.base_stage import _axis
 from fibration_ros.core.geometry import ObstacleGeometry
 from fibration_ros.search.goal_sampler import newton_target
@@ -246,7 +247,7 @@ def test_fiber_hints_agree_with_the_whole_component():
         goal = rng.uniform(-2.0, 2.0, 2)
         search = AnswerSearch(checker, goal, 0.02, np.asarray(scenario.query.start))
         expected = _whole_component_hints(search, tips, pivots)
-        found = search._fiber_hints(tips, pivots)
+        found = search.goals.fiber_hints(tips, pivots)
         assert found.shape == expected.shape
         # the same hints (ties in distance may come in another order)
         assert {tuple(np.round(h, 9)) for h in found} == {tuple(np.round(h, 9)) for h in expected}

@@ -55,6 +55,8 @@ def closest(arm: Arm, query: Query, stages) -> dict:
 
 def tried_line(entry: dict) -> str:
     """One level's entry of ``tried`` as a line of the ``unknown`` message."""
+    if "base_grid" not in entry:
+        return entry["outcome"]   # a step of the search, not of a resolution
     level = (f"refined to depth {entry['refined_depth']} where uncertain: " if "refined_depth" in entry else
              f"level {entry['level']}: " if "level" in entry else "")
     line = (f"{level}grid {entry['base_grid']}, cell {entry['lattice_cell']:g} m, fiber {entry['fiber_samples']}, "

@@ -182,14 +182,32 @@ class QueryRun:
         result, chain = StageAttempt(self).run()
         if result is not None or chain is None or self.deadline.passed():
             return result
+        self._tighten_margin()
         return RefinementPasses(self, chain).run()
 
     # ---- neither ---------------------------------------------------------------------------
+    def _tighten_margin(self) -> None:
+        """When every goal configuration drawn was free only closer to the obstacles than the
+        search's safety margin (a pocket barely wider than the link), search again with a margin
+        that fits them: the motions stay certified, with less room to spare."""
+        sampler = self.search.sampler
+        if len(sampler.found) or sampler.tight_clearance <= 0:
+            return
+        with self.step("search"):
+            clearance = min(sampler.tight_clearance, float(self.context.validity.link_clearances(self.start).min()))
+            checker = self.context.search_checker(clearance)
+            self.search = AnswerSearch(checker, self.query.goal, self.query.goal_tolerance, self.start, seed=self.seed,
+                                       heuristics=self.context.heuristics, target=self.target,
+                                       clock=self.deadline.clock)
+        self.tried.append({"outcome": f"every goal configuration drawn was free by less than the safety margin: "
+                                      f"searched again with a margin below {clearance:.4f} m"})
+
     def unknown(self) -> PlanResult:
         """The rest of the budget to the search (unless the stages ran out of it), then
         ``unknown`` with what each resolution tried and how far the search came."""
         if not self.deadline.passed():
             # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
+            self._tighten_margin()
             with self.step("search"):
                 path = self.search.grow(self.deadline.at)
             result = self.answer(path)

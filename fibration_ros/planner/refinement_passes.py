@@ -86,7 +86,9 @@ class RefinementPasses:
 
     def refine_first(self, estimate: float) -> bool:
         run = self.query_run
-        return len(run.search.repair.start_nodes) <= STUCK_START_NODES or estimate <= run.search_spent
+        tree = run.search.repair
+        stuck = tree.rounds > 0 and len(tree.start_nodes) <= STUCK_START_NODES
+        return stuck or estimate <= run.search_spent
 
     def estimate(self, depth: int) -> float:
         """The pass's expected nominal cost: its base occupancy, and per lift its level 0 and its

@@ -11,7 +11,6 @@ stage set). Every path it returns is made of certified motions inside the joint 
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -19,11 +18,12 @@ import numpy as np
 from fibration_ros.search.goal_sampler import GoalSampler, JointGoalSampler, PoseGoalSampler
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import tip_position
+from fibration_ros.search.goal_side import GoalSide
+from fibration_ros.search.polish import RETARGETS, Polisher
 from fibration_ros.search.rrt_connect import BidirectionalTree
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
 from fibration_ros.core.verify import ArmChecker
-from fibration_ros.core.work_clock import (DRAW_SECONDS, HEURISTIC_CELL_SECONDS, NEWTON_ITERATION_SECONDS,
-                                           NEWTON_SECONDS, MeteredChecker, WorkClock)
+from fibration_ros.core.work_clock import HEURISTIC_CELL_SECONDS, MeteredChecker, WorkClock
 from fibration_ros.stages.workspace import StageWorkspace
 
 # the first draw's Newton seeds (the start with k joints held, the start and noise around it,
@@ -37,32 +37,10 @@ LATER_ROOTS = 4
 # one goal draw per this much growing (nominal s, see work_clock): roots keep joining without
 # starving the trees (docs/performance.md: goal draws)
 DRAW_EVERY = 0.06
-MAX_GOAL_ROOTS = 4000
-GOAL_HINT_CELLS = 64
 # straight motions from the start are certified in chunks of these sizes, shortest first
 DIRECT_CHUNKS = (4, 12, 48, 10 ** 6)
-# a direct motion's retarget certifies this many cheaper endings (a longer path's: RETARGETS); each is
-# a long motion with its bisection: a few give the lengths many give, none gives longer paths
-# (docs/performance.md: retargets)
-DIRECT_RETARGETS = 4
-RETARGETS = 32
 # the A* tries the goal configurations whose arms lie nearest the start's
 A_STAR_TARGETS = 64
-# shortcutting may take this share of the time spent finding the path (at least the minimum)
-SHORTCUT_SHARE = 0.25
-SHORTCUT_MIN_SECONDS = 0.01
-# a second search for a shorter path gets this share of the time the first answer took
-ALTERNATIVE_SHARE = 1.0
-# ... and at most this long (s): where the first search was slow, a second one is rarely quick
-ALTERNATIVE_MAX_SECONDS = 0.05
-# independent second searches: where one keeps finding a long class of paths, two find the
-# short one for a little more time (docs/performance.md: alternatives)
-ALTERNATIVES = 2
-
-
-def path_length(path) -> float:
-    """Sum over motions of the largest joint change."""
-    return float(np.abs(np.diff(np.asarray(path), axis=0)).max(axis=1).sum()) if len(path) > 1 else 0.0
 
 
 class AnswerSearch:
@@ -99,32 +77,21 @@ class AnswerSearch:
             self.sampler = GoalSampler(checker, self.space, self.goal, tolerance, self.start, self.rng)
         self.repair = BidirectionalTree(checker, self.rng, space=self.space, clock=self.clock)
         self.repair.add_start_nodes(self.start[None])
+        self.goals = GoalSide(self.sampler, self.repair, self.clock, self.goal, tolerance)
+        self.polisher = Polisher(checker, self.space, self.start, self.sampler, self.repair, self.rng, self.clock)
         self.heuristics = {} if heuristics is None else heuristics
         self._grown_since_draw = 0.0
-        self.seconds = {"goals": 0.0, "grow": 0.0, "reduced": 0.0}
+        self.seconds = {"grow": 0.0, "reduced": 0.0}
         self.a_star = {"runs": 0, "expansions": 0}
         self.direct_tried = 0
 
-    # ---- goal configurations -------------------------------------------------------------------
-    def _draw(self, seeds: int, hints: np.ndarray | None = None, roots: int = LATER_ROOTS) -> np.ndarray:
-        """New goal configurations; the ``roots`` whose arms lie nearest the start's join the
-        goal tree (a flood of far roots would spread the goal side thin)."""
-        if len(self.sampler.found) >= MAX_GOAL_ROOTS:
-            return np.zeros((0, self.arm.n))
-        began = time.perf_counter()
-        sampler = self.sampler
-        iterations, steps = sampler.newton_iterations, sampler.newton_work
-        new = sampler.draw(seeds, hints)
-        self.clock.charge(DRAW_SECONDS + NEWTON_ITERATION_SECONDS * (sampler.newton_iterations - iterations)
-                          + NEWTON_SECONDS * (sampler.newton_work - steps))
-        self.repair.add_goals(new[:roots])
-        self.seconds["goals"] += time.perf_counter() - began
+    def _draw_goals(self, seeds: int, hints: np.ndarray | None = None, roots: int = LATER_ROOTS) -> np.ndarray:
         self._grown_since_draw = 0.0
-        return new
+        return self.goals.draw(seeds, hints, roots)
 
     def direct(self) -> list[np.ndarray] | None:
         """The cheapest answer: one straight joint motion from the start onto a goal configuration."""
-        new = self._draw(FIRST_DRAW_SEEDS, roots=FIRST_ROOTS)
+        new = self._draw_goals(FIRST_DRAW_SEEDS, roots=FIRST_ROOTS)
         return self._direct(new)
 
     def _direct(self, targets: np.ndarray) -> list[np.ndarray] | None:
@@ -159,7 +126,7 @@ class AnswerSearch:
         clock = self.clock
         while clock.before(deadline):
             if self._grown_since_draw >= DRAW_EVERY or not len(self.sampler.found):
-                self._draw(DRAW_SEEDS)
+                self._draw_goals(DRAW_SEEDS)
             began, work_began = time.perf_counter(), clock.now()
             path = self.repair.grow(min(deadline, clock.now() + DRAW_EVERY))
             self.seconds["grow"] += time.perf_counter() - began
@@ -175,63 +142,13 @@ class AnswerSearch:
         configuration they yield is checked like any other."""
         hints = [self.representative_hints(tips)]
         if pivots is not None:
-            hints.append(self._fiber_hints(tips, pivots))
+            hints.append(self.goals.fiber_hints(tips, pivots))
         hints = np.vstack(hints)
-        new = self._draw(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
+        new = self._draw_goals(len(hints) + DRAW_SEEDS // 2, hints, roots=FIRST_ROOTS)
         return self._direct(new)
 
     def representative_hints(self, tips: StageWorkspace) -> np.ndarray:
-        rows, cols = np.nonzero(tips.mask)
-        if tips.representatives is None or not len(rows):
-            return np.zeros((0, self.arm.n))
-        distance = np.linalg.norm(tips.lattice.centers(rows, cols) - self.goal, axis=1)
-        nearest = np.argsort(distance)[:GOAL_HINT_CELLS]
-        hints = tips.representative_configurations(rows[nearest], cols[nearest])
-        return hints[~np.isnan(hints).any(axis=1)]
-
-    def _fiber_hints(self, tips: StageWorkspace, pivots: StageWorkspace) -> np.ndarray:
-        """(pivot cell of link n, orientation bin of link n) pairs in the start's component whose
-        link from the cell centre ends near the goal (the GOAL_HINT_CELLS nearest within
-        ``reach``): the representative of the pivot cell (links 1..n-1) and the bin's orientation
-        for link n.
-
-        Bounded whatever the lattice: a pair's end lies within ``reach`` of the goal only if its
-        pivot centre lies within the annulus |d - l_n| <= reach about the goal, so only the
-        component's window around that annulus is unpacked, and only the annulus's pairs are
-        measured (a 24 m arm's whole component, unpacked and sorted, took 3.8 s and a gigabyte).
-        ``reach`` is the tolerance plus two cells, the tolerance counted up to 4 cells: a wider
-        one changes only which hints come when fewer than GOAL_HINT_CELLS lie nearer."""
-        n = self.arm.n
-        if not tips.has_fiber_component or pivots.representatives is None:
-            return np.zeros((0, n))
-        lattice, length = pivots.lattice, self.arm.link_lengths[-1]
-        cell = lattice.cell
-        reach = min(self.tolerance, 4 * cell) + 2 * cell
-        outer = length + reach + cell   # pivot centres beyond this from the goal are out of reach
-        first = np.clip(lattice.index(self.goal - outer), 0, lattice.size)
-        last = np.clip(lattice.index(self.goal + outer) + 1, 0, lattice.size)
-        if not (first < last).all():
-            return np.zeros((0, n))
-        window = tips.fiber_component_window(slice(first[0], last[0]), slice(first[1], last[1]))
-        bins = window.shape[2]
-        rows, cols = np.meshgrid(np.arange(first[0], last[0]), np.arange(first[1], last[1]), indexing="ij")
-        centre_distance = np.linalg.norm(lattice.centers(rows, cols) - self.goal, axis=-1)
-        # 1e-9 m for the rounding of the distances: the annulus keeps every centre it should
-        annulus = np.abs(centre_distance - length) <= reach + 1e-9
-        in_window, k = np.nonzero(window[annulus])
-        rows, cols = rows[annulus][in_window], cols[annulus][in_window]
-        if not len(rows):
-            return np.zeros((0, n))
-        phi = -math.pi + (k + 0.5) * 2 * math.pi / bins
-        centres = lattice.centers(rows, cols)
-        ends = centres + length * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        distance = np.linalg.norm(ends - self.goal, axis=1)
-        near = np.nonzero(distance <= reach)[0]
-        nearest = near[np.argsort(distance[near])[:GOAL_HINT_CELLS]]
-        proximal = pivots.representative_configurations(rows[nearest], cols[nearest])
-        last_joint = phi[nearest] - proximal.sum(axis=1)
-        hints = np.hstack([proximal, last_joint[:, None]])
-        return hints[~np.isnan(hints).any(axis=1)]
+        return self.goals.representative_hints(tips)
 
     def reduced(self, resolution, seconds: float, deadline: float,
                 within: StageWorkspace | None) -> list[np.ndarray] | None:
@@ -268,65 +185,13 @@ class AnswerSearch:
         self.seconds["reduced"] += time.perf_counter() - began
         return outcome.path
 
-    def alternative(self, deadline: float) -> list[np.ndarray] | None:
-        """A second, independent bidirectional search from the start to the nearest goal
-        configurations: a path in another homotopy class can be much shorter than the first
-        one found, and shortcuts cannot move a path between classes."""
-        repair = BidirectionalTree(self.checker, np.random.default_rng(self.rng.integers(1 << 31)), space=self.space,
-                                   clock=self.clock)
-        repair.add_start_nodes(self.start[None])
-        found = self.sampler.found
-        spread = np.abs(self.space.delta(self.start, found)).max(axis=1)
-        repair.add_goals(found[np.argsort(spread)[:2 * FIRST_ROOTS]])
-        began = time.perf_counter()
-        path = repair.grow(deadline)
-        self.seconds["grow"] += time.perf_counter() - began
-        return path
-
-    # ---- a shorter answer ------------------------------------------------------------------------
     def polish(self, path: list[np.ndarray], search_seconds: float, deadline: float) -> list[np.ndarray]:
-        """The shortest of the found path and ALTERNATIVES alternative searches' paths (each
-        given as long as the first search took), each retargeted and shortcut; every motion
-        stays certified."""
-        candidates = [path]
-        if len(path) > 2:
-            for _ in range(ALTERNATIVES):
-                other = self.alternative(min(deadline, self.clock.now() + min(
-                    ALTERNATIVE_MAX_SECONDS, ALTERNATIVE_SHARE * search_seconds)))
-                candidates += [other] if other is not None else []
-        shortest = None
-        for candidate in candidates:
-            # a direct motion was already the shortest free one of its chunk
-            candidate = self.retarget(candidate, DIRECT_RETARGETS if len(candidate) == 2 else RETARGETS)
-            if len(candidate) > 2:
-                candidate = self.repair.shortcut(candidate, min(deadline, self.clock.now() + max(
-                    SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE * search_seconds) / len(candidates)))
-            if shortest is None or path_length(candidate) < path_length(shortest):
-                shortest = candidate
-        return shortest
+        """``Polisher.polish``: the shortest of the path and independent alternatives, retargeted
+        and shortcut."""
+        return self.polisher.polish(path, search_seconds, deadline)
 
     def retarget(self, path: list[np.ndarray], candidates: int = RETARGETS) -> list[np.ndarray]:
-        """End the path at whichever known goal configuration makes it shortest: from each
-        waypoint, a straight motion onto each goal configuration (the path so far plus that
-        motion's largest joint change), the cheapest few certified together. A path reaches
-        the goal wherever it ends on a goal configuration, so this only shortens it."""
-        path = np.array(path, dtype=float)
-        goals = self.sampler.found
-        if not len(goals) or len(path) < 2:
-            return list(path)
-        along = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
-        ends = self.space.toward(path[:, None], goals[None])                  # (P, G, n)
-        cost = along[:, None] + np.abs(ends - path[:, None]).max(axis=2)
-        flat = np.argsort(cost, axis=None)[:candidates]
-        flat = flat[cost.ravel()[flat] < along[-1] - 1e-6]
-        if not len(flat):
-            return list(path)
-        waypoint, goal = np.divmod(flat, len(goals))
-        ok = self.checker.certify_motions(path[waypoint], ends[waypoint, goal])
-        if not ok.any():
-            return list(path)
-        best = int(np.argmax(ok))
-        return list(path[:waypoint[best] + 1]) + [ends[waypoint[best], goal[best]]]
+        return self.polisher.retarget(path, candidates)
 
     # ---- reporting -----------------------------------------------------------------------------
     def summary(self) -> dict:
@@ -336,4 +201,7 @@ class AnswerSearch:
                 "goal_branches": self.sampler.branches, "direct_motions": self.direct_tried,
                 "start_tree_nodes": len(start_side), "goal_tree_nodes": self.repair.sides[1].size,
                 "closest_tip_distance": closest, "a_star": dict(self.a_star),
-                "time_s": {k: round(v, 4) for k, v in self.seconds.items()}}
+                "approach_nodes": self.goals.approach_nodes,
+                "time_s": {"goals": round(self.goals.seconds, 4),
+                           **{k: round(v, 4) for k, v in self.seconds.items()},
+                           "alternatives": round(self.polisher.seconds, 4)}}

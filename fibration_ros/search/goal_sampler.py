@@ -28,6 +28,8 @@ NEWTON_ITERATIONS = 40
 STALL_WINDOW = 6
 # two goal configurations closer than this (rad, largest joint difference) count as one
 DISTINCT = 0.05
+# the first draw's seeds that also solve for the start's last-link angle (``_start_angle``)
+WRIST_SEEDS = 8
 
 
 def newton_target(lengths, goal: np.ndarray, tolerance: float) -> tuple[np.ndarray, float]:
@@ -79,6 +81,7 @@ class GoalSampler:
         self.start = np.asarray(start, dtype=float)
         self.target, self.accept = newton_target(self.lengths, self.goal, tolerance)
         self.found = np.zeros((0, len(self.lengths)))
+        self.tight_clearance = 0.0   # see ``_free``
         self.draws = 0
         self.seeds_tried = 0
         # the draws' cost (see work_clock): Newton iterations, and (row, joint) pairs they stepped
@@ -125,7 +128,7 @@ class GoalSampler:
         q = self._newton(q, held)
         if not len(q):
             return q
-        q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
+        q = self._free(q)
         q = self.space.toward(self.start, q)     # nearest copy on continuous joints
         q, inside = self._into_limits(q)
         q = q[inside]
@@ -148,6 +151,17 @@ class GoalSampler:
         q = q[np.argsort(spread)][:limit]
         self.found = np.vstack([self.found, q])
         return q
+
+    def _free(self, q: np.ndarray) -> np.ndarray:
+        """The configurations free by the checker's safety margin; of those free only closer
+        than it, the largest clearance is kept (``tight_clearance``): a goal set that lies that
+        close to the obstacles (a pocket barely wider than the link) needs a smaller margin."""
+        clearance = self.checker.link_clearances(q).min(axis=1) if len(q) else np.zeros(0)
+        margin = self.checker.radius - self.checker.scene.arm.link_radius
+        tight = clearance[(clearance <= 0) & (clearance + margin > 0)] + margin
+        if len(tight):
+            self.tight_clearance = max(self.tight_clearance, float(tight.max()))
+        return q[clearance > 0]
 
     def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A tip goal's configurations on limited joints: the copy inside the limits (an angle
@@ -177,7 +191,26 @@ class GoalSampler:
         return tip_surely_within(self.lengths, q, self.goal, self.tolerance)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
-        return self._newton_on(q, held, self.lengths, self.target, self.accept)
+        found = self._newton_on(q, held, self.lengths, self.target, self.accept)
+        if self.draws > 1 or len(self.lengths) < 3:
+            return found
+        return np.vstack([found, self._start_angle(q[:WRIST_SEEDS])])
+
+    def _start_angle(self, seeds: np.ndarray) -> np.ndarray:
+        """Goal configurations whose last link keeps the start's angle (links 1..n-1 onto the
+        wrist point that angle leaves, the last joint setting the angle): the arm whose last
+        link sits in a slot or pocket needs no turn of it, only the way along its axis."""
+        n = len(self.lengths)
+        angle = float(self.start.sum())
+        wrist = self.goal - self.lengths[-1] * np.array([np.cos(angle), np.sin(angle)])
+        target, accept = newton_target(self.lengths[:-1], wrist, self.tolerance)
+        space, self.space = self.space, _Proximal(self.space, n - 1)
+        try:
+            proximal = self._newton_on(seeds[:, :n - 1], np.zeros((len(seeds), n - 1), dtype=bool),
+                                       self.lengths[:-1], target, accept)
+        finally:
+            self.space = space
+        return np.hstack([proximal, (angle - proximal.sum(axis=1))[:, None]])
 
     def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
@@ -364,6 +397,17 @@ class JointGoalSampler(GoalSampler):
         box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
         seeds = np.vstack([self.start[None], self.target_q[None], box]) if self.draws == 0 else box
         return self.space.clip(seeds), np.zeros(seeds.shape, dtype=bool)
+
+    def _free(self, q: np.ndarray) -> np.ndarray:
+        """The configurations free by the checker's safety margin; of those free only closer
+        than it, the largest clearance is kept (``tight_clearance``): a goal set that lies that
+        close to the obstacles (a pocket barely wider than the link) needs a smaller margin."""
+        clearance = self.checker.link_clearances(q).min(axis=1) if len(q) else np.zeros(0)
+        margin = self.checker.radius - self.checker.scene.arm.link_radius
+        tight = clearance[(clearance <= 0) & (clearance + margin > 0)] + margin
+        if len(tight):
+            self.tight_clearance = max(self.tight_clearance, float(tight.max()))
+        return q[clearance > 0]
 
     def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return q, self.space.inside(q)

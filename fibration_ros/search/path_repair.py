@@ -22,7 +22,8 @@ import time
 
 import numpy as np
 
-from fibration_ros.search.answer_search import SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE, AnswerSearch
+from fibration_ros.search.answer_search import AnswerSearch
+from fibration_ros.search.polish import SHORTCUT_MIN_SECONDS, SHORTCUT_SHARE
 from fibration_ros.core.kinematics import link_displacement_bounds, tip_surely_within
 from fibration_ros.core.densify import densify
 from fibration_ros.core.verify import ArmChecker

@@ -109,6 +109,14 @@ class BidirectionalTree:
         if len(goals):
             self.sides[1].add(np.asarray(goals, dtype=float), np.full(len(goals), -1))
 
+    def add_goal_chain(self, chain: np.ndarray) -> None:
+        """A goal root (``chain[0]``) with a chain of configurations hanging from it, each the
+        child of the one before (certified motions: ``goal_approach``)."""
+        if len(chain):
+            tree = self.sides[1]
+            first = tree.size
+            tree.add(np.asarray(chain, dtype=float), np.concatenate([[-1], first + np.arange(len(chain) - 1)]))
+
     @property
     def start_nodes(self) -> np.ndarray:
         return self.sides[0].q
