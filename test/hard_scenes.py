@@ -102,26 +102,71 @@ def _pocket_wall(tip, direction, half_width: float, depth: float, bottom_gap: fl
     return PolygonObstacle(tuple(tuple(map(float, c)) for c in corners))
 
 
-def thick_link_pocket(n: int, seed: int, clearance: float) -> tuple[Scenario, np.ndarray] | None:
-    """A thick-link pocket scene (module docstring) and the goal configuration the pocket was cut
-    around, or None when the draw gives no valid query."""
+def _retraction(lengths, goal_q: np.ndarray, distance: float, steps: int = 200) -> np.ndarray | None:
+    """Configurations backing the last link out of its pocket along its own axis: the tip moves
+    ``distance`` back along the last link, whose angle stays; links 1..n-1 follow the pivot by
+    damped Newton continuation. None when they cannot keep up (the pivot out of their reach)."""
+    n = len(lengths)
+    lengths = np.asarray(lengths, dtype=float)
+    q = np.array(goal_q, dtype=float)
+    angle = float(q.sum())
+    axis = _direction(angle)
+    pivot0 = _joints(lengths, q)[0][-2]
+    path = [q.copy()]
+    for s in np.linspace(0.0, distance, steps + 1)[1:]:
+        target = pivot0 - s * axis
+        for _ in range(20):
+            points, phi = _joints(lengths[:-1], q[:-1])
+            error = target - points[-1]
+            if np.linalg.norm(error) < 1e-10:
+                break
+            jacobian = np.array([[-(lengths[j:n - 1] * np.sin(phi[j:])).sum() for j in range(n - 1)],
+                                 [(lengths[j:n - 1] * np.cos(phi[j:])).sum() for j in range(n - 1)]])
+            q[:-1] += jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-8 * np.eye(2), error)
+        if np.linalg.norm(error) > 1e-8:
+            return None
+        q[-1] = angle - q[:-1].sum()
+        path.append(q.copy())
+    return np.array(path)
+
+
+def thick_link_pocket(n: int, seed: int, clearance: float) -> tuple[Scenario, np.ndarray | None] | None:
+    """A thick-link pocket scene (module docstring) and its witness, the motion from the start
+    (the arm backed out of the pocket) into it, or None for the witness when the pocket is
+    narrower than the link (``clearance`` < 0); None when the draw gives no valid query (n >= 3:
+    a 2R arm cannot move its last link along its own axis)."""
+    from independent_checker import check_trajectory
     rng = np.random.default_rng(seed)
     lengths = rng.uniform(0.7, 1.0, n) * (2.4 / n)
     radius = float(rng.uniform(0.03, 0.06))
     goal_q = rng.uniform(-math.pi, math.pi, n)
     points, phi = _joints(lengths, goal_q)
-    direction = _direction(phi[-1])
     depth = float(rng.uniform(0.25, 0.5)) * lengths[-1]
-    wall = _pocket_wall(points[-1], direction, radius + 0.5 * clearance, depth, radius + 0.01, rng)
-    arm = Arm(tuple(map(float, lengths)), link_radius=radius)
-    scene = Scene(arm, (wall,))
-    for _ in range(200):
-        start = rng.uniform(-math.pi, math.pi, n)
-        if _polygon_clearance(scene, start) > 0.03:
-            goal = tuple(map(float, points[-1]))
-            return (Scenario(f"thick_link_pocket_{n}r_{seed}_{clearance:g}", scene, Query(tuple(map(float, start)), goal,
-                                                                                          0.02)), goal_q)
-    return None
+    wall = _pocket_wall(points[-1], _direction(phi[-1]), radius + 0.5 * max(clearance, 0.0) + min(clearance, 0.0),
+                        depth, radius + 0.01, rng)
+    scene = Scene(Arm(tuple(map(float, lengths)), link_radius=radius), (wall,))
+    path = _retraction(lengths, goal_q, depth + radius + 0.05)
+    if path is None or _polygon_clearance(scene, path[-1]) < 0.01:
+        return None
+    query = Query(tuple(map(float, path[-1])), tuple(map(float, points[-1])), 0.02)
+    scenario = Scenario(f"thick_link_pocket_{n}r_{seed}_{clearance:g}", scene, query)
+    if clearance <= 0:
+        return scenario, None
+    witness = path[::-1]
+    if not check_trajectory(scene, query, witness).ok:
+        return None
+    return scenario, witness
+
+
+def thick_link_pockets(n: int, count: int, clearance: float, first_seed: int = 0) -> list:
+    """The first ``count`` valid (scenario, witness) pocket draws of n links."""
+    found, seed = [], first_seed
+    while len(found) < count:
+        made = thick_link_pocket(n, seed, clearance)
+        if made is not None:
+            found.append(made)
+        seed += 1
+    return found
 
 
 def _polygon_clearance(scene: Scene, q) -> float:
