@@ -216,3 +216,37 @@ def test_a_refinement_where_uncertain_keeps_every_reachable_pair_and_closes_the_
     assert not shrinks or fine_area[-1] < 0.9 * coarse_area[-1], (fine_area, coarse_area)
     goal = scenario.query.goal
     assert fine_stages[-1].distance_to(goal) >= coarse_stages[-1].distance_to(goal)
+
+
+def test_components_through_the_pivots_are_the_volumes():
+    """``pair_components`` (full columns as 2-D components, the partly kept pivots' pairs as
+    nodes) partitions the kept pairs exactly as labelling the whole volume does."""
+    from fibration_ros.stages.pair_components import pair_components
+    rng = np.random.default_rng(11)
+    compared = 0
+    for trial in range(60):
+        side, samples = int(rng.integers(3, 12)), int(rng.choice([2, 3, 8, 16]))
+        cells = np.argwhere(rng.random((side, side)) < rng.uniform(0.4, 1.0))
+        rows, cols = cells[:, 0] + 5, cells[:, 1] + 7
+        kept = np.ones((len(rows), samples), dtype=bool)
+        partly = rng.random(len(rows)) < rng.uniform(0.0, 0.25)
+        kept[partly] = rng.random((int(partly.sum()), samples)) < 0.6
+        kept[rng.random(len(rows)) < 0.05] = False
+        found = pair_components(rows, cols, kept)
+        if found is None or not len(rows):
+            continue
+        labels = np.full(kept.shape, -1)
+        for component in range(-1, 400):
+            labels[found.mask(component)] = component
+        count = found.count
+        volume = np.zeros((rows.max() + 1, cols.max() + 1, samples), dtype=bool)
+        volume[rows, cols] = kept
+        box_labels, root, box_count = fiber_components(volume)
+        reference = root[box_labels[rows, cols]]
+        assert count == box_count
+        assert ((labels >= 0) == kept).all()
+        # the same partition: a one-to-one map between the two labellings
+        pairs = {(int(a), int(b)) for a, b in zip(labels[kept], reference[kept])}
+        assert len({a for a, _ in pairs}) == len({b for _, b in pairs}) == len(pairs)
+        compared += 1
+    assert compared > 40

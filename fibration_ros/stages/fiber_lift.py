@@ -47,8 +47,9 @@ from scipy.sparse.csgraph import connected_components
 from fibration_ros.stages.base_stage import ARC_MARGIN
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.stages.incremental import BlockedRows
+from fibration_ros.stages.pair_components import pair_components
 from fibration_ros.core.scene import Scene
-from fibration_ros.stages.workspace import Lattice, Representatives, StageWorkspace
+from fibration_ros.stages.workspace import Lattice, LazyRepresentatives, Representatives, StageWorkspace
 
 # face adjacency in (row, col, bin): the six face neighbours of a box
 _FACES = ndimage.generate_binary_structure(3, 1)
@@ -135,7 +136,16 @@ def lift_pairs(scene: Scene, previous: StageWorkspace, samples: int, caches: dic
 
 def start_component(pairs: LiftPairs, start_pair: tuple[tuple[int, int], int]) -> tuple[np.ndarray, int, bool]:
     """(the start pair's component as (P, K) bool, how many components the kept pairs form,
-    whether the start pair is kept). When it is not (rounding), every kept pair is returned."""
+    whether the start pair is kept). When it is not (rounding), every kept pair is returned.
+    Through the pivots (``pair_components``) where most keep every bin, else over the volume."""
+    components = pair_components(pairs.rows, pairs.cols, pairs.kept)
+    if components is not None:
+        (start_row, start_col), start_bin = start_pair
+        at = np.flatnonzero((pairs.rows == start_row) & (pairs.cols == start_col))
+        start_label = components.of(int(at[0]), start_bin) if len(at) else -1
+        if start_label < 0 or components.count <= 1:
+            return pairs.kept, components.count, start_label >= 0
+        return components.mask(start_label), components.count, True
     low_row, low_col, _, _ = pairs.box
     volume = pairs.volume(pairs.kept)
     labels, root, count = fiber_components(volume)
@@ -164,20 +174,24 @@ class Projection:
         self.pad = int(math.ceil(pairs.length / lattice.cell)) + 1
         low_row, low_col, high_row, high_col = pairs.box
         self.box = (slice(low_row, high_row + 1), slice(low_col, high_col + 1))
-        self.kept_by_bin = pairs.volume(kept).transpose(2, 0, 1)
+        # bin-major, so each bin's slice is contiguous
+        self.kept_by_bin = np.zeros((samples, high_row - low_row + 1, high_col - low_col + 1), dtype=bool)
+        self.kept_by_bin[:, pairs.rows - low_row, pairs.cols - low_col] = kept.T
         self.window = (low_row - self.pad, low_col - self.pad)   # lattice cell of the window's first cell
 
-    def tips(self, branch_mask: np.ndarray) -> np.ndarray:
-        """The lattice mask of cells within the uncertainty of a kept pair's tip whose pivot
-        cell ``branch_mask`` holds."""
+    def tips(self, elbow_up: np.ndarray, elbow_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The lattice masks of cells within the uncertainty of a kept pair's tip, for the pairs
+        whose pivot cell is in ``elbow_up`` and in ``elbow_down``: both branches in one pass of
+        the K shifted ORs (bit 1 and bit 2 of each landing cell)."""
         height, width = self.kept_by_bin.shape[1:]
         pad = self.pad
-        landed = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
-        branch = branch_mask[self.box]
+        landed = np.zeros((height + 2 * pad, width + 2 * pad), dtype=np.uint8)
+        branch = (elbow_up[self.box].astype(np.uint8) | (elbow_down[self.box].astype(np.uint8) << 1))
         for k in range(len(self.phi)):
             r, c = pad + self.shift_rows[k], pad + self.shift_cols[k]
-            landed[r:r + height, c:c + width] |= self.kept_by_bin[k] & branch
-        return self.pairs.lattice.mark_window(landed, self.window, self.pairs.uncertainty)
+            landed[r:r + height, c:c + width] |= self.kept_by_bin[k] * branch
+        lattice = self.pairs.lattice
+        return tuple(lattice.mark_window((landed & bit) != 0, self.window, self.pairs.uncertainty) for bit in (1, 2))
 
     def representatives(self, previous: StageWorkspace) -> Representatives:
         return _representatives(previous, self.pairs.rows, self.pairs.cols, self.kept_by_bin, self.phi,
@@ -192,15 +206,28 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     pairs = lift_pairs(scene, previous, samples, caches)
     kept, count, start_kept = start_component(pairs, start_pair)
     projection = Projection(pairs, kept)
-    stage = StageWorkspace(previous.stage + 1, pairs.lattice, projection.tips(previous.elbow_up),
-                           projection.tips(previous.elbow_down), projection.representatives(previous),
+    up, down = projection.tips(previous.elbow_up, previous.elbow_down)
+    stage = StageWorkspace(previous.stage + 1, pairs.lattice, up, down,
                            certifiable=previous.certifiable and start_kept).clip(scene)
     stage.set_fiber_component((pairs.rows, pairs.cols, kept) if start_kept else None)
+    # from the kept component when the walk back first asks (no component: now, from the pairs)
+    lattice, length, uncertainty = pairs.lattice, pairs.length, pairs.uncertainty   # not the pairs: memory
+    stage.representatives = (LazyRepresentatives(lambda: _component_representatives(
+        stage, previous, lattice, length, uncertainty)) if start_kept else projection.representatives(previous))
     free_pairs = int(np.count_nonzero(pairs.kept))
     stage.evidence = {"components": count, "component_cells": int(np.count_nonzero(kept.any(axis=1))),
                       "component_pairs": free_pairs if kept is pairs.kept else int(np.count_nonzero(kept)),
                       "free_pairs": free_pairs, "start_pair_kept": start_kept}
     return stage, LiftStats(len(pairs.rows), samples, free_pairs, len(pairs.rows) * samples)
+
+
+def _component_representatives(stage: StageWorkspace, previous: StageWorkspace, lattice: Lattice, length: float,
+                               uncertainty: float) -> Representatives:
+    """The representatives of a lift, from its kept component (the pairs they land from)."""
+    component = stage.fiber_component
+    rows, cols = np.nonzero(component.any(axis=2))
+    held = LiftPairs(lattice, rows, cols, component[rows, cols], length, uncertainty)
+    return Projection(held, held.kept).representatives(previous)
 
 
 def _blocked_rows(caches: dict | None, lattice, length: float, samples: int, grow: float) -> BlockedRows:

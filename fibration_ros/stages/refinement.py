@@ -45,7 +45,7 @@ from fibration_ros.core.geometry import TWO_PI, ObstacleGeometry
 from fibration_ros.core.scene import Scene
 from fibration_ros.stages.base_stage import ARC_MARGIN, BaseOccupancy, build_base_stage
 from fibration_ros.stages.fiber_lift import LiftPairs, fiber_components, lift_pairs
-from fibration_ros.stages.incremental import BlockedRows, obstacles_within_reach
+from fibration_ros.stages.incremental import obstacles_within_reach
 from fibration_ros.stages.workspace import FineCover, Lattice, StageWorkspace, finer_lattice
 
 # the six face neighbours of a (row, col, bin) box

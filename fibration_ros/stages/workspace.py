@@ -212,6 +212,35 @@ class Representatives:
     base_centers: tuple | None         # the base grid's (q1, q2) cell centres (m = 2)
 
 
+class LazyRepresentatives:
+    """``Representatives`` built on first use: a lift's are read only when a chain is walked back
+    to configurations (the search's guide), and most chains never are. ``build`` returns them."""
+
+    def __init__(self, build):
+        self._build, self._built = build, None
+
+    def _get(self) -> Representatives:
+        if self._built is None:
+            self._built, self._build = self._build(), None
+        return self._built
+
+    @property
+    def parent(self) -> np.ndarray:
+        return self._get().parent
+
+    @property
+    def orientation(self) -> np.ndarray | None:
+        return self._get().orientation
+
+    @property
+    def previous(self) -> "StageWorkspace | None":
+        return self._get().previous
+
+    @property
+    def base_centers(self) -> tuple | None:
+        return self._get().base_centers
+
+
 @dataclass
 class StageWorkspace:
     """R_mR: possible positions of the tip of link m, split by the 2R base's det J sign.
@@ -226,7 +255,7 @@ class StageWorkspace:
     lattice: Lattice
     elbow_up: np.ndarray     # bool mask: reachable with det J >= 0 (q2 in [0, pi])
     elbow_down: np.ndarray   # bool mask: reachable with det J <= 0
-    representatives: Representatives | None = None
+    representatives: Representatives | LazyRepresentatives | None = None
     certifiable: bool = True
     evidence: dict = field(default_factory=dict)
     _packed_component: np.ndarray | None = None   # (size, size, ceil(K / 8)) uint8
