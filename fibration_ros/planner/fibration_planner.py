@@ -59,6 +59,44 @@ def forget_shared_caches() -> None:
     certificates._goal_region_sets.cache_clear()
 
 
+def verified_answer(scene: Scene, validity: ArmChecker, path, query: Query, timing, max_joint_step,
+                    timings: dict) -> PlanResult | None:
+    """The feasible answer of a found path: densified, verified (its link checks counted on
+    ``validity``), its end meeting the goal's own test, inside the limits, timed; None when any
+    of that fails. Each step's time goes into ``timings``."""
+    densify_began = time.perf_counter()
+    positions = densify(path, max_joint_step)
+    timings["densify"] = time.perf_counter() - densify_began
+    verify_began = time.perf_counter()
+    check = verify_trajectory(scene, positions)
+    validity.link_checks += check.link_checks
+    timings["verify"] = time.perf_counter() - verify_began
+    if not check.ok or not bool(query.reached(scene.arm, positions[-1])):
+        return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
+    if scene.arm.outside_limits(positions.min(axis=0)) or scene.arm.outside_limits(positions.max(axis=0)):
+        return None   # every point inside the box: so is every straight motion between them
+    timing_began = time.perf_counter()
+    trajectory = Trajectory.timed(scene.arm.joint_names, positions, *timing)
+    timings["timing"] = time.perf_counter() - timing_began
+    return PlanResult(Status.FEASIBLE, scene.arm.joint_names, trajectory=trajectory,
+                      message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
+                              f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
+
+
+def search_checker_for(scene: Scene, safety_margin: float, clearance: float, kept: dict) -> ArmChecker:
+    """A start closer than the margin still gets a plan: the margin shrinks to fit it (in 0.1 mm
+    steps, so ``kept``, the checkers per margin, stays small however many queries come)."""
+    # imported here: numba's import (0.12 s) then falls on the processes that search, not on the
+    # node, which imports this module for its parameters
+    from fibration_ros.search.search_checker import search_checker
+    if not math.isfinite(clearance):   # no obstacle at all
+        return kept.setdefault(safety_margin, search_checker(scene, safety_margin))
+    margin = min(safety_margin, math.floor(0.5 * clearance / 1e-4) * 1e-4)
+    if margin not in kept:
+        kept[margin] = search_checker(scene, margin, exact_within=SEARCH_EXACT_WITHIN)
+    return kept[margin]
+
+
 class FibrationPlanner:
     """A planner for one scene (arm and obstacles) at one resolution. ``plan`` answers a query
     with ``feasible`` (a trajectory that passed the reference verification and the joint
@@ -162,22 +200,17 @@ class FibrationPlanner:
                 return []
             return [chain.get(m, work) for m in range(1, (upto or self.scene.arm.n) + 1)]
 
+    def _verified_answer(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
+        return verified_answer(self.scene, self.validity, path, query, timing, max_joint_step, timings)
+
     @property
     def link_checks(self) -> int:
         return self.validity.link_checks + sum(c.link_checks for c in self._search_checkers.values())
 
-    def _search_checker(self, start_clearance: float) -> ArmChecker:
-        """A start closer than the margin still gets a plan: the margin shrinks to fit it (in
-        0.1 mm steps, so the cache of checkers stays small however many queries come)."""
-        # imported here: numba's import (0.12 s) then falls on the processes that search, not
-        # on the node, which imports this module for its parameters
-        from fibration_ros.search.search_checker import search_checker
-        if not math.isfinite(start_clearance):   # no obstacle at all
-            return self._search_checkers.setdefault(self.safety_margin, search_checker(self.scene, self.safety_margin))
-        margin = min(self.safety_margin, math.floor(0.5 * start_clearance / 1e-4) * 1e-4)
-        if margin not in self._search_checkers:
-            self._search_checkers[margin] = search_checker(self.scene, margin, exact_within=SEARCH_EXACT_WITHIN)
-        return self._search_checkers[margin]
+    def _search_checker(self, clearance: float) -> ArmChecker:
+        """The search's checker for a start (or a goal set) ``clearance`` from the obstacles
+        (``search_checker_for``), kept per margin."""
+        return search_checker_for(self.scene, self.safety_margin, clearance, self._search_checkers)
 
     # ---- planning ---------------------------------------------------------------------------
     def plan(self, query: Query, time_budget: float = 2.0, max_joint_velocity=1.0,
@@ -217,26 +250,7 @@ class FibrationPlanner:
         return RunContext(self.scene, self.resolution, self.max_refinements, self.validity, self._heuristics,
                           self._resolutions_built, stage_cache=lambda: self.stages,
                           near_link1=lambda: self.obstacles_near_link1, search_checker=self._search_checker,
-                          trajectory=self._trajectory, link_checks=lambda: self.link_checks)
-
-    def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
-        densify_began = time.perf_counter()
-        positions = densify(path, max_joint_step)
-        timings["densify"] = time.perf_counter() - densify_began
-        verify_began = time.perf_counter()
-        check = verify_trajectory(self.scene, positions)
-        self.validity.link_checks += check.link_checks
-        timings["verify"] = time.perf_counter() - verify_began
-        if not check.ok or not bool(query.reached(self.scene.arm, positions[-1])):
-            return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
-        if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
-            return None   # every point inside the box: so is every straight motion between them
-        timing_began = time.perf_counter()
-        trajectory = Trajectory.timed(self.scene.arm.joint_names, positions, *timing)
-        timings["timing"] = time.perf_counter() - timing_began
-        return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
-                          message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
-                                  f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
+                          trajectory=self._verified_answer, link_checks=lambda: self.link_checks)
 
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
@@ -270,7 +284,7 @@ class FibrationPlanner:
                     result, done = path_repair.repair(
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
-                        lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
+                        lambda path, timings: self._verified_answer(path, query, timing, max_joint_step, timings),
                         max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
                     if result is not None:
                         return result

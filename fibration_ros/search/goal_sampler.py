@@ -64,7 +64,78 @@ def newton_target(lengths, goal: np.ndarray, tolerance: float) -> tuple[np.ndarr
     return goal, accept
 
 
-class GoalSampler:
+class BatchedNewton:
+    """The damped Newton the samplers solve with, batched over seeds, inside ``space``'s limits;
+    it counts its work (``newton_iterations``, ``newton_work``) for the work clock."""
+
+    space: JointSpace
+    newton_iterations: int
+    newton_work: int
+
+    def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
+        """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
+        tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
+        it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
+        come from one cumulative sum of the absolute angles (the general kinematics functions
+        cost 3x more here, and this runs 40 times per draw)."""
+        q = self._nearest_in_limits(q)
+        free = ~held
+        done = np.zeros(len(q), dtype=bool)
+        given_up = np.zeros(len(q), dtype=bool)
+        checkpoint = np.full(len(q), np.inf)
+        damping = 0.01 ** 2
+        for iteration in range(NEWTON_ITERATIONS):
+            live = np.nonzero(~(done | given_up))[0]
+            if not len(live):
+                break
+            self.newton_iterations += 1
+            self.newton_work += len(live) * q.shape[1]
+            phi = np.cumsum(q[live], axis=1)
+            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
+            error_x, error_y = target[0] - x.sum(axis=1), target[1] - y.sum(axis=1)
+            error = np.hypot(error_x, error_y)
+            converged = error < accept
+            done[live[converged]] = True
+            if iteration % STALL_WINDOW == STALL_WINDOW - 1:
+                given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
+                checkpoint[live] = error
+            keep = ~converged
+            live, x, y, error_x, error_y = live[keep], x[keep], y[keep], error_x[keep], error_y[keep]
+            if not len(live):
+                break
+            # column i of J: the sum over k >= i of l_k (-sin phi_k, cos phi_k)
+            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1] * free[live]
+            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1] * free[live]
+            a = (jx * jx).sum(axis=1) + damping
+            b = (jx * jy).sum(axis=1)
+            c = (jy * jy).sum(axis=1) + damping
+            determinant = a * c - b * b
+            # step = J^T (J J^T + damping I)^-1 error
+            u = (c * error_x - b * error_y) / determinant
+            v = (a * error_y - b * error_x) / determinant
+            step = jx * u[:, None] + jy * v[:, None]
+            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
+            # q is inside the box and a step is at most 0.3 rad, so the plain clip is the
+            # nearest limit (a 2 pi shift first would send a step past the lower limit to the
+            # upper one)
+            q[live] = self.space.clip(q[live] + step)
+        return q[done]
+
+    def _nearest_in_limits(self, q: np.ndarray) -> np.ndarray:
+        """Each limited angle's copy inside its limits, or else the limit nearest round the
+        circle: the copy within pi of the limits' middle, clipped (past the upper limit on that
+        copy is nearer to it than to the lower one)."""
+        if not self.space.any_limited:
+            return np.array(q, dtype=float)
+        space = self.space
+        q = space.into_limits(q)[0]
+        middle = 0.5 * (np.where(space.limited, space.lower, 0.0) + np.where(space.limited, space.upper, 0.0))
+        centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
+        outside = space.limited & ((q < space.lower) | (q > space.upper))
+        return space.clip(np.where(outside, centred, q))
+
+
+class GoalSampler(BatchedNewton):
     """Goal configurations, drawn again and again while the search runs: each one collision-free,
     inside the limits, with the tip within the tolerance of the goal, and not close to one found
     before (seeds from both det J branches)."""
@@ -212,69 +283,6 @@ class GoalSampler:
             self.space = space
         return np.hstack([proximal, (angle - proximal.sum(axis=1))[:, None]])
 
-    def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
-        """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
-        tolerance). Only unconverged rows iterate; a held joint's Jacobian column is zero, so
-        it does not move; limited joints are kept in their box. The tip and its 2 x n Jacobian
-        come from one cumulative sum of the absolute angles (the general kinematics functions
-        cost 3x more here, and this runs 40 times per draw)."""
-        q = self._nearest_in_limits(q)
-        free = ~held
-        done = np.zeros(len(q), dtype=bool)
-        given_up = np.zeros(len(q), dtype=bool)
-        checkpoint = np.full(len(q), np.inf)
-        damping = 0.01 ** 2
-        for iteration in range(NEWTON_ITERATIONS):
-            live = np.nonzero(~(done | given_up))[0]
-            if not len(live):
-                break
-            self.newton_iterations += 1
-            self.newton_work += len(live) * q.shape[1]
-            phi = np.cumsum(q[live], axis=1)
-            x, y = lengths * np.cos(phi), lengths * np.sin(phi)
-            error_x, error_y = target[0] - x.sum(axis=1), target[1] - y.sum(axis=1)
-            error = np.hypot(error_x, error_y)
-            converged = error < accept
-            done[live[converged]] = True
-            if iteration % STALL_WINDOW == STALL_WINDOW - 1:
-                given_up[live[~converged & (error > 0.9 * checkpoint[live])]] = True
-                checkpoint[live] = error
-            keep = ~converged
-            live, x, y, error_x, error_y = live[keep], x[keep], y[keep], error_x[keep], error_y[keep]
-            if not len(live):
-                break
-            # column i of J: the sum over k >= i of l_k (-sin phi_k, cos phi_k)
-            jx = -np.cumsum(y[:, ::-1], axis=1)[:, ::-1] * free[live]
-            jy = np.cumsum(x[:, ::-1], axis=1)[:, ::-1] * free[live]
-            a = (jx * jx).sum(axis=1) + damping
-            b = (jx * jy).sum(axis=1)
-            c = (jy * jy).sum(axis=1) + damping
-            determinant = a * c - b * b
-            # step = J^T (J J^T + damping I)^-1 error
-            u = (c * error_x - b * error_y) / determinant
-            v = (a * error_y - b * error_x) / determinant
-            step = jx * u[:, None] + jy * v[:, None]
-            step *= np.minimum(1.0, 0.3 / np.maximum(np.abs(step).max(axis=1, keepdims=True), 1e-12))
-            # q is inside the box and a step is at most 0.3 rad, so the plain clip is the
-            # nearest limit (a 2 pi shift first would send a step past the lower limit to the
-            # upper one)
-            q[live] = self.space.clip(q[live] + step)
-        return q[done]
-
-    def _nearest_in_limits(self, q: np.ndarray) -> np.ndarray:
-        """Each limited angle's copy inside its limits, or else the limit nearest round the
-        circle: the copy within pi of the limits' middle, clipped (past the upper limit on that
-        copy is nearer to it than to the lower one)."""
-        if not self.space.any_limited:
-            return np.array(q, dtype=float)
-        space = self.space
-        q = space.into_limits(q)[0]
-        middle = 0.5 * (np.where(space.limited, space.lower, 0.0) + np.where(space.limited, space.upper, 0.0))
-        centred = middle + (q - middle + np.pi) % (2 * np.pi) - np.pi
-        outside = space.limited & ((q < space.lower) | (q > space.upper))
-        return space.clip(np.where(outside, centred, q))
-
-
 class PoseGoalSampler(GoalSampler):
     """Goal configurations of a tip-pose goal (tip within ``tolerance`` of ``goal``, the last
     link's absolute angle within ``orientation_tolerance`` of ``theta``): the first n-1 links'
@@ -397,17 +405,6 @@ class JointGoalSampler(GoalSampler):
         box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
         seeds = np.vstack([self.start[None], self.target_q[None], box]) if self.draws == 0 else box
         return self.space.clip(seeds), np.zeros(seeds.shape, dtype=bool)
-
-    def _free(self, q: np.ndarray) -> np.ndarray:
-        """The configurations free by the checker's safety margin; of those free only closer
-        than it, the largest clearance is kept (``tight_clearance``): a goal set that lies that
-        close to the obstacles (a pocket barely wider than the link) needs a smaller margin."""
-        clearance = self.checker.link_clearances(q).min(axis=1) if len(q) else np.zeros(0)
-        margin = self.checker.radius - self.checker.scene.arm.link_radius
-        tight = clearance[(clearance <= 0) & (clearance + margin > 0)] + margin
-        if len(tight):
-            self.tight_clearance = max(self.tight_clearance, float(tight.max()))
-        return q[clearance > 0]
 
     def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return q, self.space.inside(q)

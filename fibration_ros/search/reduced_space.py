@@ -165,66 +165,50 @@ class ReducedSpaceSearch:
             deadline: float, heuristic: WorkspaceDistance | None = None) -> SearchOutcome:
         """Search from ``start``; ``targets`` are goal configurations to connect to when near.
         ``heuristic``: a distance field to this goal built earlier (it depends on the goal only)."""
-        settings = self.settings
-        start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
         heuristic = heuristic or self.heuristic(goal)
+        frontier = _Frontier(np.asarray(start, dtype=float), self)
         target_points = joint_positions(self.lengths, targets)[:, 1:] if len(targets) else None
-        configs = [start]
-        clearances = [self.checker.link_clearances(start)[0]]
-        parents = [-1]
-        costs = [0.0]
-        points = joint_positions(self.lengths, start)
-        visited = set(self.keys(start[None], points[None]))
-        counter = itertools.count()
-        heap = [(0.0, next(counter), 0)]
-        expansions = attempts = 0
-
-        def outcome(path, timed_out=False) -> SearchOutcome:
-            return SearchOutcome(path, expansions, timed_out, attempts, (np.array(configs), np.array(parents)))
-
-        while heap:
+        while frontier.heap:
             if not self.clock.before(deadline):
-                return outcome(None, timed_out=True)
-            batch = [heapq.heappop(heap)[2] for _ in range(min(settings.batch, len(heap)))]
-            expansions += len(batch)
+                return frontier.outcome(None, timed_out=True)
+            batch = frontier.pop(self.settings.batch)
             self.clock.charge(EXPANSION_SECONDS * len(batch))
-            q = np.array([configs[node] for node in batch])
+            q = np.array([frontier.configs[node] for node in batch])
             points = joint_positions(self.lengths, q)
-            distance = np.linalg.norm(points[:, -1] - goal, axis=1)
-            if target_points is not None:
-                near = np.linalg.norm(points[:, None, 1:] - target_points[None], axis=-1).mean(axis=2)
-                slot, which = np.nonzero(near < settings.connect_radius)
-                if len(slot):
-                    # straight joint motions onto the nearest copies of the goal configurations
-                    ends = self.space.toward(q[slot], targets[which])
-                    ok = self.checker.certify_motions(q[slot], ends)
-                    if ok.any():
-                        first = int(np.argmax(ok))
-                        return outcome(self._path(configs, parents, batch[slot[first]]) + [ends[first]])
-            for node, d in zip(batch, distance):
-                if d <= tolerance:
-                    return outcome(self._path(configs, parents, node))
-                if d < settings.connect_radius and attempts < settings.max_connect_attempts:
-                    attempts += 1
-                    tail = self._connect(configs[node], goal, tolerance)
-                    if tail is not None:
-                        return outcome(self._path(configs, parents, node) + tail)
-            clear = np.array([clearances[node] for node in batch])
+            path = self._reached(frontier, batch, q, points, goal, tolerance, targets, target_points)
+            if path is not None:
+                return frontier.outcome(path)
+            clear = np.array([frontier.clearances[node] for node in batch])
             origin, q_new, c_new, new_points, cost = self._successors(q, points, clear)
-            h = heuristic(new_points[:, -1])
-            for parent_slot, q_next, c_next, step_cost, h_next, key in zip(
-                    origin.tolist(), q_new, c_new, cost.tolist(), h.tolist(), self.keys(q_new, new_points)):
-                if key in visited:
-                    continue
-                visited.add(key)
-                parent = batch[parent_slot]
-                configs.append(q_next)
-                clearances.append(c_next)
-                parents.append(parent)
-                costs.append(costs[parent] + step_cost)
-                heapq.heappush(heap, (costs[-1] + settings.heuristic_weight * h_next, next(counter), len(configs) - 1))
-        return outcome(None)
+            frontier.push(batch, origin, q_new, c_new, new_points, cost, heuristic(new_points[:, -1]))
+        return frontier.outcome(None)
+
+    def _reached(self, frontier: "_Frontier", batch, q, points, goal, tolerance, targets,
+                 target_points) -> list | None:
+        """A path ending at the goal from a node of the batch: a straight motion onto a near goal
+        configuration (``target_points``: their joints), the tip already within the tolerance,
+        or Newton steps onto the goal."""
+        settings = self.settings
+        if target_points is not None:
+            near = np.linalg.norm(points[:, None, 1:] - target_points[None], axis=-1).mean(axis=2)
+            slot, which = np.nonzero(near < settings.connect_radius)
+            if len(slot):
+                # straight joint motions onto the nearest copies of the goal configurations
+                ends = self.space.toward(q[slot], targets[which])
+                ok = self.checker.certify_motions(q[slot], ends)
+                if ok.any():
+                    first = int(np.argmax(ok))
+                    return frontier.path(batch[slot[first]]) + [ends[first]]
+        for node, d in zip(batch, np.linalg.norm(points[:, -1] - goal, axis=1)):
+            if d <= tolerance:
+                return frontier.path(node)
+            if d < settings.connect_radius and frontier.attempts < settings.max_connect_attempts:
+                frontier.attempts += 1
+                tail = self._connect(frontier.configs[node], goal, tolerance)
+                if tail is not None:
+                    return frontier.path(node) + tail
+        return None
 
     def _successors(self, q: np.ndarray, points: np.ndarray, clearance: np.ndarray):
         """Certified successors of a batch of configurations q (B, n)."""
@@ -284,10 +268,48 @@ class ReducedSpaceSearch:
             return None
         return waypoints[1:]
 
-    @staticmethod
-    def _path(configs, parents, node) -> list[np.ndarray]:
+
+
+class _Frontier:
+    """The A*'s tree and open list: every certified configuration, its clearances, parent and
+    cost, the reduced-space nodes visited, and the heap of nodes to expand."""
+
+    def __init__(self, start: np.ndarray, search: ReducedSpaceSearch):
+        self.search = search
+        self.configs, self.parents, self.costs = [start], [-1], [0.0]
+        self.clearances = [search.checker.link_clearances(start)[0]]
+        self.visited = set(search.keys(start[None], joint_positions(search.lengths, start)[None]))
+        self.counter = itertools.count()
+        self.heap = [(0.0, next(self.counter), 0)]
+        self.expansions = self.attempts = 0
+
+    def pop(self, count: int) -> list[int]:
+        batch = [heapq.heappop(self.heap)[2] for _ in range(min(count, len(self.heap)))]
+        self.expansions += len(batch)
+        return batch
+
+    def push(self, batch, origin, q_new, c_new, new_points, cost, h) -> None:
+        """The successors not yet visited (by their reduced-space node), with their costs."""
+        weight = self.search.settings.heuristic_weight
+        for parent_slot, q_next, c_next, step_cost, h_next, key in zip(
+                origin.tolist(), q_new, c_new, cost.tolist(), h.tolist(), self.search.keys(q_new, new_points)):
+            if key in self.visited:
+                continue
+            self.visited.add(key)
+            parent = batch[parent_slot]
+            self.configs.append(q_next)
+            self.clearances.append(c_next)
+            self.parents.append(parent)
+            self.costs.append(self.costs[parent] + step_cost)
+            heapq.heappush(self.heap, (self.costs[-1] + weight * h_next, next(self.counter), len(self.configs) - 1))
+
+    def path(self, node: int) -> list[np.ndarray]:
         path = []
         while node >= 0:
-            path.append(configs[node])
-            node = parents[node]
+            path.append(self.configs[node])
+            node = self.parents[node]
         return path[::-1]
+
+    def outcome(self, path, timed_out: bool = False) -> SearchOutcome:
+        return SearchOutcome(path, self.expansions, timed_out, self.attempts,
+                             (np.array(self.configs), np.array(self.parents)))
