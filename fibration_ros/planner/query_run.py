@@ -62,6 +62,7 @@ class QueryRun:
         self.base_checked = False   # the base stage's proofs were tried (on cached stages)
         self.first_slice = True     # the first slice after R_2R is still to come
         self.search_spent = 0.0     # nominal seconds the bidirectional slices have had
+        self.timings["setup"] = deadline.elapsed()   # the run's own preparation, from the budget's start
 
     def run(self) -> PlanResult:
         return (self.trivial_proofs() or self.cheap_searches() or self.stage_attempts()
@@ -90,8 +91,10 @@ class QueryRun:
     def infeasible(self, certificate: Certificate | None) -> PlanResult | None:
         if certificate is None:
             return None
-        certificate.evidence.setdefault("goal_kind", self.goal_query.kind)
-        return self.finish(outcomes.infeasible(self.scene.arm, certificate, self.goal_query))
+        with self.step("answer"):
+            certificate.evidence.setdefault("goal_kind", self.goal_query.kind)
+            result = outcomes.infeasible(self.scene.arm, certificate, self.goal_query)
+        return self.finish(result)
 
     def answer(self, path) -> PlanResult | None:
         """The verified trajectory of a found path (None, noted, when it fails verification)."""
@@ -102,7 +105,8 @@ class QueryRun:
         search_seconds = self.deadline.spent()
         with self.step("shortcut"):
             path = self.search.polish(path, search_seconds, self.deadline.at)
-        self.stats["search"] = self.search.summary()
+        with self.step("answer"):
+            self.stats["search"] = self.search.summary()
         result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
@@ -213,7 +217,9 @@ class QueryRun:
             result = self.answer(path)
             if result:
                 return result
-        summary = self.search.summary()
-        self.stats["search"] = summary
-        timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
-        return self.finish(outcomes.unknown(self.scene.arm, self.tried, summary, timed_out))
+        with self.step("answer"):
+            summary = self.search.summary()
+            self.stats["search"] = summary
+            timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
+            result = outcomes.unknown(self.scene.arm, self.tried, summary, timed_out)
+        return self.finish(result)

@@ -123,3 +123,22 @@ def test_reproducers(path):
         assert result.status is not opposite, result.certificate
     else:
         assert attack.referee(scenario, result, {}, oracle_cells={2: 100, 3: 32}, witness_budget=0.5) is None
+
+
+POSE_2R = sorted((Path(__file__).resolve().parent / "goal_kinds").glob("unknown_oracle_2r_pose_*.yaml"))
+
+
+@pytest.mark.parametrize("path", POSE_2R, ids=[p.stem for p in POSE_2R])
+def test_the_2r_pose_reproducers_are_decided(path):
+    """2R pose goals among obstacles, whose torus-oracle witness (saved beside) passes the
+    independent checker: a 2R arm cannot aim its tip and its last link at once, so the pose's
+    goal configurations are the tip's solutions within the orientation tolerance; answered."""
+    import numpy as np
+    from oracles.independent_checker import check_trajectory
+    scenario = load_scenario(path)
+    witness = np.load(path.with_name(f"{path.stem}_witness.npy"))
+    assert check_trajectory(scenario.scene, scenario.query, witness).ok
+    result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=3.0)
+    assert result.status is Status.FEASIBLE, result.message
+    report = check_trajectory(scenario.scene, scenario.query, result.trajectory.positions)
+    assert report.ok, report.detail
