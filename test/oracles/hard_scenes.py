@@ -79,15 +79,20 @@ def caged_last_link(n: int, seed: int) -> Scenario | None:
                     Query(tuple(map(float, start)), tuple(map(float, goal)), tolerance))
 
 
+def first_valid(make, count: int, first_seed: int = 0) -> list:
+    """The first ``count`` draws ``make(seed)`` gives that are not None, seeds first_seed, ..."""
+    found, seed = [], first_seed
+    while len(found) < count:
+        made = make(seed)
+        if made is not None:
+            found.append(made)
+        seed += 1
+    return found
+
+
 def caged_last_links(n: int, count: int, first_seed: int = 0) -> list[Scenario]:
     """The first ``count`` valid caged-last-link scenes of n links from seeds first_seed, ..."""
-    scenes, seed = [], first_seed
-    while len(scenes) < count:
-        scene = caged_last_link(n, seed)
-        if scene is not None:
-            scenes.append(scene)
-        seed += 1
-    return scenes
+    return first_valid(lambda seed: caged_last_link(n, seed), count, first_seed)
 
 
 def _pocket_wall(tip, direction, half_width: float, depth: float, bottom_gap: float, rng) -> PolygonObstacle:
@@ -161,13 +166,7 @@ def thick_link_pocket(n: int, seed: int, clearance: float) -> tuple[Scenario, np
 
 def thick_link_pockets(n: int, count: int, clearance: float, first_seed: int = 0) -> list:
     """The first ``count`` valid (scenario, witness) pocket draws of n links."""
-    found, seed = [], first_seed
-    while len(found) < count:
-        made = thick_link_pocket(n, seed, clearance)
-        if made is not None:
-            found.append(made)
-        seed += 1
-    return found
+    return first_valid(lambda seed: thick_link_pocket(n, seed, clearance), count, first_seed)
 
 
 def _polygon_clearance(scene: Scene, q) -> float:

@@ -47,7 +47,8 @@ import numba
 import numpy as np
 
 from oracles.torus_oracle import (BLOCKED, DEPTH_SAMPLES, FREE, MARGIN, MAY_REACH, REACHING, _compiled_obstacles,
-                          _nb_inside, _nb_point_segment_distance, _nb_segment_segment_distance)
+                                  _nb_inside, _nb_polygon_depth,
+                                  _nb_segment_segment_distance)
 
 UNSET = 128          # a root cell not classified yet
 SEEN = 1
@@ -111,12 +112,7 @@ def _polygon_status(xs, ys, levers, k, h, bound, length, edges, first, last, dis
         return 0, free   # no point of the link comes within ``bound`` of the grown polygon
     for s in samples:
         px, py = ax + s * (bx - ax), ay + s * (by - ay)
-        boundary = np.inf
-        for e in range(first, last):
-            boundary = min(boundary, _nb_point_segment_distance(px, py, edges[e, 0], edges[e, 1],
-                                                                edges[e, 2], edges[e, 3]))
-        depth = (boundary if _nb_inside(px, py, edges, first, last) else -boundary) + radius
-        if depth > _point_bound(px, py, xs, ys, levers, k, h):
+        if _nb_polygon_depth(px, py, edges, first, last, radius) > _point_bound(px, py, xs, ys, levers, k, h):
             return BLOCKED, False
     if free:
         to_edges = np.inf

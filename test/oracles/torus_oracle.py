@@ -163,6 +163,16 @@ def _nb_inside(px, py, edges, first, last):
     return inside
 
 
+@numba.njit(cache=True, inline="always")
+def _nb_polygon_depth(px, py, edges, first, last, radius):
+    """How deep the point lies in one polygon grown by ``radius`` (its distance to the boundary,
+    signed: negative outside)."""
+    boundary = np.inf
+    for e in range(first, last):
+        boundary = min(boundary, _nb_point_segment_distance(px, py, edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]))
+    return (boundary if _nb_inside(px, py, edges, first, last) else -boundary) + radius
+
+
 @numba.njit(cache=True)
 def _nb_segment_status(ax, ay, bx, by, bound, circles, near_circles, circle_count, edges, polygon_edges,
                        near_polygons, polygon_count, radius, samples):
@@ -181,12 +191,7 @@ def _nb_segment_status(ax, ay, bx, by, bound, circles, near_circles, circle_coun
         first, last = polygon_edges[p], polygon_edges[p + 1]
         for s in samples:
             px, py = ax + s * (bx - ax), ay + s * (by - ay)
-            boundary = np.inf
-            for e in range(first, last):
-                boundary = min(boundary, _nb_point_segment_distance(px, py, edges[e, 0], edges[e, 1],
-                                                                    edges[e, 2], edges[e, 3]))
-            depth = (boundary if _nb_inside(px, py, edges, first, last) else -boundary) + radius
-            if depth > bound:
+            if _nb_polygon_depth(px, py, edges, first, last, radius) > bound:
                 return BLOCKED
         if free:
             to_edges = np.inf
@@ -503,13 +508,8 @@ def generated_scene(family: str, seed: int, n: int = 3):
 
 def generated_scenes(family: str, count: int, first_seed: int = 0, n: int = 3):
     """The first ``count`` valid scenes of a family, from seeds first_seed, first_seed + 1, ..."""
-    scenes, seed = [], first_seed
-    while len(scenes) < count:
-        scene = generated_scene(family, seed, n)
-        if scene is not None:
-            scenes.append(scene)
-        seed += 1
-    return scenes
+    from oracles.hard_scenes import first_valid
+    return first_valid(lambda seed: generated_scene(family, seed, n), count, first_seed)
 
 
 def main(argv=None) -> int:

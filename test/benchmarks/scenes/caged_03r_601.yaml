@@ -26,4 +26,4 @@ obstacles:
 start: [1.457943, 1.892403, 0.505076]
 goal: [-3.750801, -0.81947]
 goal_tolerance: 0.02
-proof: whole-torus conservative grid, 160 cells per joint (test/oracles/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)
+proof: whole-torus conservative grid, 160 cells per joint (test/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)

@@ -25,5 +25,5 @@ obstacles:
 start: [-0.526149, -2.478374, 2.224034]
 goal: [2.849753, 1.336184]
 goal_tolerance: 0.02
-proof: 'unlabelled: the whole-torus conservative grid (160 cells per joint) decides neither way (test/oracles/torus_oracle.py as on
+proof: 'unlabelled: the whole-torus conservative grid (160 cells per joint) decides neither way (test/torus_oracle.py as on
   branch lift at 17738c4) (torus_oracle)'

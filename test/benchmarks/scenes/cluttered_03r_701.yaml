@@ -61,4 +61,4 @@ obstacles:
 start: [-1.676864, -0.955535, 0.224961]
 goal: [2.074677, 2.119526]
 goal_tolerance: 0.02
-proof: whole-torus conservative grid, 160 cells per joint (test/oracles/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)
+proof: whole-torus conservative grid, 160 cells per joint (test/torus_oracle.py as on branch lift at 17738c4) (torus_oracle)

@@ -75,5 +75,5 @@ obstacles:
 start: [1.452362, 1.220688, -1.312001]
 goal: [-1.119291, 0.436073]
 goal_tolerance: 0.02
-proof: 'unlabelled: the whole-torus conservative grid (160 cells per joint) decides neither way (test/oracles/torus_oracle.py as on
+proof: 'unlabelled: the whole-torus conservative grid (160 cells per joint) decides neither way (test/torus_oracle.py as on
   branch lift at 17738c4) (torus_oracle)'
