@@ -176,7 +176,7 @@ class QueryRun:
         with self.step("search"):
             direct = self.search.direct()
         return (self.answer(direct) or self.grow(0.4 * slice_seconds)
-                or self.base_proofs() or self.grow(0.6 * slice_seconds))
+                or self.base_proofs() or self.grow(0.6 * slice_seconds) or self._tighten_margin())
 
     # ---- the stages ------------------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
@@ -186,17 +186,17 @@ class QueryRun:
         result, chain = StageAttempt(self).run()
         if result is not None or chain is None or self.deadline.passed():
             return result
-        self._tighten_margin()
-        return RefinementPasses(self, chain).run()
+        return self._tighten_margin() or RefinementPasses(self, chain).run()
 
     # ---- neither ---------------------------------------------------------------------------
-    def _tighten_margin(self) -> None:
+    def _tighten_margin(self) -> PlanResult | None:
         """When every goal configuration drawn was free only closer to the obstacles than the
         search's safety margin (a pocket barely wider than the link), search again with a margin
-        that fits them: the motions stay certified, with less room to spare."""
+        that fits them, from its straight motions on: the motions stay certified, with less room
+        to spare. Its answer, if those motions give one."""
         sampler = self.search.sampler
         if len(sampler.found) or sampler.tight_clearance <= 0:
-            return
+            return None
         with self.step("search"):
             clearance = min(sampler.tight_clearance, float(self.context.validity.link_clearances(self.start).min()))
             checker = self.context.search_checker(clearance)
@@ -205,13 +205,18 @@ class QueryRun:
                                        clock=self.deadline.clock)
         self.tried.append({"outcome": f"every goal configuration drawn was free by less than the safety margin: "
                                       f"searched again with a margin below {clearance:.4f} m"})
+        with self.step("search"):
+            path = self.search.direct()
+        return self.answer(path)
 
     def unknown(self) -> PlanResult:
         """The rest of the budget to the search (unless the stages ran out of it), then
         ``unknown`` with what each resolution tried and how far the search came."""
         if not self.deadline.passed():
             # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
-            self._tighten_margin()
+            result = self._tighten_margin()
+            if result:
+                return result
             with self.step("search"):
                 path = self.search.grow(self.deadline.at)
             result = self.answer(path)

@@ -18,7 +18,7 @@ import numpy as np
 from fibration_ros.search.goal_sampler import GoalSampler, JointGoalSampler, PoseGoalSampler
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import tip_position
-from fibration_ros.search.goal_side import GoalSide
+from fibration_ros.search.goal_side import APPROACH_ROOTS, GoalSide
 from fibration_ros.search.polish import RETARGETS, Polisher
 from fibration_ros.search.rrt_connect import BidirectionalTree
 from fibration_ros.search.reduced_space import ReducedSpaceSearch, SearchSettings
@@ -92,7 +92,10 @@ class AnswerSearch:
     def direct(self) -> list[np.ndarray] | None:
         """The cheapest answer: one straight joint motion from the start onto a goal configuration."""
         new = self._draw_goals(FIRST_DRAW_SEEDS, roots=FIRST_ROOTS)
-        return self._direct(new)
+        path = self._direct(new)
+        if path is None:
+            self.goals.approach(new[:APPROACH_ROOTS])   # the tree will grow from them: the way out
+        return path
 
     def _direct(self, targets: np.ndarray) -> list[np.ndarray] | None:
         if not len(targets):

@@ -16,8 +16,10 @@ import numpy as np
 from fibration_ros.core.joint_space import JointSpace
 from fibration_ros.core.kinematics import damped_pseudo_inverse, joint_positions, point_jacobian
 
-# the chain backs the tip out by the last link's length, in this many steps
-RETRACTION_STEPS = 8
+# the chain backs the tip out by the last link's length, in this many steps: a straight joint
+# motion between two of them turns the pivot off the axis by about the square of its step over
+# the arm's reach (8 steps of 0.1 m: about 1 mm, as wide as a pocket's play; 32 steps: 0.1 mm)
+RETRACTION_STEPS = 32
 NEWTON_ITERATIONS = 6
 # the pivot's error the continuation accepts (m): the certified motions decide, not this
 PIVOT_ERROR = 1e-6

@@ -35,7 +35,9 @@ class GoalSide:
 
     def draw(self, seeds: int, hints: np.ndarray | None, roots: int) -> np.ndarray:
         """New goal configurations; the ``roots`` whose arms lie nearest the start's join the
-        goal tree (a flood of far roots would spread the goal side thin)."""
+        goal tree (a flood of far roots would spread the goal side thin). The first draw's roots
+        get their approach chains only once the straight motions onto them failed
+        (``AnswerSearch.direct``), which answer most queries."""
         if len(self.sampler.found) >= MAX_GOAL_ROOTS:
             return np.zeros((0, self.arm.n))
         began = time.perf_counter()
@@ -44,17 +46,25 @@ class GoalSide:
         new = sampler.draw(seeds, hints)
         self.clock.charge(DRAW_SECONDS + NEWTON_ITERATION_SECONDS * (sampler.newton_iterations - iterations)
                           + NEWTON_SECONDS * (sampler.newton_work - steps))
-        self.root(new[:roots])
+        self.root(new[:roots], approach=sampler.draws > 1)
         self.seconds += time.perf_counter() - began
         return new
 
-    def root(self, goals: np.ndarray) -> None:
-        """Root ``goals`` in the goal tree; the first APPROACH_ROOTS of them with their approach
-        chains, each motion certified (a chain is cut at its first uncertified motion)."""
-        self.tree.add_goals(goals[APPROACH_ROOTS:])
-        goals = goals[:APPROACH_ROOTS]
-        if not len(goals) or self.arm.n < 2:
+    def root(self, goals: np.ndarray, approach: bool = True) -> None:
+        """Root ``goals`` in the goal tree; with ``approach`` the first APPROACH_ROOTS of them
+        with their approach chains, each motion certified (a chain is cut at its first
+        uncertified motion)."""
+        if not approach:
             self.tree.add_goals(goals)
+            return
+        self.tree.add_goals(goals[APPROACH_ROOTS:])
+        self.approach(goals[:APPROACH_ROOTS])
+
+    def approach(self, goals: np.ndarray) -> None:
+        """Root each of ``goals`` with its approach chain (a root already in the tree is rooted
+        again, with the chain hanging from it). A 2R arm's one proximal link cannot carry the
+        pivot along a line: no chain."""
+        if not len(goals) or self.arm.n < 3:
             return
         chains, valid, iterations = retraction(self.checker.lengths, self.space, goals)
         self.clock.charge(NEWTON_ITERATION_SECONDS * iterations)
