@@ -72,6 +72,14 @@ class SparseRows:
         self.packed = np.zeros((0, (samples + 7) // 8), dtype=np.uint8)
         self.computed_rows = 0
 
+    def update(self, added, removed) -> int:
+        """An obstacle change: the rows are forgotten (computed again when a pass asks), as the
+        sub-cells a pass needs depend on the sets the change rebuilds anyway. Returns how many."""
+        forgotten = len(self.keys)
+        self.keys = np.zeros(0, dtype=np.int64)
+        self.packed = np.zeros((0, self.packed.shape[1]), dtype=np.uint8)
+        return forgotten
+
     def _known(self, index: np.ndarray) -> np.ndarray:
         if not len(self.keys):
             return np.zeros(len(index), dtype=bool)

@@ -5,7 +5,7 @@ from fibration_ros.core.densify import densify
 from fibration_ros.planner import FibrationPlanner, Resolution
 from fibration_ros.core.result import Reason, Status
 from fibration_ros.core.scenario_file import load_scenario
-from fibration_ros.core.scene import Query, SceneError
+from fibration_ros.core.scene import Query, Scene, SceneError
 
 from oracles.independent_checker import check_trajectory
 
@@ -194,3 +194,19 @@ def test_goal_configurations_and_search_stay_inside_the_limits():
     query = Query((3.3, 0.2, 0.1, 0.0), (-1.2, -1.5), 0.02)
     report = check_trajectory(scene, query, densify(path, 0.05))
     assert report.ok, report.detail
+
+
+def test_an_obstacle_change_after_a_refinement_pass_plans_as_a_fresh_planner():
+    """The refinement passes' cached sub-cell rows follow an obstacle change (they are
+    forgotten), so a planner that refined before answers as a new one does."""
+    from fibration_ros.core.scene import Circle
+    from oracles.hard_scenes import caged_last_links
+    scenario = caged_last_links(4, 1, first_seed=6)[0]
+    planner = FibrationPlanner(scenario.scene)
+    first = planner.plan(scenario.query, time_budget=5.0)
+    assert first.status is Status.INFEASIBLE and first.certificate.evidence["refined_depth_allowed"] == 1
+    moved = scenario.scene.obstacles[:-1] + (Circle((-2.0, -2.0), 0.1),)   # the cage opened
+    planner.update_obstacles(moved)
+    fresh = FibrationPlanner(Scene(scenario.scene.arm, moved)).plan(scenario.query, time_budget=5.0)
+    again = planner.plan(scenario.query, time_budget=5.0)
+    assert again.status is fresh.status, (again.message, fresh.message)
