@@ -17,8 +17,11 @@ from fibration_ros.stages.workspace import StageWorkspace
 
 MAX_GOAL_ROOTS = 4000
 GOAL_HINT_CELLS = 64
-# the roots of each draw that get their approach chain (the nearest to the start's arm first)
+# the roots of each draw that get their approach chain (the nearest to the start's arm first),
+# when their last link is this close to an obstacle (m, beyond the search's margin): a link in a
+# pocket or a slot; one farther from everything leaves the way it likes
 APPROACH_ROOTS = 4
+APPROACH_CLEARANCE = 0.02
 
 
 class GoalSide:
@@ -52,19 +55,20 @@ class GoalSide:
 
     def root(self, goals: np.ndarray, approach: bool = True) -> None:
         """Root ``goals`` in the goal tree; with ``approach`` the first APPROACH_ROOTS of them
-        with their approach chains, each motion certified (a chain is cut at its first
-        uncertified motion)."""
-        if not approach:
-            self.tree.add_goals(goals)
-            return
-        self.tree.add_goals(goals[APPROACH_ROOTS:])
-        self.approach(goals[:APPROACH_ROOTS])
+        get their approach chains too (``approach``)."""
+        self.tree.add_goals(goals)
+        if approach:
+            self.approach(goals[:APPROACH_ROOTS])
 
     def approach(self, goals: np.ndarray) -> None:
-        """Root each of ``goals`` with its approach chain (a root already in the tree is rooted
-        again, with the chain hanging from it). A 2R arm's one proximal link cannot carry the
-        pivot along a line: no chain."""
+        """Root each of ``goals`` whose last link lies within APPROACH_CLEARANCE of an obstacle
+        with its approach chain (a root already in the tree is rooted again, with the chain
+        hanging from it; each motion certified, a chain cut at its first uncertified one). A 2R
+        arm's one proximal link cannot carry the pivot along a line: no chain."""
         if not len(goals) or self.arm.n < 3:
+            return
+        goals = goals[self.checker.link_clearances(goals)[:, -1] < APPROACH_CLEARANCE]
+        if not len(goals):
             return
         chains, valid, iterations = retraction(self.checker.lengths, self.space, goals)
         self.clock.charge(NEWTON_ITERATION_SECONDS * iterations)
