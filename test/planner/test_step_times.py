@@ -24,7 +24,10 @@ SCENES = {
 @pytest.mark.parametrize("name", sorted(SCENES))
 @pytest.mark.parametrize("budget", [0.3, 2.0])
 def test_the_listed_steps_add_up_to_the_total(name, budget):
+    """In a warm process (a plan of the scene before: a first plan's imports and garbage are
+    the process's) with a cold planner."""
     scenario = SCENES[name]()
+    FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=budget)
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=budget)
     times = result.stats["time_s"]
     listed = sum(seconds for step, seconds in times.items() if step not in ("total", "prepare"))
