@@ -1,7 +1,7 @@
 """One query, worked in the order of what an answer costs.
 
 The stage-0 proofs and link 1's arc, one straight motion onto a goal configuration, the base
-stage's proofs, a short bidirectional search, then the lifts (the proof attempt, ``stage_attempt``)
+stage's proofs, a short bidirectional search, then the lifts (the proof attempt, ``chain_attempt``)
 each followed by a search slice, so whichever answer is cheaper arrives first; once a chain is
 complete its sets guide the search, and refinement passes (``refinement_passes``) take turns
 with the search while the budget allows. When neither a verified trajectory nor a proof comes,
@@ -28,13 +28,13 @@ from fibration_ros.core.scene import Query
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
+from fibration_ros.planner.chain_attempt import FIRST_SLICE_SHARE, ChainAttempt
 from fibration_ros.planner.refinement_passes import RefinementPasses
-from fibration_ros.planner.stage_attempt import StageAttempt
 from fibration_ros.search.answer_search import AnswerSearch
 
-# bidirectional slices before the base stage (at most this share of the budget)
+# (nominal seconds of the work clock, about wall seconds on the reference machine)
+# the bidirectional slice before the base stage (at most FIRST_SLICE_SHARE of the budget)
 PRE_STAGE_SLICE_SECONDS = 0.005
-FIRST_SLICE_SHARE = 0.1
 
 class QueryRun:
     """One query against one planner's context, answered once (``run``): a verified feasible
@@ -42,7 +42,7 @@ class QueryRun:
     a step it expects to end past the deadline, and every step returns the answer it found or
     None."""
 
-    def __init__(self, context: RunContext, query: Query, deadline: Deadline, timing, max_joint_step,
+    def __init__(self, context: RunContext, query: Query, deadline: Deadline, limits, max_joint_step,
                  seed: int = 0):
         # ``query``: the point goal every proof and guide of the point goals reads (a pose or a
         # joint goal's tip relaxation, whose goal set holds the goal's: its proofs hold for the
@@ -51,7 +51,7 @@ class QueryRun:
         self.context, self.scene, self.query = context, context.scene, query.tip_relaxation(context.scene.arm)
         self.goal_query = query
         self.target = None if query.kind == "point" else query
-        self.deadline, self.timing, self.max_joint_step = deadline, timing, max_joint_step
+        self.deadline, self.limits, self.max_joint_step = deadline, limits, max_joint_step
         self.seed = seed   # the search's random draws
         self.timings: dict[str, float] = {}
         self.checks_before = context.link_checks()
@@ -107,7 +107,7 @@ class QueryRun:
             path = self.search.polish(path, search_seconds, self.deadline.at)
         with self.step("answer"):
             self.stats["search"] = self.search.summary()
-        result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
+        result = self.context.trajectory(path, self.goal_query, self.limits, self.max_joint_step, self.timings)
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
             return None
@@ -169,9 +169,9 @@ class QueryRun:
         """One straight motion onto a goal configuration, 2 ms of bidirectional search, the
         base stage's proofs, 3 ms more search, before any lattice stage: many queries need no
         more. The motion goes first: it answers the easy feasible queries at the cost of the
-        goal draw; the first 2 ms of search answer most of the rest before the occupancy (13 ms
-        at 256^2) and cost the base stage's proofs about 3 ms; a pinned link 1 was proved
-        before either."""
+        goal draw; the first 2 ms of search answer most of the rest before the occupancy, for
+        a small delay of the base stage's proofs (docs/performance.md: what the tuning
+        constants rest on); a pinned link 1 was proved before either."""
         slice_seconds = min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget)
         with self.step("search"):
             direct = self.search.direct()
@@ -181,9 +181,9 @@ class QueryRun:
     # ---- the stages ------------------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
         """The chain at the planner's resolution with search slices between its lifts
-        (``StageAttempt``), then refinement passes where it leaves the answer undecided
+        (``ChainAttempt``), then refinement passes where it leaves the answer undecided
         (``RefinementPasses``), taking turns with the search."""
-        result, chain = StageAttempt(self).run()
+        result, chain = ChainAttempt(self).run()
         if result is not None or chain is None or self.deadline.passed():
             return result
         return self._tighten_margin() or RefinementPasses(self, chain).run()

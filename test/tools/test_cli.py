@@ -1,6 +1,10 @@
 import json
 import subprocess
 import sys
+
+import numpy as np
+
+from oracles.independent_checker import interpolation_extremes
 from repo_paths import SCENARIOS
 
 
@@ -40,3 +44,19 @@ def test_bad_input_exits_2_with_one_line():
         done = run(*args)
         assert done.returncode == 2
         assert done.stdout == "" and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+def test_the_cli_times_with_jerk_limits_and_refuses_bad_ones():
+    done = run(SCENARIOS / "paper_3r.yaml", "--json", "--max-joint-velocity", "0.5,0.8,1.0",
+                   "--max-joint-acceleration", "0.7", "--max-joint-jerk", "2,3,4")
+    assert done.returncode == 0, done.stderr
+    trajectory = json.loads(done.stdout)["trajectory"]
+    t, q, v, a = (np.array(trajectory[key]) for key in ("time_from_start", "positions", "velocities", "accelerations"))
+    peaks = interpolation_extremes(t, q, v, a)
+    assert np.all(peaks["jerk"] <= [2, 3, 4]) and np.all(peaks["acceleration"] <= 0.7)
+    assert np.all(peaks["velocity"] <= [0.5, 0.8, 1.0])
+    free = json.loads(run(SCENARIOS / "paper_3r.yaml", "--json", "--max-joint-acceleration", "0.7").stdout)
+    assert free["trajectory"]["time_from_start"][-1] < t[-1]
+    for bad in (["--max-joint-jerk", "0"], ["--max-joint-jerk", "1,2"], ["--max-joint-jerk", "inf"]):
+        done = run(SCENARIOS / "paper_3r.yaml", *bad)
+        assert done.returncode == 2 and done.stdout == "" and len(done.stderr.strip().splitlines()) == 1, done.stderr

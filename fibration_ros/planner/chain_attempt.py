@@ -1,7 +1,10 @@
-"""The stage chain at the planner's resolution, worked against the search: each lift is
-followed by a search slice (half as long as the lift), so whichever answer is cheaper arrives
-first; once the chain is complete its sets guide the search (goal seeds, then the reduced-space
-A* inside the start's R_(n-1)R)."""
+"""The chain of stage workspaces at the planner's resolution worked for a query (``ChainAttempt``):
+its proofs with a search slice after each lift (half as long as the lift), so whichever answer is
+cheaper arrives first; once the chain is complete its sets guide the search (goal seeds, then the
+reduced-space A* inside the start's R_(n-1)R). A step of the query run (query_run.QueryRun),
+whose deadline, search and notes it uses; where the chain leaves the answer undecided the
+refinement passes follow (refinement_passes). Every slice and every "does it fit" is in nominal
+seconds of the run's work clock."""
 from __future__ import annotations
 
 import math
@@ -16,7 +19,8 @@ from fibration_ros.stages.chain import StageChain, base_stage_seconds
 # once a chain is complete (docs/performance.md: the search slices)
 SEARCH_SHARE = 0.3
 SEARCH_SECONDS = 0.03
-# the bidirectional slice right after the base stage (at most this share of the budget)
+# the bidirectional slice right after the base stage (at most this share of the budget, as the
+# one before it: query_run)
 FIRST_SLICE_SECONDS = 0.015
 FIRST_SLICE_SHARE = 0.1
 # after each lift the search gets this share of the lift's time, so a proof costs at most
@@ -25,7 +29,7 @@ SLICE_PER_LIFT = 0.5
 MIN_SLICE_SECONDS = 0.003
 
 
-class StageAttempt:
+class ChainAttempt:
     """The chain of one query run (``run``: the answer or None, and the chain, None when the
     start's base cell counts as blocked); it never starts a lift it expects to end past the
     deadline, and notes in the run's ``tried`` what the chain left undecided."""
