@@ -28,7 +28,9 @@ NEWTON_ITERATIONS = 40
 STALL_WINDOW = 6
 # two goal configurations closer than this (rad, largest joint difference) count as one
 DISTINCT = 0.05
-# the first draw's seeds that also solve for the start's last-link angle (``_start_angle``)
+# the second draw's seeds that also solve for the start's last-link angle (``_start_angle``): the
+# first draw's straight motions answer most queries without them, and an easy query's first draw is
+# most of its search
 WRIST_SEEDS = 8
 
 
@@ -263,7 +265,7 @@ class GoalSampler(BatchedNewton):
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         found = self._newton_on(q, held, self.lengths, self.target, self.accept)
-        if self.draws > 1 or len(self.lengths) < 3:
+        if self.draws != 2 or len(self.lengths) < 3:
             return found
         return np.vstack([found, self._start_angle(q[:WRIST_SEEDS])])
 
