@@ -15,7 +15,8 @@
 
 `label` decides a scene by a whole-torus conservative grid when test/oracles/torus_oracle.py is present
 (``torus_oracle.decide(scenario, cells_per_joint) -> "feasible" | "infeasible" | None``, from the
-lift branch; ORACLE_CELLS per joint, 3R only). Without it (and at 4R),
+lift branch; ORACLE_CELLS per joint, 3R only), and 4R and 5R scenes by the adaptive whole-box grid
+(test/oracles/torus_octree.py, to OCTREE_DEPTH within OCTREE_NODES cells). Where neither decides,
 the only proof available here is a path: the full-grid BFS baseline (grid_baseline.py, N = 64) is
 run and its path, if the independent checker accepts it, proves "feasible". A BFS that finds no
 path proves nothing about the continuous problem, so such a scene stays unlabelled (expect
@@ -38,8 +39,12 @@ TRAP_GAP = (0.015, 0.04)      # metres between a hugging circle and the start ar
 TRAP_CLEARANCE = 0.01         # what the witness motion keeps from every hugging circle
 LABEL_GRID = 64               # the BFS baseline's cells per joint when it labels a scene
 # torus oracle cells per joint (4.1 M cells at 3R); at 4R the N^4 cells that fit in memory (N = 40)
-# decided none of our 4R scenes, so 4R scenes are labelled by the grid BFS path alone
+# decided none of our 4R scenes, so 4R and 5R scenes go to the adaptive oracle below instead
 ORACLE_CELLS = {3: 160}
+# 4R and 5R scenes: the adaptive whole-box oracle (test/oracles/torus_octree.py) to this depth
+# and at most this many cells (a cluttered 4R scene's free space floods millions)
+OCTREE_DEPTH = 6
+OCTREE_NODES = 20_000_000
 
 
 def _scenes():
@@ -203,21 +208,30 @@ def label(data: dict, cache_path: Path) -> dict:
         torus_oracle = None
     cells = ORACLE_CELLS.get(len(data["robot"]["link_lengths"]))
     oracle = torus_oracle is not None and cells is not None
+    octree = not oracle and len(data["robot"]["link_lengths"]) in (4, 5)
     stale = entry is None or entry["fingerprint"] != key
-    if not stale and entry["expect"] is None and oracle and entry["by"] != "torus_oracle":
+    if not stale and entry["expect"] is None and (oracle or octree) and not entry["by"].startswith("torus_"):
         stale = True  # an oracle arrived: try again what the grid could not prove
     if stale:
         scenario = parse_scenario(data, data["name"])
-        if oracle:
+        expect = None
+        if octree:
+            from oracles import torus_octree
+            verdict = torus_octree.decide(scenario, max_depth=OCTREE_DEPTH, max_nodes=OCTREE_NODES)
+            expect, by = verdict.answer, "torus_octree"
+            proof = f"adaptive whole-box conservative grid, decided at depth {verdict.depth}"
+        elif oracle:
             expect, by = torus_oracle.decide(scenario, cells), "torus_oracle"
             proof = (f"whole-torus conservative grid, {cells} cells per joint" if expect else
                      f"unlabelled: the whole-torus conservative grid ({cells} cells per joint) "
                      f"decides neither way")
-        else:
-            expect, proof, by = _grid_label(scenario), None, "grid_baseline"
+        if expect is None and not oracle:
+            expect, by = _grid_label(scenario), ("torus_octree, grid_baseline" if octree else "grid_baseline")
+            undecided = (f"the adaptive whole-box grid (to depth {OCTREE_DEPTH}, {OCTREE_NODES} cells) decides "
+                         f"neither way and " if octree else "")
             proof = (f"full-grid BFS (N = {LABEL_GRID}) found a path the independent checker accepts"
-                     if expect else f"unlabelled: the N = {LABEL_GRID} grid BFS found no path, which "
-                     f"proves nothing for the continuous problem (no torus oracle installed)")
+                     if expect else f"unlabelled: {undecided}the N = {LABEL_GRID} grid BFS found no path, which "
+                     f"proves nothing for the continuous problem")
         entry = {"fingerprint": key, "expect": expect, "proof": proof, "by": by}
         cache[data["name"]] = entry
         cache_path.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n")

@@ -1,6 +1,7 @@
 name: caged_04r_611
 description: 'Generated (seed 611): 4 links; links 1..3 hemmed in by circles near the start, the last link between two posts
   beside its pivot; the goal is the tip of a random free configuration at least 1 m from the start''s tip.'
+expect: infeasible
 robot:
   link_lengths: [1.098198, 1.13467, 0.938419, 0.828713]
 obstacles:
@@ -28,5 +29,4 @@ obstacles:
 start: [-0.193488, 0.903854, -2.114191, -0.590259]
 goal: [1.091517, -2.216837]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: adaptive whole-box conservative grid, decided at depth 5 (torus_octree)

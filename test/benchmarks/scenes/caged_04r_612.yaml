@@ -1,6 +1,7 @@
 name: caged_04r_612
 description: 'Generated (seed 612): 4 links; links 1..3 hemmed in by circles near the start, the last link between two posts
   beside its pivot; the goal is the tip of a random free configuration at least 1 m from the start''s tip.'
+expect: infeasible
 robot:
   link_lengths: [0.924374, 0.989393, 1.133198, 0.953035]
 obstacles:
@@ -31,5 +32,4 @@ obstacles:
 start: [0.119251, -1.175227, -0.443715, -1.202724]
 goal: [-0.319149, -0.138905]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: adaptive whole-box conservative grid, decided at depth 5 (torus_octree)

@@ -1,6 +1,7 @@
 name: cluttered_04r_711
 description: 'Generated (seed 711): 4 links among 13 random circles and convex polygons; random free start, the goal the tip
   of another random free configuration.'
+expect: feasible
 robot:
   link_lengths: [0.955467, 0.874811, 1.1127, 1.057023]
 obstacles:
@@ -57,5 +58,4 @@ obstacles:
 start: [2.016885, 0.310859, -0.420267, -2.345011]
 goal: [0.541013, -0.778455]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: adaptive whole-box conservative grid, decided at depth 4 (torus_octree)

@@ -59,5 +59,5 @@ obstacles:
 start: [1.100718, 0.63819, 0.4932, 1.260173]
 goal: [3.658491, 0.604706]
 goal_tolerance: 0.02
-proof: 'unlabelled: the N = 64 grid BFS found no path, which proves nothing for the continuous problem (no torus oracle installed)
-  (grid_baseline)'
+proof: 'unlabelled: the adaptive whole-box grid (to depth 6, 20000000 cells) decides neither way and the N = 64 grid BFS found
+  no path, which proves nothing for the continuous problem (torus_octree, grid_baseline)'
