@@ -44,7 +44,8 @@ def retraction(lengths: np.ndarray, space: JointSpace, goals: np.ndarray,
         for _ in range(NEWTON_ITERATIONS):
             iterations += 1
             error = target - joint_positions(lengths[:-1], q[:, :-1])[:, -1]
-            moving = np.linalg.norm(error, axis=1) >= PIVOT_ERROR
+            # a chain already cut stays cut: its rows would only spend the iterations
+            moving = alive & (np.linalg.norm(error, axis=1) >= PIVOT_ERROR)
             if not moving.any():
                 break
             step = damped_pseudo_inverse(point_jacobian(lengths, q[moving], n - 1), 1e-4) @ error[moving][:, :, None]
