@@ -1,10 +1,14 @@
 """One query, worked in the order of what an answer costs.
 
 The stage-0 proofs and link 1's arc, one straight motion onto a goal configuration, the base
-stage's proofs, a short bidirectional search, then the lifts (the proof attempt) each followed by
-a search slice, so whichever answer is cheaper arrives first; once a chain is complete its sets
-guide the search, and finer chains follow while the budget allows. When neither a verified
-trajectory nor a proof comes, the answer is ``unknown`` with what each level left undecided.
+stage's proofs, a short bidirectional search, then the lifts (the proof attempt, ``chain_attempt``)
+each followed by a search slice, so whichever answer is cheaper arrives first; once a chain is
+complete its sets guide the search, and refinement passes (``refinement_passes``) take turns
+with the search while the budget allows. When neither a verified trajectory nor a proof comes,
+the answer is ``unknown`` with what each pass left undecided.
+
+Every step that takes time is timed under its own key of ``stats["time_s"]`` (``step``), so the
+listed steps add up to the total.
 
 The proofs are ``proof_rules`` (each a Certificate or None), the answers ``outcomes``; this
 module only schedules them against the ``Deadline``, whose clock counts work (core/work_clock):
@@ -14,6 +18,7 @@ take the same steps and give the same answer on every run, cached stages or not.
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import asdict
 
 import numpy as np
@@ -21,16 +26,15 @@ import numpy as np
 from fibration_ros.core.result import Certificate, PlanResult
 from fibration_ros.core.scene import Query
 from fibration_ros.planner import outcomes, proof_rules
-from fibration_ros.planner.chain_attempt import FIRST_SLICE_SHARE, ChainAttempt
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
+from fibration_ros.planner.chain_attempt import FIRST_SLICE_SHARE, ChainAttempt
+from fibration_ros.planner.refinement_passes import RefinementPasses
 from fibration_ros.search.answer_search import AnswerSearch
-from fibration_ros.stages.chain import StageCache
 
 # (nominal seconds of the work clock, about wall seconds on the reference machine)
 # the bidirectional slice before the base stage (at most FIRST_SLICE_SHARE of the budget)
 PRE_STAGE_SLICE_SECONDS = 0.005
-
 
 class QueryRun:
     """One query against one planner's context, answered once (``run``): a verified feasible
@@ -57,10 +61,21 @@ class QueryRun:
         self.search: AnswerSearch | None = None
         self.base_checked = False   # the base stage's proofs were tried (on cached stages)
         self.first_slice = True     # the first slice after R_2R is still to come
+        self.search_spent = 0.0     # nominal seconds the bidirectional slices have had
+        self.timings["setup"] = deadline.elapsed()   # the run's own preparation, from the budget's start
 
     def run(self) -> PlanResult:
         return (self.trivial_proofs() or self.cheap_searches() or self.stage_attempts()
                 or self.unknown())
+
+    @contextmanager
+    def step(self, name: str):
+        """Time what runs inside under ``stats["time_s"][name]`` (added up over the run)."""
+        began = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - began
 
     # ---- answers ---------------------------------------------------------------------------
     def finish(self, result: PlanResult) -> PlanResult:
@@ -76,20 +91,22 @@ class QueryRun:
     def infeasible(self, certificate: Certificate | None) -> PlanResult | None:
         if certificate is None:
             return None
-        certificate.evidence.setdefault("goal_kind", self.goal_query.kind)
-        return self.finish(outcomes.infeasible(self.scene.arm, certificate, self.goal_query))
+        with self.step("answer"):
+            certificate.evidence.setdefault("goal_kind", self.goal_query.kind)
+            result = outcomes.infeasible(self.scene.arm, certificate, self.goal_query)
+        return self.finish(result)
 
     def answer(self, path) -> PlanResult | None:
         """The verified trajectory of a found path (None, noted, when it fails verification)."""
         if path is None:
             return None
         # when the search had its first path (raw, as a sampling planner's first solution)
-        self.timings.setdefault("first_path", self.deadline.elapsed())
+        self.stats.setdefault("first_path_s", self.deadline.elapsed())
         search_seconds = self.deadline.spent()
-        shortcut_began = time.perf_counter()
-        path = self.search.polish(path, search_seconds, self.deadline.at)
-        self.timings["shortcut"] = time.perf_counter() - shortcut_began
-        self.stats["search"] = self.search.summary()
+        with self.step("shortcut"):
+            path = self.search.polish(path, search_seconds, self.deadline.at)
+        with self.step("answer"):
+            self.stats["search"] = self.search.summary()
         result = self.context.trajectory(path, self.goal_query, self.limits, self.max_joint_step, self.timings)
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
@@ -98,17 +115,21 @@ class QueryRun:
 
     def grow(self, seconds: float) -> PlanResult | None:
         """A bidirectional search slice of ``seconds`` (never past the deadline)."""
-        return self.answer(self.search.grow(self.deadline.within(seconds)))
+        began = self.deadline.spent()
+        with self.step("search"):
+            path = self.search.grow(self.deadline.within(seconds))
+        self.search_spent += self.deadline.spent() - began
+        return self.answer(path)
 
     # ---- the cheap proofs ------------------------------------------------------------------
     def trivial_proofs(self) -> PlanResult | None:
         """Stage 0 (reach, start, limits, goal region), link 1's arc, and the stages this
         planner has cached already."""
         context, scene, query = self.context, self.scene, self.query
-        float_clearance = context.validity.float_clearances(self.start)[0]
-        start_clearance = context.validity.certain_clearances(float_clearance, self.start)
-        certificate = proof_rules.stage_zero(context, query, self.start, float_clearance, self.target)
-        self.timings["trivial_checks"] = self.deadline.elapsed()
+        with self.step("trivial_checks"):
+            float_clearance = context.validity.float_clearances(self.start)[0]
+            start_clearance = context.validity.certain_clearances(float_clearance, self.start)
+            certificate = proof_rules.stage_zero(context, query, self.start, float_clearance, self.target)
         if certificate:
             return self.infeasible(certificate)
         if not (start_clearance > 0).all():
@@ -119,13 +140,15 @@ class QueryRun:
             chain = context.stages.chain(context.resolution, self.start, self.stats)
             self.base_checked = chain is not None
             for m in range(1, (chain.built if chain else 0) + 1):
-                result = self.infeasible(proof_rules.stage(scene, query, chain.get(m, self.stats),
-                                                           context.resolution, self.target))
-                if result:
-                    return result
-        checker = context.search_checker(float(start_clearance.min()))
-        self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start, seed=self.seed,
-                                   heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
+                with self.step("stage_proofs"):
+                    certificate = proof_rules.stage(scene, query, chain.get(m, self.stats), context.resolution,
+                                                    self.target)
+                if certificate:
+                    return self.infeasible(certificate)
+        with self.step("search"):
+            checker = context.search_checker(float(start_clearance.min()))
+            self.search = AnswerSearch(checker, query.goal, query.goal_tolerance, self.start, seed=self.seed,
+                                       heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
         return None
 
     def base_proofs(self) -> PlanResult | None:
@@ -133,8 +156,13 @@ class QueryRun:
         if self.base_checked:
             return None
         self.base_checked = True
-        return self.infeasible(proof_rules.base_component(self.context, self.query, self.start, self.stats,
-                                                          self.timings, self.target))
+        began, occupancy_before = time.perf_counter(), self.timings.get("base_occupancy", 0.0)
+        certificate = proof_rules.base_component(self.context, self.query, self.start, self.stats, self.timings,
+                                                 self.target)
+        # the occupancy it built is timed apart: the rest is the proofs' own time
+        occupancy = self.timings.get("base_occupancy", 0.0) - occupancy_before
+        self.timings["base_proofs"] = self.timings.get("base_proofs", 0.0) + time.perf_counter() - began - occupancy
+        return self.infeasible(certificate)
 
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
@@ -145,33 +173,58 @@ class QueryRun:
         a small delay of the base stage's proofs (docs/performance.md: what the tuning
         constants rest on); a pinned link 1 was proved before either."""
         slice_seconds = min(PRE_STAGE_SLICE_SECONDS, FIRST_SLICE_SHARE * self.deadline.budget)
-        return (self.answer(self.search.direct()) or self.grow(0.4 * slice_seconds)
-                or self.base_proofs() or self.grow(0.6 * slice_seconds))
+        with self.step("search"):
+            direct = self.search.direct()
+        return (self.answer(direct) or self.grow(0.4 * slice_seconds)
+                or self.base_proofs() or self.grow(0.6 * slice_seconds) or self._tighten_margin())
 
-    # ---- the stage attempts ----------------------------------------------------------------
+    # ---- the stages ------------------------------------------------------------------------
     def stage_attempts(self) -> PlanResult | None:
-        """The chain at the planner's resolution, then finer ones while they fit the budget,
-        each restricted to the one before (a local refinement: its work and its sets stay
-        inside the coarser sets, so it only ever closes the gap between them and the goal)."""
-        resolution, coarser, coarser_resolution = self.context.resolution, None, None
-        for level in range(self.context.max_refinements + 1):
-            within = coarser if coarser is not None and StageCache.nests(resolution, coarser_resolution) else None
-            result, refine, chain = ChainAttempt(self, resolution, level, within).run()
-            if result or not refine or self.deadline.passed():
-                return result
-            coarser, coarser_resolution, resolution = chain, resolution, resolution.refined()
-        return None
+        """The chain at the planner's resolution with search slices between its lifts
+        (``ChainAttempt``), then refinement passes where it leaves the answer undecided
+        (``RefinementPasses``), taking turns with the search."""
+        result, chain = ChainAttempt(self).run()
+        if result is not None or chain is None or self.deadline.passed():
+            return result
+        return self._tighten_margin() or RefinementPasses(self, chain).run()
 
     # ---- neither ---------------------------------------------------------------------------
+    def _tighten_margin(self) -> PlanResult | None:
+        """When every goal configuration drawn was free only closer to the obstacles than the
+        search's safety margin (a pocket barely wider than the link), search again with a margin
+        that fits them, from its straight motions on: the motions stay certified, with less room
+        to spare. Its answer, if those motions give one."""
+        sampler = self.search.sampler
+        if len(sampler.found) or sampler.tight_clearance <= 0:
+            return None
+        with self.step("search"):
+            clearance = min(sampler.tight_clearance, float(self.context.validity.link_clearances(self.start).min()))
+            checker = self.context.search_checker(clearance)
+            self.search = AnswerSearch(checker, self.query.goal, self.query.goal_tolerance, self.start, seed=self.seed,
+                                       heuristics=self.context.heuristics, target=self.target,
+                                       clock=self.deadline.clock)
+        self.tried.append({"outcome": f"every goal configuration drawn was free by less than the safety margin: "
+                                      f"searched again with a margin below {clearance:.4f} m"})
+        with self.step("search"):
+            path = self.search.direct()
+        return self.answer(path)
+
     def unknown(self) -> PlanResult:
         """The rest of the budget to the search (unless the stages ran out of it), then
         ``unknown`` with what each resolution tried and how far the search came."""
         if not self.deadline.passed():
             # nothing left to refine (or no finer stage fits): the search keeps the rest of the budget
-            result = self.answer(self.search.grow(self.deadline.at))
+            result = self._tighten_margin()
             if result:
                 return result
-        summary = self.search.summary()
-        self.stats["search"] = summary
-        timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
-        return self.finish(outcomes.unknown(self.scene.arm, self.tried, summary, timed_out))
+            with self.step("search"):
+                path = self.search.grow(self.deadline.at)
+            result = self.answer(path)
+            if result:
+                return result
+        with self.step("answer"):
+            summary = self.search.summary()
+            self.stats["search"] = summary
+            timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
+            result = outcomes.unknown(self.scene.arm, self.tried, summary, timed_out)
+        return self.finish(result)

@@ -19,9 +19,9 @@ def verified_answer(scene: Scene, validity: ArmChecker, path, query: Query, limi
     timed within ``limits``, its corners blended where each blend is certified as the controller
     will execute it and keeps ``margin`` (m) where the path does (``certified_blends``). The
     work's link checks count on ``validity``'s counter, its seconds in ``timings``."""
-    lift_began = time.perf_counter()
+    densify_began = time.perf_counter()
     positions = densify(path, max_joint_step)
-    timings["lift"] = time.perf_counter() - lift_began
+    timings["densify"] = time.perf_counter() - densify_began
     verify_began = time.perf_counter()
     check = verify_trajectory(scene, positions)
     validity.link_checks += check.link_checks

@@ -28,6 +28,10 @@ NEWTON_ITERATIONS = 40
 STALL_WINDOW = 6
 # two goal configurations closer than this (rad, largest joint difference) count as one
 DISTINCT = 0.05
+# the second draw's seeds that also solve for the start's last-link angle (``_start_angle``): the
+# first draw's straight motions answer most queries without them, and an easy query's first draw is
+# most of its search
+WRIST_SEEDS = 8
 
 
 def newton_target(lengths, goal: np.ndarray, tolerance: float) -> tuple[np.ndarray, float]:
@@ -62,117 +66,13 @@ def newton_target(lengths, goal: np.ndarray, tolerance: float) -> tuple[np.ndarr
     return goal, accept
 
 
-class GoalSampler:
-    """Goal configurations, drawn again and again while the search runs: each one collision-free,
-    inside the limits, with the tip within the tolerance of the goal, and not close to one found
-    before (seeds from both det J branches)."""
+class BatchedNewton:
+    """The damped Newton the samplers solve with, batched over seeds, inside ``space``'s limits;
+    it counts its work (``newton_iterations``, ``newton_work``) for the work clock."""
 
-    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
-                 rng: np.random.Generator, reached=None):
-        """``reached(q)``: the goal's own test (``Query.reached``) for a pose or joint goal;
-        None: the tip within ``tolerance`` of ``goal``."""
-        self.checker, self.space, self.rng = checker, space, rng
-        self._reached = reached
-        self.lengths = checker.lengths
-        self.goal = np.asarray(goal, dtype=float)
-        self.tolerance = tolerance
-        self.start = np.asarray(start, dtype=float)
-        self.target, self.accept = newton_target(self.lengths, self.goal, tolerance)
-        self.found = np.zeros((0, len(self.lengths)))
-        self.draws = 0
-        self.seeds_tried = 0
-        # the draws' cost (see work_clock): Newton iterations, and (row, joint) pairs they stepped
-        self.newton_iterations = 0
-        self.newton_work = 0
-
-    @property
-    def branches(self) -> dict[str, int]:
-        """How many goal configurations lie in each det J branch of the 2R base."""
-        up = int((np.sin(self.found[:, 1]) >= 0).sum())
-        return {"elbow_up": up, "elbow_down": len(self.found) - up}
-
-    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """(seeds, held): held[i, j] keeps joint j of seed i where it is during the Newton."""
-        n = len(self.lengths)
-        parts = [np.zeros((0, n)) if hints is None else np.asarray(hints, dtype=float).reshape(-1, n)]
-        held = np.zeros((0, n), dtype=bool)
-        if self.draws == 0:
-            # the start with its first k joints held, k = 1 .. n-1 (first rows: see ``_newton``)
-            held = np.arange(n)[None, :] < np.arange(1, n)[:, None]
-            parts.insert(0, np.repeat(self.start[None], len(held), axis=0))
-            parts.append(self.start[None])
-            parts.append(self.start + self.rng.normal(0.0, 0.5, (count // 2, n)))
-        elif len(self.found):
-            # walks along the manifold: random null-space moves from known goal configurations
-            origin = self.found[self.rng.integers(0, len(self.found), count // 2)]
-            jacobian = point_jacobian(self.lengths, origin, n)
-            move = self.rng.normal(0.0, 0.6, origin.shape)
-            move -= np.einsum("bkj,bj->bk", damped_pseudo_inverse(jacobian, 1e-3), np.einsum("bjk,bk->bj", jacobian, move))
-            parts.append(origin + move)
-        random = self.space.sample(self.rng, max(0, count - sum(len(p) for p in parts)))
-        # both det J branches of the 2R base get seeds
-        random[1::2, 1] = -random[1::2, 1]
-        parts.append(self.space.clip(random))
-        seeds = np.vstack(parts)
-        return seeds, np.vstack([held, np.zeros((len(seeds) - len(held), n), dtype=bool)])
-
-    def draw(self, count: int = 64, hints: np.ndarray | None = None, limit: int | None = None) -> np.ndarray:
-        """New goal configurations (the nearest copies to the start, inside the limits), the
-        ones whose arm lies closest to the start's first; at most ``limit``."""
-        q, held = self._seeds(count, hints)
-        self.draws += 1
-        self.seeds_tried += len(q)
-        q = self._newton(q, held)
-        if not len(q):
-            return q
-        q = q[(self.checker.link_clearances(q) > 0).all(axis=1)]
-        q = self.space.toward(self.start, q)     # nearest copy on continuous joints
-        q, inside = self.space.into_limits(q)    # limited joints: the copy inside the limits
-        q = q[inside]
-        # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
-        # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
-        # took a path search and its polish to a final verification that failed)
-        q = q[self.satisfied(q)]
-        if len(q) and len(self.found):
-            close = self._close(self.found, q).any(axis=1)
-            q = q[~close]
-        if len(q) > 1:
-            # distinct among themselves: greedily, in order, over one table of the pairs
-            close = self._close(q, q)
-            keep = np.ones(len(q), dtype=bool)
-            for i in range(1, len(q)):
-                keep[i] = not (close[i, :i] & keep[:i]).any()
-            q = q[keep]
-        points = joint_positions(self.lengths, q)[:, 1:]
-        spread = np.abs(points - joint_positions(self.lengths, self.start)[1:]).sum(axis=(1, 2))
-        q = q[np.argsort(spread)][:limit]
-        self.found = np.vstack([self.found, q])
-        return q
-
-    def _close(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(len(b), len(a)) bool: b[i] within DISTINCT of a[j] on every joint (by ``delta``).
-        Joint by joint, on the pairs still close: most pairs part on the first joints, where the
-        whole (pairs x joints) table cost a 100R draw 16 ms."""
-        close = np.zeros((len(b), len(a)), dtype=bool)
-        rows, cols = (index.ravel() for index in np.indices(close.shape))
-        limited = self.space.limited if self.space.any_limited else None
-        for k in range(a.shape[1]):
-            if not len(rows):
-                return close
-            step = joint_delta(a[cols, k], b[rows, k], None if limited is None else limited[k])
-            near = np.abs(step) < DISTINCT
-            rows, cols = rows[near], cols[near]
-        close[rows, cols] = True
-        return close
-
-    def satisfied(self, q: np.ndarray) -> np.ndarray:
-        """(...,) bool: the answer's own goal test on these very angles (``Query.reached``)."""
-        if self._reached is not None:
-            return self._reached(q)
-        return tip_surely_within(self.lengths, q, self.goal, self.tolerance)
-
-    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
-        return self._newton_on(q, held, self.lengths, self.target, self.accept)
+    space: JointSpace
+    newton_iterations: int
+    newton_work: int
 
     def _newton_on(self, q: np.ndarray, held: np.ndarray, lengths, target, accept) -> np.ndarray:
         """Batched damped Newton onto the goal; the rows that reach it (within a fifth of the
@@ -237,6 +137,154 @@ class GoalSampler:
         return space.clip(np.where(outside, centred, q))
 
 
+class GoalSampler(BatchedNewton):
+    """Goal configurations, drawn again and again while the search runs: each one collision-free,
+    inside the limits, with the tip within the tolerance of the goal, and not close to one found
+    before (seeds from both det J branches)."""
+
+    def __init__(self, checker: ArmChecker, space: JointSpace, goal, tolerance: float, start: np.ndarray,
+                 rng: np.random.Generator, reached=None):
+        """``reached(q)``: the goal's own test (``Query.reached``) for a pose or joint goal;
+        None: the tip within ``tolerance`` of ``goal``."""
+        self.checker, self.space, self.rng = checker, space, rng
+        self._reached = reached
+        self.lengths = checker.lengths
+        self.goal = np.asarray(goal, dtype=float)
+        self.tolerance = tolerance
+        self.start = np.asarray(start, dtype=float)
+        self.target, self.accept = newton_target(self.lengths, self.goal, tolerance)
+        self.found = np.zeros((0, len(self.lengths)))
+        self.tight_clearance = 0.0   # see ``_free``
+        self.draws = 0
+        self.seeds_tried = 0
+        # the draws' cost (see work_clock): Newton iterations, and (row, joint) pairs they stepped
+        self.newton_iterations = 0
+        self.newton_work = 0
+
+    @property
+    def branches(self) -> dict[str, int]:
+        """How many goal configurations lie in each det J branch of the 2R base."""
+        up = int((np.sin(self.found[:, 1]) >= 0).sum())
+        return {"elbow_up": up, "elbow_down": len(self.found) - up}
+
+    def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(seeds, held): held[i, j] keeps joint j of seed i where it is during the Newton."""
+        n = len(self.lengths)
+        parts = [np.zeros((0, n)) if hints is None else np.asarray(hints, dtype=float).reshape(-1, n)]
+        held = np.zeros((0, n), dtype=bool)
+        if self.draws == 0:
+            # the start with its first k joints held, k = 1 .. n-1 (first rows: see ``_newton``)
+            held = np.arange(n)[None, :] < np.arange(1, n)[:, None]
+            parts.insert(0, np.repeat(self.start[None], len(held), axis=0))
+            parts.append(self.start[None])
+            parts.append(self.start + self.rng.normal(0.0, 0.5, (count // 2, n)))
+        elif len(self.found):
+            # walks along the manifold: random null-space moves from known goal configurations
+            origin = self.found[self.rng.integers(0, len(self.found), count // 2)]
+            jacobian = point_jacobian(self.lengths, origin, n)
+            move = self.rng.normal(0.0, 0.6, origin.shape)
+            move -= np.einsum("bkj,bj->bk", damped_pseudo_inverse(jacobian, 1e-3), np.einsum("bjk,bk->bj", jacobian, move))
+            parts.append(origin + move)
+        random = self.space.sample(self.rng, max(0, count - sum(len(p) for p in parts)))
+        # both det J branches of the 2R base get seeds
+        random[1::2, 1] = -random[1::2, 1]
+        parts.append(self.space.clip(random))
+        seeds = np.vstack(parts)
+        return seeds, np.vstack([held, np.zeros((len(seeds) - len(held), n), dtype=bool)])
+
+    def draw(self, count: int = 64, hints: np.ndarray | None = None, limit: int | None = None) -> np.ndarray:
+        """New goal configurations (the nearest copies to the start, inside the limits), the
+        ones whose arm lies closest to the start's first; at most ``limit``."""
+        q, held = self._seeds(count, hints)
+        self.draws += 1
+        self.seeds_tried += len(q)
+        q = self._newton(q, held)
+        if not len(q):
+            return q
+        q = self._free(q)
+        q = self.space.toward(self.start, q)     # nearest copy on continuous joints
+        q, inside = self._into_limits(q)
+        q = q[inside]
+        # the answer's own test of the tip, on these very angles (2 pi shifts move a float tip):
+        # the Newton's sum can round onto a goal the final check misses (a 1e-300 tolerance
+        # took a path search and its polish to a final verification that failed)
+        q = q[self.satisfied(q)]
+        if len(q) and len(self.found):
+            close = self._close(self.found, q).any(axis=1)
+            q = q[~close]
+        if len(q) > 1:
+            # distinct among themselves: greedily, in order, over one table of the pairs
+            close = self._close(q, q)
+            keep = np.ones(len(q), dtype=bool)
+            for i in range(1, len(q)):
+                keep[i] = not (close[i, :i] & keep[:i]).any()
+            q = q[keep]
+        points = joint_positions(self.lengths, q)[:, 1:]
+        spread = np.abs(points - joint_positions(self.lengths, self.start)[1:]).sum(axis=(1, 2))
+        q = q[np.argsort(spread)][:limit]
+        self.found = np.vstack([self.found, q])
+        return q
+
+    def _free(self, q: np.ndarray) -> np.ndarray:
+        """The configurations free by the checker's safety margin; of those free only closer
+        than it, the largest clearance is kept (``tight_clearance``): a goal set that lies that
+        close to the obstacles (a pocket barely wider than the link) needs a smaller margin."""
+        clearance = self.checker.link_clearances(q).min(axis=1) if len(q) else np.zeros(0)
+        margin = self.checker.radius - self.checker.scene.arm.link_radius
+        tight = clearance[(clearance <= 0) & (clearance + margin > 0)] + margin
+        if len(tight):
+            self.tight_clearance = max(self.tight_clearance, float(tight.max()))
+        return q[clearance > 0]
+
+    def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A tip goal's configurations on limited joints: the copy inside the limits (an angle
+        and its 2 pi copies are one pose)."""
+        return self.space.into_limits(q)
+
+    def _close(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(len(b), len(a)) bool: b[i] within DISTINCT of a[j] on every joint (by ``delta``).
+        Joint by joint, on the pairs still close: most pairs part on the first joints, where the
+        whole (pairs x joints) table cost a 100R draw 16 ms."""
+        close = np.zeros((len(b), len(a)), dtype=bool)
+        rows, cols = (index.ravel() for index in np.indices(close.shape))
+        limited = self.space.limited if self.space.any_limited else None
+        for k in range(a.shape[1]):
+            if not len(rows):
+                return close
+            step = joint_delta(a[cols, k], b[rows, k], None if limited is None else limited[k])
+            near = np.abs(step) < DISTINCT
+            rows, cols = rows[near], cols[near]
+        close[rows, cols] = True
+        return close
+
+    def satisfied(self, q: np.ndarray) -> np.ndarray:
+        """(...,) bool: the answer's own goal test on these very angles (``Query.reached``)."""
+        if self._reached is not None:
+            return self._reached(q)
+        return tip_surely_within(self.lengths, q, self.goal, self.tolerance)
+
+    def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
+        found = self._newton_on(q, held, self.lengths, self.target, self.accept)
+        if self.draws != 2 or len(self.lengths) < 3:
+            return found
+        return np.vstack([found, self._start_angle(q[:WRIST_SEEDS])])
+
+    def _start_angle(self, seeds: np.ndarray) -> np.ndarray:
+        """Goal configurations whose last link keeps the start's angle (links 1..n-1 onto the
+        wrist point that angle leaves, the last joint setting the angle): the arm whose last
+        link sits in a slot or pocket needs no turn of it, only the way along its axis."""
+        n = len(self.lengths)
+        angle = float(self.start.sum())
+        wrist = self.goal - self.lengths[-1] * np.array([np.cos(angle), np.sin(angle)])
+        target, accept = newton_target(self.lengths[:-1], wrist, self.tolerance)
+        space, self.space = self.space, _Proximal(self.space, n - 1)
+        try:
+            proximal = self._newton_on(seeds[:, :n - 1], np.zeros((len(seeds), n - 1), dtype=bool),
+                                       self.lengths[:-1], target, accept)
+        finally:
+            self.space = space
+        return np.hstack([proximal, (angle - proximal.sum(axis=1))[:, None]])
+
 class PoseGoalSampler(GoalSampler):
     """Goal configurations of a tip-pose goal (tip within ``tolerance`` of ``goal``, the last
     link's absolute angle within ``orientation_tolerance`` of ``theta``): the first n-1 links'
@@ -259,6 +307,11 @@ class PoseGoalSampler(GoalSampler):
         n = len(self.lengths)
         q = np.array(q, dtype=float)
         whole = self._pose_newton(q.copy(), held)
+        if n == 2:
+            # two joints cannot turn the tip onto the goal and the last link onto theta at once:
+            # the tip's solutions whose angle lies within the tolerance are the pose's
+            # (``draw`` keeps only those that satisfy it)
+            return np.vstack([whole, self._newton_on(q.copy(), held, self.lengths, self.target, self.accept)])
         if self.draws <= 1:
             # the first draw (the direct motion's): the least turns from the start only, at
             # half the cost; the wrist's solutions join from the next draw on
@@ -334,9 +387,14 @@ class _Proximal:
 
 
 class JointGoalSampler(GoalSampler):
-    """Goal configurations of a joint goal: the target itself (the copy nearest the start on
-    continuous joints, inside the limits) when it is free, then random points of the tolerance
-    box (each tested like any goal configuration: free, inside the limits, inside the box)."""
+    """Goal configurations of a joint goal: the start when it already meets the goal, the target
+    itself (the copy nearest the start on continuous joints), then random points of the
+    tolerance box; every one clipped into the limits (a box straddling a limit keeps its part
+    inside) and tested like any goal configuration (free, inside the limits, inside the box).
+
+    A limited joint's goal is that joint value, not an angle: its 2 pi copies are other states of
+    the joint (a joint limited to [-3.5, 3.5] at 3.0 is not at 3.0 - 2 pi), so they are never
+    shifted by whole turns (``_into_limits``)."""
 
     def __init__(self, checker: ArmChecker, space: JointSpace, target, tolerance: float, start: np.ndarray,
                  rng: np.random.Generator, tip_goal, tip_tolerance: float, reached):
@@ -347,8 +405,11 @@ class JointGoalSampler(GoalSampler):
     def _seeds(self, count: int, hints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.lengths)
         box = self.target_q + self.rng.uniform(-0.9, 0.9, (max(1, count // 4), n)) * self.joint_tolerance
-        seeds = np.vstack([self.target_q[None], box]) if self.draws == 0 else box
-        return seeds, np.zeros(seeds.shape, dtype=bool)
+        seeds = np.vstack([self.start[None], self.target_q[None], box]) if self.draws == 0 else box
+        return self.space.clip(seeds), np.zeros(seeds.shape, dtype=bool)
+
+    def _into_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return q, self.space.inside(q)
 
     def _newton(self, q: np.ndarray, held: np.ndarray) -> np.ndarray:
         return np.array(q, dtype=float)

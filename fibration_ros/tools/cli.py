@@ -191,8 +191,11 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as error:
         print(f"fibration-plan: error: {error}", file=sys.stderr)
         return 2
-    result.stats["time_s"]["total"] = time.perf_counter() - began   # loading the scenario included
-    result.stats["time_s"]["load"] = loaded
+    total = time.perf_counter() - began   # loading the scenario included
+    times = result.stats.setdefault("time_s", {})
+    # the steps of the plan, its loading, and building the planner ("setup"), add up to the total
+    times["setup"] = max(0.0, total - times.get("total", 0.0) - loaded)
+    times["total"], times["load"] = total, loaded
     result.stats["time_s"]["prepare"] = prepare_seconds
     result.stats["search_kernels"] = search_preparation()
     if scenario.occupancy is not None:

@@ -16,7 +16,12 @@ def plan(path, budget: float = 5.0):
 
 
 def steps(result) -> set[str]:
-    return set(result.stats["time_s"]) - {"total", "prepare"}
+    """The run's steps that did work (its own setup and the answer's making aside)."""
+    return set(result.stats["time_s"]) - {"total", "prepare", "setup", "answer"}
+
+
+def lifted(result) -> bool:
+    return any(step.startswith(("lift_", "refine_")) for step in steps(result))
 
 
 def test_stage_zero_and_link_one_answer_before_any_search_or_stage():
@@ -31,19 +36,19 @@ def test_stage_zero_and_link_one_answer_before_any_search_or_stage():
 def test_an_easy_query_is_answered_before_the_base_occupancy():
     result = plan(TEST / "benchmarks" / "scenes_search" / "easy_005r.yaml")
     assert result.status is Status.FEASIBLE
-    assert "base_occupancy" not in steps(result) and "stages" not in steps(result)
-    assert {"first_path", "verify"} <= steps(result)
+    assert "base_occupancy" not in steps(result) and not lifted(result) and "base_stage" not in steps(result)
+    assert "verify" in steps(result) and result.stats["first_path_s"] > 0
 
 
 def test_the_base_stage_s_proofs_come_before_any_lift():
     result = plan(TEST / "benchmarks" / "scenes" / "caged_03r_602.yaml")
     assert result.certificate.stage == 2 and "stage_component_cells" in result.certificate.evidence
-    assert "base_occupancy" in steps(result) and "stages" not in steps(result)
+    assert "base_occupancy" in steps(result) and not lifted(result)
 
 
 def test_neither_a_path_nor_a_proof_runs_the_lifts_and_says_what_each_level_left():
     # a ring of circles round the goal with a gap of 1e-9 m
     result = plan(TEST / "adversarial" / "hair_gaps" / "ring_circles_hair_1e-09_3r.yaml", budget=1.0)
     assert result.status is Status.UNKNOWN and result.reason is Reason.TIMEOUT
-    assert "stages" in steps(result) and len(result.stats["stage_cells"]) == 3
+    assert lifted(result) and len(result.stats["stage_cells"]) == 3
     assert result.tried[0]["level"] == 0 and result.tried[0]["stage_distances"]
