@@ -9,16 +9,19 @@ what the run has seen:
 - the pass first when the search is stuck at the start (not one motion out of it certified even
   after the chain's guided searches: more time gives it nothing), or when the pass is expected to
   cost no more than the search has had so far;
-- else the search first, for as long as the pass is expected to cost; then the pass.
+- else the search first, for as long as the pass is expected to cost (at most half the
+  remaining time); then the pass.
 
 So on a scene the coarse chain cannot decide the run never spends most of its budget searching
 before it refines, and on one the search answers it never spends most of it refining: each side
 waits at most as long as the other has had. A pass is estimated before it starts from the coarse
 chain (its component pairs, a share of them uncertain) and, once a pass has run, from what that
-one split; a pass that would not fit the budget is not started, and a lift inside it splits its
-uncertain pairs only when their cost fits (else it stays as refined as it got, which is sound,
-only looser). Every cost here is nominal (the work clock's), charged from counts, so the
-schedule is the same on every run of a query.
+one split. A pass is not started when its first steps (its base occupancy and its first lift's
+level 0) would not fit the budget, each later lift starts only when its level 0 fits, and a lift
+splits its uncertain pairs only when their cost fits (else it stays as refined as it got, which is
+sound, only looser): the estimate orders the work, what the pass does bounds it. Every cost here
+is nominal (the work clock's), charged from counts, so the schedule is the same on every run of a
+query.
 """
 from __future__ import annotations
 
@@ -40,10 +43,18 @@ SUB_CELL_SECONDS = 2e-5
 # components' pairs; each level deeper splits about this many times as many
 UNCERTAIN_SHARE = 0.1
 DEEPER_GROWTH = 5.0
-# a pass may take at most this share of the remaining time
+# a pass's first steps may take at most this share of the remaining time
 PASS_SHARE = 2 / 3
+# the search that goes first gets at most this share of the remaining time, so the pass it
+# waits for still fits (a pass's estimate before any pass has run can be 10x what it does)
+SEARCH_FIRST_SHARE = 0.5
 # the search is stuck when its start side has this many nodes after the chain's guided searches
 STUCK_START_NODES = 1
+
+
+def level_zero_seconds(cells: int, samples: int) -> float:
+    """A refined lift's level 0 (its pairs classified twice) lifting a stage of ``cells``."""
+    return LIFT_SECONDS + 2 * LIFT_PAIR_SECONDS * cells * samples
 
 
 def lift_seconds(stats: RefinedLiftStats, samples: int) -> float:
@@ -67,13 +78,14 @@ class RefinementPasses:
         run = self.query_run
         for depth in range(1, run.context.max_refinements + 1):
             estimate = self.estimate(depth)
-            if not self.fits(estimate):
+            if not self.fits(self.first_steps()):
                 return self.not_started(depth, estimate)
             if not self.refine_first(estimate):
-                result = run.grow(estimate)   # the search first, as long as the pass will take
+                # the search first, as long as the pass is expected to take, leaving it room
+                result = run.grow(min(estimate, SEARCH_FIRST_SHARE * run.deadline.remaining()))
                 if result is not None:
                     return result
-                if not self.fits(estimate):
+                if not self.fits(self.first_steps()):
                     return self.not_started(depth, estimate)
             result = self.run_pass(depth)
             if result is not None or run.deadline.passed():
@@ -104,6 +116,17 @@ class RefinementPasses:
             seconds += LIFT_SECONDS + 2 * LIFT_PAIR_SECONDS * pairs + (SPLIT_SECONDS + SUB_CELL_SECONDS / 2) * splits
         return seconds
 
+    def first_steps(self) -> float:
+        """What a pass must spend before it can split anything: its base occupancy and its first
+        lift's level 0 (from the coarse stage it refines, which holds the refined one's cells
+        about as well). Later lifts start only when their own level 0 fits (``run_pass``), and
+        splits only when their cost fits (``may_split``), so a pass stays within the budget."""
+        stages, samples = self.chain.stages, self.chain.samples
+        seconds = base_stage_seconds(self.grid)
+        if len(stages) >= 3:
+            seconds += level_zero_seconds(stages[1].cell_count, samples)
+        return seconds
+
     def not_started(self, depth: int, estimate: float) -> None:
         run = self.query_run
         run.tried.append({**asdict(run.context.resolution), "base_grid": self.grid, "refined_depth": depth,
@@ -125,7 +148,12 @@ class RefinementPasses:
         record = {"depth": depth, "base_grid": self.grid, "stages": [], "decided_at_stage": None}
         self.passes.append(record)
         evidence = {**asdict(run.context.resolution), "base_grid": self.grid, "refined_depth_allowed": depth}
+        samples = self.chain.samples
         for m in range(1, n + 1):
+            if m >= 3 and not run.deadline.fits(level_zero_seconds(refined.stages[-1].cell_count, samples)):
+                run.tried.append({**evidence, "refined_depth": depth, "outcome": f"stopped after refining "
+                                  f"R_1R..R_{m - 1}R: the next lift would overrun the budget"})
+                return None
             with run.step(key):
                 stage = refined.get(m)
             if stage is None:
