@@ -196,10 +196,13 @@ def clearance_near(polyline: Polyline, turns: Turns, clearance_of, reach: np.nda
 
 def turn_slots(polyline: Polyline, first: int, last: int, speed: float, shape_ramp: float,
                shape_hold: float):
-    """One turn at ``speed`` as constant-jerk slots: (durations (k,), joint jerks (k, n), start
-    position and velocity (n,)). It starts on piece ``first`` v tau / 2 before the first corner;
-    each corner's blend is centred on the time the polyline at ``speed`` reaches that corner,
-    and the slots are the intervals between all the blends' phase boundaries."""
+    """One turn at ``speed`` as constant-jerk slots: (durations (k,), joint jerks (k, n), and each
+    slot's start positions, velocities and accelerations (k, n)). It starts on piece ``first``
+    v tau / 2 before the first corner; each corner's blend is centred on the time the polyline at
+    ``speed`` reaches that corner, and the slots are the intervals between all the blends' phase
+    boundaries. Every start state is the closed form at its time (not the slots integrated one
+    after another, whose rounding a blend's long hold and the long slots after it would turn into
+    an acceleration left over and a drift from the polyline)."""
     ramp, hold = shape_ramp, shape_hold
     duration = 2 * ramp + hold
     corners = polyline.corners[first + 1:last + 2]
@@ -212,10 +215,39 @@ def turn_slots(polyline: Polyline, first: int, last: int, speed: float, shape_ra
     since = middles[:, None] - (centres - 0.5 * duration)[None, :]          # (slots, corners)
     rate = np.where((since > 0) & (since < ramp), 1.0, 0.0) - np.where(
         (since > ramp + hold) & (since < duration), 1.0, 0.0)
+    du = polyline.turns()[first:last + 1][None, :, :]
     # summed in order (not a BLAS product, whose rounding can depend on the arrays' alignment):
     # the same path gives the same motion in every process
-    turned = (rate[:, :, None] * polyline.turns()[first:last + 1][None, :, :]).sum(axis=1)
-    jerks = speed / (ramp * (ramp + hold)) * turned
-    incoming = polyline.directions[first]
-    start = polyline.points[corners[0]] - incoming * 0.5 * speed * duration
-    return np.diff(bounds), jerks, start, speed * incoming
+    jerks = speed / (ramp * (ramp + hold)) * (rate[:, :, None] * du).sum(axis=1)
+    # at its own phase boundaries a blend's clock reads exactly 0, r, r + h, tau (two of them one
+    # when h = 0): a finished blend leaves no acceleration behind for a long slot after it
+    phases = np.array([0.0, ramp, ramp + hold, duration])
+    own = bounds[:-1, None, None] == (centres[:, None] + offsets)[None]          # (slots, corners, 4)
+    clock = np.where(own.any(axis=2), np.where(own, phases, 0.0).max(axis=2),
+                     bounds[:-1, None] - (centres - 0.5 * duration)[None, :])
+    offset, progress, bend = blend_progress(clock, ramp, hold)
+    # on the polyline at ``speed`` (from the last corner it passed), plus each blend's offset from it
+    passed = np.searchsorted(centres, bounds[:-1], side="right")
+    anchor = np.maximum(passed - 1, 0)
+    on_polyline = (polyline.points[corners[anchor]]
+                   + speed * (bounds[:-1] - centres[anchor])[:, None] * polyline.directions[first + passed])
+    positions = on_polyline + speed * (offset[:, :, None] * du).sum(axis=1)
+    velocities = speed * (polyline.directions[first] + (progress[:, :, None] * du).sum(axis=1))
+    accelerations = speed * (bend[:, :, None] * du).sum(axis=1)
+    return np.diff(bounds), jerks, positions, velocities, accelerations
+
+
+def blend_progress(since, ramp: float, hold: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At ``since`` s after a blend's start (any shape, clipped to the blend), per unit speed and
+    turn du: the motion's offset from the polyline (g, 0 to kappa), how far its velocity has
+    turned (F, 0 to 1) and the rate of that (F'). The shape is point-symmetric about its middle,
+    so the second half mirrors the first: g(tau - x) = g(x), F(tau - x) = 1 - F(x)."""
+    duration = 2 * ramp + hold
+    clipped = np.clip(since, 0.0, duration)
+    second = clipped > 0.5 * duration
+    x = np.where(second, duration - clipped, clipped)          # at most ramp + hold / 2
+    jerk = 1.0 / (ramp * (ramp + hold))
+    ramped, held = np.minimum(x, ramp), np.maximum(x - ramp, 0.0)
+    offset = jerk * (ramped ** 3 / 6 + ramped * held * (ramped + held) / 2)
+    turned = jerk * ramped * (ramped / 2 + held)
+    return offset, np.where(second, 1.0 - turned, turned), jerk * ramped

@@ -31,7 +31,7 @@ from fibration_ros.core.interpolation import chord_stray, limit_violations
 from fibration_ros.core.kinematics import chain_reach
 from fibration_ros.core.scene import Scene
 from fibration_ros.core.termination import TerminationCondition, never
-from fibration_ros.core.time_parameterization import (JointLimits, Motion, PublishedPoints, integrate, path_limits,
+from fibration_ros.core.time_parameterization import (JointLimits, Motion, PublishedPoints, path_limits,
                                                        published_points, time_parameterize, turns_at)
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker
 from fibration_ros.core.verify_interpolated import verify_interpolated
@@ -120,11 +120,10 @@ def _sampled_caps(polyline: Polyline, turns: Turns, tops, accel, jerk, checker: 
 def _blend_samples(polyline: Polyline, turns: Turns, g: int, speed, accel_need, jerk_need) -> np.ndarray:
     """(SAMPLES, n) configurations of turn g's blend at ``speed``, spread over its duration."""
     shape = blending.blend_shape(speed, accel_need, jerk_need)
-    durations, jerks, position, velocity = blending.turn_slots(polyline, int(turns.first[g]), int(turns.last[g]),
-                                                               float(speed), float(shape.ramp), float(shape.hold))
-    slots = Motion(durations, *(x[0] for x in integrate(durations[None], jerks[None], position[None], velocity[None],
-                                                        np.zeros((1, len(position))))), jerks,
-                   np.zeros((len(durations), 2), dtype=int), position, np.zeros(0))
+    durations, jerks, positions, velocities, accelerations = blending.turn_slots(
+        polyline, int(turns.first[g]), int(turns.last[g]), float(speed), float(shape.ramp), float(shape.hold))
+    slots = Motion(durations, positions, velocities, accelerations, jerks, np.zeros((len(durations), 2), dtype=int),
+                   positions[0], np.zeros(0))
     return slots.state_at(np.linspace(0.0, slots.duration, SAMPLES + 2)[1:-1])[0]
 
 

@@ -361,10 +361,8 @@ class _TurnPlan:
         longer = max(0.0, 2 * float(self.extents[g + 1]) / speed - float(shape.duration))
         hold, ramp = _gentler(shape.ramp, shape.hold, longer)
         first, last = int(self.turns.first[g]), int(self.turns.last[g])
-        durations, jerks, position, velocity = blending.turn_slots(self.polyline, first, last, speed,
-                                                                   float(ramp), float(hold))
-        p, v, a = integrate(durations[None], jerks[None], position[None], velocity[None], np.zeros((1, n)))
-        return durations, p[0], v[0], a[0], jerks
+        durations, jerks, p, v, a = blending.turn_slots(self.polyline, first, last, speed, float(ramp), float(hold))
+        return durations, p, v, a, jerks
 
 
 def _assemble(blocks, tags, end, speeds) -> Motion:

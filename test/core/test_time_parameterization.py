@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from fibration_ros.core.blending import Polyline
 from fibration_ros.core.densify import densify
@@ -42,6 +42,17 @@ def check_controller_ready(trajectory: Trajectory, velocity, acceleration, jerk=
     for name, limit in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
         if limit is not None:
             assert np.all(peaks[name] <= np.broadcast_to(limit, (n,))), (name, peaks[name], limit)
+
+
+def check_joined(motion, scale, acceleration):
+    """Each segment of the motion ends where the next starts, up to rounding: a published point
+    between two takes its state from one side, and over a 1 ms interval a gap of 2e-12 rad is
+    1e-5 rad/s^2 of acceleration. (An acceleration's rounding grows with the time a turn lasts;
+    1e-6 of the limit is 1 % of what the limits are planned tight by.)"""
+    h = motion.durations[:-1, None]
+    a, j = motion.accelerations[:-1], motion.jerks[:-1]
+    assert np.abs(motion.segment_ends()[:-1] - motion.positions[1:]).max(initial=0.0) <= 1e-13 * scale
+    assert np.abs(a + h * j - motion.accelerations[1:]).max(initial=0.0) <= 1e-6 * acceleration
 
 
 def on_path(trajectory: Trajectory, path: np.ndarray) -> float:
@@ -172,6 +183,11 @@ def test_blended_corners_keep_every_limit_and_the_deviation_bound():
        step=st.sampled_from([0.01, 0.3, 10.0]), repeat=st.booleans(), blend=st.booleans(),
        velocity=st.floats(0.05, 20.0), acceleration=st.floats(0.05, 20.0),
        jerk=st.one_of(st.none(), st.floats(0.1, 500.0)), spread=st.floats(1.0, 10.0))
+# four corners turned as one, slowly, over 90 s: states integrated slot after slot through such a
+# turn drift off the next stretch (3e-10 rad here), which a 1 ms interval there turns into 1.5 %
+# more acceleration than the limit
+@example(seed=0, corners=6, joints=2, step=0.01, repeat=False, blend=True, velocity=1.0, acceleration=0.125,
+         jerk=None, spread=1.0)
 def test_any_path_and_limits_give_a_controller_ready_motion(seed, corners, joints, step, repeat, blend, velocity,
                                                             acceleration, jerk, spread):
     rng = np.random.default_rng(seed)
@@ -185,8 +201,9 @@ def test_any_path_and_limits_give_a_controller_ready_motion(seed, corners, joint
     polyline = Polyline.of(path)
     limits = joint_limits(joints, velocities, accelerations, jerks)
     caps = rng.uniform(0.0, 2.0 * velocities.max(), polyline.inner_corners) if blend else None
-    trajectory = Trajectory.of_points([f"j{i}" for i in range(joints)],
-                                      published_points(time_parameterize(polyline, limits, caps)))
+    motion = time_parameterize(polyline, limits, caps)
+    check_joined(motion, 1.0 + np.abs(path).max(), np.min(accelerations))
+    trajectory = Trajectory.of_points([f"j{i}" for i in range(joints)], published_points(motion))
     check_controller_ready(trajectory, velocities, accelerations, jerks)
     assert np.all(trajectory.positions[0] == path[0]) and np.all(trajectory.positions[-1] == path[-1])
     if not blend:
