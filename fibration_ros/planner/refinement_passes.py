@@ -9,8 +9,8 @@ what the run has seen:
 - the pass first when the search is stuck at the start (not one motion out of it certified even
   after the chain's guided searches: more time gives it nothing), or when the pass is expected to
   cost no more than the search has had so far;
-- else the search first, for as long as the pass is expected to cost (at most half the
-  remaining time); then the pass.
+- else, when the pass is expected to fit, the search first, for as long as the pass is expected
+  to cost (at most half the remaining time); then the pass.
 
 So on a scene the coarse chain cannot decide the run never spends most of its budget searching
 before it refines, and on one the search answers it never spends most of it refining: each side
@@ -80,7 +80,7 @@ class RefinementPasses:
             estimate = self.estimate(depth)
             if not self.fits(self.first_steps()):
                 return self.not_started(depth, estimate)
-            if not self.refine_first(estimate):
+            if self.fits(estimate) and not self.refine_first(estimate):
                 # the search first, as long as the pass is expected to take, leaving it room
                 result = run.grow(min(estimate, SEARCH_FIRST_SHARE * run.deadline.remaining()))
                 if result is not None:
