@@ -172,7 +172,8 @@ def malformed(tmp_path_factory):
     folder = tmp_path_factory.mktemp("obstacle_files")
     files = {"yaml": "obstacles: [ {polygon: [[0, 0], [1, 0]\n",
              "list": "robot: {link_lengths: [1.0, 1.0]}\n",
-             "entry": "obstacles:\n  - name: flat\n    polygon: [[0, 0], [1, 0], [1, 0]]\n"}
+             "entry": "obstacles:\n  - name: flat\n    polygon: [[0, 0], [1, 0], [1, 0]]\n",
+             "misspelt": "obstacle:\n  - circle: {center: [0, 1.5], radius: 0.3}\n"}
     for name, text in files.items():
         (folder / f"{name}.yaml").write_text(text)
     return folder
@@ -194,6 +195,8 @@ def malformed(tmp_path_factory):
     (["-p", "obstacles_file:={folder}/yaml.yaml"], "is not valid YAML"),
     (["-p", "obstacles_file:={folder}/list.yaml"], "has no 'obstacles' list"),
     (["-p", "obstacles_file:={folder}/entry.yaml"], "obstacle 'flat' needs at least 3"),
+    (["-p", "obstacles_file:={folder}/misspelt.yaml"],
+     "unknown key 'obstacle' in the file (did you mean 'obstacles'?)"),
 ])
 def test_unusable_startup_parameters_exit_with_one_line(ros_install, domain_id, malformed,
                                                         args, complaint):

@@ -1,18 +1,68 @@
 """The scenario file format (docs/scenario_format.md): a YAML mapping read into a ``Scenario``,
 an arm, its obstacles and one query, each value validated by the model types of ``core/scene``.
+
+Every key of the file, of its robot and of each obstacle entry is known or refused: a misspelt
+key would otherwise be ignored, and the scene planned without what it meant to say (a file whose
+``obstacles`` is spelt ``obstacle`` planned among no obstacles at all).
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from fibration_ros.core.scene import (DEFAULT_GOAL_JOINT_TOLERANCE, DEFAULT_GOAL_ORIENTATION_TOLERANCE,
                                       DEFAULT_GOAL_TOLERANCE, Arm, Obstacle, Query, Scene, SceneError,
                                       circle_obstacle, polygon_obstacle)
 
+# the keys of a scenario file (proof: free text saying how ``expect`` was proved)
+SCENARIO_KEYS = ("name", "description", "expect", "proof", "robot", "obstacles", "start", "goal",
+                 "goal_tolerance", "goal_orientation_tolerance", "goal_joints", "goal_joint_tolerance")
+ROBOT_KEYS = ("link_lengths", "joint_names", "link_radius", "joint_limits")
+OBSTACLE_KEYS = ("circle", "polygon", "holes", "name")
+CIRCLE_KEYS = ("center", "radius")
+POSE_KEYS = ("x", "y", "theta")
+# Keys of the format that this version cannot honour yet: planned without them, the scene would
+# be planned as if the map were empty, so a file that has one is refused.
+NOT_YET_SUPPORTED = {
+    "occupancy": "an occupancy map as obstacles",
+    "unknown_space": "how an occupancy map's unknown cells count",
+}
 
-def parse_goal(data: dict, start: tuple) -> Query:
+
+def check_keys(mapping: dict, known: Sequence[str], where: str, source: str = "",
+               near: Sequence[str] = ()) -> None:
+    """Refuse the first key of ``mapping`` that is not one of ``known``: the message names the
+    key, ``where`` it is (None: the file's own keys), the file (``source``, when known) and the
+    key of ``known`` or ``near`` closest to it."""
+    for key in mapping:
+        name = str(key)
+        if name in known:
+            continue
+        close = difflib.get_close_matches(name, [*known, *near], n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise SceneError(f"unknown key '{name}' in {_place(where, source)}{hint}; the keys there are "
+                         + ", ".join(known))
+
+
+def _place(where: str | None, source: str) -> str:
+    if where is None:
+        return source or "the scenario"
+    return f"{where} of {source}" if source else where
+
+
+def check_scenario_keys(data: dict, source: str = "") -> None:
+    """The file's own keys: each known, none that this version cannot honour yet."""
+    for key, what in NOT_YET_SUPPORTED.items():
+        if key in data:
+            raise SceneError(f"'{key}' in {_place(None, source)} ({what}) is not supported yet: planned "
+                             f"without it, the scene would be planned as if the map were empty; give the "
+                             f"obstacles as circles and polygons")
+    check_keys(data, SCENARIO_KEYS, None, source, near=tuple(NOT_YET_SUPPORTED))
+
+
+def parse_goal(data: dict, start: tuple, source: str = "") -> Query:
     """The query of a scenario mapping: ``goal: [x, y]`` (a tip point), ``goal: {x, y, theta}``
     (a tip pose) or ``goal_joints: [..]`` (a joint configuration), with ``goal_tolerance``,
     ``goal_orientation_tolerance`` and ``goal_joint_tolerance``; a tolerance that does not apply
@@ -38,10 +88,10 @@ def parse_goal(data: dict, start: tuple) -> Query:
     goal = data["goal"]
     tolerance = tolerances.get("goal_tolerance", DEFAULT_GOAL_TOLERANCE)
     if isinstance(goal, dict):
-        keys = set(goal)
-        if keys != {"x", "y", "theta"}:
+        check_keys(goal, POSE_KEYS, "the pose goal", source)
+        if set(goal) != set(POSE_KEYS):
             raise SceneError(f"a pose goal is {{x: .., y: .., theta: ..}} (theta: the last link's absolute "
-                             f"angle, rad), got keys {sorted(map(str, keys))}")
+                             f"angle, rad), got keys {sorted(map(str, goal))}")
         return Query.pose(start, goal["x"], goal["y"], goal["theta"], tolerance,
                           tolerances.get("goal_orientation_tolerance", DEFAULT_GOAL_ORIENTATION_TOLERANCE))
     if "goal_orientation_tolerance" in tolerances:
@@ -62,31 +112,40 @@ class Scenario:
     source: str = field(default="", compare=False)
 
 
-def parse_obstacle(entry: Any, index: int) -> Obstacle:
+def parse_obstacle(entry: Any, index: int, source: str = "") -> Obstacle:
+    """One entry of ``obstacles``: a circle or a polygon (with optional holes), and a name."""
     if not isinstance(entry, dict):
         raise SceneError(f"obstacles[{index}] must be a mapping, got {entry!r}")
+    check_keys(entry, OBSTACLE_KEYS, f"obstacles[{index}]", source)
     name = str(entry.get("name", f"obstacles[{index}]"))
+    if "circle" in entry and "polygon" in entry:
+        raise SceneError(f"obstacle '{name}' is either a 'circle' or a 'polygon', not both")
     if "circle" in entry:
+        if "holes" in entry:
+            raise SceneError(f"obstacle '{name}': 'holes' belong to a polygon, not to a circle")
         spec = entry["circle"]
+        if isinstance(spec, dict):
+            check_keys(spec, CIRCLE_KEYS, f"the circle of obstacles[{index}]", source)
         if not isinstance(spec, dict) or "center" not in spec or "radius" not in spec:
             raise SceneError(f"obstacle '{name}': circle needs center and radius")
         return circle_obstacle(spec["center"], spec["radius"], name)
     if "polygon" in entry:
         return polygon_obstacle(entry["polygon"], entry.get("holes", ()), name)
-    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(entry)}")
+    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(map(str, entry))}")
 
 
-def parse_obstacles(entries: Any) -> tuple[Obstacle, ...]:
+def parse_obstacles(entries: Any, source: str = "") -> tuple[Obstacle, ...]:
     if entries is None:
         return ()
     if not isinstance(entries, list):
         raise SceneError(f"obstacles must be a list, got {type(entries).__name__}")
-    return tuple(parse_obstacle(e, i) for i, e in enumerate(entries))
+    return tuple(parse_obstacle(e, i, source) for i, e in enumerate(entries))
 
 
-def parse_arm(robot: Any) -> Arm:
+def parse_arm(robot: Any, source: str = "") -> Arm:
     if not isinstance(robot, dict) or "link_lengths" not in robot:
         raise SceneError("robot must be a mapping with link_lengths")
+    check_keys(robot, ROBOT_KEYS, "robot", source)
     lengths = robot["link_lengths"]
     if not isinstance(lengths, (list, tuple)):
         raise SceneError(f"link_lengths must be a list, got {lengths!r}")
@@ -104,19 +163,20 @@ def parse_arm(robot: Any) -> Arm:
 def parse_scenario(data: Any, source: str = "") -> Scenario:
     if not isinstance(data, dict):
         raise SceneError("a scenario must be a YAML mapping")
+    check_scenario_keys(data, source)
     for key in ("robot", "start"):
         if key not in data:
             raise SceneError(f"scenario is missing '{key}'")
-    arm = parse_arm(data["robot"])
+    arm = parse_arm(data["robot"], source)
     if not isinstance(data["start"], (list, tuple)):
         raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
-    query = parse_goal(data, tuple(data["start"]))
+    query = parse_goal(data, tuple(data["start"]), source)
     query.check_against(arm)
     expect = data.get("expect")
     if expect is not None and expect not in ("feasible", "infeasible"):
         raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
     return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
-                    scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
+                    scene=Scene(arm, parse_obstacles(data.get("obstacles"), source)), query=query,
                     description=str(data.get("description", "")), expect=expect, source=source)
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from fibration_ros.ros.input_checks import InputError
 from fibration_ros.ros.package_paths import resolve_path
-from fibration_ros.core.scenario_file import parse_obstacles
+from fibration_ros.core.scenario_file import check_scenario_keys, parse_obstacles
 from fibration_ros.core.scene import Obstacle, SceneError
 
 # Default of the parameter max_obstacles_file_bytes, which bounds what a client can make the
@@ -100,6 +100,11 @@ def load_static_obstacles(path: str, max_bytes: int, max_points: int) -> tuple[O
         data = yaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
     except yaml.YAMLError as error:
         raise refuse(f"is not valid YAML: {str(error).splitlines()[0]}") from None
+    if isinstance(data, dict):
+        try:   # every key known: a misspelt 'obstacles' would otherwise read as no obstacles at all
+            check_scenario_keys(data, "the file")
+        except SceneError as error:
+            raise refuse(str(error)) from None
     if not isinstance(data, dict) or not isinstance(data.get("obstacles"), list):
         raise refuse("has no 'obstacles' list (scenario format)")
     for entry in data["obstacles"]:
