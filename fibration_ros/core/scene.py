@@ -25,6 +25,11 @@ MAX_COORDINATE = 1.0e4
 MIN_AREA = 1.0e-12
 # Joint limits beyond this (rad, about 16 turns) are almost surely placeholders or unit errors.
 MAX_JOINT_ANGLE = 100.0
+# An arm longer than this in all (m) is refused. Its joints lie at most this far from the base,
+# where the rounding of the certificates' arcs and distances (about 1e-10 m at 1e5 m) stays
+# inside their margins (geometry.GEOMETRIC_MARGIN, 1e-9 m), and every goal disk derived from the
+# arm (a joint goal's tip relaxation, a pose goal's wrist) stays within MAX_TOLERANCE.
+MAX_ARM_LENGTH = 1.0e5
 
 
 class SceneError(ValueError):
@@ -86,6 +91,9 @@ class Arm:
         for i, length in enumerate(lengths):
             if length <= 0.0:
                 raise SceneError(f"link_lengths[{i}] must be positive, got {length}")
+        if sum(lengths) > MAX_ARM_LENGTH:
+            raise SceneError(f"the arm is {sum(lengths):g} m long in all (link_lengths {list(lengths)}), beyond "
+                             f"{MAX_ARM_LENGTH:g} m")
         names = tuple(self.joint_names) or tuple(f"joint{i + 1}" for i in range(len(lengths)))
         if len(names) != len(lengths):
             raise SceneError(
@@ -347,10 +355,26 @@ class Query:
         tip = tip_position(arm.link_lengths, np.asarray(self.goal_joints, dtype=float))
         reach = float(np.cumsum(np.asarray(arm.link_lengths)[::-1]).sum())
         tolerance = self.goal_joint_tolerance * reach * (1 + 1e-12) + 1e-9
-        # no tip lies farther than twice the arm's length from the goal configuration's tip: a
-        # larger disk holds no more goals
-        tolerance = min(tolerance, 2.0 * arm.total_length * (1 + 1e-12) + 1e-9)
-        return Query(self.start, (float(tip[0]), float(tip[1])), tolerance)
+        return Query.covering(self.start, tip, tolerance, arm.total_length)
+
+    @classmethod
+    def covering(cls, start, centre, radius: float, reach: float) -> "Query":
+        """A point query whose goal disk holds every point within ``reach`` of the base that lies
+        within ``radius`` of ``centre``, within the bounds a Query keeps, for goals derived from
+        the user's (which may lie past them: a 12 km arm's tip, a pose's wrist): the disk itself
+        where it fits; a centre beyond MAX_COORDINATE pulled in towards the base, the radius
+        grown by as far as it moved (that disk holds the first); a disk holding the whole reach
+        disk replaced by the reach disk (the same points within reach). The goal set only grows
+        where the arm can be, so a proof for it is a proof for the disk, never more."""
+        centre = np.asarray(centre, dtype=float)
+        farthest = float(np.abs(centre).max())
+        if farthest > MAX_COORDINATE:
+            inner = centre * (MAX_COORDINATE * (1 - 1e-12) / farthest)
+            radius = (radius + float(np.hypot(*(centre - inner)))) * (1 + 1e-12) + 1e-9
+            centre = inner
+        if radius >= float(np.hypot(*centre)) + reach:
+            return cls(tuple(start), (0.0, 0.0), reach * (1 + 1e-12) + 1e-9)
+        return cls(tuple(start), (float(centre[0]), float(centre[1])), radius)
 
     def reached(self, arm: Arm, q) -> np.ndarray:
         """(...,) bool: does configuration ``q`` surely satisfy the goal (the answer's own test)?

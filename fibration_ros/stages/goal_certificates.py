@@ -56,8 +56,10 @@ def wrist_problem(scene: Scene, query: Query) -> tuple[Scene, Query] | None:
     length = arm.link_lengths[-1]
     wrist = (query.goal[0] - length * math.cos(query.goal_theta), query.goal[1] - length * math.sin(query.goal_theta))
     proximal = Arm(arm.link_lengths[:-1], arm.joint_names[:-1], arm.link_radius, arm.joint_limits[:-1])
+    # the wrist may lie beyond the coordinates' bound, its tolerance beyond the tolerances':
+    # the covering query's disk holds it wherever the proximal arm reaches (a weaker goal)
     return (Scene(proximal, scene.obstacles),
-            Query(query.start[:-1], wrist, wrist_tolerance(query, length)))
+            Query.covering(query.start[:-1], wrist, wrist_tolerance(query, length), proximal.total_length))
 
 
 def as_wrist(certificate: Certificate | None, query: Query, wrist: Query) -> Certificate | None:
