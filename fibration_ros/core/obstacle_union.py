@@ -12,6 +12,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
+from fibration_ros.core.geometry import DISTANCE_ROUNDING
 from fibration_ros.core.scene import Circle, Obstacle
 
 
@@ -104,3 +105,45 @@ def _edge_distance_bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     of a segment lies within half its length of its nearer end (taken down for rounding)."""
     ends = np.minimum(np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1]))
     return (ends - 0.5 * np.hypot(*(b - a).T)) * (1 - 4 * _DISTANCE_SLACK) - 1e-9
+
+
+def disks_inside_one(obstacles: Sequence[Obstacle], grow: float, points, radii) -> np.ndarray:
+    """(P,) bool: the closed disk of radius ``radii[i]`` about ``points[i]`` lies inside one of
+    the obstacles grown by ``grow`` >= 0, decided by signed distances alone (no union, no offset
+    shape: the cost is the points times the obstacles whose boxes they come near).
+
+    Let s be P's signed distance to a closed obstacle O (its distance outside, minus its depth
+    dist(P, boundary) inside). Every X within rho of P has dist(X, O) <= max(0, s + rho): outside
+    as the distance is 1-Lipschitz; inside, X within the depth is in O, and beyond it the point
+    of segment PX at the depth is in O and |X - it| <= rho - depth. So s + rho <= grow puts the
+    disk inside O grown by grow. Exact for one convex obstacle; a disk only the union of several
+    grown obstacles holds, or one in a concave pocket the growth fills, is missed: a weaker claim,
+    never a false one. The float distances are taken down by their rounding
+    (``DISTANCE_ROUNDING`` of the coordinates' magnitude)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(points),))
+    scale = np.abs(points).max(axis=1, initial=0.0)
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    inside = np.zeros(len(points), dtype=bool)
+    if circles:
+        centres = np.array([c.center for c in circles])
+        radius = np.array([c.radius for c in circles])
+        signed = np.hypot(points[:, None, 0] - centres[None, :, 0], points[:, None, 1] - centres[None, :, 1]) - radius
+        rounding = DISTANCE_ROUNDING * (scale[:, None] + np.abs(centres).max(axis=1) + radius)
+        inside |= (signed + rounding + radii[:, None] <= grow).any(axis=1)
+    for obstacle in obstacles:
+        if isinstance(obstacle, Circle):
+            continue
+        shell = np.asarray(obstacle.shell)
+        low, high = shell.min(axis=0) - grow, shell.max(axis=0) + grow
+        # outside its box grown by grow a point's signed distance exceeds grow: no disk there
+        near = np.flatnonzero(~inside & (points >= low).all(axis=1) & (points <= high).all(axis=1))
+        if not len(near):
+            continue
+        polygon = obstacle.geometry()
+        at = shapely.points(points[near])
+        within = shapely.intersects(polygon, at)
+        signed = np.where(within, -shapely.distance(at, polygon.boundary), shapely.distance(at, polygon))
+        rounding = DISTANCE_ROUNDING * (scale[near] + float(np.abs(shell).max()))
+        inside[near] |= signed + rounding + radii[near] <= grow
+    return inside

@@ -95,12 +95,31 @@ def _overlay_vertices(obstacles, grow: float) -> int:
 
 
 @functools.lru_cache(maxsize=16)
+def grown_union(obstacles: tuple, grow: float, within: float = math.inf):
+    """``obstacle_union`` (an inner approximation of the obstacles grown by ``grow``), per
+    obstacle set, not per query: every plan of a scene asks the same."""
+    return obstacle_union(obstacles, grow, within)
+
+
+def capped_grown_union(obstacles: tuple, grow: float, within: float = math.inf):
+    """(``grown_union``, the growth it used), within MAX_OVERLAY_VERTICES: beyond it the
+    obstacles are not grown (they lie inside their offset: an inner set still, a weaker one), and
+    beyond it even ungrown the union is None (GEOS's union cannot be interrupted: no union is
+    built that would not fit a budget; claim nothing from it)."""
+    if grow > 0 and _overlay_vertices(obstacles, grow) > MAX_OVERLAY_VERTICES:
+        grow = 0.0
+    if _overlay_vertices(obstacles, grow) > MAX_OVERLAY_VERTICES:
+        return None, grow
+    return grown_union(obstacles, grow, within), grow
+
+
+@functools.lru_cache(maxsize=16)
 def _goal_region_sets(obstacles: tuple, grow: float, reach_radius: float, within: float = math.inf):
     """(grown obstacles, the base's part of the free reach disk or None when the base is
     blocked): per obstacle set, not per query, as every plan of a scene asks the same.
     ``within``: the radius about the base beyond which the union is not needed
     (``goal_region_obstacles``); pieces beyond it are left out."""
-    grown = obstacle_union(obstacles, grow, within)
+    grown = grown_union(obstacles, grow, within)
     if grown.intersects(Point(0.0, 0.0)):
         return grown, None
     free = _circumscribed_disk((0.0, 0.0), reach_radius).difference(grown)
@@ -122,11 +141,12 @@ def check_goal_region(scene: Scene, query: Query) -> Certificate | None:
     if not near:
         return None
     evidence = {"goal_tolerance": query.goal_tolerance, "link_radius": scene.arm.link_radius}
-    if grow > 0 and _overlay_vertices(near, grow) > MAX_OVERLAY_VERTICES:
-        # the obstacles themselves lie inside their offset: an inner set, only a weaker one
-        grow = evidence["grown_by"] = 0.0
-    if _overlay_vertices(near, grow) > MAX_OVERLAY_VERTICES:
+    requested = grow
+    grown, grow = capped_grown_union(near, grow, within)
+    if grown is None:
         return None   # too large an overlay to fit a budget: claim nothing (the stages may prove)
+    if grow != requested:
+        evidence["grown_by"] = grow
     grown, base_part = _goal_region_sets(near, grow, reach_radius, within)
     goal_disk = _circumscribed_disk(query.goal, query.goal_tolerance)
     if grown.contains(goal_disk):

@@ -25,10 +25,10 @@ import shapely
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.core.kinematics import joint_positions
 from fibration_ros.core.result import Certificate, Reason
-from fibration_ros.core.obstacle_union import obstacle_union
+from fibration_ros.core.obstacle_union import disks_inside_one
 from fibration_ros.core.scene import Arm, Query, Scene
 from fibration_ros.stages.base_stage import BaseOccupancy
-from fibration_ros.stages.certificates import MARGIN, _circumscribed_disk, goal_region_obstacles
+from fibration_ros.stages.certificates import MARGIN, _circumscribed_disk, capped_grown_union, goal_region_obstacles
 from fibration_ros.stages.workspace import StageWorkspace
 
 # points along a link at which a blocked-disk test is made (any one blocked point proves)
@@ -74,20 +74,23 @@ def as_wrist(certificate: Certificate | None, query: Query, wrist: Query) -> Cer
     return certificate
 
 
-def _grown(scene: Scene, reach: float):
-    """An inner approximation of the obstacles grown by the link radius (less a margin), the
-    part that matters within ``reach`` of the base (``certificates.goal_region_obstacles``)."""
+def _blocked_point(scene: Scene, reach: float, points: np.ndarray, radii: np.ndarray) -> int | None:
+    """The first point whose closed disk (of its radius) lies inside the obstacles within
+    ``reach`` of the base (``certificates.goal_region_obstacles``) grown by the link radius (less
+    a margin), or None: inside one of them by signed distances (``disks_inside_one``, whatever
+    their size), else inside an inner approximation of their union where it fits the overlay's
+    cap (``certificates.capped_grown_union``, cached per obstacle set). Only points inside the
+    union can have their disk inside it: one vectorized test picks them."""
     grow = max(0.0, scene.arm.link_radius - MARGIN)
     near, within = goal_region_obstacles(scene.obstacles, grow, reach, 0.0)
     if not near:
         return None
-    return obstacle_union(near, grow, within)
-
-
-def _blocked_point(grown, points: np.ndarray, radii: np.ndarray) -> int | None:
-    """The first point whose closed disk (of its radius) lies inside ``grown``, or None. Only
-    points inside ``grown`` can have their disk inside it: one vectorized test picks them, so a
-    free configuration costs no disk test at all."""
+    inside_one = disks_inside_one(near, grow, points, radii)
+    if inside_one.any():
+        return int(np.argmax(inside_one))
+    grown, _ = capped_grown_union(near, grow, within)
+    if grown is None:
+        return None
     inside = shapely.contains_xy(grown, points[:, 0], points[:, 1])
     for i in np.flatnonzero(inside):
         if grown.contains(_circumscribed_disk(points[i], float(radii[i]))):
@@ -108,15 +111,12 @@ def pose_last_link_blocked(scene: Scene, query: Query) -> Certificate | None:
     if query.kind != "pose" or not scene.obstacles:
         return None
     arm = scene.arm
-    grown = _grown(scene, arm.total_length + query.goal_tolerance)
-    if grown is None:
-        return None
     length = arm.link_lengths[-1]
     s = np.linspace(0.0, length, LINK_SAMPLES)
     direction = np.array([math.cos(query.goal_theta), math.sin(query.goal_theta)])
     points = np.asarray(query.goal) - s[:, None] * direction
     radii = (query.goal_tolerance + s * query.goal_orientation_tolerance) * (1 + 1e-12) + MARGIN
-    hit = _blocked_point(grown, points, radii)
+    hit = _blocked_point(scene, arm.total_length + query.goal_tolerance, points, radii)
     if hit is None:
         return None
     return Certificate(arm.n, Reason.GOAL_LAST_LINK_BLOCKED,
@@ -164,23 +164,21 @@ def joints_in_collision(scene: Scene, query: Query) -> Certificate | None:
     if query.kind != "joints" or not scene.obstacles:
         return None
     arm = scene.arm
-    grown = _grown(scene, arm.total_length)
-    if grown is None:
-        return None
     joints = joint_positions(arm.link_lengths, np.asarray(query.goal_joints))
     bounds = box_displacement_bounds(arm.link_lengths, query.goal_joint_tolerance)
-    t = np.linspace(0.0, 1.0, LINK_SAMPLES)[:, None]
-    for k in range(arm.n):
-        points = joints[k] + t * (joints[k + 1] - joints[k])
-        hit = _blocked_point(grown, points, np.full(len(points), bounds[k]))
-        if hit is not None:
-            return Certificate(0, Reason.GOAL_IN_COLLISION,
-                               {"goal_kind": "joints", "link": k + 1, "point": points[hit].tolist(),
-                                "disk_radius": float(bounds[k]), "goal_joint_tolerance": query.goal_joint_tolerance,
-                                "link_radius": arm.link_radius},
-                               f"the goal configuration collides (link {k + 1}) everywhere within "
-                               f"{query.goal_joint_tolerance:g} rad of it")
-    return None
+    t = np.linspace(0.0, 1.0, LINK_SAMPLES)[None, :, None]
+    # every link's points at once, link by link
+    points = (joints[:-1, None] + t * (joints[1:, None] - joints[:-1, None])).reshape(-1, 2)
+    hit = _blocked_point(scene, arm.total_length, points, np.repeat(bounds, LINK_SAMPLES))
+    if hit is None:
+        return None
+    k = hit // LINK_SAMPLES
+    return Certificate(0, Reason.GOAL_IN_COLLISION,
+                       {"goal_kind": "joints", "link": k + 1, "point": points[hit].tolist(),
+                        "disk_radius": float(bounds[k]), "goal_joint_tolerance": query.goal_joint_tolerance,
+                        "link_radius": arm.link_radius},
+                       f"the goal configuration collides (link {k + 1}) everywhere within "
+                       f"{query.goal_joint_tolerance:g} rad of it")
 
 
 def _axis_cells(centre: float, tolerance: float, origin: float, step: float, cells: int, wraps: bool) -> np.ndarray:
