@@ -31,8 +31,10 @@ import shapely
 from scipy.spatial import cKDTree
 from shapely.geometry.polygon import orient
 
+from fibration_ros.core.edge_index import EdgeIndex
 from fibration_ros.core.kinematics import wrap_angle
 from fibration_ros.core.scene import Circle, Obstacle
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 
 QUAD_SEGS = 8
 # GEOS fillets a turn of angle a with round(a / quantum) chords (quantum = pi / (2 QUAD_SEGS)), so
@@ -52,6 +54,11 @@ GEOMETRIC_MARGIN = 1e-9
 # value larger than this times the sum of the products' magnitudes has the right sign.
 _ORIENTATION_ERROR = (3.0 + 16.0 * 2.0 ** -53) * 2.0 ** -53
 _EROSION_ATTEMPTS = 4
+# a polygon of more vertices is simplified to at most this many before its erosion, first within
+# this share of the depth, the tolerance doubled (at most _SIMPLIFY_DOUBLINGS times) until it fits
+_SIMPLIFY_ABOVE = 256
+_SIMPLIFY_SHARE = 0.1
+_SIMPLIFY_DOUBLINGS = 16
 TWO_PI = 2.0 * math.pi
 _SMALLEST_POSITIVE = np.finfo(float).tiny
 # a float point-segment distance lies within 16 units of roundoff of the coordinates' magnitude
@@ -142,6 +149,22 @@ def _segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy) -> np.ndarr
     return touching.reshape(shape)
 
 
+def _simplified(polygon, tolerance: float):
+    """(the polygon with at most _SIMPLIFY_ABOVE vertices, the tolerance that took): Douglas-
+    Peucker with ``tolerance``, doubled until it is small enough; itself when it already is."""
+    def vertices(shape) -> int:
+        return int(shapely.get_num_coordinates(shape))
+    if vertices(polygon) <= _SIMPLIFY_ABOVE:
+        return polygon, 0.0
+    simple = polygon.simplify(tolerance, preserve_topology=True)
+    for _ in range(_SIMPLIFY_DOUBLINGS):
+        if vertices(simple) <= _SIMPLIFY_ABOVE:
+            break
+        tolerance *= 2.0
+        simple = polygon.simplify(tolerance, preserve_topology=True)
+    return simple, tolerance
+
+
 def _eroded(polygon, depth: float) -> list:
     """Polygons inside ``polygon`` whose every point lies at least ``depth`` deep in it.
 
@@ -149,9 +172,15 @@ def _eroded(polygon, depth: float) -> list:
     are approximations); it is kept once checked exactly: the shallowest point of a region lies on
     its boundary (depth has no interior minimum), so the boundaries' distance is the least depth.
     """
-    distance = depth / _FILLET_CHORD_FACTOR
+    # A dense outline is simplified first, to at most _SIMPLIFY_ABOVE vertices, and eroded by as
+    # much more as the simplification may have moved it: GEOS's buffer of a noisy 4096-point
+    # outline took 0.3-0.9 s, of its simplification milliseconds. The candidate is still checked
+    # against the polygon itself below, so the simplification costs depth (a weaker inner set) or
+    # a further attempt, never soundness.
+    source, moved = _simplified(polygon, _SIMPLIFY_SHARE * depth)
+    distance = depth / _FILLET_CHORD_FACTOR + moved
     for _ in range(_EROSION_ATTEMPTS):
-        shape = polygon.buffer(-distance, quad_segs=QUAD_SEGS)
+        shape = source.buffer(-distance, quad_segs=QUAD_SEGS)
         if shape.is_empty:
             return []
         # GEOS's linework distance rounds at ~1e-16 m (0 when near-touching): far below the
@@ -184,6 +213,8 @@ class _PolygonSet:
         self.edges = np.vstack(edges) if edges else np.zeros((0, 4))
         self.edge_owner = np.concatenate(owner) if owner else np.zeros(0, dtype=int)
         self.edges_of = [self.edges[self.edge_owner == i] for i in range(len(self.polygons))]
+        self._edge_indices: list[EdgeIndex | None] = [None] * len(self.polygons)
+        self._outer_tree = self._corner_tree = None   # built when blocked arcs first need them
         self.edge_scale = np.array([np.abs(e).max(initial=0.0) for e in self.edges_of])
         self.corners = np.vstack(corners) if corners else np.zeros((0, 2))
         direction = self.edges[:, 2:] - self.edges[:, :2]
@@ -198,9 +229,34 @@ class _PolygonSet:
         self.bound_radii = np.array([np.linalg.norm(np.asarray(p.exterior.coords) - c, axis=1).max()
                                      for p, c in zip(self.polygons, self.bound_centers)]) * (1 + 1e-12) + 1e-12
 
+    def outer_edges_near(self, pivots: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """(pivot, outer edge) pairs whose edge's box comes within ``reach`` of the pivot (every
+        edge with a point that near is among them): an STRtree of the edges' boxes, queried with
+        the pivots, so a few pivots among many edges cost what their neighbourhood costs."""
+        if self._outer_tree is None:
+            e = self.outer_edges
+            self._outer_tree = shapely.STRtree(shapely.box(np.minimum(e[:, 0], e[:, 2]), np.minimum(e[:, 1], e[:, 3]),
+                                                           np.maximum(e[:, 0], e[:, 2]), np.maximum(e[:, 1], e[:, 3])))
+        x, y = pivots[:, 0], pivots[:, 1]
+        p, e = self._outer_tree.query(shapely.box(x - reach, y - reach, x + reach, y + reach))
+        return p.astype(np.int64), e.astype(np.int64)
+
+    def corners_near(self, pivots: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """(pivot, convex corner) pairs within ``reach`` of each other (a k-d tree of the corners)."""
+        if self._corner_tree is None:
+            self._corner_tree = cKDTree(self.corners)
+        return _flatten_hits(self._corner_tree.query_ball_point(pivots, r=reach))
+
+    def edge_index(self, index: int) -> EdgeIndex:
+        """Polygon ``index``'s edges indexed for nearness, built when first asked."""
+        if self._edge_indices[index] is None:
+            self._edge_indices[index] = EdgeIndex(self.edges_of[index])
+        return self._edge_indices[index]
+
     def distance_to_points(self, index: int, points: np.ndarray, within: float) -> np.ndarray:
-        """(P,) exact distance from points to polygon ``index`` (0 inside); only points within
-        ``within`` of its bounding box are measured, the others get inf."""
+        """(P,) exact distance from points to polygon ``index`` (0 inside) where it is at most
+        ``within``; the others get inf. Only the edges the index finds within ``within`` of a
+        point are measured (every edge that near is among them)."""
         x0, y0, x1, y1 = self.boxes[index]
         near = np.nonzero((points[:, 0] >= x0 - within) & (points[:, 0] <= x1 + within)
                           & (points[:, 1] >= y0 - within) & (points[:, 1] <= y1 + within))[0]
@@ -208,15 +264,13 @@ class _PolygonSet:
         if not len(near):
             return distance
         inside = shapely.intersects_xy(self.polygons[index], points[near, 0], points[near, 1])
-        edges = self.edges_of[index]
-        measured = np.zeros(len(near))
-        rows = max(1, 2_000_000 // max(1, len(edges)))   # bounded memory for large polygons
-        for begin in range(0, len(near), rows):
-            p = points[near[begin:begin + rows], None]
-            measured[begin:begin + rows] = _point_segment_distance_xy(
-                p[..., 0], p[..., 1], edges[None, :, 0], edges[None, :, 1], edges[None, :, 2],
-                edges[None, :, 3]).min(axis=1)
-        distance[near] = np.where(inside, 0.0, measured)
+        xy = points[near]
+        point, edge = self.edge_index(index).pairs_near(xy, xy, np.full(len(near), within))
+        edges = self.edges_of[index][edge]
+        measured = np.full(len(near), np.inf)
+        np.minimum.at(measured, point, _point_segment_distance_xy(xy[point, 0], xy[point, 1], edges[:, 0], edges[:, 1],
+                                                                  edges[:, 2], edges[:, 3]))
+        distance[near] = np.where(inside, 0.0, np.where(measured <= within, measured, np.inf))
         return distance
 
     def contains_points(self, points: np.ndarray) -> np.ndarray:
@@ -229,17 +283,30 @@ class _PolygonSet:
                 inside |= self.distance_to_points(index, points, self.radius) <= self.radius
         return inside
 
-    def segment_distance(self, index: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Exact distance from segments a-b to polygon ``index``, 0 when they meet."""
-        edges = self.edges_of[index][None]
-        ax, ay, bx, by = a[:, None, 0], a[:, None, 1], b[:, None, 0], b[:, None, 1]
-        cx, cy, dx, dy = edges[..., 0], edges[..., 1], edges[..., 2], edges[..., 3]
-        touching = _segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy).any(axis=1)
-        nearest = np.minimum(
+    def segment_distance(self, index: int, a: np.ndarray, b: np.ndarray, beyond: float = math.inf) -> np.ndarray:
+        """Exact distance from segments a-b to polygon ``index``, 0 when they meet; a segment
+        farther than ``beyond`` gets ``beyond`` or more, a lower bound. Only the edges within
+        reach of each segment are tested (``EdgeIndex``: every edge nearer than its nearest
+        vertex, or than ``beyond``, is among them), so a dense outline costs what its nearby
+        edges cost."""
+        index_ = self.edge_index(index)
+        # the distance from any point of a segment bounds the segment's from above
+        upper = np.minimum(np.minimum(index_.upper_distance(a), index_.upper_distance(b)),
+                           index_.upper_distance(0.5 * (a + b)))
+        reach = np.minimum(upper, beyond)
+        segment, edge = index_.pairs_near(np.minimum(a, b), np.maximum(a, b), reach)
+        edges = self.edges_of[index][edge]
+        ax, ay, bx, by = a[segment, 0], a[segment, 1], b[segment, 0], b[segment, 1]
+        cx, cy, dx, dy = edges[:, 0], edges[:, 1], edges[:, 2], edges[:, 3]
+        touching = np.zeros(len(a), dtype=bool)
+        touching[segment[_segments_touch_where_boxes_meet(ax, ay, bx, by, cx, cy, dx, dy)]] = True
+        # an edge nearer than the reach is a candidate; when none is, the distance is at least it
+        nearest = reach.copy()
+        np.minimum.at(nearest, segment, np.minimum(
             np.minimum(_point_segment_distance_xy(ax, ay, cx, cy, dx, dy),
                        _point_segment_distance_xy(bx, by, cx, cy, dx, dy)),
             np.minimum(_point_segment_distance_xy(cx, cy, ax, ay, bx, by),
-                       _point_segment_distance_xy(dx, dy, ax, ay, bx, by))).min(axis=1)
+                       _point_segment_distance_xy(dx, dy, ax, ay, bx, by))))
         # a segment meeting no edge lies wholly inside or outside: both an endpoint and the
         # midpoint must be outside for it to count as outside
         polygon = self.polygons[index]
@@ -261,8 +328,9 @@ class ObstacleGeometry:
     ``segment_clearance`` measures to that inner set.
     """
 
-    def __init__(self, obstacles: tuple[Obstacle, ...], grow: float = 0.0):
+    def __init__(self, obstacles: tuple[Obstacle, ...], grow: float = 0.0, stop: TerminationCondition = never):
         self.grow = grow
+        self._stop = stop   # asked between the polygons' erosions (core/termination)
         circles = [o for o in obstacles if isinstance(o, Circle)]
         self._circle_centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
         self._circle_base = np.array([c.radius for c in circles], dtype=float)
@@ -274,7 +342,7 @@ class ObstacleGeometry:
         else:
             # eroded one margin deeper, so this inner set also serves the certificates
             depth = GEOMETRIC_MARGIN - grow
-            self._exact = _PolygonSet([e for p in self._source for e in _eroded(p, depth)], 0.0)
+            self._exact = _PolygonSet(self._erosions(depth), 0.0)
             self._exact_circles = self._circles(-depth)
             self._certain = (self._exact, self._exact_circles)
         self.polygons = self._exact.polygons
@@ -283,6 +351,15 @@ class ObstacleGeometry:
         # each polygon's bounding circle (before the offset ``grow``): a cheap lower bound
         self.bound_centers, self.bound_radii = self._exact.bound_centers, self._exact.bound_radii
         self.circle_centers, self.circle_radii = self._exact_circles
+
+    def _erosions(self, depth: float) -> list:
+        """Every polygon's erosion (``_eroded``), the termination condition asked before each."""
+        eroded = []
+        for polygon in self._source:
+            if self._stop():
+                raise Terminated(f"stopped while eroding {len(self._source)} polygons")
+            eroded.extend(_eroded(polygon, depth))
+        return eroded
 
     def _circles(self, grow: float):
         keep = self._circle_base + grow > 0
@@ -293,7 +370,7 @@ class ObstacleGeometry:
         if self._certain is None:
             offset = self.grow - GEOMETRIC_MARGIN
             polygons = (_PolygonSet(self._source, offset) if offset >= 0 else
-                        _PolygonSet([e for p in self._source for e in _eroded(p, -offset)], 0.0))
+                        _PolygonSet(self._erosions(-offset), 0.0))
             self._certain = (polygons, self._circles(offset))
         return self._certain
 
@@ -389,7 +466,7 @@ class ObstacleGeometry:
             far[near] = False
             clearance[far] = np.minimum(clearance[far], bound[far])
             if len(near):
-                distance = shapes.segment_distance(index, a[near], b[near]) - shapes.radius
+                distance = shapes.segment_distance(index, a[near], b[near], exact_within + shapes.radius) - shapes.radius
                 clearance[near] = np.minimum(clearance[near], distance)
         return np.maximum(clearance, 0.0)
 
@@ -416,21 +493,17 @@ class ObstacleGeometry:
         owners, centres, halves = [], [], []
 
         if len(radii):
-            # pairs within reach, found densely (few circles); the arcs only for those
-            gap = np.linalg.norm(centers[None] - pivots[:, None], axis=-1) - radii[None]
-            p, c = np.nonzero(gap <= length)
+            p, c = _pivot_circle_pairs(pivots, centers, radii, length)
             inside = _disk_arcs(pivots, p, centers[c], radii[c], length, owners, centres, halves)
             full[p[inside]] = True
         if len(shapes.polygons):
             full |= shapes.contains_points(pivots)
-            tree = cKDTree(pivots)
             if shapes.radius > 0 and len(shapes.corners):
-                hits = tree.query_ball_point(shapes.corners, r=length + shapes.radius + 1e-3)
-                p, v = _flatten_hits(hits)
+                p, v = shapes.corners_near(pivots, length + shapes.radius + 1e-3)
                 inside = _disk_arcs(pivots, p, shapes.corners[v], np.full(len(v), shapes.radius), length,
                                     owners, centres, halves)
                 full[p[inside]] = True
-            p, e = _pivot_edge_pairs(tree, shapes.outer_edges, length)
+            p, e = shapes.outer_edges_near(pivots, length + 1e-3)
             if len(p):
                 _edge_arcs(pivots, p, shapes.outer_edges[e], length, owners, centres, halves)
 
@@ -495,29 +568,26 @@ def _edge_arcs(pivots, p, edges, length, owners, centres, halves) -> None:
 
 
 def _flatten_hits(hits):
+    """(owner, hit) index pairs of a ball query's lists (hits[i]: what lies near query i)."""
     counts = np.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
     if not counts.sum():
         return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    return (np.concatenate([np.asarray(h, dtype=int) for h in hits if h]),
-            np.repeat(np.arange(len(hits)), counts))
+    return (np.repeat(np.arange(len(hits)), counts),
+            np.concatenate([np.asarray(h, dtype=int) for h in hits if len(h)]))
 
 
-def _pivot_edge_pairs(tree: cKDTree, edges: np.ndarray, length: float):
-    """Candidate (pivot, edge) pairs: pivots within reach of an edge (a k-d tree query)."""
-    middle = 0.5 * (edges[:, :2] + edges[:, 2:])
-    half_length = 0.5 * np.linalg.norm(edges[:, 2:] - edges[:, :2], axis=1)
-    owners, chosen = [], []
-    rounded = np.round(half_length, 3)
-    for radius in np.unique(rounded):
-        # group edges of similar length so one vectorized query serves each group
-        group = np.nonzero(rounded == radius)[0]
-        hits = tree.query_ball_point(middle[group], r=length + radius + 1e-3)
-        p, g = _flatten_hits(hits)
-        owners.append(p)
-        chosen.append(group[g])
-    if not owners:
-        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    return np.concatenate(owners), np.concatenate(chosen)
+def _pivot_circle_pairs(pivots: np.ndarray, centers: np.ndarray, radii: np.ndarray, length: float):
+    """(pivot, circle) pairs whose circle comes within ``length`` of the pivot (gap <= length),
+    in pivot order: a k-d tree finds the candidates within length + the largest radius (and a
+    millimetre), the gap is then measured as the dense table measured it (which took gigabytes
+    for 10^5 pivots among 2,597 circles)."""
+    pairs = cKDTree(pivots).sparse_distance_matrix(cKDTree(centers), length + float(radii.max()) + 1e-3,
+                                                   output_type="ndarray")
+    order = np.lexsort((pairs["j"], pairs["i"]))
+    p, c = pairs["i"][order].astype(np.int64), pairs["j"][order].astype(np.int64)
+    gap = np.linalg.norm(centers[c] - pivots[p], axis=-1) - radii[c]
+    near = gap <= length
+    return p[near], c[near]
 
 
 def _rasterize_arcs(owners, centres, halves, rows, samples, phase, step) -> np.ndarray:
