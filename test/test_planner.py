@@ -129,7 +129,10 @@ def test_the_budget_also_bounds_building_the_stages():
     fine = Resolution(base_grid=2048, lattice_cell=0.005, fiber_samples=1024)
     result = FibrationPlanner(scenario.scene, fine).plan(scenario.query, time_budget=0.05)
     assert result.status is Status.UNKNOWN and result.unknown_reason is Reason.TIMEOUT
-    assert "time ran out after building R_1R..R_" in result.message
+    # the base stage itself asks the deadline between its chunks of rows now: it stops inside
+    # the base stage, or after it where a machine builds that in time
+    assert ("time ran out building the base stage" in result.message
+            or "time ran out after building R_1R..R_" in result.message)
 
 
 @pytest.mark.parametrize("scale", [100.0, 1000.0])

@@ -27,6 +27,7 @@ from fibration_ros.core.geometry import DISTANCE_ROUNDING, ObstacleGeometry
 from fibration_ros.core.kinematics import joint_positions, link_displacement_bounds, rounding_bound
 from fibration_ros.core.obstacle_union import base_distance_bound
 from fibration_ros.core.scene import Circle, Scene
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 
 # Intervals shorter than this are not split further: such a motion counts as unverified.
 MIN_INTERVAL = 1.0 / 4096
@@ -161,8 +162,9 @@ class ArmChecker:
         return float_clearances - (rounding_bound(self.lengths, q)[..., None] + self.distance_rounding)
 
     def certify_motions(self, qa: np.ndarray, qb: np.ndarray, clear_a: np.ndarray | None = None,
-                        clear_b: np.ndarray | None = None) -> np.ndarray:
-        """(M,) bool: the straight motion qa[i] -> qb[i] is collision-free for all t in [0, 1]."""
+                        clear_b: np.ndarray | None = None, stop: TerminationCondition = never) -> np.ndarray:
+        """(M,) bool: the straight motion qa[i] -> qb[i] is collision-free for all t in [0, 1].
+        ``stop``: asked before each bisection round (core/termination): Terminated, no verdict."""
         qa = np.asarray(qa, dtype=float).reshape(-1, len(self.lengths))
         qb = np.asarray(qb, dtype=float).reshape(-1, len(self.lengths))
         count = len(qa)
@@ -174,6 +176,8 @@ class ArmChecker:
         t0, t1 = np.zeros(len(motion)), np.ones(len(motion))
         c0, c1 = clear_a[motion], clear_b[motion]
         while len(motion):
+            if stop():
+                raise Terminated(f"stopped certifying {count} motions, {len(motion)} intervals open")
             covered = (c0 + c1 > bounds[motion] * (t1 - t0)[:, None]).all(axis=1)
             pending = ~covered
             motion, t0, t1, c0, c1 = motion[pending], t0[pending], t1[pending], c0[pending], c1[pending]
@@ -209,8 +213,10 @@ class Verification:
     detail: str = ""
 
 
-def verify_trajectory(scene: Scene, positions: np.ndarray) -> Verification:
-    """Check every point and every straight motion between consecutive points."""
+def verify_trajectory(scene: Scene, positions: np.ndarray, stop: TerminationCondition = never) -> Verification:
+    """Check every point and every straight motion between consecutive points. ``stop``: the
+    termination condition, asked between the bisection's rounds; a verification it cuts short
+    raises Terminated (it verified nothing)."""
     positions = np.asarray(positions, dtype=float)
     if positions.ndim != 2 or positions.shape[1] != scene.arm.n or not len(positions):
         return Verification(False, 0.0, None, 0, f"positions must be T x {scene.arm.n}")
@@ -223,7 +229,7 @@ def verify_trajectory(scene: Scene, positions: np.ndarray) -> Verification:
         ok = min_clearance > 0
         return Verification(ok, min_clearance, None if ok else 0, checker.link_checks,
                             "" if ok else "the only point collides")
-    ok = checker.certify_motions(positions[:-1], positions[1:], clearances[:-1], clearances[1:])
+    ok = checker.certify_motions(positions[:-1], positions[1:], clearances[:-1], clearances[1:], stop)
     if ok.all():
         return Verification(True, min_clearance, None, checker.link_checks)
     failed = int(np.argmin(ok))

@@ -7,6 +7,7 @@ from typing import Any, Callable
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult
 from fibration_ros.core.scene import Query, Scene
+from fibration_ros.core.termination import TerminationCondition
 from fibration_ros.core.verify import ArmChecker
 from fibration_ros.stages.chain import StageCache
 
@@ -28,8 +29,9 @@ class RunContext:
     stage_cache: Callable[[], StageCache]
     near_link1: Callable[[], bool]
     search_checker: Callable[[float], ArmChecker]
-    # (path, query, timing, max_joint_step, timings) -> the verified PlanResult, or None
-    trajectory: Callable[[Any, Query, Any, float, dict], PlanResult | None]
+    # (path, query, timing, max_joint_step, timings, stop) -> the verified PlanResult, or None;
+    # Terminated when ``stop`` (core/termination) cuts the verification short
+    trajectory: Callable[[Any, Query, Any, float, dict, TerminationCondition], PlanResult | None]
     link_checks: Callable[[], int]
 
     @property

@@ -52,6 +52,14 @@ class Deadline:
         """The end of a slice of ``seconds`` from now, never past the deadline."""
         return min(self.at, self.clock.now() + seconds)
 
+    def terminated(self) -> bool:
+        """The termination condition of the run's long steps (core/termination): the base
+        stage, the lifts and the final verification ask it between their chunks of work and
+        stop once the wall limit has come. Only the wall can end a step midway (its nominal
+        cost is charged when it is done), so a step it cuts short is the one place where the
+        clock of the wall, not the work, shapes the answer."""
+        return self.clock.out_of_time()
+
     def charge(self, seconds: float) -> None:
         """Count ``seconds`` of nominal work done outside the clock's metered calls (a stage)."""
         self.clock.charge(seconds)

@@ -21,6 +21,7 @@ from fibration_ros.core.densify import densify
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import PlanResult, Status, Trajectory
 from fibration_ros.core.scene import Circle, PolygonObstacle, Query, Scene, SceneError
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, far_obstacle_bound, verify_trajectory
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
@@ -57,6 +58,7 @@ def forget_shared_caches() -> None:
     geometry, the goal-region overlay), so a benchmark's cold start pays for them."""
     verify._compiled.cache_clear()
     certificates._goal_region_sets.cache_clear()
+    certificates.grown_union.cache_clear()
 
 
 class FibrationPlanner:
@@ -219,14 +221,19 @@ class FibrationPlanner:
                           near_link1=lambda: self.obstacles_near_link1, search_checker=self._search_checker,
                           trajectory=self._trajectory, link_checks=lambda: self.link_checks)
 
-    def _trajectory(self, path, query: Query, timing, max_joint_step, timings) -> PlanResult | None:
+    def _trajectory(self, path, query: Query, timing, max_joint_step, timings,
+                    stop: TerminationCondition = never) -> PlanResult | None:
+        """The verified, timed trajectory along ``path``, or None when it fails the reference
+        verification or the goal's test; Terminated when ``stop`` cuts the verification short."""
         lift_began = time.perf_counter()
         positions = densify(path, max_joint_step)
         timings["lift"] = time.perf_counter() - lift_began
         verify_began = time.perf_counter()
-        check = verify_trajectory(self.scene, positions)
+        try:
+            check = verify_trajectory(self.scene, positions, stop)
+        finally:
+            timings["verify"] = time.perf_counter() - verify_began
         self.validity.link_checks += check.link_checks
-        timings["verify"] = time.perf_counter() - verify_began
         if not check.ok or not bool(query.reached(self.scene.arm, positions[-1])):
             return None   # the goal's own test: the tip (point), tip and angle (pose), every joint
         if self.scene.arm.outside_limits(positions.min(axis=0)) or self.scene.arm.outside_limits(positions.max(axis=0)):
@@ -235,6 +242,17 @@ class FibrationPlanner:
         return PlanResult(Status.FEASIBLE, self.scene.arm.joint_names, trajectory=trajectory,
                           message=f"feasible: verified trajectory of {len(trajectory.positions)} points, "
                                   f"{trajectory.time_from_start[-1]:.2f} s, min clearance {check.min_clearance:.3f} m")
+
+    def _verified_by(self, query: Query, timing, max_joint_step, wall_at: float):
+        """``(path, timings) -> PlanResult | None``: ``_trajectory`` whose verification stops at
+        ``wall_at`` (time.monotonic), a verification cut short answering None."""
+        def verified(path, timings):
+            try:
+                return self._trajectory(path, query, timing, max_joint_step, timings,
+                                        lambda: time.monotonic() >= wall_at)
+            except Terminated:
+                return None
+        return verified
 
     # ---- replanning after an obstacle change ------------------------------------------------
     def replan(self, query: Query, previous_positions, time_budget: float = 2.0, max_joint_velocity=1.0,
@@ -268,7 +286,7 @@ class FibrationPlanner:
                     result, done = path_repair.repair(
                         query, previous_positions, split_checker,
                         self._search_checker(start_clearance), self._heuristics,
-                        lambda path, timings: self._trajectory(path, query, timing, max_joint_step, timings),
+                        self._verified_by(query, timing, max_joint_step, began + wall),
                         max_joint_step, repair_seconds, seed, wall_seconds=min(repair_seconds, wall))
                     if result is not None:
                         return result

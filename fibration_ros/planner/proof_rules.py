@@ -12,6 +12,7 @@ import numpy as np
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import Certificate, Reason
 from fibration_ros.core.scene import Arm, Query, Scene
+from fibration_ros.core.termination import TerminationCondition, never
 from fibration_ros.planner.context import RunContext
 from fibration_ros.stages import certificates, goal_certificates
 
@@ -111,14 +112,15 @@ def wrist_link1_arc(context: RunContext, target: Query | None, start: np.ndarray
 
 
 def base_component(context: RunContext, query: Query, start: np.ndarray, stats: dict,
-                   timings: dict, target: Query | None = None) -> Certificate | None:
+                   timings: dict, target: Query | None = None, stop: TerminationCondition = never) -> Certificate | None:
     """R_1R and R_2R from the base component's cells as disks: the base stage's proofs at the
     cost of its occupancy, before any workspace lattice is marked (its time goes to
     ``timings["base_occupancy"]``); for a pose goal the same against its wrist, for a joint
-    goal its (q1, q2) box against the start's component of the 2R torus."""
+    goal its (q1, q2) box against the start's component of the 2R torus. ``stop``: the
+    occupancy's termination condition (Terminated when it says stop)."""
     scene, resolution = context.scene, context.resolution
     began = time.perf_counter()
-    samples = context.stages.base_samples(resolution.base_grid, start, stats)
+    samples = context.stages.base_samples(resolution.base_grid, start, stats, stop)
     timings["base_occupancy"] = time.perf_counter() - began
     if samples is None:
         return None

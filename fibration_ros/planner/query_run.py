@@ -23,6 +23,7 @@ from fibration_ros.core.kinematics import tip_position
 from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import Certificate, PlanResult
 from fibration_ros.core.scene import Query, Scene
+from fibration_ros.core.termination import Terminated
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
@@ -123,7 +124,13 @@ class QueryRun:
         path = self.search.polish(path, search_seconds, self.deadline.at)
         self.timings["shortcut"] = time.perf_counter() - shortcut_began
         self.stats["search"] = self.search.summary()
-        result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings)
+        try:
+            result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings,
+                                             self.deadline.terminated)
+        except Terminated:
+            # a verification cut short verified nothing: no answer from this path
+            self.tried.append({**asdict(self.context.resolution), "outcome": "time ran out verifying a found path"})
+            return None
         if result is None:
             self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
             return None
@@ -149,7 +156,7 @@ class QueryRun:
                                                               start_clearance))
         if context.resolution in context.resolutions_built:
             # this planner built stages before: the ones already cached prove for free
-            chain = context.stages.chain(context.resolution, self.start, self.stats)
+            chain = self._cached_chain()
             self.base_checked = chain is not None
             for m in range(1, (chain.built if chain else 0) + 1):
                 result = self.infeasible(proof_rules.stage(scene, query, chain.get(m, self.stats),
@@ -161,13 +168,25 @@ class QueryRun:
                                    heuristics=context.heuristics, target=self.target, clock=self.deadline.clock)
         return None
 
+    def _cached_chain(self):
+        """The chain of the stages cached for this start (None when its base cell is blocked,
+        or when building what is missing of its base stage ran out of time)."""
+        try:
+            return self.context.stages.chain(self.context.resolution, self.start, self.stats,
+                                             stop=self.deadline.terminated)
+        except Terminated:
+            return None
+
     def base_proofs(self) -> PlanResult | None:
         """The base stage's proofs, once per run (not again where cached stages were tried)."""
         if self.base_checked:
             return None
         self.base_checked = True
-        return self.infeasible(proof_rules.base_component(self.context, self.query, self.start, self.stats,
-                                                          self.timings, self.target))
+        try:
+            return self.infeasible(proof_rules.base_component(self.context, self.query, self.start, self.stats,
+                                                              self.timings, self.target, self.deadline.terminated))
+        except Terminated:
+            return None   # the occupancy ran out of time: the stages will say so
 
     # ---- the cheap searches ----------------------------------------------------------------
     def cheap_searches(self) -> PlanResult | None:
@@ -199,9 +218,23 @@ class QueryRun:
         """One chain: its proofs with search slices between the lifts, then the searches it
         guides. Returns (answer, whether a finer chain should follow, the chain); notes in
         ``tried`` what the level left undecided."""
-        context, scene, query, stats = self.context, self.scene, self.query, self.stats
         entry = {**asdict(resolution), "level": level, "within_level": None if within is None else level - 1}
+        chain = self._base_chain(resolution, within, entry)
+        if chain is None:
+            return None, False, None
+        result, complete = self._lifts(chain, resolution, level, within, entry)
+        if result or not complete:
+            return result, False, chain
+        self.stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
+        result, refine = self.guided_searches(chain, resolution, level)
+        if result is None:
+            self.tried.append({**entry, **outcomes.closest(self.scene.arm, self.query, chain.stages),
+                               "outcome": "no verified path in the time given"})
+        return result, refine, chain
 
+    def _base_chain(self, resolution: Resolution, within, entry: dict):
+        """The level's chain with its base stage built, or None (noted in ``tried``): a finer
+        base stage that would not fit, a start cell blocked, or the deadline's stop."""
         # a finer base stage costs about REFINEMENT_COST times the coarser one; a lift's nominal
         # cost is known from the stage it lifts (chain.stage_seconds). A stage that would not
         # fit is not started, cached or not (the same schedule either way); skipping one only
@@ -211,21 +244,40 @@ class QueryRun:
         if within is not None and not self.deadline.fits(base_seconds):
             self.tried.append({**entry, "outcome": f"not started: its base stage (about {base_seconds:.2f} s) "
                                                    f"would overrun the budget"})
-            return None, False, None
+            return None
         stage_began = time.perf_counter()
-        chain = context.stages.chain(resolution, self.start, stats, within=within)
-        context.resolutions_built.add(resolution)
+        try:
+            chain = self.context.stages.chain(resolution, self.start, self.stats, within=within,
+                                              stop=self.deadline.terminated)
+        except Terminated:
+            self.tried.append({**entry, "outcome": "time ran out building the base stage"})
+            return None
+        finally:
+            self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
+        self.context.resolutions_built.add(resolution)
         self.deadline.charge(base_seconds)
-        self.timings["stages"] = self.timings.get("stages", 0.0) + time.perf_counter() - stage_began
         if chain is None:
             # the exact check said the start is free, yet its whole cell counts as blocked:
             # only possible through rounding, so claim nothing
             self.tried.append({**entry, "outcome": "start cell blocked"})
-            return None, False, None
+        return chain
+
+    def _lifts(self, chain, resolution: Resolution, level: int, within, entry: dict) -> tuple[PlanResult | None, bool]:
+        """R_1R .. R_nR, each followed by its proof attempt and a search slice. Returns (the
+        answer, whether every stage was built); a lift that would not fit, or that the
+        deadline stopped, ends the level (noted in ``tried``)."""
+        scene, query, stats = self.scene, self.query, self.stats
         for m in range(1, scene.arm.n + 1):
             lift_seconds = chain.stage_seconds(m) if m >= 3 else 0.0
             # a lift is the unit of stage work that can be skipped when the budget is gone
-            if m >= 3 and not self.deadline.fits(lift_seconds, self._wall_estimate(chain, within, m)):
+            fits = m < 3 or self.deadline.fits(lift_seconds, self._wall_estimate(chain, within, m))
+            stage_began = time.perf_counter()
+            try:
+                stage = chain.get(m, stats, self.deadline.terminated) if fits else None
+            except Terminated:
+                stage = None
+            if stage is None:
+                self.timings["stages"] += time.perf_counter() - stage_began
                 stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
                 built = f"R_1R..R_{m - 1}R of R_{scene.arm.n}R"
                 outcome = (f"time ran out after building {built}" if not self.deadline.fits(0.0) else
@@ -233,21 +285,14 @@ class QueryRun:
                            f"would overrun the budget")
                 self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages[:m - 1]),
                                    "outcome": outcome})
-                return None, False, chain
-            stage_began = time.perf_counter()
-            stage = chain.get(m, stats)
+                return None, False
             self.deadline.charge(lift_seconds)
             certificate = proof_rules.stage(scene, query, stage, resolution, self.target)
             self.timings["stages"] += time.perf_counter() - stage_began
             result = self.infeasible(certificate) or self._slice_after(m, lift_seconds, level)
             if result:
-                return result, False, chain
-        stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
-        result, refine = self.guided_searches(chain, resolution, level)
-        if result is None:
-            self.tried.append({**entry, **outcomes.closest(scene.arm, query, chain.stages),
-                               "outcome": "no verified path in the time given"})
-        return result, refine, chain
+                return result, True
+        return None, True
 
     @staticmethod
     def _wall_estimate(chain, within, m: int) -> float:

@@ -26,6 +26,7 @@ from scipy.sparse.csgraph import connected_components
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.stages.incremental import REACH_MARGIN, BlockedRows, bounding_disk
 from fibration_ros.core.scene import Scene, SceneError
+from fibration_ros.core.termination import TerminationCondition, never
 from fibration_ros.stages.workspace import Lattice, Representatives, StageWorkspace
 
 # Certificates must not rest on rounding: shrink blocked arcs by this much.
@@ -110,7 +111,8 @@ def _axis(limit, grid: int) -> tuple[int, float, bool]:
     return cells, lower - 0.5 * (cells * step - (upper - lower)), False
 
 
-def link1_blocked(scene: Scene, grid: int, caches: dict | None = None) -> np.ndarray:
+def link1_blocked(scene: Scene, grid: int, caches: dict | None = None,
+                  stop: TerminationCondition = never) -> np.ndarray:
     """(cells of the q1 axis,) bool: link 1 collides everywhere in the closed q1 cell.
 
     Link 1 inside a cell: fixed pivot, orientation within h of the centre -> moves <= l1 h.
@@ -125,7 +127,7 @@ def link1_blocked(scene: Scene, grid: int, caches: dict | None = None) -> np.nda
     # only obstacles within the link's reach can block it (the row is the same without the
     # others, and compiling far polygons' offsets is most of the cost)
     near = tuple(o for o in scene.obstacles if _within(o, length + max(grow, 0.0)))
-    return link1.rows(near, np.zeros(1, dtype=np.int64))[0][np.arange(rows) % grid]
+    return link1.rows(near, np.zeros(1, dtype=np.int64), stop)[0][np.arange(rows) % grid]
 
 
 def _within(obstacle, reach: float) -> bool:
@@ -157,22 +159,24 @@ def link1_arc(scene: Scene, grid: int, q1: float, caches: dict | None = None) ->
     return origin1 + (np.nonzero(arc)[0] + 0.5) * step
 
 
-def build_occupancy(scene: Scene, grid: int, caches: dict | None = None) -> BaseOccupancy:
-    """``caches``: BlockedRows kept across obstacle changes (incremental), filled on first use."""
+def build_occupancy(scene: Scene, grid: int, caches: dict | None = None,
+                    stop: TerminationCondition = never) -> BaseOccupancy:
+    """``caches``: BlockedRows kept across obstacle changes (incremental), filled on first use.
+    ``stop``: the termination condition, asked between chunks of the links' rows (Terminated)."""
     arm = scene.arm
     l1, l2 = arm.link_lengths[:2]
     radius = arm.link_radius
     h = math.pi / grid
     (rows, origin1, wrap1), (cols, origin2, wrap2) = (_axis(limit, grid) for limit in arm.joint_limits[:2])
     centers1 = origin1 + (np.arange(rows) + 0.5) * 2 * h
-    blocked1 = link1_blocked(scene, grid, caches)
+    blocked1 = link1_blocked(scene, grid, caches, stop)
     # Link 2: pivot within l1 h of its centre position, orientation q1 + q2 within 2h.
     pivots = l1 * np.stack([np.cos(centers1), np.sin(centers1)], axis=1)
     # q1_i + q2_j = origin1 + origin2 + (i + j + 1) 2h: sample phi_k = origin1 + origin2 + k 2h,
     # read k = i + j + 1 (mod N: the orientation of link 2 is an angle even when q1, q2 are not).
     link2 = _blocked_rows(caches, ("base_link2", grid), pivots, l2, grid, radius - (l1 * h + 2 * l2 * h),
                           phase=origin1 + origin2, arc_margin=ARC_MARGIN)
-    by_orientation = link2.rows(scene.obstacles, np.arange(rows))
+    by_orientation = link2.rows(scene.obstacles, np.arange(rows), stop)
     orientation = (np.arange(rows)[:, None] + np.arange(cols)[None, :] + 1) % grid
     blocked2 = np.take_along_axis(by_orientation, orientation, axis=1)
     free = ~(blocked1[:, None] | blocked2)

@@ -26,6 +26,7 @@ from fibration_ros.stages.fiber_lift import lift, orientation_bin
 from fibration_ros.core.kinematics import absolute_angles, joint_positions
 from fibration_ros.stages.incremental import BlockedRows, bounding_disk, obstacle_changes
 from fibration_ros.core.scene import Scene, SceneError
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cell
 
 
@@ -88,14 +89,14 @@ class StageChain:
         row, col = stage.lattice.index(self._tips[stage.stage])
         return (int(row), int(col)), orientation_bin(float(self._orientations[stage.stage]), self.samples)
 
-    def _siblings(self, m: int, work: dict | None) -> list[_Node] | None:
+    def _siblings(self, m: int, work: dict | None, stop: TerminationCondition = never) -> list[_Node] | None:
         """Where the lift to stage m is kept: under the coarser chain's stage m when restricted
         (None when that stage is not built and ``work`` is None), else under the stage before."""
         if self.within is None:
             return self._path[-1].lifts
         if work is None and self.within.built < m:
             return None
-        self.within.get(m, work)
+        self.within.get(m, work, stop)
         return self.within._path[m - 2].refined
 
     def _follow_cached(self) -> None:
@@ -141,15 +142,17 @@ class StageChain:
             return LIFT_SECONDS + LIFT_PAIR_SECONDS * stages[m - 2].cell_count * self.samples
         return 0.0
 
-    def get(self, m: int, work: dict) -> StageWorkspace:
-        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
+    def get(self, m: int, work: dict, stop: TerminationCondition = never) -> StageWorkspace:
+        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``.
+        ``stop``: the lifts' termination condition (core/termination); a lift it cuts short
+        raises Terminated and is not kept."""
         while self.built < m:
             node = self._path[-1]
-            siblings = self._siblings(node.stage.stage + 1, work)
+            siblings = self._siblings(node.stage.stage + 1, work, stop)
             coarser = None if self.within is None else self.within._path[node.stage.stage - 1].stage
             began = time.perf_counter()
             stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches,
-                                within=coarser)
+                                within=coarser, stop=stop)
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}" + ("" if coarser is None else "_refined")] = seconds
             work["stage_link_checks"] += stats.link_checks
@@ -251,11 +254,12 @@ class StageCache:
         cell = covering_cell(self.scene.arm.total_length, resolution.lattice_cell)
         return Lattice(cell, self.scene.arm.total_length + 2 * cell)
 
-    def base_occupancy(self, grid: int, work: dict) -> BaseOccupancy:
-        """The base grid's occupancy (built on first use; its link checks go into ``work``)."""
+    def base_occupancy(self, grid: int, work: dict, stop: TerminationCondition = never) -> BaseOccupancy:
+        """The base grid's occupancy (built on first use; its link checks go into ``work``;
+        ``stop`` as in ``StageChain.get``: one cut short is not kept)."""
         occupancy = self.occupancy.get(grid)
         if occupancy is None:
-            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked)
+            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked, stop)
             work["stage_link_checks"] += occupancy.link_checks
         return occupancy
 
@@ -264,17 +268,19 @@ class StageCache:
         row the occupancy of ``grid`` is built from (so it costs nothing twice)."""
         return link1_arc(self.scene, grid, q1, self.blocked)
 
-    def base_samples(self, grid: int, start, work: dict) -> ComponentSamples | None:
+    def base_samples(self, grid: int, start, work: dict, stop: TerminationCondition = never) -> ComponentSamples | None:
         """The start's base component as disks (no workspace lattice); None when its cell is blocked."""
-        occupancy = self.base_occupancy(grid, work)
+        occupancy = self.base_occupancy(grid, work, stop)
         return component_samples(self.scene, occupancy, occupancy.cell_of(start[0], start[1]))
 
-    def chain(self, resolution, start, work: dict, within: StageChain | None = None) -> StageChain | None:
+    def chain(self, resolution, start, work: dict, within: StageChain | None = None,
+              stop: TerminationCondition = never) -> StageChain | None:
         """The chain of the start's components; None when the start's base cell is blocked.
         ``within``: the same start's chain one level coarser, whose lattice and fibers nest
-        this one's (see ``nests``): the chain is restricted to it."""
+        this one's (see ``nests``): the chain is restricted to it. ``stop`` as in
+        ``StageChain.get``: a base stage cut short is not kept."""
         began = time.perf_counter()
-        occupancy = self.base_occupancy(resolution.base_grid, work)
+        occupancy = self.base_occupancy(resolution.base_grid, work, stop)
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
         if not component:
@@ -283,7 +289,7 @@ class StageCache:
             siblings = within._path[0].refined
             root = next((node for node in siblings if node.key == (resolution, component)), None)
             if root is None:
-                base = self._base(occupancy, cell, resolution)
+                base = self._base(occupancy, cell, resolution, stop)
                 base.r1.within(within.stages[0])
                 base.r2.within(within.stages[1])
                 seconds = time.perf_counter() - began
@@ -294,7 +300,7 @@ class StageCache:
                               resolution.base_grid, within)
         key = (resolution, component)
         if key not in self.bases:
-            base = self._base(occupancy, cell, resolution)
+            base = self._base(occupancy, cell, resolution, stop)
             seconds = time.perf_counter() - began
             self.bases[key] = (base.r1, _Node(base.r2, seconds))
             work["time_s"]["base_stage"] = seconds
@@ -302,7 +308,9 @@ class StageCache:
         return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked,
                           resolution.base_grid)
 
-    def _base(self, occupancy: BaseOccupancy, cell, resolution):
+    def _base(self, occupancy: BaseOccupancy, cell, resolution, stop: TerminationCondition = never):
+        if stop():
+            raise Terminated("stopped before the base stage's workspaces")
         base = build_base_stage(self.scene, occupancy, cell, self.lattice(resolution))
         base.r2.evidence = {"components": int(np.count_nonzero(np.unique(occupancy.components))),
                             "component_cells": base.cell_count, "base_grid": occupancy.grid}

@@ -65,6 +65,7 @@ from fibration_ros.stages.base_stage import ARC_MARGIN
 from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.stages.incremental import BlockedRows
 from fibration_ros.core.scene import Scene
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.workspace import Representatives, StageWorkspace
 
 # face adjacency in (row, col, bin): the six face neighbours of a box
@@ -107,12 +108,14 @@ def fiber_components(kept: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
 
 def lift(scene: Scene, previous: StageWorkspace, samples: int,
          start_pair: tuple[tuple[int, int], int], caches: dict | None = None,
-         within: StageWorkspace | None = None) -> tuple[StageWorkspace, LiftStats]:
+         within: StageWorkspace | None = None, stop: TerminationCondition = never) -> tuple[StageWorkspace, LiftStats]:
     """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
     ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
     ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes.
     ``within``: R_(m+1)R of the same start one level coarser (a refinement): only the children
-    of its fiber component's pairs are lifted (see ``allowed_children``)."""
+    of its fiber component's pairs are lifted (see ``allowed_children``). ``stop``: the
+    termination condition, asked between chunks of the link's rows and before the components
+    and the projection (Terminated: nothing is kept of the lift but its finished rows)."""
     m = previous.stage
     length = scene.arm.link_lengths[m]
     lattice = previous.lattice
@@ -127,7 +130,7 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     half_width = math.pi / samples
     uncertainty = pivot_radius + length * half_width
     free = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
-        scene.obstacles, rows * lattice.size + cols)
+        scene.obstacles, rows * lattice.size + cols, stop)
     if allowed is not None:
         free &= allowed
 
@@ -136,6 +139,7 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
     high_row, high_col = (int(rows.max()), int(cols.max())) if len(rows) else (-1, -1)
     volume = np.zeros((high_row - low_row + 1, high_col - low_col + 1, samples), dtype=bool)
     volume[rows - low_row, cols - low_col] = free
+    _check(stop, m + 1, "its components")
     labels, root, count = fiber_components(volume)
     (start_row, start_col), start_bin = start_pair
     inside = (0 <= start_row - low_row < volume.shape[0]) and (0 <= start_col - low_col < volume.shape[1])
@@ -172,6 +176,7 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
             landed[r:r + height, c:c + width] |= kept_by_bin[k] & branch
         return lattice.mark_window(landed, window, uncertainty)
 
+    _check(stop, m + 1, "its projection")
     stage = StageWorkspace(m + 1, lattice, project(previous.elbow_up), project(previous.elbow_down),
                            _representatives(previous, rows, cols, kept_by_bin, phi, shift_rows, shift_cols, pad, box),
                            certifiable=certifiable).clip(scene)
@@ -184,6 +189,11 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
         stage.within(within)
     stats = LiftStats(len(pivots), samples, free_pairs, len(pivots) * samples)
     return stage, stats
+
+
+def _check(stop: TerminationCondition, stage: int, step: str) -> None:
+    if stop():
+        raise Terminated(f"stopped lifting to R_{stage}R before {step}")
 
 
 def allowed_children(lattice, rows, cols, samples: int, coarser: StageWorkspace) -> np.ndarray:

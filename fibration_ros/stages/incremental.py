@@ -18,16 +18,22 @@ exactly what a rebuild would compute, so the stage sets built from the cache equ
 """
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 import numpy as np
 
 from fibration_ros.core.geometry import ObstacleGeometry
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.core.scene import Circle, Obstacle
 from fibration_ros.stages.workspace import Lattice
 
 # the reach test compares float distances: a row this close to the bound counts as affected
 REACH_MARGIN = 1e-6
+# rows are computed in chunks of pivots, the first of FIRST_CHUNK, each next one sized from the
+# last one's wall time towards CHUNK_SECONDS (s): where a stop may come (``BlockedRows._fill``)
+FIRST_CHUNK = 32
+CHUNK_SECONDS = 0.05
 
 
 def obstacle_changes(old: tuple[Obstacle, ...], new: tuple[Obstacle, ...]) -> tuple[list, list]:
@@ -64,6 +70,7 @@ class BlockedRows:
         self.known = np.zeros(count, dtype=bool)
         self._packed = np.zeros((count, (samples + 7) // 8), dtype=np.uint8)
         self.computed_rows = 0   # rows computed against the obstacles so far (a work counter)
+        self._disks = None        # the last obstacles' bounding disks (``_bounding_disks``)
 
     def pivots(self, index: np.ndarray) -> np.ndarray:
         if self._lattice is None:
@@ -71,11 +78,35 @@ class BlockedRows:
         rows, cols = np.divmod(index, self._lattice.size)
         return self._lattice.centers(rows, cols)
 
-    def _compute(self, obstacles, index: np.ndarray) -> np.ndarray:
-        self.computed_rows += len(index)
+    def _fill(self, obstacles, index: np.ndarray, stop: TerminationCondition, keep) -> None:
+        """Compute the rows of pivots ``index`` against ``obstacles`` chunk by chunk, handing each
+        chunk's rows to ``keep(chunk, rows)`` (``chunk``: a slice of ``index``) as it is done (a chunk's rows are whole: what a stop
+        leaves behind is correct), the termination condition asked before each chunk. Chunks
+        grow or shrink towards CHUNK_SECONDS each, so a stop comes at most about that late
+        whatever a row costs (its pairs with the obstacles' edges differ by orders of magnitude
+        between scenes); the rows do not depend on the chunks."""
         pivots = self.pivots(index)
-        geometry = ObstacleGeometry(self.within_reach(obstacles, pivots), self.grow)
-        return geometry.blocked_orientations(pivots, self.length, self.samples, **self.options)
+        geometry = ObstacleGeometry(self.within_reach(obstacles, pivots), self.grow, stop)
+        begin, size = 0, FIRST_CHUNK
+        while begin < len(index):
+            if stop():
+                raise Terminated(f"stopped after {begin} of {len(index)} pivots' blocked orientations")
+            began = time.perf_counter()
+            chunk = slice(begin, begin + size)
+            keep(chunk, geometry.blocked_orientations(pivots[chunk], self.length, self.samples, **self.options))
+            self.computed_rows += len(index[chunk])
+            begin += size
+            seconds = max(time.perf_counter() - began, 1e-4)
+            size = max(FIRST_CHUNK, int(np.clip(size * CHUNK_SECONDS / seconds, size // 2, 2 * size)))
+
+    def _compute(self, obstacles, index: np.ndarray) -> np.ndarray:
+        """(len(index), K) the rows of pivots ``index`` against ``obstacles``, not kept."""
+        blocked = np.zeros((len(index), self.samples), dtype=bool)
+
+        def keep(chunk: slice, rows: np.ndarray) -> None:
+            blocked[chunk] = rows
+        self._fill(obstacles, index, never, keep)
+        return blocked
 
     def within_reach(self, obstacles, pivots: np.ndarray) -> tuple:
         """The obstacles that can block a row of ``pivots``: a link of this length from a pivot
@@ -91,22 +122,32 @@ class BlockedRows:
             return obstacles
         low, high = pivots.min(axis=0), pivots.max(axis=0)
         reach = self.length + max(self.grow, 0.0) + REACH_MARGIN
-        kept = []
-        for obstacle in obstacles:
-            centre, radius = bounding_disk(obstacle)
-            gap = np.maximum(np.maximum(low - centre, centre - high), 0.0)   # centre to the box
-            if float(np.hypot(*gap)) - radius <= reach:
-                kept.append(obstacle)
-        return tuple(kept)
+        centres, radii = self._bounding_disks(obstacles)
+        gap = np.maximum(np.maximum(low - centres, centres - high), 0.0)   # each centre to the box
+        near = np.hypot(gap[:, 0], gap[:, 1]) - radii <= reach
+        return tuple(o for o, kept in zip(obstacles, near) if kept)
 
-    def rows(self, obstacles, index: np.ndarray) -> np.ndarray:
+    def _bounding_disks(self, obstacles: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """(centres, radii) of the obstacles' bounding disks, kept while the same tuple comes
+        (every lift of a scene passes the scene's own: 2,597 circles cost 0.2 s a call)."""
+        if self._disks is None or self._disks[0] is not obstacles:
+            disks = [bounding_disk(o) for o in obstacles]
+            self._disks = (obstacles, np.array([c for c, _ in disks], dtype=float).reshape(-1, 2),
+                           np.array([r for _, r in disks], dtype=float))
+        return self._disks[1], self._disks[2]
+
+    def rows(self, obstacles, index: np.ndarray, stop: TerminationCondition = never) -> np.ndarray:
         """(len(index), K) bool: the rows of pivots ``index`` against ``obstacles`` (the scene's
-        current obstacles: the cache must have been told every change since it was filled)."""
+        current obstacles: the cache must have been told every change since it was filled).
+        ``stop``: asked between chunks of rows (core/termination); rows finished before it
+        said stop stay in the cache, the others are computed when next asked."""
         index = np.asarray(index, dtype=np.int64)
         missing = np.unique(index[~self.known[index]])
         if len(missing):
-            self._packed[missing] = np.packbits(self._compute(obstacles, missing), axis=1)
-            self.known[missing] = True
+            def keep(chunk: slice, rows: np.ndarray) -> None:
+                self._packed[missing[chunk]] = np.packbits(rows, axis=1)
+                self.known[missing[chunk]] = True
+            self._fill(obstacles, missing, stop, keep)
         return np.unpackbits(self._packed[index], axis=1, count=self.samples).astype(bool)
 
     def affected(self, obstacle: Obstacle) -> np.ndarray:
