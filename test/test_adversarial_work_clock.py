@@ -80,10 +80,12 @@ def test_kernel_tally_changes_no_clearance_nor_motion_verdict():
         qb = np.ascontiguousarray(qa + rng.uniform(-0.6, 0.6, qa.shape))
         tally = np.zeros(1, dtype=np.int64)
         ca, cb = new.arm_clearances(qa, *arrays, tally), new.arm_clearances(qb, *arrays, tally)
-        np.testing.assert_array_equal(ca, old.arm_clearances(qa, *arrays))
+        # the old kernel reads the polygons' arrays alone (no runs of edges: it measures them all)
+        polygons = arrays[:7]
+        np.testing.assert_array_equal(ca, old.arm_clearances(qa, *polygons))
         tail = (MIN_INTERVAL, NEAR_END_SHARE, MIN_SWEEP)
         ok_new, ev_new = new.certify_motions(qa, qb, ca, cb, checker._reach, *arrays, *tail, tally)
-        ok_old, ev_old = old.certify_motions(qa, qb, ca, cb, checker._reach, *arrays, *tail)
+        ok_old, ev_old = old.certify_motions(qa, qb, ca, cb, checker._reach, *polygons, *tail)
         np.testing.assert_array_equal(ok_new, ok_old)
         assert ev_new == ev_old
 

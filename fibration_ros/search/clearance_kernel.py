@@ -4,7 +4,8 @@ The bidirectional search certifies thousands of small batches (an extension, a b
 a shortcut), and in numpy each costs more in per-call overhead than in arithmetic: on
 ompl_constricted_10 the clearance calls were three quarters of the plan. Here one compiled loop
 per configuration does the forward kinematics, skips every polygon whose bounding circle is
-farther than the clearance found so far, and measures the rest edge by edge; the motion check
+farther than the clearance found so far, and of the rest every run of edges whose own bounding
+circle is (a 4,096-point outline beside a link: the runs near it, not all its edges); the motion check
 bisects each motion depth first with the same rule as ``verify.ArmChecker.certify_motions``.
 
 Only the search uses this, so its floating-point shortcuts cost time, never soundness: the
@@ -79,56 +80,81 @@ def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
 
 
 @_compiled
-def _link_clearance(ax, ay, bx, by, edges, first_edge, bounds, circles, far, tally):
+def _link_clearance(ax, ay, bx, by, edges, bounds, circles, far, chunks, tally):
     """Distance from link ab to the obstacles (no radius taken off), at most ``far``; adds the
-    circles, bounding circles and edges it measured to ``tally[0]`` (the work clock's count)."""
+    circles, bounding circles and edges it measured to ``tally[0]`` (the work clock's count).
+
+    ``chunks`` = (first_chunk, chunk_first, chunk_bounds, chunk_box): polygon p's edges in runs
+    (chunks first_chunk[p] .. first_chunk[p + 1] - 1, chunk c holding edges chunk_first[c] ..
+    chunk_first[c + 1] - 1), each with its bounding circle and (least y, greatest y, greatest x
+    widened for rounding). A chunk is measured only where its circle comes nearer than what was
+    found, and counted for the inside test only where its box meets the ray from a to +x: an
+    edge it skips can lower neither the distance nor flip the count, so the clearance is the
+    one measuring every edge would give, bit for bit."""
+    first_chunk, chunk_first, chunk_bounds, chunk_box = chunks
     best = far
-    tally[0] += circles.shape[0] + bounds.shape[0]
+    tally[0] += circles.shape[0]
     for c in range(circles.shape[0]):
         best = min(best, _point_segment(circles[c, 0], circles[c, 1], ax, ay, bx, by) - circles[c, 2])
     for p in range(bounds.shape[0]):
+        if best <= 0.0:
+            break   # the link meets an obstacle: its clearance is 0 whatever the rest holds
+        tally[0] += 1
         if _point_segment(bounds[p, 0], bounds[p, 1], ax, ay, bx, by) - bounds[p, 2] >= best:
             continue   # its bounding circle is farther than what was found: so is the polygon
-        tally[0] += first_edge[p + 1] - first_edge[p]
         nearest, inside = math.inf, False
-        for e in range(first_edge[p], first_edge[p + 1]):
-            x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
-            nearest = min(nearest, _segment_distance(ax, ay, bx, by, x1, y1, x2, y2))
-            # even-odd count of a ray from a to +x: inside the polygon (its holes included)
-            if (y1 > ay) != (y2 > ay) and ax < x1 + (ay - y1) * (x2 - x1) / (y2 - y1):
-                inside = not inside
+        for k in range(first_chunk[p], first_chunk[p + 1]):
+            tally[0] += 1
+            near = _point_segment(chunk_bounds[k, 0], chunk_bounds[k, 1], ax, ay, bx, by) - chunk_bounds[k, 2] \
+                < min(best, nearest)
+            # an edge counts when it crosses y = ay to the right of a: only in a box that does
+            counted = chunk_box[k, 0] <= ay < chunk_box[k, 1] and ax < chunk_box[k, 2]
+            if not (near or counted):
+                continue
+            tally[0] += chunk_first[k + 1] - chunk_first[k]
+            for e in range(chunk_first[k], chunk_first[k + 1]):
+                x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+                if near:
+                    nearest = min(nearest, _segment_distance(ax, ay, bx, by, x1, y1, x2, y2))
+                # even-odd count of a ray from a to +x: inside the polygon (its holes included)
+                if counted and (y1 > ay) != (y2 > ay) and ax < x1 + (ay - y1) * (x2 - x1) / (y2 - y1):
+                    inside = not inside
         best = min(best, 0.0 if inside else nearest)
     return max(best, 0.0)
 
 
 @_compiled
-def _configuration(q, lengths, edges, first_edge, bounds, circles, far, radius, out, tally):
+def _configuration(q, lengths, edges, bounds, circles, far, radius, chunks, out, tally):
     x = y = phi = 0.0
     for k in range(lengths.shape[0]):
         phi += q[k]
         nx, ny = x + lengths[k] * math.cos(phi), y + lengths[k] * math.sin(phi)
-        out[k] = _link_clearance(x, y, nx, ny, edges, first_edge, bounds, circles, far, tally) - radius
+        out[k] = _link_clearance(x, y, nx, ny, edges, bounds, circles, far, chunks, tally) - radius
         x, y = nx, ny
 
 
 @_compiled
-def arm_clearances(q, lengths, edges, first_edge, bounds, circles, far, radius, tally):
+def arm_clearances(q, lengths, edges, first_edge, bounds, circles, far, radius, first_chunk, chunk_first,
+                   chunk_bounds, chunk_box, tally):
     """(M, n) clearance of each link of each configuration q[m] (the link radius taken off);
-    the obstacle tests it made are added to ``tally[0]``."""
+    the obstacle tests it made are added to ``tally[0]``. ``first_edge``: polygon p's edges are
+    first_edge[p] .. first_edge[p + 1] - 1 (its chunks, ``_link_clearance``, say the same)."""
     out = np.empty(q.shape)
+    chunks = (first_chunk, chunk_first, chunk_bounds, chunk_box)
     for m in range(q.shape[0]):
-        _configuration(q[m], lengths, edges, first_edge, bounds, circles, far, radius, out[m], tally)
+        _configuration(q[m], lengths, edges, bounds, circles, far, radius, chunks, out[m], tally)
     return out
 
 
 @_compiled
 def certify_motions(qa, qb, clear_a, clear_b, reach, lengths, edges, first_edge, bounds, circles, far, radius,
-                    min_interval, near_end_share, min_sweep, tally):
+                    first_chunk, chunk_first, chunk_bounds, chunk_box, min_interval, near_end_share, min_sweep, tally):
     """(M,) bool: qa[m] -> qb[m] certified by ``verify.ArmChecker.certify_motions``' rule (an
     interval [t0, t1] holds when c_k(t0) + c_k(t1) > D_k (t1 - t0) for every link, else it is
     halved; too short an interval fails the motion), and how many configurations it evaluated;
     the obstacle tests it made are added to ``tally[0]``."""
     count, n = qa.shape
+    chunks = (first_chunk, chunk_first, chunk_bounds, chunk_box)
     ok = np.zeros(count, dtype=np.bool_)
     starts, ends = np.empty(_STACK), np.empty(_STACK)
     lower, upper = np.empty((_STACK, n)), np.empty((_STACK, n))
@@ -161,7 +187,7 @@ def certify_motions(qa, qb, clear_a, clear_b, reach, lengths, edges, first_edge,
             mid = 0.5 * (t0 + t1)
             for k in range(n):
                 mid_q[k] = qa[m, k] + mid * (qb[m, k] - qa[m, k])
-            _configuration(mid_q, lengths, edges, first_edge, bounds, circles, far, radius, mid_c, tally)
+            _configuration(mid_q, lengths, edges, bounds, circles, far, radius, chunks, mid_c, tally)
             evaluated += 1
             if (mid_c <= 0.0).any():
                 holds = False
@@ -180,7 +206,8 @@ def warm_up() -> None:
     """Load (or compile) every kernel now, on an empty scene: the first search then pays
     nothing for it (numba resolves the functions per argument types, not per values)."""
     q, lengths, reach = np.zeros((1, 2)), np.ones(2), np.ones((2, 2))
-    empty = (np.zeros((0, 4)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.0)
+    empty = (np.zeros((0, 4)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.0,
+             np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
     tally = np.zeros(1, dtype=np.int64)
     clear = arm_clearances(q, lengths, *empty, tally)
     certify_motions(q, q + 0.1, clear, clear, reach, lengths, *empty, 1.0 / 4096, 0.125, 1e-12, tally)

@@ -20,6 +20,7 @@ import logging
 import math
 import threading
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,37 @@ class Preparation:
                     "answers are the same, searches slower")
         where = f" in {self.cache_dir}" if self.cache_dir else " (no writable cache directory)"
         return f"search kernels {self.cache}{where} in {self.seconds:.2f} s"
+
+
+# the kernel's runs of edges of each compiled obstacle set (``edge_chunks``), kept while it lives
+_CHUNKS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+# edges per run: a link measures the runs near it (and those its inside count crosses), not
+# every edge of a polygon near it
+CHUNK_EDGES = 32
+
+
+def edge_chunks(edges: np.ndarray, first_edge: np.ndarray, run: int = CHUNK_EDGES) -> tuple:
+    """(first_chunk, chunk_first, chunk_bounds, chunk_box) for ``clearance_kernel``: each
+    polygon's edges in runs of ``run``, each run's bounding circle (inflated for rounding:
+    a lower bound on any of its edges' distance) and its least and greatest y and greatest x
+    (widened: the inside count's crossing point may round past an edge's end)."""
+    starts = [np.arange(first_edge[p], first_edge[p + 1], run) for p in range(len(first_edge) - 1)]
+    first_chunk = np.concatenate([[0], np.cumsum([len(s) for s in starts])]).astype(np.int64)
+    begin = np.concatenate(starts).astype(np.int64) if starts else np.zeros(0, dtype=np.int64)
+    chunk_first = np.append(begin, first_edge[-1]).astype(np.int64)
+    if not len(begin):
+        return first_chunk, chunk_first, np.zeros((0, 3)), np.zeros((0, 3))
+    x = np.concatenate([edges[:, 0], edges[:, 2]]).reshape(2, -1)
+    y = np.concatenate([edges[:, 1], edges[:, 3]]).reshape(2, -1)
+    low_x, high_x = np.minimum.reduceat(x.min(axis=0), begin), np.maximum.reduceat(x.max(axis=0), begin)
+    low_y, high_y = np.minimum.reduceat(y.min(axis=0), begin), np.maximum.reduceat(y.max(axis=0), begin)
+    centre_x, centre_y = 0.5 * (low_x + high_x), 0.5 * (low_y + high_y)
+    run = np.repeat(np.arange(len(begin)), np.diff(chunk_first))
+    reach = np.hypot(x - centre_x[run], y - centre_y[run]).max(axis=0)
+    radius = np.maximum.reduceat(reach, begin) * (1 + 1e-12) + 1e-12
+    chunk_bounds = np.ascontiguousarray(np.column_stack([centre_x, centre_y, radius]))
+    chunk_box = np.ascontiguousarray(np.column_stack([low_y, high_y, high_x + 1e-12 * (1.0 + np.abs(high_x))]))
+    return first_chunk, chunk_first, chunk_bounds, chunk_box
 
 
 _prepared: Preparation | None = None
@@ -106,6 +138,10 @@ class SearchChecker(ArmChecker):
         polygons = len(geometry.polygons)
         # polygon p's edges are edges[first_edge[p]:first_edge[p + 1]] (compiled in that order)
         self._first_edge = np.searchsorted(owner, np.arange(polygons + 1)).astype(np.int64)
+        if geometry not in _CHUNKS:   # once per compiled obstacle set (verify._compiled shares it)
+            _CHUNKS[geometry] = edge_chunks(np.ascontiguousarray(geometry.edges, dtype=float).reshape(-1, 4),
+                                            self._first_edge)
+        self._chunks = _CHUNKS[geometry]
         # the checker's geometry has no offset (verify._compiled), so these bound the polygons
         self._bounds = np.ascontiguousarray(np.column_stack([geometry.bound_centers, geometry.bound_radii])
                                             .reshape(polygons, 3), dtype=float)
@@ -118,7 +154,8 @@ class SearchChecker(ArmChecker):
         self._tally = np.zeros(1, dtype=np.int64)   # the kernels' obstacle tests (obstacle_tests)
 
     def _obstacle_arrays(self) -> tuple:
-        return self.lengths, self._edges, self._first_edge, self._bounds, self._circles, self._far, self.radius
+        return (self.lengths, self._edges, self._first_edge, self._bounds, self._circles, self._far, self.radius,
+                *self._chunks)
 
     def link_clearances(self, q: np.ndarray) -> np.ndarray:
         q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(self.lengths))
