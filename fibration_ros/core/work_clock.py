@@ -43,6 +43,9 @@ class WorkClock:
     def __init__(self, wall_seconds: float = math.inf):
         self.work = 0.0
         self.wall_at = time.monotonic() + wall_seconds
+        # the wall, not the count, stopped or skipped some step: the schedule may then differ
+        # from another run's (``cut_by_wall``)
+        self.cut_by_wall = False
 
     def now(self) -> float:
         return self.work
@@ -51,16 +54,23 @@ class WorkClock:
         self.work += seconds
 
     def out_of_time(self) -> bool:
-        """The wall-clock limit has come."""
-        return time.monotonic() >= self.wall_at
+        """The wall-clock limit has come (a step asking this stops when it has)."""
+        over = time.monotonic() >= self.wall_at
+        self.cut_by_wall |= over
+        return over
 
     def before(self, deadline: float) -> bool:
         """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall limit."""
-        return self.work < deadline and time.monotonic() < self.wall_at
+        if self.work >= deadline:
+            return False
+        return not self.out_of_time()
 
     def wall_fits(self, seconds: float) -> bool:
-        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit."""
-        return time.monotonic() + seconds <= self.wall_at
+        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit (asked
+        once the count says it fits: a no here is the wall's decision)."""
+        fits = time.monotonic() + seconds <= self.wall_at
+        self.cut_by_wall |= not fits
+        return fits
 
 
 class MeteredChecker:

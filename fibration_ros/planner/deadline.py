@@ -54,11 +54,22 @@ class Deadline:
 
     def terminated(self) -> bool:
         """The termination condition of the run's long steps (core/termination): the base
-        stage, the lifts and the final verification ask it between their chunks of work and
-        stop once the wall limit has come. Only the wall can end a step midway (its nominal
-        cost is charged when it is done), so a step it cuts short is the one place where the
-        clock of the wall, not the work, shapes the answer."""
+        stage and the lifts ask it between their chunks of work and stop once the wall limit
+        has come. Only the wall can end a step midway (its nominal cost is charged when it is
+        done), so a step it cuts short is the one place where the clock of the wall, not the
+        work, shapes the answer."""
         return self.clock.out_of_time()
+
+    def termination_after(self, grace: float):
+        """A termination condition that stops ``grace`` wall seconds after the limit: for the
+        check of an answer already found, which the deadline would otherwise throw away."""
+        limit = self.clock.wall_at + grace
+
+        def terminated() -> bool:
+            over = time.monotonic() >= limit
+            self.clock.cut_by_wall |= over
+            return over
+        return terminated
 
     def charge(self, seconds: float) -> None:
         """Count ``seconds`` of nominal work done outside the clock's metered calls (a stage)."""

@@ -51,6 +51,10 @@ REFINED_SLICE_PER_LIFT = 0.2
 # is 8x). It follows when that fits this share of the remaining time.
 REFINEMENT_COST = 3.0
 REFINEMENT_SHARE = 2 / 3
+# (wall seconds) the final verification of a path found by the deadline may run this far past
+# it: the answer is found, and its check costs little beside the grace every caller is given
+# (the node answers within planning_timeout + 1 s)
+VERIFY_GRACE_SECONDS = 0.5
 # a start side of this many nodes once a chain is complete and its searches ran: not one
 # motion out of the start was certified, so a finer chain is the better use of the time
 STUCK_START_NODES = 1
@@ -100,6 +104,9 @@ class QueryRun:
     def finish(self, result: PlanResult) -> PlanResult:
         self.timings["total"] = self.deadline.elapsed()
         self.stats["work_clock_s"] = self.deadline.spent()   # the schedule's time (core/work_clock)
+        # the wall clock stopped or skipped a step the count would have run: only then can the
+        # same inputs and seed give another answer on another run
+        self.stats["cut_by_wall"] = self.deadline.clock.cut_by_wall
         context = self.context
         self.stats["collision_checks"] = self.stats["stage_link_checks"] + context.link_checks() - self.checks_before
         n, samples = self.scene.arm.n, context.resolution.fiber_samples
@@ -121,12 +128,13 @@ class QueryRun:
         self.timings.setdefault("first_path", self.deadline.elapsed())
         search_seconds = self.deadline.spent()
         shortcut_began = time.perf_counter()
-        path = self.search.polish(path, search_seconds, self.deadline.at)
+        if not self.deadline.clock.out_of_time():   # past the wall limit the raw path is checked at once
+            path = self.search.polish(path, search_seconds, self.deadline.at)
         self.timings["shortcut"] = time.perf_counter() - shortcut_began
         self.stats["search"] = self.search.summary()
         try:
             result = self.context.trajectory(path, self.goal_query, self.timing, self.max_joint_step, self.timings,
-                                             self.deadline.terminated)
+                                             self.deadline.termination_after(VERIFY_GRACE_SECONDS))
         except Terminated:
             # a verification cut short verified nothing: no answer from this path
             self.tried.append({**asdict(self.context.resolution), "outcome": "time ran out verifying a found path"})
