@@ -7,11 +7,14 @@ counts instead: every collision-checker call of the search (``MeteredChecker``),
 nearest-node query and goal draw, and every stage a run uses (``chain.stage_seconds``) adds
 its nominal cost, about its wall time on the reference machine (a 2-core x86 with the
 compiled kernels). The same scene, query, seed and checker kind then step through the same
-schedule and end in the same trajectory, wherever and however loaded they run.
+schedule and end in the same trajectory on any machine, as long as the wall clock does not
+end the run first.
 
 The budget still holds in wall time: ``wall_at`` stops every loop when the wall clock runs
-out, whatever the count says. Only then can the schedule differ between runs, and such a run
-answers ``unknown`` or with whatever it had found: never a claim that the count decided.
+out, whatever the count says (``cut_by_wall`` records that it did). Only then can the schedule
+differ between runs (a loaded machine, a slower one, steps that cost more than their count),
+and such a run answers ``unknown`` or with whatever it had found: never a claim that the count
+decided.
 """
 from __future__ import annotations
 

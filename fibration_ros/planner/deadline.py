@@ -3,9 +3,9 @@ run asks it whether time is left, whether a step of a given cost still fits, and
 slice must stop at, instead of each step doing its own clock arithmetic.
 
 Its time is a ``WorkClock``'s (core/work_clock): nominal seconds counted from the work done, so
-the same query and seed get the same schedule, and the same answer, on any machine at any load.
-The budget also holds in wall time: the clock's wall limit is the budget, and a run is over at
-whichever comes first.
+the same query and seed get the same schedule, and the same answer, on any machine. The budget
+also holds in wall time: the clock's wall limit is the budget, and a run is over at whichever
+comes first; a run the wall ends first (a loaded or slow machine) may end otherwise.
 """
 from __future__ import annotations
 

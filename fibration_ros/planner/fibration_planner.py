@@ -188,9 +188,12 @@ class FibrationPlanner:
         """``max_joint_velocity`` / ``max_joint_acceleration``: a scalar or one value per joint.
         ``seed`` seeds the search's random draws (goal configurations, tree samples, shortcuts).
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
-        query, seed and ``time_budget`` give the same answer and trajectory on every call, on
-        any machine, with its stages cached or not; only a run the wall clock cuts short (an
-        ``unknown``, or an answer found in its last slice) can differ. ``wall_budget``: the
+        query, seed, resolution and ``time_budget`` give the same answer and trajectory on
+        every call, on any machine, with its stages cached or not, unless the wall clock cuts
+        the run short: the search, the stages' chunks and the final verification also stop
+        when the wall budget has passed (a loaded or slow machine, or steps that cost more than
+        their count), and such a run answers ``unknown`` or with what it found before the cut
+        (verified), which can differ; ``stats["cut_by_wall"]`` says so. ``wall_budget``: the
         wall seconds the run may take when fewer than ``time_budget`` (a caller that waited
         passes what is left): the schedule stays ``time_budget``'s, so the answer does too
         unless the wall ends the run first."""

@@ -9,7 +9,9 @@ trajectory nor a proof comes, the answer is ``unknown`` with what each level lef
 The proofs are ``proof_rules`` (each a Certificate or None), the answers ``outcomes``; this
 module only schedules them against the ``Deadline``, whose clock counts work (core/work_clock):
 every slice and every decision below is in nominal seconds, so the same scene, query and seed
-take the same steps and give the same answer on every run, cached stages or not.
+take the same steps and give the same answer on every run, cached stages or not, unless the
+wall clock cuts the run short (the Deadline's termination condition stops the long steps, and
+then the run may end otherwise: ``stats["cut_by_wall"]``).
 """
 from __future__ import annotations
 

@@ -86,8 +86,9 @@ PARAMETERS = (
     Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",
          floating_range=(0.05, 600.0)),
     Spec("seed", 0, "seed of the search's random draws: the same inputs, planning_timeout and "
-         "seed give the same trajectory, in any process and at any load (the plan's steps are "
-         "scheduled by the work they do, not by the wall clock)",
+         "seed give the same trajectory in any process (the plan's steps are scheduled by the "
+         "work they do), unless the wall clock cuts the plan short at planning_timeout (under "
+         "load, for one): such a plan can end otherwise",
          integer_range=(0, 2**31 - 1)),
     Spec("max_obstacles", 256, "dynamic obstacles kept at most; further new ids are refused",
          integer_range=(1, 100000)),

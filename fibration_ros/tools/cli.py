@@ -54,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"rad/s^2 for timing: one value, or one per joint ({DEFAULT_MAX_JOINT_ACCELERATION:g})")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the search's random draws (0): the same scenario, options and "
-                             "seed give the same answer and trajectory on every run")
+                             "seed give the same answer and trajectory on every run that the wall "
+                             "clock does not cut short at --time-budget")
     defaults = Resolution()
     parser.add_argument("--base-grid", type=int, default=defaults.base_grid)
     parser.add_argument("--lattice-cell", type=float, default=defaults.lattice_cell)
