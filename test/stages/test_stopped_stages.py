@@ -1,0 +1,48 @@
+"""A stage step stopped by its termination condition (core/termination) leaves nothing
+half-built: a stopped row computation keeps whole rows only and finishes as a fresh build
+would, a stopped lift is not kept, and a stopped verification raises instead of answering."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchmarks.dense_inputs import random_outlines
+from fibration_ros.core.resolution import Resolution
+from fibration_ros.core.scene import Arm, Scene
+from fibration_ros.core.termination import Terminated
+from fibration_ros.core.verify import ArmChecker, verify_trajectory
+from fibration_ros.stages.chain import StageCache
+from fibration_ros.stages.incremental import BlockedRows
+
+
+def test_stopped_rows_keep_what_was_finished_and_finish_as_a_fresh_build():
+    rng = np.random.default_rng(7)
+    obstacles = tuple(random_outlines(rng, 3, (1000, 2000)))
+    pivots = rng.uniform(-3, 3, (3000, 2))
+    rows = BlockedRows(pivots, 0.8, 64, -0.01, arc_margin=1e-9)
+    with pytest.raises(Terminated):
+        rows.rows(obstacles, np.arange(len(pivots)), lambda: bool(rows.known.any()))   # after one chunk
+    assert 0 < rows.known.sum() < len(pivots)   # the chunks done before the stop are kept
+    fresh = BlockedRows(pivots, 0.8, 64, -0.01, arc_margin=1e-9)
+    np.testing.assert_array_equal(rows.rows(obstacles, np.arange(len(pivots))),
+                                  fresh.rows(obstacles, np.arange(len(pivots))))
+
+
+def test_a_stopped_lift_or_verification_is_neither_kept_nor_an_answer():
+    rng = np.random.default_rng(8)
+    scene = Scene(Arm((1.0, 1.0, 0.8, 0.6)), tuple(random_outlines(rng, 4, (1000, 3000), hole=False)))
+    start = np.array([0.5, 0.6, 0.5, 0.4])
+    stages = StageCache(scene)
+    work = {"time_s": {}, "stage_link_checks": 0}
+    chain = stages.chain(Resolution(), start, work)
+    with pytest.raises(Terminated):
+        chain.get(3, work, lambda: True)
+    assert chain.built == 2   # no half-built R_3R
+    built = chain.get(4, work)
+    fresh = StageCache(scene).chain(Resolution(), start, {"time_s": {}, "stage_link_checks": 0})
+    again = fresh.get(4, {"time_s": {}, "stage_link_checks": 0})
+    np.testing.assert_array_equal(built.mask, again.mask)
+    path = np.linspace(start, start + 0.3, 40)
+    with pytest.raises(Terminated):
+        verify_trajectory(scene, path, lambda: True)
+    assert verify_trajectory(scene, path).ok == ArmChecker(scene).certify_motions(path[:-1], path[1:]).all()
