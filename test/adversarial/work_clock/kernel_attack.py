@@ -61,9 +61,10 @@ def main():
         n = scene.arm.n
         q = rng.uniform(-math.pi, math.pi, (args.configs, n))
         arrays = checker._obstacle_arrays()
+        polygons = arrays[:7]   # the old kernel reads the polygons' arrays alone (no runs of edges)
         tally = np.zeros(1, dtype=np.int64)
         c_new = new_kernel.arm_clearances(np.ascontiguousarray(q), *arrays, tally)
-        c_old = old.arm_clearances(np.ascontiguousarray(q), *arrays)
+        c_old = old.arm_clearances(np.ascontiguousarray(q), *polygons)
         compared_clear += c_new.size
         if not np.array_equal(c_new, c_old):
             mismatches += 1
@@ -87,7 +88,7 @@ def main():
         ok_new, ev_new = new_kernel.certify_motions(np.ascontiguousarray(qa), np.ascontiguousarray(qb), ca, cb,
                                                     checker._reach, *arrays, *tail, tally)
         ok_old, ev_old = old.certify_motions(np.ascontiguousarray(qa), np.ascontiguousarray(qb), ca, cb,
-                                             checker._reach, *arrays, *tail)
+                                             checker._reach, *polygons, *tail)
         compared_motions += len(qa)
         if not (np.array_equal(ok_new, ok_old) and ev_new == ev_old):
             mismatches += 1
