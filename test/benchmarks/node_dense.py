@@ -22,7 +22,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -32,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpe
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from benchmarks import dense_inputs  # noqa: E402
+from benchmarks.node_latency import call  # noqa: E402
 from ros_harness.dds import Probe  # noqa: E402
 from ros_harness.planner_io import PlannerIO  # noqa: E402
 
@@ -80,18 +80,6 @@ class DenseIO(PlannerIO):
         self._pose.publish(msg)
 
 
-def timed_plan(client, timeout: float):
-    from std_srvs.srv import Trigger
-
-    done = threading.Event()
-    began = time.monotonic()
-    future = client.call_async(Trigger.Request())
-    future.add_done_callback(lambda _: done.set())
-    if not done.wait(timeout):
-        return None, time.monotonic() - began
-    return future.result(), time.monotonic() - began
-
-
 def set_parameters(probe, **values) -> None:
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
@@ -136,7 +124,7 @@ def run_class(name: str, seeds: int, folder: Path) -> list[float]:
                     io.set_start(scenario.query.start)
                 io.set_query_goal(scenario.query)
                 time.sleep(1.0)   # the goal's message and the file's preparation arrive first
-                response, wall = timed_plan(client, budget + 30.0)
+                response, wall = call(client, budget + 30.0)
                 walls.append(wall - budget)
                 answer = response.message.split(";")[0][:90] if response else "no answer"
                 print(f"{name}_{seed}: {wall:.2f} s on a {budget:g} s budget (over by "

@@ -33,11 +33,16 @@ def test_every_shipped_scenario_uses_known_keys_only():
         load_scenario(path)
 
 
-def test_the_misspelt_obstacles_key_is_refused_with_a_suggestion(tmp_path):
+def _misspelt_obstacles(path):
+    """``path`` holding the shared paper_3r with its ``obstacles`` key spelt ``obstacle``."""
     data = _paper_3r()
     data["obstacle"] = data.pop("obstacles")
-    path = tmp_path / "paper_3r_typo.yaml"
     path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_the_misspelt_obstacles_key_is_refused_with_a_suggestion(tmp_path):
+    path = _misspelt_obstacles(tmp_path / "paper_3r_typo.yaml")
     with pytest.raises(SceneError, match=r"unknown key 'obstacle' in .*paper_3r_typo.yaml "
                                          r"\(did you mean 'obstacles'\?\)"):
         load_scenario(path)
@@ -99,10 +104,7 @@ def test_a_misspelt_occupancy_key_is_refused_with_a_suggestion():
 
 
 def test_the_obstacles_file_is_held_to_the_same_keys(tmp_path):
-    data = _paper_3r()
-    data["obstacle"] = data.pop("obstacles")
-    path = tmp_path / "typo.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path = _misspelt_obstacles(tmp_path / "typo.yaml")
     with pytest.raises(ObstaclesFileError, match=rf"obstacles_file {path}: unknown key 'obstacle' in the file "
                                                  r"\(did you mean 'obstacles'\?\)"):
         load_static_obstacles(str(path), 1 << 20, 4096)
