@@ -61,6 +61,8 @@ _SIMPLIFY_SHARE = 0.1
 _SIMPLIFY_DOUBLINGS = 16
 TWO_PI = 2.0 * math.pi
 _SMALLEST_POSITIVE = np.finfo(float).tiny
+# points along a segment whose nearest vertices bound its distance to a polygon from above
+_UPPER_SAMPLES = 3
 # a float point-segment distance lies within 16 units of roundoff of the coordinates' magnitude
 DISTANCE_ROUNDING = 16 * 2.0 ** -53
 
@@ -290,11 +292,20 @@ class _PolygonSet:
         vertex, or than ``beyond``, is among them), so a dense outline costs what its nearby
         edges cost."""
         index_ = self.edge_index(index)
-        # the distance from any point of a segment bounds the segment's from above
-        upper = np.minimum(np.minimum(index_.upper_distance(a), index_.upper_distance(b)),
-                           index_.upper_distance(0.5 * (a + b)))
+        # the distance from any point of a segment bounds the segment's from above: the least
+        # over points along it keeps the box query to the edges near the segment's nearest part
+        along = np.linspace(0.0, 1.0, _UPPER_SAMPLES)[:, None, None]
+        upper = index_.upper_distance((a + along * (b - a)).reshape(-1, 2), beyond).reshape(_UPPER_SAMPLES, -1).min(axis=0)
         reach = np.minimum(upper, beyond)
         segment, edge = index_.pairs_near(np.minimum(a, b), np.maximum(a, b), reach)
+        # an edge whose midpoint is farther than half its length beyond the nearest midpoint (a
+        # point of the boundary: an upper bound) cannot be nearest, nor touch: left out
+        middle = _point_segment_distance_xy(*index_.middles[edge].T, a[segment, 0], a[segment, 1],
+                                            b[segment, 0], b[segment, 1])
+        nearest_middle = reach.copy()
+        np.minimum.at(nearest_middle, segment, middle * (1 + 1e-9) + 1e-12)
+        keep = middle - index_.halves[edge] <= nearest_middle[segment]
+        segment, edge = segment[keep], edge[keep]
         edges = self.edges_of[index][edge]
         ax, ay, bx, by = a[segment, 0], a[segment, 1], b[segment, 0], b[segment, 1]
         cx, cy, dx, dy = edges[:, 0], edges[:, 1], edges[:, 2], edges[:, 3]

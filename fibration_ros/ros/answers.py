@@ -409,10 +409,10 @@ class Answers:
         if result.status is Status.FEASIBLE:
             trajectory = result.trajectory
             if not verdict.ok:
-                outcome = Outcome.unknown(NodeReason.VERIFICATION_FAILED, "the planner's trajectory "
-                                          f"fails verification at segment "
-                                          f"{verdict.failed_segment}; nothing was published",
-                                          snapshot.goal, resolution)
+                failed = (f"fails verification at segment {verdict.failed_segment}"
+                          if verdict.failed_segment is not None else f"is not verified: {verdict.detail}")
+                outcome = Outcome.unknown(NodeReason.VERIFICATION_FAILED, f"the planner's trajectory {failed}; "
+                                          "nothing was published", snapshot.goal, resolution)
             elif joints := robot.outside_limits(trajectory.positions):
                 outcome = Outcome.unknown(NodeReason.OUTSIDE_JOINT_LIMITS, "the planner's trajectory "
                                           f"leaves the joint limits of {', '.join(joints)}; "

@@ -32,6 +32,9 @@ _CONTEXT = multiprocessing.get_context("spawn")
 # How long a fresh child may take to import numpy, shapely, scipy and the core and to prepare
 # the kernels (compiling them takes seconds; a loaded 2-core machine may take several times that).
 START_TIMEOUT_S = 300.0
+# The child's own check of a planned trajectory stops this long after the job's budget, short
+# of the node's grace (answers.KILL_GRACE_S), past which the node stops the child itself.
+RECHECK_GRACE_S = 0.8
 
 
 class PlanningTimeout(Exception):
@@ -310,7 +313,8 @@ def _serve(conn) -> None:
     # Ctrl-C in a terminal signals the whole process group; the node decides when this ends.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from fibration_ros.planner import FibrationPlanner
-    from fibration_ros.core.verify import verify_trajectory
+    from fibration_ros.core.termination import Terminated
+    from fibration_ros.core.verify import Verification, verify_trajectory
 
     planner, key = None, None
 
@@ -355,6 +359,7 @@ def _serve(conn) -> None:
             job = conn.recv()
         except (EOFError, OSError):
             return  # the node is gone
+        received = time.monotonic()
         try:
             if isinstance(job, PlanJob):
                 # the plan first: it builds only the stages it needs (an easy detour needs
@@ -381,7 +386,15 @@ def _serve(conn) -> None:
                 if result.trajectory is not None:
                     conn.send(("progress", "verifying the trajectory"))
                     began = time.perf_counter()
-                    verdict = verify_trajectory(job.scene, result.trajectory.positions)
+                    # within the grace the node allows: cut short, it is no verdict (unknown),
+                    # never a stopped planning process
+                    wall_at = received + job.time_budget + RECHECK_GRACE_S
+                    try:
+                        verdict = verify_trajectory(job.scene, result.trajectory.positions,
+                                                    lambda: time.monotonic() >= wall_at)
+                    except Terminated:
+                        verdict = Verification(False, 0.0, None, 0, "the node's own check of it ran out of "
+                                               f"time ({RECHECK_GRACE_S:g} s after planning_timeout)")
                     timings["node_verify"] = time.perf_counter() - began
                 result.stats.setdefault("time_s", {}).update(timings)
                 answer = (result, verdict)

@@ -38,6 +38,9 @@ from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cel
 LIFT_SECONDS = 3e-3
 LIFT_PAIR_SECONDS = 5e-8
 BASE_CELL_SECONDS = 2.5e-7
+# an obstacle change of more obstacles than this (or than half the new set) starts the cache
+# again instead of updating it row by row: each changed obstacle costs its own pass over the rows
+INCREMENTAL_CHANGES = 64
 
 
 def base_stage_seconds(grid: int) -> float:
@@ -182,6 +185,8 @@ class StageCache:
         if scene.arm != self.scene.arm:
             raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
         added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
+        if len(added) + len(removed) > max(INCREMENTAL_CHANGES, len(scene.obstacles) // 2):
+            return self._start_again(scene, added, removed)
         touched = sum(rows.update(added, removed) for rows in self.blocked.values())
         self.scene = scene
         disks = [bounding_disk(o) for o in added + removed]
@@ -201,6 +206,18 @@ class StageCache:
             if not same:
                 self.occupancy[grid] = rebuilt   # the same grid: labels (and so the keys) are kept
         return {"added": len(added), "removed": len(removed), "rows_touched": touched, **kept}
+
+    def _start_again(self, scene: Scene, added: list, removed: list) -> dict:
+        """Forget every stage and row: the next query builds them for ``scene``, within its
+        deadline, as a fresh cache would (a change of thousands of obstacles, updated row by
+        row, took seconds that no plan's deadline bounded)."""
+        dropped = sum(1 + self._count(root) for _, root in self.bases.values())
+        self.scene = scene
+        self.occupancy.clear()
+        self.bases.clear()
+        self.blocked.clear()
+        return {"added": len(added), "removed": len(removed), "rows_touched": 0, "bases_kept": 0,
+                "stages_kept": 0, "stages_dropped": dropped, "started_again": True}
 
     def _base_reached(self, disks, lattice: Lattice, grid: int) -> bool:
         """Can a changed obstacle (grown by the link radius, as the clip grows it) meet a cell R_1R

@@ -8,8 +8,9 @@ class's budget, max_polygon_points and max_obstacles_file_bytes raised to hold t
 domain of its own, streams the start as the joint state, and per seed sets obstacles_file to
 the seed's scene (written as a scenario file), publishes its goal (~/goal, ~/goal_pose or
 ~/goal_joints), waits until the node shows that goal, and times one ~/plan call from the call to
-its response. Prints each answer's time, its first words, and at the end the peak resident
-memory (VmHWM) of the node and of its planning process.
+its response. Prints each answer's time, its first words and the node's own breakdown of it
+(its ``plan timing`` debug line), and at the end the peak resident memory (VmHWM) of the node
+and of its planning process.
 
 Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
 """
@@ -31,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the helpe
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from benchmarks import dense_inputs  # noqa: E402
-from benchmarks.node_latency import call  # noqa: E402
+from benchmarks.node_latency import TIMING_LINE, call  # noqa: E402
 from ros_harness.dds import Probe  # noqa: E402
 from ros_harness.planner_io import PlannerIO  # noqa: E402
 
@@ -110,7 +111,8 @@ def run_class(name: str, seeds: int, folder: Path) -> list[float]:
     with reserve() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
         log = open(folder / f"{name}.log", "w")
-        node = subprocess.Popen([str(Path(sys.executable).parent / "fibration_node"), "--ros-args", *args],
+        node = subprocess.Popen([str(Path(sys.executable).parent / "fibration_node"), "--ros-args", *args,
+                                 "--log-level", "fibration_planner:=debug"],
                                 env=env, stdout=log, stderr=subprocess.STDOUT)
         probe = Probe(domain)
         try:
@@ -127,8 +129,11 @@ def run_class(name: str, seeds: int, folder: Path) -> list[float]:
                 response, wall = call(client, budget + 30.0)
                 walls.append(wall - budget)
                 answer = response.message.split(";")[0][:90] if response else "no answer"
+                log.flush()
+                timing = TIMING_LINE.findall((folder / f"{name}.log").read_text())
                 print(f"{name}_{seed}: {wall:.2f} s on a {budget:g} s budget (over by "
-                      f"{max(0.0, wall - budget):.2f} s): {answer}", flush=True)
+                      f"{max(0.0, wall - budget):.2f} s): {answer}\n  node: {timing[-1] if timing else '?'}",
+                      flush=True)
             worker = children(node.pid)
             memory = ", ".join(f"planning process {peak_memory(c) / 2**20:.0f} MB" for c in worker)
             print(f"== {name}: worst wall - budget {max(walls):+.2f} s; peak node "
@@ -143,12 +148,15 @@ def run_class(name: str, seeds: int, folder: Path) -> list[float]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--keep", metavar="DIR", help="write the scenes and the nodes' logs there (kept)")
     parser.add_argument("names", nargs="*", help="classes to run (default all)")
     args = parser.parse_args(argv)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}", flush=True)
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(args.keep or scratch)
+        folder.mkdir(parents=True, exist_ok=True)
         for name in args.names or [*dense_inputs.CLASSES, "hole_318"]:
-            run_class(name, args.seeds, Path(folder))
+            run_class(name, args.seeds, folder)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}", flush=True)
     return 0
 

@@ -1,6 +1,8 @@
-"""A stage step stopped by its termination condition (core/termination) leaves nothing
-half-built: a stopped row computation keeps whole rows only and finishes as a fresh build
-would, a stopped lift is not kept, and a stopped verification raises instead of answering."""
+"""The stages' long steps are bounded: one stopped by its termination condition
+(core/termination) leaves nothing half-built (a stopped row computation keeps whole rows only
+and finishes as a fresh build would, a stopped lift is not kept, a stopped verification raises
+instead of answering), and a change of many obstacles starts the cache again instead of
+updating it obstacle by obstacle."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,9 +10,10 @@ import pytest
 
 from benchmarks.dense_inputs import random_outlines
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.scene import Arm, Scene
+from fibration_ros.core.scene import Arm, Scene, circle_obstacle
 from fibration_ros.core.termination import Terminated
 from fibration_ros.core.verify import ArmChecker, verify_trajectory
+from fibration_ros.planner import FibrationPlanner
 from fibration_ros.stages.chain import StageCache
 from fibration_ros.stages.incremental import BlockedRows
 
@@ -46,3 +49,23 @@ def test_a_stopped_lift_or_verification_is_neither_kept_nor_an_answer():
     with pytest.raises(Terminated):
         verify_trajectory(scene, path, lambda: True)
     assert verify_trajectory(scene, path).ok == ArmChecker(scene).certify_motions(path[:-1], path[1:]).all()
+
+
+def test_a_change_of_many_obstacles_starts_the_stages_again():
+    """Replacing a few hundred circles is not updated row by row (each changed obstacle a pass
+    over the rows): the cache starts again, and its next stages are a fresh planner's."""
+    arm = Arm((1.0, 1.0, 0.8))
+
+    def circles(seed):
+        centres = np.random.default_rng(seed).uniform(-2.5, 2.5, (300, 2))
+        return tuple(circle_obstacle(c.tolist(), 0.02) for c in centres if np.linalg.norm(c) > 0.3)
+    start = np.array([0.5, 0.6, 0.5])
+    planner = FibrationPlanner(Scene(arm, circles(1)))
+    planner.stage_workspaces(start)
+    touched = planner.update_obstacles(circles(2))
+    assert touched["started_again"] and touched["stages_dropped"] >= 1 and touched["rows_touched"] == 0
+    fresh = FibrationPlanner(Scene(arm, circles(2)))
+    for ours, theirs in zip(planner.stage_workspaces(start), fresh.stage_workspaces(start)):
+        np.testing.assert_array_equal(ours.mask, theirs.mask)
+    few = planner.update_obstacles(circles(2)[:-3])
+    assert "started_again" not in few and few["removed"] == 3
