@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
-from fibration_ros.core.timing import SAMPLE_PERIOD, time_parameterize
+from fibration_ros.core.blending import Polyline
+from fibration_ros.core.scene import SceneError
+from fibration_ros.core.time_parameterization import PublishedPoints, joint_limits, published_points, time_parameterize
 
 
 def plain(value: Any) -> Any:
@@ -42,7 +44,11 @@ class Status(str, Enum):
 
 
 class Reason(str, Enum):
-    """Why an answer is not feasible. The first group are proofs; the second are 'unknown'."""
+    """Why an answer is what it is, for every answer this package gives: the planner's, the
+    planning session's and the node's. The first group are proofs; the second are the planner's
+    'unknown'; the third are the answers of a planning session and of the node that are not a
+    run of the planner (no inputs yet, busy, its process failed, a kept or invalidated last
+    trajectory). The values are the words the CLI, ~/plan and /diagnostics report."""
 
     # proofs (certificates for the continuous problem)
     GOAL_BEYOND_REACH = "goal_beyond_reach"            # |goal| - tol > sum(l)
@@ -64,11 +70,22 @@ class Reason(str, Enum):
     TIMEOUT = "timeout"
     START_IN_NEAR_CONTACT = "start_in_near_contact"    # within float rounding of an obstacle
     DEPENDS_ON_UNKNOWN_SPACE = "depends_on_unknown_space"  # a verified motion crosses unknown cells only
+    # the session's and the node's answers that no run of the planner gave
+    NO_JOINT_STATE = "no_joint_state"                  # no joint state has arrived
+    NO_GOAL = "no_goal"                                # no goal has arrived or been set
+    BUSY = "busy"                                      # the request was not taken up
+    PLANNER_ERROR = "planner_error"                    # the planning process raised or ended
+    TRAJECTORY_KEPT = "trajectory_kept"                # feasible: the last trajectory still holds
+    TRAJECTORY_INVALIDATED = "trajectory_invalidated"  # an obstacle change blocks the trajectory
 
     @property
     def is_proof(self) -> bool:
-        return self not in (Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
-                            Reason.DEPENDS_ON_UNKNOWN_SPACE)
+        return self not in _NOT_PROOFS
+
+
+_NOT_PROOFS = frozenset({Reason.SEARCH_EXHAUSTED, Reason.TIMEOUT, Reason.START_IN_NEAR_CONTACT,
+                         Reason.DEPENDS_ON_UNKNOWN_SPACE, Reason.NO_JOINT_STATE, Reason.NO_GOAL, Reason.BUSY,
+                         Reason.PLANNER_ERROR, Reason.TRAJECTORY_KEPT, Reason.TRAJECTORY_INVALIDATED})
 
 
 @dataclass
@@ -87,35 +104,57 @@ class Certificate:
 
 @dataclass
 class Trajectory:
-    """Joint positions (T x n), unwrapped, with times, velocities and accelerations.
-
-    The piecewise-linear path through ``positions`` is the verified one; ``timed`` makes it a
-    motion a joint_trajectory_controller can follow within per-joint limits.
-    """
+    """Joint positions (T x n), unwrapped, with times, velocities and accelerations: the points a
+    joint_trajectory_controller interpolates (cubic with positions and velocities, quintic with
+    accelerations too; between two points both give the same jerk-limited motion, up to the
+    rounding of the values). ``path``: the verified path the motion follows, as its ends and
+    corners (straight joint motions between them), when known; ``corners``: how many corners it
+    has and how many the motion passes without stopping (``certified_blends.BlendReport``)."""
 
     joint_names: tuple[str, ...]
     positions: np.ndarray
     time_from_start: np.ndarray
     velocities: np.ndarray
     accelerations: np.ndarray | None = None
+    corners: dict[str, int] | None = None
+    path: np.ndarray | None = None
 
     @classmethod
-    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity,
-              max_joint_acceleration=None, sample_period: float = SAMPLE_PERIOD) -> "Trajectory":
-        """Time-optimal timing along the path through ``positions`` (see ``timing``): no joint
-        exceeds ``max_joint_velocity`` (rad/s) or ``max_joint_acceleration`` (rad/s^2; None:
-        DEFAULT_MAX_JOINT_ACCELERATION = 2.0), each a scalar or one value per joint. At rest at
-        the first and last point and at every corner; every given point is kept, and points are
-        added at most ``sample_period`` apart on the same path; times increase strictly.
-        """
-        times, points, velocities, accelerations = time_parameterize(
-            positions, max_joint_velocity, max_joint_acceleration, sample_period)
-        return cls(tuple(joint_names), points, times, velocities, accelerations)
+    def of_points(cls, joint_names, points: PublishedPoints, corners: dict[str, int] | None = None,
+                  path: np.ndarray | None = None) -> "Trajectory":
+        return cls(tuple(joint_names), points.positions, points.times, points.velocities, points.accelerations,
+                   corners, path)
+
+    @classmethod
+    def timed(cls, joint_names, positions: np.ndarray, max_joint_velocity, max_joint_acceleration=None,
+              max_joint_jerk=None) -> "Trajectory":
+        """The motion along the path through ``positions`` that stops at every corner (with no
+        scene to certify a blend against; the planner passes corners where it can:
+        ``certified_blends``): jerk-limited, C2, time-optimal for its end states on each straight
+        piece. No joint exceeds ``max_joint_velocity`` (rad/s), ``max_joint_acceleration``
+        (rad/s^2; None: DEFAULT_MAX_JOINT_ACCELERATION = 2.0) or ``max_joint_jerk`` (rad/s^3;
+        None: no jerk limit), each a scalar or one value per joint, at the points or between
+        them; the motion stays on the path's segments; times increase strictly."""
+        points = np.asarray(positions, dtype=float)
+        if points.ndim != 2 or len(points) == 0 or not np.all(np.isfinite(points)):
+            raise SceneError("positions must be a non-empty (T, n) array of finite joint values")
+        limits = joint_limits(points.shape[1], max_joint_velocity, max_joint_acceleration, max_joint_jerk)
+        polyline = Polyline.of(points)
+        corners = {"corners": polyline.inner_corners, "blended": 0, "stopped": polyline.inner_corners}
+        return cls.of_points(joint_names, published_points(time_parameterize(polyline, limits)), corners,
+                             polyline.points[polyline.corners])
+
+    def motion(self) -> tuple:
+        """(times, positions, velocities, accelerations): what a controller interpolates, as
+        ``verify_interpolated`` takes it."""
+        return (self.time_from_start, self.positions, self.velocities, self.accelerations)
 
     def to_dict(self) -> dict[str, Any]:
         accelerations = None if self.accelerations is None else self.accelerations.tolist()
         return {"positions": self.positions.tolist(), "time_from_start": self.time_from_start.tolist(),
-                "velocities": self.velocities.tolist(), "accelerations": accelerations}
+                "velocities": self.velocities.tolist(), "accelerations": accelerations,
+                **({} if self.corners is None else {"corners": self.corners}),
+                **({} if self.path is None else {"path": self.path.tolist()})}
 
 
 @dataclass

@@ -11,15 +11,18 @@ schedule and end in the same trajectory on any machine, as long as the wall cloc
 end the run first.
 
 The budget still holds in wall time: ``wall_at`` stops every loop when the wall clock runs
-out, whatever the count says (``cut_by_wall`` records that it did). Only then can the schedule
-differ between runs (a loaded machine, a slower one, steps that cost more than their count),
-and such a run answers ``unknown`` or with whatever it had found: never a claim that the count
-decided.
+out, whatever the count says (``cut_by_wall`` records that it did), and so does the run's
+termination condition (core/termination: cancelled by a newer request, or the process shutting
+down). Only then can the schedule differ between runs (a loaded machine, a slower one, steps
+that cost more than their count), and such a run answers ``unknown`` or with whatever it had
+found: never a claim that the count decided.
 """
 from __future__ import annotations
 
 import math
 import time
+
+from fibration_ros.core.termination import TerminationCondition, never
 
 # nominal costs (s), fitted to wall times on the reference machine (docs/performance.md: the
 # work clock): a checker call's fixed cost (the kernel call and the numpy work around it, which
@@ -41,13 +44,15 @@ HEURISTIC_CELL_SECONDS = 1e-6
 
 class WorkClock:
     """Nominal seconds of work since construction (``now``), and a wall-clock limit
-    ``wall_seconds`` from construction that ends the run whatever the count says."""
+    ``wall_seconds`` from construction that ends the run whatever the count says, as does
+    ``terminate`` once it says stop."""
 
-    def __init__(self, wall_seconds: float = math.inf):
+    def __init__(self, wall_seconds: float = math.inf, terminate: TerminationCondition = never):
         self.work = 0.0
         self.wall_at = time.monotonic() + wall_seconds
+        self.terminate = terminate
         # the wall, not the count, stopped or skipped some step: the schedule may then differ
-        # from another run's (``cut_by_wall``)
+        # from another run's
         self.cut_by_wall = False
 
     def now(self) -> float:
@@ -57,23 +62,22 @@ class WorkClock:
         self.work += seconds
 
     def out_of_time(self) -> bool:
-        """The wall-clock limit has come (a step asking this stops when it has)."""
+        """The wall-clock limit has come, or the termination condition says stop."""
         over = time.monotonic() >= self.wall_at
         self.cut_by_wall |= over
-        return over
+        return over or self.terminate()
 
     def before(self, deadline: float) -> bool:
-        """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall limit."""
-        if self.work >= deadline:
-            return False
-        return not self.out_of_time()
+        """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall
+        limit, nor a stop."""
+        return self.work < deadline and not self.out_of_time()
 
     def wall_fits(self, seconds: float) -> bool:
-        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit (asked
-        once the count says it fits: a no here is the wall's decision)."""
+        """About ``seconds`` of work (nominal ~ wall) would end before the wall limit (and the
+        run has not been stopped); asked once the count says it fits, a no here is the wall's."""
         fits = time.monotonic() + seconds <= self.wall_at
         self.cut_by_wall |= not fits
-        return fits
+        return fits and not self.terminate()
 
 
 class MeteredChecker:

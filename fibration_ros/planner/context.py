@@ -29,8 +29,8 @@ class RunContext:
     stage_cache: Callable[[], StageCache]
     near_link1: Callable[[], bool]
     search_checker: Callable[[float], ArmChecker]
-    # (path, query, timing, max_joint_step, timings, stop) -> the verified PlanResult, or None;
-    # Terminated when ``stop`` (core/termination) cuts the verification short
+    # (path, query, joint limits, max_joint_step, timings, stop) -> the verified PlanResult, or
+    # None; Terminated when ``stop`` (core/termination) cuts the verification short
     trajectory: Callable[[Any, Query, Any, float, dict, TerminationCondition], PlanResult | None]
     link_checks: Callable[[], int]
 

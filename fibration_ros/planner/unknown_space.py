@@ -37,11 +37,12 @@ from fibration_ros.core.grid_obstacles import GridObstacles, Side
 from fibration_ros.core.grid_sweep import cells_report, swept_cells
 from fibration_ros.core.occupancy_grid import GridCells, UnknownSpace, unknown_space
 from fibration_ros.core.resolution import Resolution
-from fibration_ros.core.result import PlanResult, Reason, Status
+from fibration_ros.core.result import PlanResult, Reason, Status, Trajectory
 from fibration_ros.core.scene import Query, Scene
 from fibration_ros.core.kinematics import link_displacement_bounds
 from fibration_ros.core.verify import VERIFY_EXACT_WITHIN, ArmChecker, verify_trajectory
 from fibration_ros.planner import unknown_space_answers as answers
+from fibration_ros.planner.deadline import Budget
 from fibration_ros.planner.fibration_planner import FibrationPlanner, prepare_search
 
 # the free model's share of a two-sided budget (the obstacle model gets the rest)
@@ -122,9 +123,19 @@ class UnknownSpacePlanner:
         began = time.perf_counter()
         planner = self.planner(model)
         built = time.perf_counter() - began
-        result = planner.plan(query, budget, wall_budget=max(1e-3, wall - built), **options)
+        # the schedule is this side's share of the budget; the wall what is left of the call's
+        result = planner.plan(query, Budget(budget, time.monotonic() + max(1e-3, wall - built)), **options)
         result.stats["time_s"]["grid_obstacles"] = built
         if result.status is Status.FEASIBLE:
+            # the checks against the cells take the trajectory as straight motions between its
+            # points: the motion that stops at every corner of the verified path is exactly that
+            # (a blend, certified against the model's cells only, could reach into unknown ones)
+            trajectory = result.trajectory = Trajectory.timed(
+                result.joint_names, result.trajectory.path, options.get("max_joint_velocity", 1.0),
+                options.get("max_joint_acceleration"), options.get("max_joint_jerk"))
+            clearance = result.message[result.message.index(", min clearance"):]
+            result.message = (f"feasible: verified trajectory of {len(trajectory.positions)} points, "
+                              f"{trajectory.time_from_start[-1]:.2f} s{clearance}")
             check = verify_trajectory(self.model_scene(model, Side.OUTER), result.trajectory.positions)
             if not check.ok:
                 note = f"its trajectory meets the cells' outer bound: {check.detail}"

@@ -3,6 +3,8 @@ times are benchmarks/dense_inputs.py's): a plan the wall cuts says so, and plans
 not cut give the same trajectory, as the docs state."""
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from fibration_ros.core.resolution import Resolution
 from fibration_ros.core.result import Status
 from fibration_ros.core.scenario_file import parse_scenario
 from fibration_ros.planner import FibrationPlanner, forget_shared_caches
+from fibration_ros.planner.deadline import Budget
 
 
 def test_a_dense_plan_cut_by_its_deadline_says_so():
@@ -18,8 +21,9 @@ def test_a_dense_plan_cut_by_its_deadline_says_so():
     outcome says time ran out, and the stats say the wall clock cut it (no timing asserted)."""
     scenario = parse_scenario(dense_scene("blobs_5x5000", 2))
     forget_shared_caches()
+    # scheduled for 2 s, its wall deadline 0.05 s away (as a caller that waited passes it)
     result = FibrationPlanner(scenario.scene, Resolution(base_grid=1024)).plan(
-        scenario.query, time_budget=2.0, wall_budget=0.05)
+        scenario.query, time_budget=Budget(2.0, time.monotonic() + 0.05))
     assert result.status is Status.UNKNOWN and result.stats["cut_by_wall"], result.message
     assert "time ran out" in result.message
 
