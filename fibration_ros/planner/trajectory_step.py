@@ -21,7 +21,8 @@ def verified_answer(scene: Scene, validity: ArmChecker, path, query: Query, limi
     timed within ``limits``, its corners blended where each blend is certified as the controller
     will execute it and keeps ``margin`` (m) where the path does (``certified_blends``). The
     work's link checks count on ``validity``'s counter, its seconds in ``timings``. ``stop``:
-    the verification's termination condition (Terminated when it cuts it short: no answer)."""
+    the termination condition of the verification and of the blends' certification, asked
+    between their rounds (Terminated when it cuts either short: no answer)."""
     lift_began = time.perf_counter()
     positions = densify(path, max_joint_step)
     timings["lift"] = time.perf_counter() - lift_began
@@ -36,9 +37,11 @@ def verified_answer(scene: Scene, validity: ArmChecker, path, query: Query, limi
     if scene.arm.outside_limits(positions.min(axis=0)) or scene.arm.outside_limits(positions.max(axis=0)):
         return None   # every point inside the box: so is every straight motion between them
     timing_began = time.perf_counter()
-    points, blends = certified_motion(scene, positions, limits, margin=margin)
+    try:
+        points, blends = certified_motion(scene, positions, limits, margin=margin, should_stop=stop)
+    finally:
+        timings["timing"] = time.perf_counter() - timing_began
     validity.link_checks += blends.link_checks
-    timings["timing"] = time.perf_counter() - timing_began
     if points is None:
         return None
     polyline = Polyline.of(positions)

@@ -1,6 +1,6 @@
 """Does the budget hold on dense geometry, and are such scenes decided?
 
-    .venv/bin/python test/benchmarks/dense_inputs.py [--seeds 3] [--budget B] [--node] [class ...]
+    .venv/bin/python test/benchmarks/dense_inputs.py [--seeds 3] [--budget B] [class ...]
 
 The classes (the paper's 5R arm, 3.8 m, its start; the goal the tip of a random configuration;
 every shape placed in reach, clear of the start arm and of that goal configuration by at least
@@ -19,7 +19,7 @@ Each run plans in this process after a warm-up plan (the process's one-time cost
 caches of earlier runs forgotten), and prints its wall time against the budget, the answer, the
 peak resident memory during the plan (sampled every 5 ms) and where the time went; each class
 then says how many of its runs were decided, and every feasible answer is checked by the
-independent checker. ``--node``: the same scenes through the node (``node_dense.py``).
+independent checker. The same scenes through the node: ``node_dense.py``.
 
 Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
 """

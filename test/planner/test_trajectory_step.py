@@ -27,3 +27,28 @@ def test_planned_trajectories_are_verified_as_executed_within_per_joint_limits()
         assert np.all(peaks[name] <= limit), name
     assert trajectory.corners["blended"] == trajectory.corners["corners"] > 0
     assert result.message.startswith(f"feasible: verified trajectory of {len(q)} points")
+
+
+def test_the_termination_condition_stops_the_blends_certification_too():
+    """The answer's stop (the deadline's, with its grace) reaches past the polyline's
+    verification into the certification of the blends: a stop that comes once the polyline is
+    verified ends the step with Terminated, not with an answer certified past it."""
+    import pytest
+
+    from fibration_ros.core.termination import Terminated
+    from fibration_ros.core.time_parameterization import joint_limits
+    from fibration_ros.core.verify import ArmChecker
+    from fibration_ros.planner.trajectory_step import verified_answer
+
+    scenario = load_scenario(SCENARIOS / "paper_5r.yaml")
+    scene, query = scenario.scene, scenario.query
+    path = FibrationPlanner(scene).plan(query, time_budget=30.0).trajectory.positions
+    limits = joint_limits(scene.arm.n, 1.0, 1.0)
+    timings: dict = {}
+    answer = verified_answer(scene, ArmChecker(scene), path, query, limits, 0.05, timings, margin=0.0)
+    assert answer is not None and answer.trajectory.corners["corners"] > 0
+    timings = {}
+    with pytest.raises(Terminated):
+        verified_answer(scene, ArmChecker(scene), path, query, limits, 0.05, timings,
+                        lambda: "verify" in timings, margin=0.0)
+    assert "verify" in timings and "timing" in timings
