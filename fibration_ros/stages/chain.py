@@ -25,7 +25,7 @@ from fibration_ros.stages.base_stage import (BaseOccupancy, ComponentSamples, bu
 from fibration_ros.stages.fiber_lift import lift, orientation_bin
 from fibration_ros.core.kinematics import absolute_angles, joint_positions
 from fibration_ros.stages.incremental import BlockedRows, bounding_disk, obstacle_changes
-from fibration_ros.core.scene import Scene, SceneError
+from fibration_ros.core.scene import Circle, Scene, SceneError
 from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cell
 
@@ -38,9 +38,19 @@ from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cel
 LIFT_SECONDS = 3e-3
 LIFT_PAIR_SECONDS = 5e-8
 BASE_CELL_SECONDS = 2.5e-7
-# an obstacle change of more obstacles than this (or than half the new set) starts the cache
-# again instead of updating it row by row: each changed obstacle costs its own pass over the rows
+# an obstacle change of more obstacles than this (or than half the new set), or of obstacles of
+# more vertices than INCREMENTAL_VERTICES (a circle counts one), starts the cache again instead
+# of updating it row by row: each changed obstacle costs its own pass over the rows, paid before
+# the next plan and outside its deadline, where a fresh build is paid within it
 INCREMENTAL_CHANGES = 64
+# two outlines of the node's default max_polygon_points: one such outline moved stays an update
+INCREMENTAL_VERTICES = 8192
+
+
+def _vertex_count(obstacle) -> int:
+    if isinstance(obstacle, Circle):
+        return 1
+    return len(obstacle.shell) + sum(len(hole) for hole in obstacle.holes)
 
 
 def base_stage_seconds(grid: int) -> float:
@@ -185,7 +195,9 @@ class StageCache:
         if scene.arm != self.scene.arm:
             raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
         added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
-        if len(added) + len(removed) > max(INCREMENTAL_CHANGES, len(scene.obstacles) // 2):
+        vertices = sum(_vertex_count(o) for o in added + removed)
+        if len(added) + len(removed) > max(INCREMENTAL_CHANGES, len(scene.obstacles) // 2) \
+                or vertices > INCREMENTAL_VERTICES:
             return self._start_again(scene, added, removed)
         touched = sum(rows.update(added, removed) for rows in self.blocked.values())
         self.scene = scene

@@ -1,8 +1,8 @@
 """The stages' long steps are bounded: one stopped by its termination condition
 (core/termination) leaves nothing half-built (a stopped row computation keeps whole rows only
 and finishes as a fresh build would, a stopped lift is not kept, a stopped verification raises
-instead of answering), and a change of many obstacles starts the cache again instead of
-updating it obstacle by obstacle."""
+instead of answering), and a change of many obstacles, or of many vertices, starts the cache
+again instead of updating it obstacle by obstacle."""
 from __future__ import annotations
 
 import numpy as np
@@ -69,3 +69,28 @@ def test_a_change_of_many_obstacles_starts_the_stages_again():
         np.testing.assert_array_equal(ours.mask, theirs.mask)
     few = planner.update_obstacles(circles(2)[:-3])
     assert "started_again" not in few and few["removed"] == 3
+
+
+def test_a_change_of_few_dense_outlines_starts_the_stages_again():
+    """Three outlines of 4,096 vertices replaced by three others: few obstacles, but more
+    vertices than an update row by row is worth (it is paid before the next plan, outside its
+    deadline); one outline added beside them is still an update."""
+    from fibration_ros.core.scene import polygon_obstacle
+    from benchmarks.dense_inputs import outline
+
+    arm = Arm((1.0, 1.0, 0.8))
+
+    def outlines(seed):
+        rng = np.random.default_rng(seed)
+        return tuple(polygon_obstacle(outline((1.8 * np.cos(a), 1.8 * np.sin(a)), 0.2, 4096, rng))
+                     for a in rng.uniform(0.5, 5.5, 3))
+    start = np.array([0.0, 0.0, 0.0])
+    planner = FibrationPlanner(Scene(arm, outlines(1)), Resolution(base_grid=128))
+    planner.stage_workspaces(start)
+    touched = planner.update_obstacles(outlines(2))
+    assert touched["started_again"] and touched["rows_touched"] == 0
+    fresh = FibrationPlanner(Scene(arm, outlines(2)), Resolution(base_grid=128))
+    for ours, theirs in zip(planner.stage_workspaces(start), fresh.stage_workspaces(start)):
+        np.testing.assert_array_equal(ours.mask, theirs.mask)
+    small = polygon_obstacle(((-0.1, -2.5), (0.1, -2.5), (0.0, -2.3)))
+    assert "started_again" not in planner.update_obstacles(outlines(2) + (small,))
