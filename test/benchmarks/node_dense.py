@@ -1,7 +1,7 @@
 """The dense scene classes of dense_inputs.py through the node: does every ~/plan answer come
 within planning_timeout + 1 s, and does the node stay under 1 GB?
 
-    .venv/bin/python test/benchmarks/node_dense.py [--seeds 3] [class ...]
+    .venv/bin/python test/benchmarks/node_dense.py [--seeds 3] [--check] [class ...]
 
 Per class, starts the venv's ``fibration_node`` (its arm and link radius, planning_timeout the
 class's budget, max_polygon_points and max_obstacles_file_bytes raised to hold the class) in a
@@ -10,7 +10,8 @@ the seed's scene (written as a scenario file), publishes its goal (~/goal, ~/goa
 ~/goal_joints), waits until the node shows that goal, and times one ~/plan call from the call to
 its response. Prints each answer's time, its first words and the node's own breakdown of it
 (its ``plan timing`` debug line), and at the end the peak resident memory (VmHWM) of the node
-and of its planning process.
+and of its planning process. ``--check``: every feasible answer's published trajectory is
+checked by the independent checker after it is timed (a minute or more each on these scenes).
 
 Numbers are measured on whatever machine runs it, under whatever load it has: read them as such.
 """
@@ -90,7 +91,17 @@ def set_parameters(probe, **values) -> None:
     assert all(r.successful for r in result.results), [r.reason for r in result.results]
 
 
-def run_class(name: str, seeds: int, folder: Path) -> list[float]:
+def checked(scenario, io, mark) -> str:
+    """The independent checker's verdict on the trajectory the node published after ``mark``."""
+    from oracles.independent_checker import check_trajectory
+    from ros_harness.planner_io import trajectory_positions
+
+    positions = trajectory_positions(io.trajectories.wait_for(after=mark, timeout=30))
+    report = check_trajectory(scenario.scene, scenario.query, positions)
+    return "checker ok" if report.ok else f"CHECKER FAILED: {report.detail}"
+
+
+def run_class(name: str, seeds: int, folder: Path, check: bool = False) -> list[float]:
     from std_srvs.srv import Trigger
     from domain_coordinator import domain_id as reserve
 
@@ -126,9 +137,12 @@ def run_class(name: str, seeds: int, folder: Path) -> list[float]:
                     io.set_start(scenario.query.start)
                 io.set_query_goal(scenario.query)
                 time.sleep(1.0)   # the goal's message and the file's preparation arrive first
+                mark = io.trajectories.mark()
                 response, wall = call(client, budget + 30.0)
                 walls.append(wall - budget)
                 answer = response.message.split(";")[0][:90] if response else "no answer"
+                if check and response is not None and response.success:
+                    answer += f" ({checked(scenario, io, mark)})"
                 log.flush()
                 timing = TIMING_LINE.findall((folder / f"{name}.log").read_text())
                 print(f"{name}_{seed}: {wall:.2f} s on a {budget:g} s budget (over by "
@@ -149,6 +163,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--keep", metavar="DIR", help="write the scenes and the nodes' logs there (kept)")
+    parser.add_argument("--check", action="store_true", help="check every feasible answer's trajectory")
     parser.add_argument("names", nargs="*", help="classes to run (default all)")
     args = parser.parse_args(argv)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}", flush=True)
@@ -156,7 +171,7 @@ def main(argv=None) -> int:
         folder = Path(args.keep or scratch)
         folder.mkdir(parents=True, exist_ok=True)
         for name in args.names or [*dense_inputs.CLASSES, "hole_318"]:
-            run_class(name, args.seeds, folder)
+            run_class(name, args.seeds, folder, args.check)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}", flush=True)
     return 0
 
