@@ -11,6 +11,7 @@ import math
 from dataclasses import asdict
 
 from fibration_ros.core.result import PlanResult
+from fibration_ros.core.termination import Terminated
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.stages.chain import StageChain, base_stage_seconds
 
@@ -42,7 +43,11 @@ class ChainAttempt:
         run = self.query_run
         context, resolution = run.context, run.context.resolution
         # the base stage's time goes to ``time_s["base_stage"]`` when it is built (StageCache)
-        chain = context.stages.chain(resolution, run.start, run.stats)
+        try:
+            chain = context.stages.chain(resolution, run.start, run.stats, stop=run.deadline.terminated)
+        except Terminated:   # a base stage cut short is not kept: claim nothing
+            run.tried.append({**self.entry, "outcome": "time ran out building the base stage"})
+            return None, None
         context.resolutions_built.add(resolution)
         run.deadline.charge(base_stage_seconds(resolution.base_grid))
         if chain is None:
@@ -65,8 +70,11 @@ class ChainAttempt:
         """Stage m's lift (when it fits), its proof and the slice after it: (answer, go on)."""
         run = self.query_run
         lift_seconds = chain.stage_seconds(m) if m >= 3 else 0.0
-        # a lift is the unit of stage work that can be skipped when the budget is gone
-        if m >= 3 and not run.deadline.fits(lift_seconds, self._wall_estimate(chain, m)):
+        # a lift is the unit of stage work that can be skipped when the budget is gone; one the
+        # deadline stops midway is not kept
+        fits = m < 3 or run.deadline.fits(lift_seconds, self._wall_estimate(chain, m))
+        stage = self._built(chain, m) if fits else None
+        if stage is None:
             run.stats["stage_cells"] = [stage.cell_count for stage in chain.stages]
             built = f"R_1R..R_{m - 1}R of R_{run.scene.arm.n}R"
             outcome = (f"time ran out after building {built}" if not run.deadline.fits(0.0) else
@@ -75,11 +83,17 @@ class ChainAttempt:
             run.tried.append({**self.entry, **outcomes.closest(run.scene.arm, run.query, chain.stages[:m - 1]),
                               "outcome": outcome})
             return None, False
-        stage = chain.get(m, run.stats)
         run.deadline.charge(lift_seconds)
         with run.step("stage_proofs"):
             certificate = proof_rules.stage(run.scene, run.query, stage, run.context.resolution, run.target)
         return run.infeasible(certificate) or self._slice_after(m, lift_seconds), True
+
+    def _built(self, chain: StageChain, m: int):
+        """Stage m of ``chain``, or None when the deadline stopped its lift."""
+        try:
+            return chain.get(m, self.query_run.stats, self.query_run.deadline.terminated)
+        except Terminated:
+            return None
 
     @staticmethod
     def _wall_estimate(chain: StageChain, m: int) -> float:

@@ -57,6 +57,7 @@ def forget_shared_caches() -> None:
     geometry, the goal-region overlay), so a benchmark's cold start pays for them."""
     verify._compiled.cache_clear()
     certificates._goal_region_sets.cache_clear()
+    certificates.grown_union.cache_clear()
 
 
 class FibrationPlanner:
@@ -175,9 +176,12 @@ class FibrationPlanner:
         """``max_joint_velocity`` / ``max_joint_acceleration`` / ``max_joint_jerk`` (None: no jerk
         limit): a scalar or one value per joint. ``seed`` seeds the search's random draws.
         The run's steps are scheduled on a work clock (core/work_clock), so the same scene,
-        query, seed and ``time_budget`` give the same answer and trajectory on every call, on
-        any machine, with its stages cached or not; only a run the wall clock or ``terminate``
-        cuts short (an ``unknown``, or an answer found in its last slice) can differ.
+        query, seed, resolution and ``time_budget`` give the same answer and trajectory on
+        every call, on any machine, with its stages cached or not, unless the wall clock or
+        ``terminate`` cuts the run short: the search, the stages' chunks and the final
+        verification also stop when the wall budget has passed (a loaded or slow machine, or
+        steps that cost more than their count), and such a run answers ``unknown`` or with what
+        it found before the cut (verified), which can differ; ``stats["cut_by_wall"]`` says so.
         ``time_budget``: seconds from now, or a ``Budget`` (a caller that waited passes its own:
         the schedule stays its seconds', so the answer does too unless the wall ends the run
         first). ``terminate``: the run's termination condition besides the budget (a newer

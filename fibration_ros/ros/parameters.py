@@ -90,8 +90,9 @@ PARAMETERS = (
     Spec("planning_timeout", 5.0, "time budget of one plan, stage workspaces included (s)",
          floating_range=(0.05, 600.0)),
     Spec("seed", 0, "seed of the search's random draws: the same inputs, planning_timeout and "
-         "seed give the same trajectory, in any process and at any load (the plan's steps are "
-         "scheduled by the work they do, not by the wall clock)",
+         "seed give the same trajectory in any process (the plan's steps are scheduled by the "
+         "work they do), unless the wall clock cuts the plan short at planning_timeout (under "
+         "load, for one): such a plan can end otherwise",
          integer_range=(0, 2**31 - 1)),
     Spec("occupied_threshold", 65, "~/occupancy_grid cells at or above this are occupied",
          "above free_threshold", integer_range=(0, 100)),

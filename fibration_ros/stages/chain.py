@@ -26,7 +26,8 @@ from fibration_ros.stages.base_stage import (BaseOccupancy, ComponentSamples, bu
 from fibration_ros.stages.fiber_lift import lift, orientation_bin
 from fibration_ros.core.kinematics import absolute_angles, joint_positions
 from fibration_ros.stages.incremental import BlockedRows, bounding_disk, obstacle_changes
-from fibration_ros.core.scene import Scene, SceneError
+from fibration_ros.core.scene import Circle, Scene, SceneError
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cell
 
 
@@ -38,6 +39,19 @@ from fibration_ros.stages.workspace import Lattice, StageWorkspace, covering_cel
 LIFT_SECONDS = 3e-3
 LIFT_PAIR_SECONDS = 5e-8
 BASE_CELL_SECONDS = 2.5e-7
+# an obstacle change of more obstacles than this (or than half the new set), or of obstacles of
+# more vertices than INCREMENTAL_VERTICES (a circle counts one), starts the cache again instead
+# of updating it row by row: each changed obstacle costs its own pass over the rows, paid before
+# the next plan and outside its deadline, where a fresh build is paid within it
+INCREMENTAL_CHANGES = 64
+# two outlines of the node's default max_polygon_points: one such outline moved stays an update
+INCREMENTAL_VERTICES = 8192
+
+
+def _vertex_count(obstacle) -> int:
+    if isinstance(obstacle, Circle):
+        return 1
+    return len(obstacle.shell) + sum(len(hole) for hole in obstacle.holes)
 
 
 def base_stage_seconds(grid: int) -> float:
@@ -127,12 +141,15 @@ class StageChain:
     def lattice(self):
         return self._path[0].stage.lattice
 
-    def get(self, m: int, work: dict) -> StageWorkspace:
-        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``."""
+    def get(self, m: int, work: dict, stop: TerminationCondition = never) -> StageWorkspace:
+        """Stage m, lifting as far as needed; the lifts' times and link checks go into ``work``.
+        ``stop``: the lifts' termination condition (core/termination); a lift it cuts short
+        raises Terminated and is not kept."""
         while self.built < m:
             node = self._path[-1]
             began = time.perf_counter()
-            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches)
+            stage, stats = lift(self.scene, node.stage, self.samples, self._start_pair(node.stage), self._caches,
+                                stop=stop)
             seconds = time.perf_counter() - began
             work["time_s"][f"lift_{stage.stage}"] = seconds
             work["stage_link_checks"] += stats.link_checks
@@ -162,6 +179,10 @@ class StageCache:
         if scene.arm != self.scene.arm:
             raise SceneError("update_obstacles keeps the arm: make a new planner for another arm")
         added, removed = obstacle_changes(self.scene.obstacles, scene.obstacles)
+        vertices = sum(_vertex_count(o) for o in added + removed)
+        if len(added) + len(removed) > max(INCREMENTAL_CHANGES, len(scene.obstacles) // 2) \
+                or vertices > INCREMENTAL_VERTICES:
+            return self._start_again(scene, added, removed)
         touched = sum(rows.update(added, removed) for rows in self.blocked.values())
         self.scene = scene
         disks = [bounding_disk(o) for o in added + removed]
@@ -180,6 +201,18 @@ class StageCache:
             if not same:
                 self.occupancy[grid] = rebuilt   # the same grid: labels (and so the keys) are kept
         return {"added": len(added), "removed": len(removed), "rows_touched": touched, **kept}
+
+    def _start_again(self, scene: Scene, added: list, removed: list) -> dict:
+        """Forget every stage and row: the next query builds them for ``scene``, within its
+        deadline, as a fresh cache would (a change of thousands of obstacles, updated row by
+        row, took seconds that no plan's deadline bounded)."""
+        dropped = sum(1 + self._count(root) for _, root in self.bases.values())
+        self.scene = scene
+        self.occupancy.clear()
+        self.bases.clear()
+        self.blocked.clear()
+        return {"added": len(added), "removed": len(removed), "rows_touched": 0, "bases_kept": 0,
+                "stages_kept": 0, "stages_dropped": dropped, "started_again": True}
 
     def _base_reached(self, disks, lattice: Lattice, grid: int) -> bool:
         """Can a changed obstacle (grown by the link radius, as the clip grows it) meet a cell R_1R
@@ -225,11 +258,12 @@ class StageCache:
         cell = covering_cell(self.scene.arm.total_length, resolution.lattice_cell)
         return Lattice(cell, self.scene.arm.total_length + 2 * cell)
 
-    def base_occupancy(self, grid: int, work: dict) -> BaseOccupancy:
-        """The base grid's occupancy (built on first use; its link checks go into ``work``)."""
+    def base_occupancy(self, grid: int, work: dict, stop: TerminationCondition = never) -> BaseOccupancy:
+        """The base grid's occupancy (built on first use; its link checks go into ``work``;
+        ``stop`` as in ``StageChain.get``: one cut short is not kept)."""
         occupancy = self.occupancy.get(grid)
         if occupancy is None:
-            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked)
+            occupancy = self.occupancy[grid] = build_occupancy(self.scene, grid, self.blocked, stop)
             work["stage_link_checks"] += occupancy.link_checks
         return occupancy
 
@@ -238,22 +272,23 @@ class StageCache:
         row the occupancy of ``grid`` is built from (so it costs nothing twice)."""
         return link1_arc(self.scene, grid, q1, self.blocked)
 
-    def base_samples(self, grid: int, start, work: dict) -> ComponentSamples | None:
+    def base_samples(self, grid: int, start, work: dict, stop: TerminationCondition = never) -> ComponentSamples | None:
         """The start's base component as disks (no workspace lattice); None when its cell is blocked."""
-        occupancy = self.base_occupancy(grid, work)
+        occupancy = self.base_occupancy(grid, work, stop)
         return component_samples(self.scene, occupancy, occupancy.cell_of(start[0], start[1]))
 
-    def chain(self, resolution, start, work: dict) -> StageChain | None:
-        """The chain of the start's components; None when the start's base cell is blocked."""
+    def chain(self, resolution, start, work: dict, stop: TerminationCondition = never) -> StageChain | None:
+        """The chain of the start's components; None when the start's base cell is blocked.
+        ``stop`` as in ``StageChain.get``: a base stage cut short is not kept."""
         began = time.perf_counter()
-        occupancy = self.base_occupancy(resolution.base_grid, work)
+        occupancy = self.base_occupancy(resolution.base_grid, work, stop)
         cell = occupancy.cell_of(start[0], start[1])
         component = int(occupancy.components[cell])
         if not component:
             return None
         key = (resolution, component)
         if key not in self.bases:
-            base = self._base(occupancy, cell, resolution)
+            base = self._base(occupancy, cell, resolution, stop)
             seconds = time.perf_counter() - began
             self.bases[key] = (base.r1, _Node(base.r2, seconds))
             work["time_s"]["base_stage"] = seconds
@@ -261,7 +296,9 @@ class StageCache:
         return StageChain(self.scene, r1, root, resolution.fiber_samples, start, self.blocked,
                           resolution.base_grid)
 
-    def _base(self, occupancy: BaseOccupancy, cell, resolution):
+    def _base(self, occupancy: BaseOccupancy, cell, resolution, stop: TerminationCondition = never):
+        if stop():
+            raise Terminated("stopped before the base stage's workspaces")
         base = build_base_stage(self.scene, occupancy, cell, self.lattice(resolution))
         base.r2.evidence = {"components": int(np.count_nonzero(np.unique(occupancy.components))),
                             "component_cells": base.cell_count, "base_grid": occupancy.grid}
