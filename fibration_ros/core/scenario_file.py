@@ -2,6 +2,10 @@
 an arm, its obstacles, an occupancy grid beside them and one query, each value validated by the
 model types of ``core/scene`` and ``core/occupancy_grid``.
 
+Every key of the file, of its robot, of each obstacle entry and of its grid is known or
+refused: a misspelt key would otherwise be ignored, and the scene planned without what it meant
+to say (a file whose ``obstacles`` is spelt ``obstacle`` planned among no obstacles at all).
+
 The grid's keys: ``occupancy`` is a map_server map, ``{map: FILE}`` (the map's YAML, relative to
 the scenario's folder), or the message's fields inline, ``{resolution, origin: [x, y, yaw], width,
 height, data}``; either may add ``occupied_threshold`` and ``free_threshold`` (the message's
@@ -10,9 +14,10 @@ or ``free``, and only comes with ``occupancy``.
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from fibration_ros.core.map_server_map import load_map
 from fibration_ros.core.occupancy_grid import (DEFAULT_FREE_THRESHOLD, DEFAULT_OCCUPIED_THRESHOLD, GridCells,
@@ -22,11 +27,49 @@ from fibration_ros.core.scene import (DEFAULT_GOAL_JOINT_TOLERANCE, DEFAULT_GOAL
                                       DEFAULT_GOAL_TOLERANCE, Arm, Obstacle, Query, Scene, SceneError,
                                       circle_obstacle, polygon_obstacle)
 
+# the keys of a scenario file (proof: free text saying how ``expect`` was proved)
+SCENARIO_KEYS = ("name", "description", "expect", "proof", "robot", "obstacles", "occupancy", "unknown_space",
+                 "start", "goal", "goal_tolerance", "goal_orientation_tolerance", "goal_joints",
+                 "goal_joint_tolerance")
+ROBOT_KEYS = ("link_lengths", "joint_names", "link_radius", "joint_limits")
+OBSTACLE_KEYS = ("circle", "polygon", "holes", "name")
+CIRCLE_KEYS = ("center", "radius")
+POSE_KEYS = ("x", "y", "theta")
 INLINE_GRID_KEYS = ("resolution", "origin", "width", "height", "data")
 THRESHOLD_KEYS = ("occupied_threshold", "free_threshold")
 
 
-def parse_goal(data: dict, start: tuple) -> Query:
+def check_keys(mapping: dict, known: Sequence[str], where: str | None, source: str = "") -> None:
+    """Refuse the first key of ``mapping`` that is not one of ``known``: the message names the
+    key, ``where`` it is (None: the file's own keys), the file (``source``, when known) and the
+    known key closest to it."""
+    for key in mapping:
+        name = str(key)
+        if name in known:
+            continue
+        close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise SceneError(f"unknown key '{name}' in {_place(where, source)}{hint}; the keys there are "
+                         + ", ".join(known))
+
+
+def _place(where: str | None, source: str) -> str:
+    if where is None:
+        return source or "the scenario"
+    return f"{where} of {source}" if source else where
+
+
+def check_scenario_keys(data: dict, source: str = "", unread: dict[str, str] | None = None) -> None:
+    """The file's own keys: each known. ``unread``: known keys its reader does not honour (key:
+    why), refused rather than ignored (the node's obstacles_file reads no occupancy grid: its
+    scene would be planned as if the map were empty)."""
+    for key, why in (unread or {}).items():
+        if key in data:
+            raise SceneError(f"'{key}' in {_place(None, source)}: {why}")
+    check_keys(data, SCENARIO_KEYS, None, source)
+
+
+def parse_goal(data: dict, start: tuple, source: str = "") -> Query:
     """The query of a scenario mapping: ``goal: [x, y]`` (a tip point), ``goal: {x, y, theta}``
     (a tip pose) or ``goal_joints: [..]`` (a joint configuration), with ``goal_tolerance``,
     ``goal_orientation_tolerance`` and ``goal_joint_tolerance``; a tolerance that does not apply
@@ -52,10 +95,10 @@ def parse_goal(data: dict, start: tuple) -> Query:
     goal = data["goal"]
     tolerance = tolerances.get("goal_tolerance", DEFAULT_GOAL_TOLERANCE)
     if isinstance(goal, dict):
-        keys = set(goal)
-        if keys != {"x", "y", "theta"}:
+        check_keys(goal, POSE_KEYS, "the pose goal", source)
+        if set(goal) != set(POSE_KEYS):
             raise SceneError(f"a pose goal is {{x: .., y: .., theta: ..}} (theta: the last link's absolute "
-                             f"angle, rad), got keys {sorted(map(str, keys))}")
+                             f"angle, rad), got keys {sorted(map(str, goal))}")
         return Query.pose(start, goal["x"], goal["y"], goal["theta"], tolerance,
                           tolerances.get("goal_orientation_tolerance", DEFAULT_GOAL_ORIENTATION_TOLERANCE))
     if "goal_orientation_tolerance" in tolerances:
@@ -121,10 +164,13 @@ def parse_occupancy(data: dict, source: str = "") -> ScenarioOccupancy | None:
         return None
     if not isinstance(entry, dict):
         raise SceneError(f"occupancy must be a mapping ({{map: FILE}} or the grid's fields), got {entry!r}")
-    unexpected = sorted(set(map(str, entry)) - {"map", *INLINE_GRID_KEYS, *THRESHOLD_KEYS})
+    known = ("map", *INLINE_GRID_KEYS, *THRESHOLD_KEYS)
+    unexpected = sorted(set(map(str, entry)) - set(known))
     if unexpected:
-        raise SceneError(f"occupancy has unknown keys {unexpected} (it takes map or "
-                         f"{', '.join(INLINE_GRID_KEYS)}, and {', '.join(THRESHOLD_KEYS)})")
+        close = difflib.get_close_matches(unexpected[0], known, n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise SceneError(f"occupancy of {_place(None, source)} has unknown keys {unexpected}{hint} (it takes map "
+                         f"or {', '.join(INLINE_GRID_KEYS)}, and {', '.join(THRESHOLD_KEYS)})")
     occupied, free = thresholds(entry.get("occupied_threshold", DEFAULT_OCCUPIED_THRESHOLD),
                                 entry.get("free_threshold", DEFAULT_FREE_THRESHOLD))
     model = unknown_space(data.get("unknown_space", UnknownSpace.TWO_SIDED.value))
@@ -132,31 +178,40 @@ def parse_occupancy(data: dict, source: str = "") -> ScenarioOccupancy | None:
     return ScenarioOccupancy(grid, model, occupied, free, origin, warnings)
 
 
-def parse_obstacle(entry: Any, index: int) -> Obstacle:
+def parse_obstacle(entry: Any, index: int, source: str = "") -> Obstacle:
+    """One entry of ``obstacles``: a circle or a polygon (with optional holes), and a name."""
     if not isinstance(entry, dict):
         raise SceneError(f"obstacles[{index}] must be a mapping, got {entry!r}")
+    check_keys(entry, OBSTACLE_KEYS, f"obstacles[{index}]", source)
     name = str(entry.get("name", f"obstacles[{index}]"))
+    if "circle" in entry and "polygon" in entry:
+        raise SceneError(f"obstacle '{name}' is either a 'circle' or a 'polygon', not both")
     if "circle" in entry:
+        if "holes" in entry:
+            raise SceneError(f"obstacle '{name}': 'holes' belong to a polygon, not to a circle")
         spec = entry["circle"]
+        if isinstance(spec, dict):
+            check_keys(spec, CIRCLE_KEYS, f"the circle of obstacles[{index}]", source)
         if not isinstance(spec, dict) or "center" not in spec or "radius" not in spec:
             raise SceneError(f"obstacle '{name}': circle needs center and radius")
         return circle_obstacle(spec["center"], spec["radius"], name)
     if "polygon" in entry:
         return polygon_obstacle(entry["polygon"], entry.get("holes", ()), name)
-    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(entry)}")
+    raise SceneError(f"obstacle '{name}' must be a 'circle' or a 'polygon', got keys {sorted(map(str, entry))}")
 
 
-def parse_obstacles(entries: Any) -> tuple[Obstacle, ...]:
+def parse_obstacles(entries: Any, source: str = "") -> tuple[Obstacle, ...]:
     if entries is None:
         return ()
     if not isinstance(entries, list):
         raise SceneError(f"obstacles must be a list, got {type(entries).__name__}")
-    return tuple(parse_obstacle(e, i) for i, e in enumerate(entries))
+    return tuple(parse_obstacle(e, i, source) for i, e in enumerate(entries))
 
 
-def parse_arm(robot: Any) -> Arm:
+def parse_arm(robot: Any, source: str = "") -> Arm:
     if not isinstance(robot, dict) or "link_lengths" not in robot:
         raise SceneError("robot must be a mapping with link_lengths")
+    check_keys(robot, ROBOT_KEYS, "robot", source)
     lengths = robot["link_lengths"]
     if not isinstance(lengths, (list, tuple)):
         raise SceneError(f"link_lengths must be a list, got {lengths!r}")
@@ -174,19 +229,20 @@ def parse_arm(robot: Any) -> Arm:
 def parse_scenario(data: Any, source: str = "") -> Scenario:
     if not isinstance(data, dict):
         raise SceneError("a scenario must be a YAML mapping")
+    check_scenario_keys(data, source)
     for key in ("robot", "start"):
         if key not in data:
             raise SceneError(f"scenario is missing '{key}'")
-    arm = parse_arm(data["robot"])
+    arm = parse_arm(data["robot"], source)
     if not isinstance(data["start"], (list, tuple)):
         raise SceneError(f"start must be a list of joint angles, got {data['start']!r}")
-    query = parse_goal(data, tuple(data["start"]))
+    query = parse_goal(data, tuple(data["start"]), source)
     query.check_against(arm)
     expect = data.get("expect")
     if expect is not None and expect not in ("feasible", "infeasible"):
         raise SceneError(f"expect must be 'feasible' or 'infeasible', got {expect!r}")
     return Scenario(name=str(data.get("name", Path(source).stem or "scenario")),
-                    scene=Scene(arm, parse_obstacles(data.get("obstacles"))), query=query,
+                    scene=Scene(arm, parse_obstacles(data.get("obstacles"), source)), query=query,
                     description=str(data.get("description", "")), expect=expect, source=source,
                     occupancy=parse_occupancy(data, source))
 

@@ -4,10 +4,10 @@ PlannerTerminationCondition: whether time is left, whether a step of a given cos
 and for the end a slice must stop at, instead of each step doing its own clock arithmetic.
 
 A Deadline's time is a ``WorkClock``'s (core/work_clock): nominal seconds counted from the work
-done, so the same query and seed get the same schedule, and the same answer, on any machine at
-any load. The budget also holds in wall time, and the run's termination condition (a newer
-request, a shutdown: core/termination) ends it too: a run is over at whichever comes first, and
-only a run the wall clock or its termination condition cuts short may differ.
+done, so the same query and seed get the same schedule, and the same answer, on any machine.
+The budget also holds in wall time, and the run's termination condition (a newer request, a
+shutdown: core/termination) ends it too: a run is over at whichever comes first, and only a run
+the wall clock (a loaded or slow machine) or its termination condition cuts short may differ.
 """
 from __future__ import annotations
 
@@ -84,6 +84,26 @@ class Deadline:
     def within(self, seconds: float) -> float:
         """The end of a slice of ``seconds`` from now, never past the deadline."""
         return min(self.at, self.clock.now() + seconds)
+
+    def terminated(self) -> bool:
+        """The termination condition of the run's long steps (core/termination): the base
+        stage and the lifts ask it between their chunks of work and stop once the wall limit
+        has come or the run is stopped. Only the wall can end a step midway (its nominal cost is
+        charged when it is done), so a step it cuts short is the one place where the clock of
+        the wall, not the work, shapes the answer."""
+        return self.clock.out_of_time()
+
+    def termination_after(self, grace: float) -> TerminationCondition:
+        """A termination condition that stops ``grace`` wall seconds after the limit (or when
+        the run is stopped): for the check of an answer already found, which the deadline would
+        otherwise throw away."""
+        limit = self.clock.wall_at + grace
+
+        def terminated() -> bool:
+            over = time.monotonic() >= limit
+            self.clock.cut_by_wall |= over
+            return over or self.clock.terminate()
+        return terminated
 
     def charge(self, seconds: float) -> None:
         """Count ``seconds`` of nominal work done outside the clock's metered calls (a stage)."""

@@ -35,7 +35,7 @@ def plan_request(snapshot: Snapshot, budget: Budget) -> PlanRequest:
     settings = snapshot.settings
     return PlanRequest(snapshot.scene, settings.resolution, goal_query(snapshot.start, snapshot.goal, settings),
                        settings.robot.velocity_limits, settings.robot.max_joint_acceleration, settings.seed,
-                       settings.robot.max_joint_jerk, budget)
+                       settings.robot.max_joint_jerk, budget, occupancy=snapshot.occupancy)
 
 
 class Answering:
@@ -87,7 +87,7 @@ class Answering:
                 self.timing.log_replan(snapshot)
         if not automatic:
             self.timing.log_answer(snapshot)
-        return messages, self._pictures.show(Picture(snapshot, positions, stages=True))
+        return messages, self._pictures.show(Picture(snapshot, positions, stages=True, marked=outcome.marked_cells))
 
     def _planned(self, snapshot: Snapshot, budget: Budget, automatic: bool,
                  cancelled: TerminationCondition) -> Outcome:
@@ -126,7 +126,7 @@ class Answering:
         ready = node_outcomes.missing_inputs(snapshot) is None
         budget = Budget.starting_now(settings.planning_timeout)
         check = RecheckRequest(snapshot.scene, snapshot.start, plan_request(snapshot, budget) if ready else None,
-                               frozenset(changes), settings.auto_replan)
+                               frozenset(changes), settings.auto_replan, occupancy=snapshot.occupancy)
         recheck = self._process.call("recheck", check, wall_deadline=budget.wall_deadline + KILL_GRACE_S,
                                      stop=cancelled)
         self.timing.checked()
@@ -145,12 +145,13 @@ class Answering:
             self._publisher.publish(node_outcomes.trajectory_invalidated(snapshot, recheck), snapshot)
         if cancelled():
             raise Cancelled("newer work came after the re-check")
+        answered = snapshot.generation == self._planned_generation
         if settings.auto_replan and ready:
-            if snapshot.generation == self._planned_generation:
-                return None   # answered already
-            return self.plan(snapshot, budget, automatic=True, cancelled=cancelled)[1]
+            return None if answered else self.plan(snapshot, budget, automatic=True, cancelled=cancelled)[1]
         if snapshot.start is None:
             self._prepare(snapshot, budget, cancelled)
+        if answered:
+            return None   # a ~/plan answer for these very inputs came first: its picture shows them
         # with a start, its stage workspaces as an answer's are (they then also build ahead
         # of the next request)
         return self._pictures.show(Picture(snapshot, None, stages=snapshot.start is not None))
@@ -160,7 +161,7 @@ class Answering:
         plan. Only a head start: if it fails, the first plan builds the planner itself and its
         answer says what failed."""
         try:
-            self._process.call("prepare", snapshot.scene, snapshot.settings.resolution,
+            self._process.call("prepare", snapshot.scene, snapshot.settings.resolution, occupancy=snapshot.occupancy,
                                wall_deadline=budget.wall_deadline + KILL_GRACE_S, stop=cancelled)
         except (PlanningFailure, PlanningTimeout):
             pass
@@ -176,7 +177,8 @@ class Answering:
             until = time.monotonic() + max(settings.planning_timeout + KILL_GRACE_S, BACKGROUND_STAGES_TIMEOUT_S)
             try:
                 cells = self._process.call("stage_cells", picture.snapshot.scene, settings.resolution,
-                                           picture.snapshot.start, until=until, wall_deadline=until, stop=cancelled)
+                                           picture.snapshot.start, until=until, occupancy=picture.snapshot.occupancy,
+                                           wall_deadline=until, stop=cancelled)
             except (PlanningTimeout, PlanningFailure) as error:
                 if not self._node.context.ok():
                     return

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from adversarial import occupancy_cases as cases
-from fibration_ros.core.grid_obstacles import GridObstacles, Side
+from fibration_ros.core.grid_obstacles import Side
+from fibration_ros.core.grid_tiles import GridObstacles
 from fibration_ros.core.map_server_map import cell_values, load_map
 from fibration_ros.core.occupancy_grid import UnknownSpace
 from fibration_ros.core.resolution import Resolution
