@@ -29,6 +29,7 @@ from dataclasses import asdict
 
 from fibration_ros.core.resolution import RESOLUTION_LIMITS
 from fibration_ros.core.result import PlanResult
+from fibration_ros.core.termination import Terminated
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.stages.chain import LIFT_PAIR_SECONDS, LIFT_SECONDS, StageChain, base_stage_seconds
 from fibration_ros.stages.refinement import RefinedChain, RefinedLiftStats
@@ -141,10 +142,16 @@ class RefinementPasses:
         """Refine the chain to ``depth`` stage by stage, trying each stage's proofs."""
         run = self.query_run
         n, key = run.scene.arm.n, f"refine_depth_{depth}"
-        with run.step(key):
-            occupancy = run.context.stages.base_occupancy(self.grid, run.stats)
+        try:
+            with run.step(key):
+                occupancy = run.context.stages.base_occupancy(self.grid, run.stats, run.deadline.terminated)
+        except Terminated:
+            run.tried.append({"base_grid": self.grid, "refined_depth": depth,
+                              "outcome": "time ran out building the refinement's base occupancy"})
+            return None
         run.deadline.charge(base_stage_seconds(self.grid))
-        refined = RefinedChain(run.scene, self.chain, occupancy, depth, run.context.stages.blocked, self.may_split)
+        refined = RefinedChain(run.scene, self.chain, occupancy, depth, run.context.stages.blocked, self.may_split,
+                               run.deadline.terminated)
         record = {"depth": depth, "base_grid": self.grid, "stages": [], "decided_at_stage": None}
         self.passes.append(record)
         evidence = {**asdict(run.context.resolution), "base_grid": self.grid, "refined_depth_allowed": depth}
@@ -154,8 +161,12 @@ class RefinementPasses:
                 run.tried.append({**evidence, "refined_depth": depth, "outcome": f"stopped after refining "
                                   f"R_1R..R_{m - 1}R: the next lift would overrun the budget"})
                 return None
-            with run.step(key):
-                stage = refined.get(m)
+            try:
+                with run.step(key):
+                    stage = refined.get(m)
+            except Terminated:   # a refined lift cut short is not kept
+                run.tried.append({**evidence, "refined_depth": depth, "outcome": f"time ran out refining R_{m}R"})
+                return None
             if stage is None:
                 run.tried.append({**evidence, "refined_depth": depth, "outcome": "start cell blocked"})
                 return None

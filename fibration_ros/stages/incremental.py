@@ -51,6 +51,12 @@ def bounding_disk(obstacle: Obstacle) -> tuple[np.ndarray, float]:
     return centre, float(np.linalg.norm(shell - centre, axis=1).max())
 
 
+def next_chunk(size: int, seconds: float) -> int:
+    """The next chunk's size after one of ``size`` rows took ``seconds``: towards CHUNK_SECONDS
+    a chunk, at most doubling or halving (never below FIRST_CHUNK)."""
+    return max(FIRST_CHUNK, int(np.clip(size * CHUNK_SECONDS / max(seconds, 1e-4), size // 2, 2 * size)))
+
+
 def obstacles_within_reach(obstacles, pivots: np.ndarray, length: float, grow: float,
                            disks: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
     """The obstacles that can block a row of ``pivots``: a link of this length from a pivot
@@ -125,8 +131,7 @@ class BlockedRows:
             keep(chunk, geometry.blocked_orientations(pivots[chunk], self.length, self.samples, **self.options))
             self.computed_rows += len(index[chunk])
             begin += size
-            seconds = max(time.perf_counter() - began, 1e-4)
-            size = max(FIRST_CHUNK, int(np.clip(size * CHUNK_SECONDS / seconds, size // 2, 2 * size)))
+            size = next_chunk(size, time.perf_counter() - began)
 
     def _compute(self, obstacles, index: np.ndarray) -> np.ndarray:
         """(len(index), K) the rows of pivots ``index`` against ``obstacles``, not kept."""

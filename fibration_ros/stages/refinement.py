@@ -34,6 +34,7 @@ The search for an answer never reads these sets beyond the proofs; the coarse ch
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,9 +44,10 @@ from scipy.sparse.csgraph import connected_components
 
 from fibration_ros.core.geometry import TWO_PI, ObstacleGeometry
 from fibration_ros.core.scene import Scene
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.base_stage import ARC_MARGIN, BaseOccupancy, build_base_stage
 from fibration_ros.stages.fiber_lift import LiftPairs, fiber_components, lift_pairs
-from fibration_ros.stages.incremental import obstacles_within_reach
+from fibration_ros.stages.incremental import FIRST_CHUNK, next_chunk, obstacles_within_reach
 from fibration_ros.stages.workspace import FineCover, Lattice, StageWorkspace, finer_lattice
 
 # the six face neighbours of a (row, col, bin) box
@@ -85,22 +87,36 @@ class SparseRows:
             return np.zeros(len(index), dtype=bool)
         return self.keys[np.minimum(np.searchsorted(self.keys, index), len(self.keys) - 1)] == index
 
-    def rows(self, obstacles, index: np.ndarray) -> np.ndarray:
-        """(len(index), K) bool for flat cell indices ``index`` (row * side + col)."""
+    def rows(self, obstacles, index: np.ndarray, stop: TerminationCondition = never) -> np.ndarray:
+        """(len(index), K) bool for flat cell indices ``index`` (row * side + col). ``stop``:
+        asked between chunks of rows sized as BlockedRows sizes them (a row among thousands of
+        edges costs a millisecond); the rows finished before it said stop are kept (each
+        whole), then Terminated."""
         index = np.asarray(index, dtype=np.int64)
         missing = np.unique(index[~self._known(index)])
         if len(missing):
             pivots = self.lattice.centers(missing // self.side, missing % self.side)
             near = obstacles_within_reach(obstacles, pivots, self.length, self.grow)
-            blocked = ObstacleGeometry(near, self.grow).blocked_orientations(
-                pivots, self.length, self.samples, arc_margin=self.arc_margin)
-            self.computed_rows += len(missing)
-            keys = np.concatenate([self.keys, missing])
-            order = np.argsort(keys, kind="stable")
-            self.keys = keys[order]
-            self.packed = np.concatenate([self.packed, np.packbits(blocked, axis=1)])[order]
+            geometry = ObstacleGeometry(near, self.grow, stop)
+            begin, size = 0, FIRST_CHUNK
+            while begin < len(missing):
+                if stop():
+                    raise Terminated(f"stopped after {begin} of {len(missing)} refined rows")
+                began, chunk = time.perf_counter(), slice(begin, begin + size)
+                self._keep(missing[chunk], geometry.blocked_orientations(
+                    pivots[chunk], self.length, self.samples, arc_margin=self.arc_margin))
+                begin += size
+                size = next_chunk(size, time.perf_counter() - began)
         where = np.searchsorted(self.keys, index)
         return np.unpackbits(self.packed[where], axis=1, count=self.samples).astype(bool)
+
+
+    def _keep(self, keys: np.ndarray, blocked: np.ndarray) -> None:
+        self.computed_rows += len(keys)
+        keys = np.concatenate([self.keys, keys])
+        order = np.argsort(keys, kind="stable")
+        self.keys = keys[order]
+        self.packed = np.concatenate([self.packed, np.packbits(blocked, axis=1)])[order]
 
 
 @dataclass
@@ -275,7 +291,7 @@ class Split:
 
 
 def split_leaves(scene: Scene, previous: StageWorkspace, length: float, samples: int, rows, cols, bins,
-                 level: int, caches: dict) -> Split:
+                 level: int, caches: dict, stop: TerminationCondition = never) -> Split:
     """The children at ``level`` of the pairs (rows, cols, bins) of level - 1: 2 x 2 sub-cells
     times 2 sub-bins each; those whose sub-cell holds no possible pivot are left out, the rest
     classified with their own uncertainty (certainly blocked ones left out too)."""
@@ -292,8 +308,8 @@ def split_leaves(scene: Scene, previous: StageWorkspace, length: float, samples:
     touching_rows = _rows(caches, fine, side, length, fine_samples, radius + uncertainty, 0.0)
     before = blocked_rows.computed_rows + touching_rows.computed_rows
     cells, where = np.unique(rows * side + cols, return_inverse=True)
-    blocked = blocked_rows.rows(scene.obstacles, cells)[where, bins]
-    touching = touching_rows.rows(scene.obstacles, cells)[where, bins]
+    blocked = blocked_rows.rows(scene.obstacles, cells, stop)[where, bins]
+    touching = touching_rows.rows(scene.obstacles, cells, stop)[where, bins]
     kept = ~blocked
     leaves = Leaves(level, rows[kept], cols[kept], bins[kept], ~touching[kept], side, fine_samples)
     return Split(leaves, int(np.count_nonzero(blocked)), int(np.count_nonzero(~covered)),
@@ -360,22 +376,23 @@ class AdaptiveLift:
     module docstring); the result is projected onto the lattice 2^depth times finer."""
 
     def __init__(self, scene: Scene, previous: StageWorkspace, samples: int, start, depth: int, caches: dict,
-                 may_split=None):
+                 may_split=None, stop: TerminationCondition = never):
         """``start``: the start's (tip of link m, absolute orientation of link m+1);
         ``may_split(count)``: whether splitting that many pairs is still affordable (None:
-        always); a level not split leaves the stage as refined as it got."""
+        always); a level not split leaves the stage as refined as it got. ``stop``: the
+        termination condition, asked between chunks of rows and levels (Terminated: no stage)."""
         self.scene, self.previous, self.samples, self.start, self.depth = scene, previous, samples, start, depth
-        self.caches, self.may_split = caches, may_split
+        self.caches, self.may_split, self.stop = caches, may_split, stop
         self.length = scene.arm.link_lengths[previous.stage]
         self.stats = RefinedLiftStats()
 
     def _level_zero(self) -> LevelZero:
         scene, previous, samples = self.scene, self.previous, self.samples
-        pairs = lift_pairs(scene, previous, samples, self.caches)
+        pairs = lift_pairs(scene, previous, samples, self.caches, self.stop)
         lattice = pairs.lattice
         grow = scene.arm.link_radius + pairs.uncertainty
         touching = _rows(self.caches, lattice, lattice.size, pairs.length, samples, grow, 0.0).rows(
-            scene.obstacles, pairs.rows * lattice.size + pairs.cols)
+            scene.obstacles, pairs.rows * lattice.size + pairs.cols, self.stop)
         self.stats.level_zero_pairs = int(pairs.kept.size)
         return LevelZero(pairs, pairs.kept & ~touching, np.zeros_like(pairs.kept))
 
@@ -397,8 +414,10 @@ class AdaptiveLift:
         else:
             rows, cols, bins = leaves.rows[chosen], leaves.cols[chosen], leaves.bins[chosen]
             levels[level - 2] = leaves.without(chosen)
+        if self.stop():
+            raise Terminated(f"stopped refining R_{self.previous.stage + 1}R before its level {level}")
         split = split_leaves(self.scene, self.previous, self.length, self.samples, rows, cols, bins, level,
-                             self.caches)
+                             self.caches, self.stop)
         levels.append(split.leaves)
         self.stats.split.append(len(rows))
         self.stats.blocked.append(split.blocked)
@@ -498,9 +517,10 @@ class RefinedChain:
     proof stops the pass early. ``coarse``: the same start's chain (``StageChain``), for the
     start's tips and orientations."""
 
-    def __init__(self, scene: Scene, coarse, occupancy: BaseOccupancy, depth: int, caches: dict, may_split=None):
+    def __init__(self, scene: Scene, coarse, occupancy: BaseOccupancy, depth: int, caches: dict, may_split=None,
+                 stop: TerminationCondition = never):
         self.scene, self.coarse, self.occupancy, self.depth, self.caches = scene, coarse, occupancy, depth, caches
-        self.may_split = may_split
+        self.may_split, self.stop = may_split, stop
         self.stages: list[StageWorkspace] = []
         self.lift_stats: dict[int, RefinedLiftStats] = {}
         self.start_lost = False
@@ -521,7 +541,7 @@ class RefinedChain:
         while not self.start_lost and self.built < m:
             previous = self.stages[-1]
             lift = AdaptiveLift(self.scene, previous, self.coarse.samples, self.coarse.start_point(previous.stage),
-                                self.depth, self.caches, self.may_split)
+                                self.depth, self.caches, self.may_split, self.stop)
             self.stages.append(lift.run())
             self.lift_stats[previous.stage + 1] = lift.stats
         return None if self.start_lost else self.stages[m - 1]

@@ -16,6 +16,8 @@ from fibration_ros.core.verify import ArmChecker, verify_trajectory
 from fibration_ros.planner import FibrationPlanner
 from fibration_ros.stages.chain import StageCache
 from fibration_ros.stages.incremental import BlockedRows
+from fibration_ros.stages.refinement import SparseRows
+from fibration_ros.stages.workspace import Lattice
 
 
 def test_stopped_rows_keep_what_was_finished_and_finish_as_a_fresh_build():
@@ -29,6 +31,20 @@ def test_stopped_rows_keep_what_was_finished_and_finish_as_a_fresh_build():
     fresh = BlockedRows(pivots, 0.8, 64, -0.01, arc_margin=1e-9)
     np.testing.assert_array_equal(rows.rows(obstacles, np.arange(len(pivots))),
                                   fresh.rows(obstacles, np.arange(len(pivots))))
+
+
+def test_stopped_refined_rows_keep_what_was_finished_and_finish_as_a_fresh_build():
+    """A refinement pass's sparse rows stop between chunks as the lifts' rows do."""
+    rng = np.random.default_rng(9)
+    obstacles = tuple(random_outlines(rng, 3, (1000, 2000)))
+    lattice = Lattice(0.05, 3.2)   # 128 x 128 cells
+    cells = np.unique(rng.integers(0, 128 * 128, 3000))
+    rows = SparseRows(lattice, 128, 0.8, 64, -0.01, 1e-9)
+    with pytest.raises(Terminated):
+        rows.rows(obstacles, cells, lambda: rows.computed_rows > 0)   # after one chunk
+    assert 0 < len(rows.keys) < len(cells)   # the chunks done before the stop are kept
+    fresh = SparseRows(lattice, 128, 0.8, 64, -0.01, 1e-9)
+    np.testing.assert_array_equal(rows.rows(obstacles, cells), fresh.rows(obstacles, cells))
 
 
 def test_a_stopped_lift_or_verification_is_neither_kept_nor_an_answer():
