@@ -31,9 +31,9 @@ def test_the_listed_steps_add_up_to_the_total(name, budget):
     result = FibrationPlanner(scenario.scene).plan(scenario.query, time_budget=budget)
     times = result.stats["time_s"]
     listed = sum(seconds for step, seconds in times.items() if step not in ("total", "prepare"))
-    # 5 % of the total, or 5 ms where the whole plan took a few: a preempted thread's
-    # milliseconds fall between any two steps on a loaded machine
-    assert abs(times["total"] - listed) <= max(0.05 * times["total"], 5e-3), (result.status, times)
+    # 10 % of the total, or 20 ms where the whole plan took a few tens: a preempted thread's
+    # milliseconds fall between any two steps on a loaded machine (quiet: 0.6 % unlisted)
+    assert abs(times["total"] - listed) <= max(0.1 * times["total"], 0.02), (result.status, times)
 
 
 def test_a_refined_proof_says_how_deep_each_stage_went_in_the_json():

@@ -182,7 +182,7 @@ def test_requests_beyond_the_bound_are_answered_busy_at_once(make_worker):
     worker, jobs, process = make_worker(max_waiting=2)
     threads = [answer_in_thread(worker, snap(f"r{i}"))[0] for i in range(3)]   # one runs, two wait
     wait_until(lambda: jobs.planned == ["r0"])
-    time.sleep(0.1)
+    wait_until(lambda: len(worker._requests) == 2)   # the two others are waiting (threads start late under load)
     answer = worker.answer(snap("beyond"), Budget.starting_now(5.0))
     assert answer[0] == "busy" and "already waiting" in answer[1], answer
     jobs.release.set()
