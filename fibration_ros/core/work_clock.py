@@ -7,13 +7,15 @@ counts instead: every collision-checker call of the search (``MeteredChecker``),
 nearest-node query and goal draw, and every stage a run uses (``chain.stage_seconds``) adds
 its nominal cost, about its wall time on the reference machine (a 2-core x86 with the
 compiled kernels). The same scene, query, seed and checker kind then step through the same
-schedule and end in the same trajectory, wherever and however loaded they run.
+schedule and end in the same trajectory on any machine, as long as the wall clock does not
+end the run first.
 
 The budget still holds in wall time: ``wall_at`` stops every loop when the wall clock runs
-out, whatever the count says, and so does the run's termination condition (core/termination:
-cancelled by a newer request, or the process shutting down). Only then can the schedule differ
-between runs, and such a run answers ``unknown`` or with whatever it had found: never a claim
-that the count decided.
+out, whatever the count says (``cut_by_wall`` records that it did), and so does the run's
+termination condition (core/termination: cancelled by a newer request, or the process shutting
+down). Only then can the schedule differ between runs (a loaded machine, a slower one, steps
+that cost more than their count), and such a run answers ``unknown`` or with whatever it had
+found: never a claim that the count decided.
 """
 from __future__ import annotations
 
@@ -49,6 +51,9 @@ class WorkClock:
         self.work = 0.0
         self.wall_at = time.monotonic() + wall_seconds
         self.terminate = terminate
+        # the wall, not the count, stopped or skipped some step: the schedule may then differ
+        # from another run's
+        self.cut_by_wall = False
 
     def now(self) -> float:
         return self.work
@@ -58,7 +63,9 @@ class WorkClock:
 
     def out_of_time(self) -> bool:
         """The wall-clock limit has come, or the termination condition says stop."""
-        return time.monotonic() >= self.wall_at or self.terminate()
+        over = time.monotonic() >= self.wall_at
+        self.cut_by_wall |= over
+        return over or self.terminate()
 
     def before(self, deadline: float) -> bool:
         """Work may go on towards ``deadline`` (on this clock): it has not come, nor the wall
@@ -67,8 +74,10 @@ class WorkClock:
 
     def wall_fits(self, seconds: float) -> bool:
         """About ``seconds`` of work (nominal ~ wall) would end before the wall limit (and the
-        run has not been stopped)."""
-        return time.monotonic() + seconds <= self.wall_at and not self.terminate()
+        run has not been stopped); asked once the count says it fits, a no here is the wall's."""
+        fits = time.monotonic() + seconds <= self.wall_at
+        self.cut_by_wall |= not fits
+        return fits and not self.terminate()
 
 
 class MeteredChecker:

@@ -13,7 +13,9 @@ listed steps add up to the total.
 The proofs are ``proof_rules`` (each a Certificate or None), the answers ``outcomes``; this
 module only schedules them against the ``Deadline``, whose clock counts work (core/work_clock):
 every slice and every decision below is in nominal seconds, so the same scene, query and seed
-take the same steps and give the same answer on every run, cached stages or not.
+take the same steps and give the same answer on every run, cached stages or not, unless the
+wall clock cuts the run short (the Deadline's termination condition stops the long steps, and
+then the run may end otherwise: ``stats["cut_by_wall"]``).
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ import numpy as np
 
 from fibration_ros.core.result import Certificate, PlanResult
 from fibration_ros.core.scene import Query
+from fibration_ros.core.termination import Terminated
 from fibration_ros.planner import outcomes, proof_rules
 from fibration_ros.planner.context import RunContext
 from fibration_ros.planner.deadline import Deadline
@@ -35,6 +38,10 @@ from fibration_ros.search.answer_search import AnswerSearch
 # (nominal seconds of the work clock, about wall seconds on the reference machine)
 # the bidirectional slice before the base stage (at most FIRST_SLICE_SHARE of the budget)
 PRE_STAGE_SLICE_SECONDS = 0.005
+# (wall seconds) the final verification of a path found by the deadline may run this far past
+# it: the answer is found, and its check costs little beside the grace every caller is given
+# (the node answers within planning_timeout + 1 s)
+VERIFY_GRACE_SECONDS = 0.5
 
 class QueryRun:
     """One query against one planner's context, answered once (``run``): a verified feasible
@@ -81,6 +88,9 @@ class QueryRun:
     def finish(self, result: PlanResult) -> PlanResult:
         self.timings["total"] = self.deadline.elapsed()
         self.stats["work_clock_s"] = self.deadline.spent()   # the schedule's time (core/work_clock)
+        # the wall clock stopped or skipped a step the count would have run: only then can the
+        # same inputs and seed give another answer on another run
+        self.stats["cut_by_wall"] = self.deadline.clock.cut_by_wall
         context = self.context
         self.stats["collision_checks"] = self.stats["stage_link_checks"] + context.link_checks() - self.checks_before
         n, samples = self.scene.arm.n, context.resolution.fiber_samples
@@ -104,14 +114,12 @@ class QueryRun:
         self.stats.setdefault("first_path_s", self.deadline.elapsed())
         search_seconds = self.deadline.spent()
         with self.step("shortcut"):
-            path = self.search.polish(path, search_seconds, self.deadline.at)
+            if not self.deadline.clock.out_of_time():   # past the wall limit the raw path is checked at once
+                path = self.search.polish(path, search_seconds, self.deadline.at)
         with self.step("answer"):
             self.stats["search"] = self.search.summary()
-        result = self.context.trajectory(path, self.goal_query, self.limits, self.max_joint_step, self.timings)
-        if result is None:
-            self.tried.append({**asdict(self.context.resolution), "outcome": "path failed final verification"})
-            return None
-        return self.finish(result)
+        result = _verified_trajectory(self, path)
+        return None if result is None else self.finish(result)
 
     def grow(self, seconds: float) -> PlanResult | None:
         """A bidirectional search slice of ``seconds`` (never past the deadline)."""
@@ -137,7 +145,7 @@ class QueryRun:
                                                               start_clearance))
         if context.resolution in context.resolutions_built:
             # this planner built stages before: the ones already cached prove for free
-            chain = context.stages.chain(context.resolution, self.start, self.stats)
+            chain = _cached_chain(self)
             self.base_checked = chain is not None
             for m in range(1, (chain.built if chain else 0) + 1):
                 with self.step("stage_proofs"):
@@ -157,8 +165,11 @@ class QueryRun:
             return None
         self.base_checked = True
         began, occupancy_before = time.perf_counter(), self.timings.get("base_occupancy", 0.0)
-        certificate = proof_rules.base_component(self.context, self.query, self.start, self.stats, self.timings,
-                                                 self.target)
+        try:
+            certificate = proof_rules.base_component(self.context, self.query, self.start, self.stats, self.timings,
+                                                     self.target, self.deadline.terminated)
+        except Terminated:
+            certificate = None   # the occupancy ran out of time: the stages will say so
         # the occupancy it built is timed apart: the rest is the proofs' own time
         occupancy = self.timings.get("base_occupancy", 0.0) - occupancy_before
         self.timings["base_proofs"] = self.timings.get("base_proofs", 0.0) + time.perf_counter() - began - occupancy
@@ -228,3 +239,27 @@ class QueryRun:
             timed_out = self.deadline.passed() or self.deadline.remaining() <= 1e-3
             result = outcomes.unknown(self.scene.arm, self.tried, summary, timed_out)
         return self.finish(result)
+
+
+def _verified_trajectory(run: QueryRun, path) -> PlanResult | None:
+    """The run's context's verified answer through ``path``, its verification given
+    VERIFY_GRACE_SECONDS past the deadline; None, noted in ``tried``, when it fails or is cut."""
+    try:
+        result = run.context.trajectory(path, run.goal_query, run.limits, run.max_joint_step, run.timings,
+                                        run.deadline.termination_after(VERIFY_GRACE_SECONDS))
+    except Terminated:
+        # a verification cut short verified nothing: no answer from this path
+        run.tried.append({**asdict(run.context.resolution), "outcome": "time ran out verifying a found path"})
+        return None
+    if result is None:
+        run.tried.append({**asdict(run.context.resolution), "outcome": "path failed final verification"})
+    return result
+
+
+def _cached_chain(run: QueryRun):
+    """The chain of the stages cached for the run's start (None when its base cell is blocked,
+    or when building what is missing of its base stage ran out of time)."""
+    try:
+        return run.context.stages.chain(run.context.resolution, run.start, run.stats, stop=run.deadline.terminated)
+    except Terminated:
+        return None

@@ -13,7 +13,7 @@ from typing import Any
 
 from fibration_ros.ros.field_checks import InputError
 from fibration_ros.ros.package_paths import resolve_path
-from fibration_ros.core.scenario_file import parse_obstacles
+from fibration_ros.core.scenario_file import check_scenario_keys, parse_obstacles
 from fibration_ros.core.scene import Obstacle, SceneError
 
 # Default of the parameter max_obstacles_file_bytes, which bounds what a client can make the
@@ -21,6 +21,11 @@ from fibration_ros.core.scene import Obstacle, SceneError
 MAX_OBSTACLES_FILE_BYTES = 1 << 20
 # A file read that takes longer is given up (a hung network file system, say).
 READ_TIMEOUT_S = 2.0
+# scenario keys the node does not read from the file: refused, not ignored (the static obstacles
+# would be planned as if the map were empty)
+UNREAD_KEYS = {key: "the node reads only the file's obstacles, not an occupancy grid: planned without it, "
+                    "the scene would be planned as if the map were empty; give the obstacles as circles and "
+                    "polygons" for key in ("occupancy", "unknown_space")}
 
 
 class ObstaclesFileError(InputError):
@@ -100,6 +105,11 @@ def load_static_obstacles(path: str, max_bytes: int, max_points: int) -> tuple[O
         data = yaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
     except yaml.YAMLError as error:
         raise refuse(f"is not valid YAML: {str(error).splitlines()[0]}") from None
+    if isinstance(data, dict):
+        try:   # every key known: a misspelt 'obstacles' would otherwise read as no obstacles at all
+            check_scenario_keys(data, "the file", unread=UNREAD_KEYS)
+        except SceneError as error:
+            raise refuse(str(error)) from None
     if not isinstance(data, dict) or not isinstance(data.get("obstacles"), list):
         raise refuse("has no 'obstacles' list (scenario format)")
     for entry in data["obstacles"]:

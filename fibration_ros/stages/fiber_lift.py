@@ -49,6 +49,7 @@ from fibration_ros.core.geometry import TWO_PI
 from fibration_ros.stages.incremental import BlockedRows
 from fibration_ros.stages.pair_components import pair_components
 from fibration_ros.core.scene import Scene
+from fibration_ros.core.termination import Terminated, TerminationCondition, never
 from fibration_ros.stages.workspace import Lattice, LazyRepresentatives, Representatives, StageWorkspace
 
 # face adjacency in (row, col, bin): the six face neighbours of a box
@@ -122,15 +123,17 @@ class LiftPairs:
         return volume
 
 
-def lift_pairs(scene: Scene, previous: StageWorkspace, samples: int, caches: dict | None = None) -> LiftPairs:
+def lift_pairs(scene: Scene, previous: StageWorkspace, samples: int, caches: dict | None = None,
+               stop: TerminationCondition = never) -> LiftPairs:
     """The pairs over R_mR's cells (m = previous.stage), with link m+1's certainly blocked bins
-    dropped (``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes)."""
+    dropped (``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes;
+    ``stop`` asked between chunks of the rows: Terminated keeps only the finished rows)."""
     length = scene.arm.link_lengths[previous.stage]
     lattice = previous.lattice
     rows, cols = np.nonzero(previous.mask)
     uncertainty = lattice.cell / math.sqrt(2.0) + length * math.pi / samples
     kept = ~_blocked_rows(caches, lattice, length, samples, scene.arm.link_radius - uncertainty).rows(
-        scene.obstacles, rows * lattice.size + cols)
+        scene.obstacles, rows * lattice.size + cols, stop)
     return LiftPairs(lattice, rows, cols, kept, length, uncertainty)
 
 
@@ -199,12 +202,17 @@ class Projection:
 
 
 def lift(scene: Scene, previous: StageWorkspace, samples: int,
-         start_pair: tuple[tuple[int, int], int], caches: dict | None = None) -> tuple[StageWorkspace, LiftStats]:
+         start_pair: tuple[tuple[int, int], int], caches: dict | None = None,
+         stop: TerminationCondition = never) -> tuple[StageWorkspace, LiftStats]:
     """Lift R_mR (previous, m = previous.stage) by link m+1; keep the component of ``start_pair``
     ((row, col) of the start's tip of link m, bin of the start's link m+1) and project it.
-    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes."""
-    pairs = lift_pairs(scene, previous, samples, caches)
+    ``caches``: BlockedRows per (lattice, samples, link) kept across obstacle changes. ``stop``:
+    the termination condition, asked between chunks of the link's rows and before the components
+    and the projection (Terminated: nothing is kept of the lift but its finished rows)."""
+    pairs = lift_pairs(scene, previous, samples, caches, stop)
+    _check(stop, previous.stage + 1, "its components")
     kept, count, start_kept = start_component(pairs, start_pair)
+    _check(stop, previous.stage + 1, "its projection")
     projection = Projection(pairs, kept)
     up, down = projection.tips(previous.elbow_up, previous.elbow_down)
     stage = StageWorkspace(previous.stage + 1, pairs.lattice, up, down,
@@ -219,6 +227,11 @@ def lift(scene: Scene, previous: StageWorkspace, samples: int,
                       "component_pairs": free_pairs if kept is pairs.kept else int(np.count_nonzero(kept)),
                       "free_pairs": free_pairs, "start_pair_kept": start_kept}
     return stage, LiftStats(len(pairs.rows), samples, free_pairs, len(pairs.rows) * samples)
+
+
+def _check(stop: TerminationCondition, stage: int, step: str) -> None:
+    if stop():
+        raise Terminated(f"stopped lifting to R_{stage}R before {step}")
 
 
 def _component_representatives(stage: StageWorkspace, previous: StageWorkspace, lattice: Lattice, length: float,

@@ -23,7 +23,8 @@ PAPER = load_scenario(SCENARIOS / "paper_3r.yaml")
 # a ring of circles round the goal with a gap of 1e-9 m: neither a path nor a proof, so a plan
 # takes its whole budget, asking its termination condition all along
 UNDECIDED = load_scenario(TEST / "adversarial" / "hair_gaps" / "ring_circles_hair_1e-09_3r.yaml")
-# stages this fine take the base stage minutes, in one step that asks nothing
+# stages this fine take the base stage seconds and a lift minutes; the markers' workspaces
+# (``stage_cells``) build them asking nothing within a stage (a plan's stages ask the deadline)
 FINE = Resolution(base_grid=2048, lattice_cell=0.005, fiber_samples=1024, search_step=0.05)
 
 
@@ -67,7 +68,7 @@ def test_a_call_past_its_deadline_in_a_step_that_asks_nothing_kills_the_child_wh
     pid = process.pid
     began = time.monotonic()
     with pytest.raises(PlanningTimeout):
-        call_plan(process, request(UNDECIDED, 0.3, FINE))
+        process.call("stage_cells", UNDECIDED.scene, FINE, UNDECIDED.query.start, wall_deadline=began + 0.3)
     assert time.monotonic() - began < 0.3 + 1.0 + 1.0
     process.wait_ready()
     assert process.pid != pid
