@@ -146,7 +146,7 @@ class RefinementPasses:
             with run.step(key):
                 occupancy = run.context.stages.base_occupancy(self.grid, run.stats, run.deadline.terminated)
         except Terminated:
-            run.tried.append({"base_grid": self.grid, "refined_depth": depth,
+            run.tried.append({**asdict(run.context.resolution), "base_grid": self.grid, "refined_depth": depth,
                               "outcome": "time ran out building the refinement's base occupancy"})
             return None
         run.deadline.charge(base_stage_seconds(self.grid))

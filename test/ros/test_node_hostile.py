@@ -157,7 +157,9 @@ def test_waiting_requests_are_answered_on_time_while_stages_build(io, paper5):
     # lift it waits for overruns its time, answered unknown saying so; never busy for nothing
     assert all(m.startswith(("feasible", "unknown")) for m in messages), messages
     assert not any("no answer" in m for m in messages), messages
-    assert all(m.startswith("feasible") or "busy" in m or
+    # (unknown: the core stopped its stages at the deadline, or, the last resort, the node
+    # stopped the planning process where it was)
+    assert all(m.startswith("feasible") or "busy" in m or (m.startswith("unknown") and "time ran out" in m) or
                f"planning_timeout ({PLANNING_TIMEOUT:g} s); reached: building the stage workspaces" in m
                for m in messages), messages
 

@@ -133,15 +133,19 @@ def check_a_problem_too_large(io: PlannerIO, paper5) -> None:
     in_flight = not future.done()
     response = wait_future(future)
     if not response.success:
-        # the core could not build these stages before the node stopped it (3 s): the joint
-        # state above was taken while the plan ran
+        # the core could not build these stages within planning_timeout (3 s): the joint state
+        # above was taken while the plan ran
         assert in_flight, "the joint state should be taken while the plan runs"
         assert response.message.startswith("unknown"), response.message
-        assert "planning_timeout (3 s)" in response.message
-        assert "reached: building the stage workspaces" in response.message
         status = io.infeasibility.wait_for(lambda s: diagnostic_values(s)["reason"] == "timeout",
                                            after=mark)
-        assert diagnostic_values(status)["reached"].startswith("building the stage workspaces")
+        if "planning_timeout (3 s)" in response.message:
+            # the last resort: the node stopped the planning process, and says where it was
+            assert "reached: building the stage workspaces" in response.message
+            assert diagnostic_values(status)["reached"].startswith("building the stage workspaces")
+        else:
+            # the core stopped its stages at the deadline and says what it had built
+            assert "time ran out" in response.message, response.message
     else:
         # the markers build these stages one lift per job and the request went before the
         # next lift: its cheap searches answered without them, verified and in time
