@@ -22,8 +22,7 @@ import math
 import numba
 import numpy as np
 
-from oracles.torus_oracle import (BLOCKED, FREE, MARGIN, MAY_REACH, REACHING, SEEN_FREE, SEEN_OPEN, _nb_component_holds,
-                                  _nb_point_segment_distance)
+from oracles.torus_oracle import BLOCKED, FREE, MARGIN, MAY_REACH, REACHING, _nb_point_segment_distance, verdict
 
 
 @numba.njit(cache=True, inline="always")
@@ -193,15 +192,7 @@ def decide_cells(arm, query, blocked, resolution, origin, cells_per_joint=96) ->
             status, pivot_x, pivot_y, phi, centres, lengths[k], bounds[k] + MARGIN, k == n - 1, goal,
             query.goal_tolerance - MARGIN, query.goal_tolerance + bounds[-1] + MARGIN, np.ascontiguousarray(blocked),
             frame, float(arm.link_radius))
-    start = int(np.ravel_multi_index(
-        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * h)) % N for q in query.start), (N,) * n))
-    if status[start] & FREE and _nb_component_holds(status, n, N, start, FREE, True, REACHING, SEEN_FREE):
-        return "feasible"
-    if status[start] & BLOCKED:
-        return None
-    if not _nb_component_holds(status, n, N, start, BLOCKED, False, MAY_REACH, SEEN_OPEN):
-        return "infeasible"
-    return None
+    return verdict(status, n, N, query.start)
 
 
 def cell_classes(data, occupied_threshold=65, free_threshold=25):

@@ -344,13 +344,20 @@ def decide(scenario, cells_per_joint: int = 160) -> str | None:
         return None
     n, N = arm.n, cells_per_joint
     status = _cell_status(scenario, N)
-    start = int(np.ravel_multi_index(
-        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start), (N,) * n))
-    if status[start] & FREE and _nb_component_holds(status, n, N, start, FREE, True, REACHING, SEEN_FREE):
+    return verdict(status, n, N, query.start)
+
+
+def verdict(status: np.ndarray, n: int, N: int, start) -> str | None:
+    """The answer the cells' status bits give for the configuration ``start``: "feasible" when
+    the start's component of certainly free cells holds one reaching the goal, "infeasible"
+    when its component of not-certainly-blocked cells holds none that may, else None."""
+    cell = int(np.ravel_multi_index(
+        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in start), (N,) * n))
+    if status[cell] & FREE and _nb_component_holds(status, n, N, cell, FREE, True, REACHING, SEEN_FREE):
         return "feasible"
-    if status[start] & BLOCKED:
+    if status[cell] & BLOCKED:
         return None   # the start is checked free elsewhere; a blocked cell here is rounding
-    if not _nb_component_holds(status, n, N, start, BLOCKED, False, MAY_REACH, SEEN_OPEN):
+    if not _nb_component_holds(status, n, N, cell, BLOCKED, False, MAY_REACH, SEEN_OPEN):
         return "infeasible"
     return None
 
@@ -422,15 +429,7 @@ def decide_goal(scenario, cells_per_joint: int = 128) -> str | None:
     reaching, may = _goal_cells(scenario, N)
     status |= np.where(reaching & ((status & FREE) != 0), REACHING, 0).astype(np.uint8)
     status |= np.where(may & ((status & BLOCKED) == 0), MAY_REACH, 0).astype(np.uint8)
-    start = int(np.ravel_multi_index(
-        tuple(int(((q + math.pi) % (2 * math.pi)) // (2 * math.pi / N)) % N for q in query.start), (N,) * n))
-    if status[start] & FREE and _nb_component_holds(status, n, N, start, FREE, True, REACHING, SEEN_FREE):
-        return "feasible"
-    if status[start] & BLOCKED:
-        return None
-    if not _nb_component_holds(status, n, N, start, BLOCKED, False, MAY_REACH, SEEN_OPEN):
-        return "infeasible"
-    return None
+    return verdict(status, n, N, query.start)
 
 
 # ---- seeded 3R scenes for the tests (and benchmarks) that hold the planner against the oracle ----
